@@ -1,0 +1,37 @@
+"""sdfc: compile signed-distance-field scene graphs to GLSL and render them headless.
+
+    import sdfc
+    s = sdfc.sphere(radius=1.0) | sdfc.box(size=(1.5, 1.5, 1.5)).translate((0.8, 0, 0))
+    scene = sdfc.Scene(s, camera=sdfc.Camera(eye=(0, 1.5, 4), target=(0, 0, 0), fov=45))
+    img = scene.render(width=640, height=480)     # color, depth, normal, steps, evals, hit
+    src = sdfc.compile(scene, target="glsl")
+"""
+
+from __future__ import annotations
+
+from .api import BUILDERS
+from .errors import GLContextError, SceneError, SdfcError, ShaderError, UsageError
+from .nodes import MAX_DEPTH, Node
+from .ops import OPS
+from .scene import Scene
+from .sceneio import load, loads, schema
+from .settings import MAX_SIZE, Background, Camera, Light, RenderSettings
+
+__version__ = "0.1.0"
+
+globals().update(BUILDERS)
+
+
+def compile(scene: Scene, target: str = "glsl", inline: bool = False) -> str:  # noqa: A001
+    """Fragment shader source of ``scene`` for ``target`` ("glsl" or "webgl2").
+
+    ``inline=True`` bakes every number in as a constant instead of reading the
+    ``sdc_p`` uniform array."""
+    return scene.compile(target, inline)
+
+
+__all__ = [
+    "Background", "Camera", "GLContextError", "Light", "MAX_DEPTH", "MAX_SIZE", "Node", "OPS",
+    "RenderSettings", "Scene", "SceneError", "SdfcError", "ShaderError", "UsageError",
+    "compile", "load", "loads", "schema", *BUILDERS,
+]

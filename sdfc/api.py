@@ -1,0 +1,71 @@
+"""Python builders, generated from the operation table.
+
+Primitives and combinators become functions (``sdfc.sphere(radius=1)``,
+``sdfc.union(a, b, c)``); transforms become both functions taking the child
+last and methods of ``Node`` (``node.translate((1, 0, 0))``).  Every builder
+accepts ``color=(r, g, b)``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable
+
+from . import ops
+from .nodes import Node, make
+
+
+def _signature(op: ops.Op) -> str:
+    parts = [f"{p.name}={p.default!r}" if not p.required else p.name for p in op.params]
+    return ", ".join(parts)
+
+
+def _builder(op: ops.Op) -> Callable[..., Node]:
+    names = [p.name for p in op.params]
+
+    if op.category == "primitive":
+        def build(*args: Any, color=None, **kwargs: Any) -> Node:
+            return make(op.name, _bind(op, names, args, kwargs), (), color)
+    elif op.category == "combinator":
+        def build(*children: Node, color=None, **kwargs: Any) -> Node:
+            return make(op.name, kwargs, children, color)
+    else:
+        def build(*args: Any, color=None, **kwargs: Any) -> Node:
+            if not args or not isinstance(args[-1], Node):
+                raise TypeError(f"{op.name}() takes its child node as the last argument")
+            return make(op.name, _bind(op, names, args[:-1], kwargs), (args[-1],), color)
+
+    build.__name__ = op.name
+    build.__qualname__ = op.name
+    params = "\n".join(f"    {p.name}: {p.doc} ({p.expected()})" for p in op.params)
+    kids = {"primitive": "", "combinator": "*children, ", "transform": ""}[op.category]
+    tail = ", child" if op.category == "transform" else ""
+    build.__doc__ = (f"{op.name}({kids}{_signature(op)}{tail}, color=None) -> Node\n\n"
+                     f"{op.doc[0].upper() + op.doc[1:]}.\n\n{params}")
+    return build
+
+
+def _bind(op: ops.Op, names: list[str], args: tuple, kwargs: dict) -> dict:
+    if len(args) > len(names):
+        raise TypeError(f"{op.name}() takes at most {len(names)} positional parameters")
+    out = dict(zip(names, args))
+    clash = set(out) & set(kwargs)
+    if clash:
+        raise TypeError(f"{op.name}() got {sorted(clash)[0]!r} twice")
+    out.update(kwargs)
+    return out
+
+
+def _method(op: ops.Op, build: Callable[..., Node]) -> Callable[..., Node]:
+    def method(self: Node, *args: Any, **kwargs: Any) -> Node:
+        return build(*args, self, **kwargs)
+
+    method.__name__ = op.name
+    method.__doc__ = f"This node, {op.doc.replace('the child', 'it')}; see sdfc.{op.name}."
+    return method
+
+
+BUILDERS: dict[str, Callable[..., Node]] = {}
+for _op in ops.OPS:
+    BUILDERS[_op.name] = _builder(_op)
+    if _op.category == "transform":
+        setattr(Node, _op.name, _method(_op, BUILDERS[_op.name]))

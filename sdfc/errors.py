@@ -1,0 +1,63 @@
+"""Exceptions sdfc raises, each with a message written for people.
+
+The CLI maps each class to an exit code (see ``EXIT_CODES``), so the code that
+raises decides what the user sees, in one place.
+"""
+
+from __future__ import annotations
+
+
+class SdfcError(Exception):
+    """Base class of every error sdfc raises on purpose."""
+
+    exit_code = 2
+
+
+class SceneError(SdfcError, ValueError):
+    """A scene (file, dict or Python tree) is not valid.
+
+    ``source`` names the file (or ``<dict>``), ``path`` is the JSON pointer of
+    the offending value (for example ``/scene/children/1/radius``) and
+    ``expected`` says what would have been accepted.
+    """
+
+    def __init__(self, path: str, expected: str, got: object = None,
+                 source: str | None = None, *, show_got: bool = True) -> None:
+        self.path = path or "/"
+        self.expected = expected
+        self.got = got
+        self.show_got = show_got
+        self.source = source
+        super().__init__(self._format())
+
+    def _format(self) -> str:
+        where = f"{self.source}: " if self.source else ""
+        tail = f", got {_short(self.got)}" if self.show_got else ""
+        return f"{where}{self.path}: {self.expected}{tail}"
+
+    def with_source(self, source: str) -> "SceneError":
+        """The same error, naming the file it came from."""
+        return SceneError(self.path, self.expected, self.got, source, show_got=self.show_got)
+
+
+class UsageError(SdfcError):
+    """A command-line or API argument is out of range or malformed."""
+
+
+class ShaderError(SdfcError):
+    """A generated shader failed validation or compilation (a bug in sdfc)."""
+
+    exit_code = 4
+
+
+class GLContextError(SdfcError):
+    """No usable OpenGL context could be created."""
+
+    exit_code = 3
+
+
+def _short(value: object, limit: int = 60) -> str:
+    text = repr(value)
+    if isinstance(value, float) and value != value:
+        text = "NaN"
+    return text if len(text) <= limit else text[: limit - 3] + "..."

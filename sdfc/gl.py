@@ -1,0 +1,158 @@
+"""Stage ``run``: the only module that talks to OpenGL (through moderngl).
+
+It creates a headless EGL context (no window system: Mesa llvmpipe on a plain
+machine, the vendor driver on a GPU), compiles programs (cached by source, so
+frames that differ only in numbers reuse one program), sets the uniforms from
+``interface.frame_uniforms`` and reads the images back.
+
+Environment: ``SDFC_DEVICE`` picks the EGL device index on machines with
+several GPUs; ``SDFC_LIBEGL`` / ``SDFC_LIBGL`` name the libraries to load.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from typing import TYPE_CHECKING, Callable
+
+import moderngl
+import numpy as np
+
+from . import glsl
+from .errors import GLContextError, ShaderError
+from .interface import frame_uniforms, images
+from .linearize import Program
+from .settings import RenderSettings
+
+if TYPE_CHECKING:
+    from .scene import Scene
+
+INSTALL_HINT = ("install Mesa's EGL (Debian/Ubuntu: apt-get install libegl1 libegl-mesa0 "
+                "libgl1-mesa-dri) or your GPU vendor's driver")
+
+_contexts: dict[int | None, moderngl.Context] = {}
+_programs: dict[bytes, moderngl.Program] = {}
+
+
+def context(device: int | None = None) -> moderngl.Context:
+    """The process's EGL context for ``device`` (default: $SDFC_DEVICE or the
+    driver's default), created on first use."""
+    if device is None and os.environ.get("SDFC_DEVICE", "").strip():
+        try:
+            device = int(os.environ["SDFC_DEVICE"])
+        except ValueError:
+            raise GLContextError(f"SDFC_DEVICE must be an integer, got "
+                                 f"{os.environ['SDFC_DEVICE']!r}") from None
+    if device in _contexts:
+        return _contexts[device]
+    kwargs: dict = {"backend": "egl", "require": 330}
+    if device is not None:
+        kwargs["device_index"] = device
+    for env, key in (("SDFC_LIBEGL", "libegl"), ("SDFC_LIBGL", "libgl")):
+        if os.environ.get(env):
+            kwargs[key] = os.environ[env]
+    try:
+        ctx = moderngl.create_standalone_context(**kwargs)
+    except Exception as exc:  # moderngl raises plain Exceptions for loader failures
+        detail = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise GLContextError(f"no usable OpenGL 3.3 context through EGL ({detail}); "
+                             f"{INSTALL_HINT}") from None
+    _contexts[device] = ctx
+    return ctx
+
+
+def info(device: int | None = None) -> dict[str, str]:
+    """Vendor, renderer and version strings of the context."""
+    ctx = context(device)
+    return {k: str(ctx.info.get(f"GL_{k.upper()}", "")) for k in ("vendor", "renderer",
+                                                                    "version")}
+
+
+def program(vertex: str, fragment: str | None = None, varyings: tuple[str, ...] = (),
+            ctx: moderngl.Context | None = None) -> moderngl.Program:
+    """A linked program for these sources, compiled once per process."""
+    ctx = ctx or context()
+    key = hashlib.sha256(f"{id(ctx)}\0{vertex}\0{fragment}\0{varyings}".encode()).digest()
+    if key not in _programs:
+        try:
+            _programs[key] = ctx.program(vertex_shader=vertex, fragment_shader=fragment,
+                                         varyings=list(varyings))
+        except moderngl.Error as exc:
+            raise ShaderError(f"the GL driver rejected a generated shader: {exc}") from None
+    return _programs[key]
+
+
+def _set_uniforms(prog: moderngl.Program, values: dict[str, object]) -> None:
+    for name, value in values.items():
+        if name not in prog:  # optimised away by the driver
+            continue
+        if isinstance(value, np.ndarray):
+            prog[name].write(np.ascontiguousarray(value, dtype=np.float32).tobytes())
+        else:
+            prog[name].value = value
+
+
+def evaluate(prog_ir: Program, points: np.ndarray) -> np.ndarray:
+    """Distance and colour at each point, computed by the generated GLSL."""
+    ctx = context()
+    prog = program(glsl.points_vertex(prog_ir), varyings=("sdc_value",))
+    if prog_ir.slots:
+        _set_uniforms(prog, {"sdc_p": prog_ir.values.astype(np.float32)})
+    pts = np.ascontiguousarray(points, dtype=np.float32)
+    # A surfaceless context has no default framebuffer, and without a complete
+    # one bound some drivers (Mesa) skip the draw, transform feedback included.
+    _scratch_framebuffer(ctx).use()
+    src = ctx.buffer(pts.tobytes())
+    dst = ctx.buffer(reserve=max(len(pts), 1) * 16)
+    vao = ctx.vertex_array(prog, [(src, "3f", "sdc_point")])
+    try:
+        vao.transform(dst, mode=moderngl.POINTS, vertices=len(pts))
+        out = np.frombuffer(dst.read(), dtype=np.float32).reshape(-1, 4)[: len(pts)].copy()
+    finally:
+        vao.release()
+        src.release()
+        dst.release()
+    return out
+
+
+_scratch: dict[int, moderngl.Framebuffer] = {}
+
+
+def _scratch_framebuffer(ctx: moderngl.Context) -> moderngl.Framebuffer:
+    if id(ctx) not in _scratch:
+        _scratch[id(ctx)] = ctx.simple_framebuffer((1, 1), components=4)
+    return _scratch[id(ctx)]
+
+
+def render(scene: "Scene", opts: RenderSettings,
+           progress: Callable[[int, int], None] | None = None) -> dict[str, np.ndarray]:
+    """Trace ``scene`` on the GPU; see ``Scene.render`` for the result."""
+    ctx = context()
+    prog = program(glsl.vertex(), scene.compile("glsl"))
+    _set_uniforms(prog, frame_uniforms(scene, opts))
+    w, h = opts.width, opts.height
+    textures = [ctx.texture((w, h), 4, dtype="f4") for _ in range(3)]
+    fbo = ctx.framebuffer(color_attachments=textures)
+    vao = ctx.vertex_array(prog, [])
+    try:
+        fbo.use()
+        ctx.viewport = (0, 0, w, h)
+        # Draw in bands so one draw call stays short (GPU watchdogs) and the
+        # caller can show progress on big frames.
+        band = max(1, min(h, 65536 // max(w, 1)))
+        ctx.scissor = None
+        for y0 in range(0, h, band):
+            ctx.scissor = (0, y0, w, min(band, h - y0))
+            vao.render(moderngl.TRIANGLES, vertices=3)
+            ctx.finish()
+            if progress:
+                progress(min(y0 + band, h), h)
+        ctx.scissor = None
+        layers = [np.frombuffer(fbo.read(components=4, attachment=i, dtype="f4"),
+                                dtype=np.float32).reshape(h, w, 4)[::-1] for i in range(3)]
+    finally:
+        vao.release()
+        fbo.release()
+        for t in textures:
+            t.release()
+    return images(*layers)

@@ -1,0 +1,220 @@
+"""Stage ``linearize``: lowered DAG -> SSA lines grouped in functions.
+
+Point values (vec3) and distance values (vec4: distance and colour) are kept
+apart.  A lowered node reached from several places (that is not a single
+primitive) becomes a function of its own, called from each place, so the code
+stays as small as the DAG.  Every number becomes a ``Slot`` of one packed
+array of vec4s: the generated text depends on the shape of the scene only.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass
+
+import numpy as np
+
+from .lower import LNode, Lowered
+
+
+@dataclass(frozen=True)
+class Slot:
+    """A number (``width`` floats) stored at ``index``.xyzw[offset:]."""
+
+    index: int
+    offset: int
+    width: int
+    value: tuple
+
+    def swizzle(self) -> str:
+        return "xyzw"[self.offset:self.offset + self.width]
+
+
+@dataclass(frozen=True)
+class Line:
+    """``dst = op(args..., slots...)``; ``type`` is ``point`` or ``dist``."""
+
+    dst: int
+    type: str
+    op: str
+    args: tuple[int, ...]
+    slots: tuple[Slot, ...] = ()
+    callee: str = ""
+
+
+@dataclass(frozen=True)
+class Function:
+    name: str
+    lines: tuple[Line, ...]
+    result: int
+    comment: str
+
+
+@dataclass(frozen=True)
+class Program:
+    """The whole scene as SSA: ``functions[-1]`` is the scene function."""
+
+    functions: tuple[Function, ...]
+    slots: int
+    values: np.ndarray  # (slots, 4) float64
+    lowered: Lowered
+
+    @property
+    def lipschitz(self) -> float:
+        return self.lowered.root.lipschitz
+
+    @property
+    def exact(self) -> bool:
+        return self.lowered.root.exact
+
+    @property
+    def bounds(self):
+        return self.lowered.root.bounds
+
+
+class _Packer:
+    """First-fit packing of numbers into vec4 slots."""
+
+    def __init__(self) -> None:
+        self.used: list[int] = []
+        self.data: list[list[float]] = []
+        self.memo: dict[tuple, Slot] = {}
+
+    def put(self, owner: bytes, k: int, value) -> Slot:
+        key = (owner, k)
+        if key in self.memo:
+            return self.memo[key]
+        vals = tuple(float(v) for v in value) if isinstance(value, tuple) else (float(value),)
+        w = len(vals)
+        for i, used in enumerate(self.used):
+            if used + w <= 4:
+                break
+        else:
+            i = len(self.used)
+            self.used.append(0)
+            self.data.append([0.0] * 4)
+        off = self.used[i]
+        self.data[i][off:off + w] = vals
+        self.used[i] += w
+        slot = Slot(i, off, w, vals)
+        self.memo[key] = slot
+        return slot
+
+
+def linearize(lowered: Lowered) -> Program:
+    """Turn the lowered DAG into SSA functions (pure)."""
+    uses: Counter[bytes] = Counter()
+    stack, seen = [lowered.root], {lowered.root.digest}
+    while stack:
+        node = stack.pop()
+        for c in node.children:
+            uses[c.digest] += 1
+            if c.digest not in seen:
+                seen.add(c.digest)
+                stack.append(c)
+
+    packer = _Packer()
+    functions: list[Function] = []
+    names: dict[bytes, str] = {}
+    # Bodies are emitted callee-first: a node is queued as a function when first
+    # met, and its body compiled before any function that calls it is finished.
+    pending: list[LNode] = []
+
+    def is_function(node: LNode) -> bool:
+        return uses[node.digest] > 1 and node.kind != "prim"
+
+    def body(top: LNode, name: str) -> Function:
+        lines: list[Line] = [Line(0, "point", "input", ())]
+        memo: dict[tuple[bytes, int], int] = {}
+        counter = [1]
+
+        def emit(type_: str, op: str, args: tuple, slots: tuple = (), callee: str = "") -> int:
+            dst = counter[0]
+            counter[0] += 1
+            lines.append(Line(dst, type_, op, args, slots, callee))
+            return dst
+
+        results: list[int] = []
+        # Work items: ("eval", node, point) or ("finish", node, point, extra).
+        work: list[tuple] = [("eval", top, 0, True)]
+        while work:
+            item = work.pop()
+            if item[0] == "eval":
+                _, node, point, is_top = item
+                key = (node.digest, point)
+                if key in memo:
+                    results.append(memo[key])
+                    continue
+                if not is_top and is_function(node):
+                    if node.digest not in names:
+                        names[node.digest] = f"sdc_node{len(names)}"
+                        pending.append(node)
+                    dst = emit("dist", "call", (point,), callee=names[node.digest])
+                    memo[key] = dst
+                    results.append(dst)
+                    continue
+                slots = tuple(packer.put(node.digest, k, a) for k, a in enumerate(node.args))
+                if node.kind == "prim":
+                    dst = emit("dist", node.op, (point,), slots)
+                    memo[key] = dst
+                    results.append(dst)
+                    continue
+                if node.kind in ("translate", "affine"):
+                    inner = emit("point", node.kind, (point,), slots)
+                    work.append(("finish", node, point, slots))
+                    work.append(("eval", node.children[0], inner, False))
+                else:  # comb, paint: children at the same point
+                    work.append(("finish", node, point, slots))
+                    for c in reversed(node.children):
+                        work.append(("eval", c, point, False))
+            else:
+                _, node, point, slots = item
+                n = len(node.children)
+                kids = results[len(results) - n:]
+                del results[len(results) - n:]
+                if node.kind == "comb":
+                    dst = kids[0]
+                    for k in kids[1:]:
+                        dst = emit("dist", node.op, (dst, k))
+                elif node.kind == "paint":
+                    dst = emit("dist", "paint", (kids[0],), slots)
+                elif node.scale is not None:
+                    factor = packer.put(node.digest, "scale", node.scale)
+                    dst = emit("dist", "scale_dist", (kids[0],), (factor,))
+                else:
+                    dst = kids[0]
+                memo[(node.digest, point)] = dst
+                results.append(dst)
+        return Function(name, tuple(lines), results[-1], f"{top.op}")
+
+    main = body(lowered.root, "sdc_scene")
+    done: dict[str, Function] = {}
+    order: list[str] = []
+    while pending:
+        node = pending.pop(0)
+        name = names[node.digest]
+        done[name] = body(node, name)
+        order.append(name)
+    functions = [done[n] for n in _callees_first(done, order)] + [main]
+    values = np.array(packer.data, dtype=np.float64).reshape(-1, 4)
+    return Program(tuple(functions), len(packer.data), values, lowered)
+
+
+def _callees_first(done: dict[str, Function], order: list[str]) -> list[str]:
+    """Function names ordered so that each comes after every function it calls."""
+    out: list[str] = []
+    placed: set[str] = set()
+    for start in order:
+        stack = [(start, False)]
+        while stack:
+            name, expanded = stack.pop()
+            if name in placed:
+                continue
+            if expanded:
+                placed.add(name)
+                out.append(name)
+                continue
+            stack.append((name, True))
+            stack.extend((line.callee, False) for line in done[name].lines
+                         if line.callee and line.callee not in placed)
+    return out

@@ -1,0 +1,154 @@
+"""Immutable scene-graph nodes.
+
+A ``Node`` is an operation name, its validated parameters, an optional colour
+and its children.  Nodes are built bottom-up, so each one computes its
+structural digest and depth from its children's at construction: equality,
+hashing and deduplication are O(1) and no stage ever recurses, whatever the
+depth of the tree.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import struct
+from typing import Any, Iterator, Sequence
+
+from . import ops
+from .errors import SceneError
+
+MAX_DEPTH = 1000  # deepest nesting of nodes a scene may have (documented cap)
+
+
+class Node:
+    """One node of a scene graph. Do not construct directly: use ``make`` or the
+    builders in ``sdfc`` (``sdfc.sphere(...)``, ``a | b``, ``a.translate(...)``)."""
+
+    __slots__ = ("op", "params", "color", "children", "digest", "depth", "count")
+
+    def __init__(self, op: str, params: tuple, color: tuple | None,
+                 children: tuple["Node", ...]) -> None:
+        object.__setattr__(self, "op", op)
+        object.__setattr__(self, "params", params)
+        object.__setattr__(self, "color", color)
+        object.__setattr__(self, "children", children)
+        h = hashlib.blake2b(digest_size=16)
+        h.update(op.encode())
+        for name, value in params:
+            h.update(name.encode() + _pack(value))
+        h.update(b"c" + (_pack(color) if color is not None else b"-"))
+        for child in children:
+            h.update(child.digest)
+        object.__setattr__(self, "digest", h.digest())
+        object.__setattr__(self, "depth", 1 + max((c.depth for c in children), default=0))
+        object.__setattr__(self, "count", 1 + sum(c.count for c in children))
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError("sdfc nodes are immutable")
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Node) and other.digest == self.digest
+
+    def __hash__(self) -> int:
+        return hash(self.digest)
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v!r}" for k, v in self.params)
+        kids = f", {len(self.children)} children" if self.children else ""
+        return f"<sdfc.Node {self.op}({args}){kids}>"
+
+    @property
+    def spec(self) -> ops.Op:
+        return ops.get(self.op)
+
+    def param(self, name: str) -> Any:
+        """The value of parameter ``name``."""
+        return dict(self.params)[name]
+
+    def param_dict(self) -> dict:
+        return dict(self.params)
+
+    # --------------------------------------------------------- building
+    def colored(self, color: Sequence[float]) -> "Node":
+        """This node with ``color`` (RGB in [0, 1]) for its unpainted surfaces."""
+        return Node(self.op, self.params, ops.COLOR.check(list(color), "color"), self.children)
+
+    def __or__(self, other: "Node") -> "Node":
+        return make("union", {}, (self, other))
+
+    def __and__(self, other: "Node") -> "Node":
+        return make("intersection", {}, (self, other))
+
+    def __sub__(self, other: "Node") -> "Node":
+        return make("difference", {}, (self, other))
+
+    def walk(self) -> Iterator["Node"]:
+        """Every node of the tree, parents before children (iterative)."""
+        stack = [self]
+        while stack:
+            node = stack.pop()
+            yield node
+            stack.extend(reversed(node.children))
+
+    def unique(self) -> list["Node"]:
+        """Distinct subtrees, children before parents (a topological order)."""
+        seen: set[bytes] = set()
+        order: list[Node] = []
+        stack: list[tuple[Node, bool]] = [(self, False)]
+        while stack:
+            node, expanded = stack.pop()
+            if node.digest in seen:
+                continue
+            if expanded:
+                seen.add(node.digest)
+                order.append(node)
+                continue
+            stack.append((node, True))
+            stack.extend((c, False) for c in reversed(node.children) if c.digest not in seen)
+        return order
+
+
+def make(op: str, params: dict, children: Sequence[Node] = (), color=None,
+         path: str | None = None) -> Node:
+    """Validate and build one node. ``path`` names the node in errors
+    (a JSON pointer for scene files; the op name for the Python API)."""
+    where = path if path is not None else op
+    try:
+        spec = ops.get(op)
+    except KeyError:
+        raise SceneError(f"{where}/op" if path is not None else "op",
+                         "one of " + ", ".join(o.name for o in ops.OPS), op) from None
+    unknown = sorted(set(params) - set(spec.param_index))
+    if unknown:
+        allowed = ", ".join(p.name for p in spec.params) or "no parameters"
+        raise SceneError(f"{where}/{unknown[0]}", f"no such parameter of {op} (allowed: "
+                         f"{allowed}, color, children)", params[unknown[0]])
+    values = []
+    for p in spec.params:
+        if p.name in params:
+            values.append((p.name, p.check(params[p.name], f"{where}/{p.name}")))
+        elif p.required:
+            raise SceneError(f"{where}/{p.name}", f"{p.expected()} (required)", None,
+                             show_got=False)
+        else:
+            values.append((p.name, p.default))
+    spec.validate(dict(values), where)
+    children = tuple(children)
+    n = len(children)
+    if n < spec.min_children or (spec.max_children is not None and n > spec.max_children):
+        raise SceneError(f"{where}/children", f"{spec.arity_text()} children for {op}",
+                         f"{n}", show_got=True)
+    for c in children:
+        if not isinstance(c, Node):
+            raise SceneError(f"{where}/children", "sdfc nodes", c)
+    if color is not None:
+        color = ops.COLOR.check(list(color) if isinstance(color, tuple) else color,
+                                f"{where}/color")
+    return Node(op, tuple(values), color, children)
+
+
+def _pack(value: Any) -> bytes:
+    if isinstance(value, tuple):
+        return b"v" + struct.pack(f"<{len(value)}d", *value)
+    if isinstance(value, str):
+        return b"s" + value.encode() + b"\0"
+    return b"n" + struct.pack("<d", float(value))

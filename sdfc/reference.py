@@ -1,0 +1,256 @@
+"""Stage ``reference``: the numpy interpreter of the SSA program and the same
+tracing loop as ``shaders/trace.frag``, phase by phase over all pixels.
+
+``evaluate`` runs the lowered program (the lines the GPU runs), in float32 to
+compare with the GPU or float64 to compare with ``eval_tree``, which walks the
+original tree straight from the operation table (no lowering): the two
+agreeing is what tests ``lower`` and ``linearize``.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from . import ops
+from .interface import frame_uniforms, images
+from .linearize import Function, Program
+from .nodes import Node
+from .sceneio import deep_recursion
+from .settings import RenderSettings
+
+if TYPE_CHECKING:
+    from .scene import Scene
+
+SHADOW_K = 8.0
+
+
+# ------------------------------------------------------------ lowered forms
+# numpy twins of the lowered-form helpers at the end of shaders/sdf.glsl.
+
+def np_translate(p, offset):
+    return p - offset
+
+
+def np_affine(p, r0, r1, r2):
+    rows = np.stack([r0, r1, r2]).astype(p.dtype)
+    return p @ rows[:, :3].T + rows[:, 3]
+
+
+def np_scale_dist(d, factor):
+    out = d.copy()
+    out[..., 0] = d[..., 0] * factor
+    return out
+
+
+def np_paint(d, color):
+    return np.where(d[..., 1:2] < 0, np.concatenate(
+        [d[..., :1], np.broadcast_to(np.asarray(color, d.dtype), d.shape[:-1] + (3,))], -1), d)
+
+
+LOWERED = {"translate": np_translate, "affine": np_affine, "scale_dist": np_scale_dist,
+           "paint": np_paint}
+
+
+# ------------------------------------------------------------ field evaluation
+
+def evaluate(program: Program, points: np.ndarray) -> np.ndarray:
+    """(N, 4) distance and colour at ``points``, in the points' dtype."""
+    fns = {f.name: f for f in program.functions}
+    with deep_recursion():
+        return _run(fns, program.functions[-1], points)
+
+
+def _run(fns: dict[str, Function], fn: Function, p: np.ndarray) -> np.ndarray:
+    dtype = p.dtype
+    vals: dict[int, np.ndarray] = {0: p}
+    for line in fn.lines[1:]:
+        args = [vals[i] for i in line.args]
+        consts = [np.asarray(s.value, dtype) if s.width > 1 else dtype.type(s.value[0])
+                  for s in line.slots]
+        if line.op == "call":
+            vals[line.dst] = _run(fns, fns[line.callee], args[0])
+        elif line.op in LOWERED:
+            vals[line.dst] = LOWERED[line.op](*args, *consts)
+        else:
+            spec = ops.get(line.op)
+            out = spec.numpy(*args, *consts)
+            vals[line.dst] = ops._leaf(out.astype(dtype)) if spec.category == "primitive" \
+                else out
+    return vals[fn.result]
+
+
+def eval_tree(root: Node, points: np.ndarray) -> np.ndarray:
+    """(N, 4) field of the tree as written, float64, straight from the table."""
+    work: list[tuple[Node, np.ndarray, bool]] = [(root, np.asarray(points, np.float64), False)]
+    results: list[np.ndarray] = []
+    while work:
+        node, p, expanded = work.pop()
+        spec, params = node.spec, node.param_dict()
+        if spec.category == "primitive":
+            d = ops._leaf(spec.numpy(p, *spec.shader_args(params)))
+        elif not expanded:
+            work.append((node, p, True))
+            if spec.category == "transform":
+                matrix, _ = spec.affine(params)
+                inv = np.linalg.inv(matrix)
+                work.append((node.children[0], p @ inv[:3, :3].T + inv[:3, 3], False))
+            else:
+                work.extend((c, p, False) for c in reversed(node.children))
+            continue
+        else:
+            n = len(node.children)
+            kids = results[len(results) - n:]
+            del results[len(results) - n:]
+            if spec.category == "combinator":
+                d = kids[0]
+                for k in kids[1:]:
+                    d = spec.numpy(d, k)
+            else:
+                d = np_scale_dist(kids[0], spec.affine(params)[1])
+        if node.color is not None:
+            d = np_paint(d, node.color)
+        results.append(d)
+    return results[0]
+
+
+# ------------------------------------------------------------ tracing
+
+def render(scene: "Scene", opts: RenderSettings) -> dict[str, np.ndarray]:
+    """Trace ``scene`` in numpy (float32), mirroring shaders/trace.frag."""
+    u = frame_uniforms(scene, opts)
+    f32 = np.float32
+    w, h = opts.width, opts.height
+    fns = {f.name: f for f in scene.program.functions}
+    scene_fn = scene.program.functions[-1]
+
+    def field(q: np.ndarray) -> np.ndarray:
+        with deep_recursion():
+            return _run(fns, scene_fn, q.astype(f32))
+
+    ys, xs = np.mgrid[0:h, 0:w].astype(f32)
+    frag = np.stack([xs + f32(0.5), ys + f32(0.5)], -1).reshape(-1, 2)
+    res = u["sdc_resolution"]
+    uv = (f32(2.0) * frag - res) / res[1]
+    rd = u["sdc_cam_forward"] + uv[:, :1] * u["sdc_cam_right"] + uv[:, 1:] * u["sdc_cam_up"]
+    rd = _normalize(rd)
+    ro = u["sdc_cam_pos"]
+    n = len(rd)
+    eps, tmax, inv_l = u["sdc_epsilon"], u["sdc_max_distance"], u["sdc_inv_lipschitz"]
+
+    # March.
+    t = np.zeros(n, f32)
+    steps = np.zeros(n, np.int32)
+    hit = np.zeros(n, bool)
+    surf = np.zeros((n, 4), f32)
+    active = np.arange(n)
+    for _ in range(u["sdc_max_steps"]):
+        if not len(active):
+            break
+        q = ro + rd[active] * t[active, None]
+        r = field(q)
+        steps[active] += 1
+        is_hit = np.abs(r[:, 0]) < eps * t[active]
+        hit[active[is_hit]] = True
+        surf[active[is_hit]] = r[is_hit]
+        go = active[~is_hit]
+        t[go] += np.abs(r[~is_hit, 0]) * inv_l
+        alive = (t[go] <= tmax) & (steps[go] < u["sdc_max_steps"])
+        active = go[alive]
+    evals = steps.copy()
+
+    # Normals: central differences, h = max(eps * t, 1e-4).
+    hits = np.flatnonzero(hit)
+    pos = ro + rd[hits] * t[hits, None]
+    hstep = np.maximum(eps * t[hits], f32(1e-4))
+    grad = np.zeros((len(hits), 3), f32)
+    for k in range(6):
+        tap = np.zeros(3, f32)
+        tap[k // 2] = 1.0 if k % 2 == 0 else -1.0
+        r = field(pos + tap * hstep[:, None])
+        grad[:, k // 2] += r[:, 0] if k % 2 == 0 else -r[:, 0]
+    evals[hits] += 6
+    glen = np.sum(grad * grad, -1)
+    nrm = np.where(glen[:, None] > 0, _normalize(grad), -rd[hits])
+    base = np.where(surf[hits, 1:2] < 0, u["sdc_default_color"], surf[hits, 1:])
+
+    # Lights with soft shadows.
+    lit = np.zeros((len(hits), 3), f32)
+    n_lights = len(scene.lights)
+    shadow_steps = u["sdc_shadow_steps"]
+    spos = pos + nrm * (f32(2.0) * hstep[:, None])
+    for k in range(n_lights):
+        if shadow_steps > 0:
+            shade, used = _shadow(field, spos, k, u, eps, tmax, inv_l)
+            evals[hits] += used
+        else:
+            shade = np.ones(len(hits), f32)
+        lit += _light_term(u, k, pos, nrm, rd[hits], base, shade)
+
+    # Ambient occlusion.
+    ao = np.ones(len(hits), f32)
+    samples = u["sdc_ao_samples"]
+    if samples > 0:
+        occ = np.zeros(len(hits), f32)
+        for k in range(samples):
+            hk = f32(0.01) + f32(0.12) * f32(k) / f32(max(samples - 1, 1))
+            r = field(pos + nrm * hk)
+            occ += (hk - r[:, 0]) * f32(0.75) ** f32(k)
+        evals[hits] += samples
+        ao = np.clip(f32(1.0) - f32(3.0) * occ, 0, 1)
+
+    color = (u["sdc_bg_bottom"] + (u["sdc_bg_top"] - u["sdc_bg_bottom"])
+             * (f32(0.5) + f32(0.5) * rd[:, 1:2])).astype(f32)
+    c = base * u["sdc_ambient"] * ao[:, None] + lit
+    color[hits] = np.clip(c, 0, 1) ** f32(1.0 / 2.2)
+    normal = np.zeros((n, 3), f32)
+    normal[hits] = nrm
+    depth = np.where(hit, t, f32(-1.0))
+
+    def layer(a: np.ndarray) -> np.ndarray:
+        return a.reshape(h, w, -1)[::-1]
+
+    out_color = np.concatenate([color, hit[:, None].astype(f32)], -1)
+    out_geom = np.concatenate([normal, depth[:, None]], -1)
+    out_stats = np.stack([steps, evals, np.zeros(n), np.zeros(n)], -1).astype(f32)
+    return images(layer(out_color), layer(out_geom), layer(out_stats))
+
+
+def _shadow(field, spos, k, u, eps, tmax, inv_l):
+    """Soft-shadow factor towards light k and the evaluations it used."""
+    f32 = np.float32
+    lp = u["sdc_light_pos"][k]
+    point = lp[3] > 0.5
+    ldir = _normalize(lp[:3] - spos) if point else np.broadcast_to(_normalize(lp[:3]), spos.shape)
+    ldist = np.sqrt(np.sum((lp[:3] - spos) ** 2, -1)) if point else np.full(len(spos), tmax)
+    m = len(spos)
+    st = np.full(m, f32(0.02))
+    shade = np.ones(m, f32)
+    used = np.zeros(m, np.int32)
+    active = np.arange(m)
+    while len(active):
+        q = spos[active] + ldir[active] * st[active, None]
+        r = field(q)[:, 0]
+        used[active] += 1
+        shade[active] = np.minimum(shade[active], f32(SHADOW_K) * r / st[active])
+        st[active] += np.clip(np.abs(r) * inv_l, f32(0.01), f32(0.5))
+        blocked = r < eps * st[active]
+        end = blocked | (st[active] > ldist[active]) | (used[active] >= u["sdc_shadow_steps"])
+        shade[active[blocked]] = 0.0
+        active = active[~end]
+    return np.clip(shade, 0, 1), used
+
+
+def _light_term(u, k, pos, nrm, rd, base, shade):
+    f32 = np.float32
+    lp = u["sdc_light_pos"][k]
+    l = _normalize(lp[:3] - pos) if lp[3] > 0.5 else np.broadcast_to(_normalize(lp[:3]), pos.shape)
+    diffuse = np.maximum(np.sum(nrm * l, -1), 0)
+    hv = _normalize(l - rd)
+    spec = f32(0.3) * np.maximum(np.sum(nrm * hv, -1), 0) ** f32(32.0)
+    return (base * diffuse[:, None] + spec[:, None]) * u["sdc_light_color"][k] * shade[:, None]
+
+
+def _normalize(v: np.ndarray) -> np.ndarray:
+    return (v / np.sqrt(np.sum(v * v, -1, keepdims=True))).astype(np.float32)

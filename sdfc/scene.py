@@ -1,0 +1,142 @@
+"""``Scene``: a node tree with its camera, lights, background and settings,
+and the user-facing entry points (distance, render, compile, JSON)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+
+from . import glsl, sceneio
+from .errors import SceneError, UsageError
+from .linearize import Program, linearize
+from .lower import lower
+from .nodes import MAX_DEPTH, Node
+from .settings import Background, Camera, Light, RenderSettings
+
+DEFAULT_LIGHTS = (
+    Light(direction=(0.6, 0.8, 0.4), color=(1.0, 0.96, 0.9), intensity=1.0),
+    Light(direction=(-0.7, 0.3, -0.5), color=(0.5, 0.6, 0.8), intensity=0.4),
+)
+
+BACKENDS = ("numpy", "gl")
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A complete scene. ``root`` is the distance-field tree."""
+
+    root: Node
+    camera: Camera = field(default_factory=Camera)
+    lights: tuple[Light, ...] = DEFAULT_LIGHTS
+    background: Background = field(default_factory=Background)
+    settings: RenderSettings = field(default_factory=RenderSettings)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.root, Node):
+            raise SceneError("scene", "an sdfc node", self.root)
+        if self.root.depth > MAX_DEPTH:
+            raise SceneError("/scene", f"nesting at most {MAX_DEPTH} nodes deep",
+                             f"{self.root.depth} levels")
+        object.__setattr__(self, "lights", tuple(self.lights))
+
+    # ------------------------------------------------------------ compiler
+    @cached_property
+    def program(self) -> Program:
+        """The lowered, linearized scene (cached)."""
+        return linearize(lower(self.root))
+
+    @property
+    def lipschitz(self) -> float:
+        """Lipschitz bound of the whole field, as computed by the compiler."""
+        return self.program.lipschitz
+
+    @property
+    def exact(self) -> bool:
+        """True if the field is an exact distance (outside the surface at least)."""
+        return self.program.exact
+
+    @property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Axis-aligned bounding box (lo, hi); infinite for unbounded scenes."""
+        return self.program.bounds
+
+    def compile(self, target: str = "glsl", inline: bool = False) -> str:
+        """Fragment shader source of this scene for ``target``."""
+        return glsl.fragment(self.program, len(self.lights), target, inline)
+
+    # ------------------------------------------------------------ evaluation
+    def distance(self, points: Any, backend: str = "numpy") -> np.ndarray:
+        """Field values at ``points`` ((N, 3) array), float32.
+
+        ``backend="numpy"`` runs the numpy reference, ``"gl"`` the generated GLSL.
+        """
+        return self.evaluate(points, backend)[:, 0]
+
+    def evaluate(self, points: Any, backend: str = "numpy") -> np.ndarray:
+        """Distance and colour at ``points``: an (N, 4) float32 array (colour -1
+        where no node paints)."""
+        pts = _points(points)
+        _check_backend(backend)
+        if backend == "gl":
+            from . import gl
+
+            return gl.evaluate(self.program, pts)
+        from . import reference
+
+        return reference.evaluate(self.program, pts.astype(np.float32))
+
+    def render(self, width: int | None = None, height: int | None = None,
+               backend: str = "gl", **settings: Any) -> dict[str, np.ndarray]:
+        """Trace the scene. Returns a dict of arrays, rows top to bottom:
+        ``color`` (H, W, 3) float in [0, 1], ``depth`` (H, W) ray distance (inf
+        on misses), ``normal`` (H, W, 3), ``steps`` (H, W) tracing steps,
+        ``evals`` (H, W) field evaluations, ``hit`` (H, W) bool.  Keyword
+        arguments override the scene's render settings."""
+        _check_backend(backend)
+        opts = self.settings.replace(width=width, height=height, **settings)
+        if backend == "gl":
+            from . import gl
+
+            return gl.render(self, opts)
+        from . import reference
+
+        return reference.render(self, opts)
+
+    # ------------------------------------------------------------ JSON
+    def to_dict(self) -> dict:
+        """The scene-file form of this scene, as a dict."""
+        return {
+            "scene": sceneio.node_to_json(self.root),
+            "camera": self.camera.to_json(),
+            "lights": [light.to_json() for light in self.lights],
+            "background": self.background.to_json(),
+            "render": self.settings.to_json(),
+        }
+
+    def to_json(self) -> str:
+        """The scene-file text of this scene."""
+        return sceneio.dumps(self.to_dict())
+
+    def replace(self, **changes: Any) -> "Scene":
+        """A copy with some of root, camera, lights, background, settings changed."""
+        values = {k: getattr(self, k) for k in ("root", "camera", "lights", "background",
+                                                 "settings")}
+        values.update(changes)
+        return Scene(**values)
+
+
+def _points(points: Any) -> np.ndarray:
+    pts = np.asarray(points, dtype=np.float64)
+    if pts.ndim != 2 or pts.shape[1] != 3:
+        raise UsageError(f"points must be an (N, 3) array, got shape {pts.shape}")
+    if not np.all(np.isfinite(pts)):
+        raise UsageError("points must be finite")
+    return pts
+
+
+def _check_backend(backend: str) -> None:
+    if backend not in BACKENDS:
+        raise UsageError(f"unknown backend {backend!r}; expected one of {', '.join(BACKENDS)}")

@@ -1,0 +1,252 @@
+"""Scene files: loading (with errors that name the JSON path), saving, schema.
+
+A scene file is JSON, never executed.  Loading is iterative: no input, however
+deep, raises RecursionError; nesting beyond ``MAX_DEPTH`` nodes is refused
+before parsing, with the path where the cap was crossed.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any, Iterator
+
+from . import ops
+from .errors import SceneError, UsageError
+from .nodes import MAX_DEPTH, Node, make
+from .settings import Background, Camera, Light, RenderSettings
+
+TOP_LEVEL = ("scene", "camera", "lights", "background", "render")
+NODE_KEYS = ("op", "color", "children")
+# JSON nesting allowed: two levels (object + children array) per node, plus the top.
+_JSON_DEPTH = 2 * MAX_DEPTH + 8
+
+
+def load(source: str | os.PathLike | dict) -> "Scene":  # noqa: F821
+    """Load a scene from a JSON file path or from an already parsed dict."""
+    from .scene import Scene
+
+    if isinstance(source, dict):
+        return _from_dict(source, "<dict>", Scene)
+    path = Path(source)
+    name = str(source)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise UsageError(f"{name}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise UsageError(f"{name}: cannot read: {exc}") from None
+    return loads(text, name)
+
+
+def loads(text: str, source: str = "<string>") -> "Scene":  # noqa: F821
+    """Load a scene from JSON text; ``source`` names it in errors."""
+    from .scene import Scene
+
+    try:
+        _check_nesting(text)
+    except SceneError as exc:
+        raise exc.with_source(source) from None
+    try:
+        with deep_recursion():
+            data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise SceneError("/", f"valid JSON (line {exc.lineno}, column {exc.colno}: "
+                         f"{exc.msg})", source=source, show_got=False) from None
+    return _from_dict(data, source, Scene)
+
+
+def _from_dict(data: Any, source: str, scene_cls) -> "Scene":  # noqa: F821
+    try:
+        if not isinstance(data, dict):
+            raise SceneError("/", "a JSON object with a \"scene\" field", data)
+        for key in data:
+            if key not in TOP_LEVEL:
+                raise SceneError(f"/{_escape(key)}", "one of the top-level fields "
+                                 + ", ".join(TOP_LEVEL), data[key])
+        if "scene" not in data:
+            raise SceneError("/scene", "the root node (required)", show_got=False)
+        root = node_from_json(data["scene"], "/scene")
+        camera = Camera.from_json(data.get("camera", {}), "/camera")
+        lights = data.get("lights")
+        if lights is None:
+            lights_t = None
+        elif not isinstance(lights, list):
+            raise SceneError("/lights", "an array of lights", lights)
+        else:
+            lights_t = tuple(Light.from_json(item, f"/lights/{i}")
+                             for i, item in enumerate(lights))
+        background = Background.from_json(data.get("background", {}), "/background")
+        render = RenderSettings.from_json(data.get("render", {}), "/render")
+        kwargs = {} if lights_t is None else {"lights": lights_t}
+        return scene_cls(root, camera=camera, background=background, settings=render,
+                         **kwargs)
+    except SceneError as exc:
+        raise exc.with_source(source) from None
+
+
+def node_from_json(data: Any, path: str = "/scene") -> Node:
+    """Build a node tree from its JSON form, children before parents, no recursion."""
+    # Each frame: (json object, its path, children built so far or None).
+    built: dict[int, Node] = {}
+    stack: list[tuple[Any, str, bool]] = [(data, path, False)]
+    while stack:
+        obj, where, expanded = stack.pop()
+        if not expanded:
+            if not isinstance(obj, dict):
+                raise SceneError(where, "a node object {\"op\": ...}", obj)
+            children = obj.get("children", [])
+            if not isinstance(children, list):
+                raise SceneError(f"{where}/children", "an array of nodes", children)
+            stack.append((obj, where, True))
+            for i in reversed(range(len(children))):
+                stack.append((children[i], f"{where}/children/{i}", False))
+            continue
+        if "op" not in obj:
+            raise SceneError(f"{where}/op", "the name of an operation (required)",
+                             show_got=False)
+        params = {k: v for k, v in obj.items() if k not in NODE_KEYS}
+        kids = [built.pop(id(c)) for c in obj.get("children", [])]
+        op = obj["op"]
+        if not isinstance(op, str):
+            raise SceneError(f"{where}/op", "the name of an operation", op)
+        node = make(op, params, kids, obj.get("color"), path=where)
+        built[id(obj)] = node
+    return built[id(data)]
+
+
+def node_to_json(root: Node) -> dict:
+    """The JSON form of a node tree (iterative)."""
+    out: dict[int, dict] = {}
+    for node in _postorder(root):
+        spec = node.spec
+        item: dict = {"op": node.op}
+        values = node.param_dict()
+        for p in spec.params:
+            item[p.name] = p.to_json(values[p.name])
+        if node.color is not None:
+            item["color"] = list(node.color)
+        if node.children:
+            item["children"] = [out[id(c)] for c in node.children]
+        out[id(node)] = item
+    return out[id(root)]
+
+
+def _postorder(root: Node) -> Iterator[Node]:
+    stack = [(root, False)]
+    while stack:
+        node, expanded = stack.pop()
+        if expanded:
+            yield node
+        else:
+            stack.append((node, True))
+            stack.extend((c, False) for c in reversed(node.children))
+
+
+def dumps(data: dict) -> str:
+    """JSON text of a scene dict, indented, safe at any permitted depth."""
+    with deep_recursion():
+        return json.dumps(data, indent=1)
+
+
+@contextmanager
+def deep_recursion() -> Iterator[None]:
+    """Let the json module (which recurses in C) handle nesting up to the cap."""
+    old = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(old, _JSON_DEPTH + 200))
+    try:
+        yield
+    finally:
+        sys.setrecursionlimit(old)
+
+
+def _check_nesting(text: str) -> None:
+    """Refuse JSON nested deeper than the cap, naming the path where it is crossed."""
+    frames: list[list] = []  # [kind, key or index]
+    i, n = 0, len(text)
+    key: str | None = None
+    while i < n:
+        ch = text[i]
+        if ch == '"':
+            j = i + 1
+            while j < n and text[j] != '"':
+                j += 2 if text[j] == "\\" else 1
+            literal = text[i:j + 1]
+            i = j + 1
+            if frames and frames[-1][0] == "{" and frames[-1][2]:
+                try:
+                    key = json.loads(literal)
+                except ValueError:
+                    key = literal
+            continue
+        if ch in "{[":
+            if frames and frames[-1][0] == "{":
+                frames[-1][1] = key
+            frames.append([ch, 0 if ch == "[" else None, ch == "{"])
+            if len(frames) > _JSON_DEPTH:
+                raise SceneError(_pointer(frames[:-1]), f"nesting at most {MAX_DEPTH} nodes "
+                                 "deep", show_got=False)
+        elif ch in "}]":
+            if frames:
+                frames.pop()
+        elif ch == ",":
+            if frames:
+                top = frames[-1]
+                if top[0] == "[":
+                    top[1] += 1
+                else:
+                    top[2] = True
+        elif ch == ":":
+            if frames:
+                frames[-1][2] = False
+        i += 1
+
+
+def _pointer(frames: list[list]) -> str:
+    """JSON pointer of the innermost frame (each frame holds its child's key or index)."""
+    parts = [str(f[1]) if f[0] == "[" else _escape(str(f[1])) for f in frames]
+    if len(parts) > 12:
+        parts = parts[:6] + [f"...({len(parts) - 12} more)..."] + parts[-6:]
+    return "/" + "/".join(parts)
+
+
+def _escape(key: str) -> str:
+    return key.replace("~", "~0").replace("/", "~1")
+
+
+def schema() -> dict:
+    """The JSON Schema (draft 2020-12) of scene files, generated from the table."""
+    variants = []
+    for op in ops.OPS:
+        props: dict = {"op": {"const": op.name, "description": op.doc}}
+        props.update({p.name: p.schema() for p in op.params})
+        props["color"] = ops.COLOR.schema()
+        required = ["op"] + [p.name for p in op.params if p.required]
+        if op.max_children != 0:
+            children: dict = {"type": "array", "items": {"$ref": "#/$defs/node"},
+                              "minItems": op.min_children}
+            if op.max_children is not None:
+                children["maxItems"] = op.max_children
+            props["children"] = children
+            required.append("children")
+        variants.append({"type": "object", "properties": props, "required": required,
+                         "additionalProperties": False, "title": op.name})
+    lights = {"type": "array", "items": Light.schema()}
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": "sdfc scene",
+        "type": "object",
+        "additionalProperties": False,
+        "required": ["scene"],
+        "properties": {
+            "scene": {"$ref": "#/$defs/node", "description": "the root node"},
+            "camera": Camera.schema(),
+            "lights": lights,
+            "background": Background.schema(),
+            "render": RenderSettings.schema(),
+        },
+        "$defs": {"node": {"oneOf": variants}},
+    }

@@ -1,0 +1,190 @@
+"""Camera, lights, background and render settings of a scene.
+
+Each record declares its fields once, as ``Param`` rows: the scene-file
+loader, the JSON Schema and the Python constructors all read them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Any, ClassVar
+
+import numpy as np
+
+from .errors import SceneError
+from .params import Param
+
+MAX_SIZE = 8192  # largest image side accepted, in pixels (documented cap)
+
+
+class Record:
+    """Mixin: a frozen dataclass whose fields are described by ``FIELDS``."""
+
+    FIELDS: ClassVar[tuple[Param, ...]] = ()
+
+    @classmethod
+    def from_json(cls, data: Any, path: str) -> "Record":
+        if not isinstance(data, dict):
+            raise SceneError(path, "an object", data)
+        known = {p.name: p for p in cls.FIELDS}
+        for key in data:
+            if key not in known:
+                raise SceneError(f"{path}/{key}", "one of the fields "
+                                 + ", ".join(known), data[key])
+        values = {}
+        for p in cls.FIELDS:
+            if p.name in data:
+                values[p.name] = p.check(data[p.name], f"{path}/{p.name}")
+            elif p.required:
+                raise SceneError(f"{path}/{p.name}", f"{p.expected()} (required)",
+                                 show_got=False)
+        try:
+            return cls(**values)  # type: ignore[arg-type]
+        except SceneError as exc:  # a rule across fields: re-root its path here
+            field_name = exc.path.rsplit("/", 1)[-1].rsplit(".", 1)[-1]
+            raise SceneError(f"{path}/{field_name}", exc.expected, exc.got,
+                             show_got=exc.show_got) from None
+
+    def to_json(self) -> dict:
+        known = {p.name: p for p in self.FIELDS}
+        out = {}
+        for f in fields(self):  # type: ignore[arg-type]
+            value = getattr(self, f.name)
+            if value is not None:
+                out[f.name] = known[f.name].to_json(value)
+        return out
+
+    @classmethod
+    def schema(cls) -> dict:
+        return {"type": "object", "additionalProperties": False,
+                "properties": {p.name: p.schema() for p in cls.FIELDS},
+                "required": [p.name for p in cls.FIELDS if p.required]}
+
+    def _checked(self) -> None:
+        """Validate values given from Python (the dataclass skips it)."""
+        for p in self.FIELDS:
+            value = getattr(self, p.name)
+            if value is not None:
+                object.__setattr__(self, p.name, p.check(
+                    list(value) if isinstance(value, tuple) else value,
+                    f"{type(self).__name__}.{p.name}"))
+
+
+@dataclass(frozen=True)
+class Camera(Record):
+    """A pinhole camera: ``fov`` is the vertical field of view in degrees."""
+
+    eye: tuple = (0.0, 1.5, 4.0)
+    target: tuple = (0.0, 0.0, 0.0)
+    up: tuple = (0.0, 1.0, 0.0)
+    fov: float = 45.0
+
+    FIELDS = (
+        Param("eye", "vec3", "camera position", (0.0, 1.5, 4.0)),
+        Param("target", "vec3", "point the camera looks at", (0.0, 0.0, 0.0)),
+        Param("up", "vec3", "approximate up direction", (0.0, 1.0, 0.0), nonzero=True),
+        Param("fov", "float", "vertical field of view in degrees", 45.0, minimum=0.0,
+              maximum=179.0, exclusive=True),
+    )
+
+    def __post_init__(self) -> None:
+        self._checked()
+        forward = np.subtract(self.target, self.eye)
+        if not np.linalg.norm(forward) > 0:
+            raise SceneError("Camera.target", "a point other than the eye", self.target)
+        if np.linalg.norm(np.cross(forward, self.up)) < 1e-9 * np.linalg.norm(forward):
+            raise SceneError("Camera.up", "a direction not parallel to the view", self.up)
+
+    def basis(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Right, up and forward unit vectors; up and right are scaled by tan(fov/2)."""
+        f = np.subtract(self.target, self.eye, dtype=np.float64)
+        f /= np.linalg.norm(f)
+        r = np.cross(f, self.up)
+        r /= np.linalg.norm(r)
+        u = np.cross(r, f)
+        k = math.tan(math.radians(self.fov) / 2)
+        return r * k, u * k, f
+
+
+@dataclass(frozen=True)
+class Light(Record):
+    """A directional light (``direction`` points from the scene towards the
+    light) or a point light (``position``); exactly one of the two."""
+
+    direction: tuple | None = None
+    position: tuple | None = None
+    color: tuple = (1.0, 1.0, 1.0)
+    intensity: float = 1.0
+
+    FIELDS = (
+        Param("direction", "vec3", "directional light: direction towards the light",
+              None, nonzero=True),
+        Param("position", "vec3", "point light: its position", None),
+        Param("color", "color", "light colour", (1.0, 1.0, 1.0)),
+        Param("intensity", "float", "multiplier of the colour", 1.0, minimum=0.0),
+    )
+
+    def __post_init__(self) -> None:
+        self._checked()
+        if (self.direction is None) == (self.position is None):
+            raise SceneError("Light.direction", "exactly one of direction or position", None,
+                             show_got=False)
+
+
+@dataclass(frozen=True)
+class Background(Record):
+    """A vertical gradient behind the scene, from ``bottom`` to ``top``."""
+
+    top: tuple = (0.55, 0.7, 0.9)
+    bottom: tuple = (0.9, 0.92, 0.95)
+
+    FIELDS = (
+        Param("top", "color", "colour looking straight up", (0.55, 0.7, 0.9)),
+        Param("bottom", "color", "colour looking straight down", (0.9, 0.92, 0.95)),
+    )
+
+    def __post_init__(self) -> None:
+        self._checked()
+
+
+@dataclass(frozen=True)
+class RenderSettings(Record):
+    """How rays are traced and shaded."""
+
+    width: int = 640
+    height: int = 480
+    max_steps: int = 256
+    epsilon: float = 1e-3
+    max_distance: float = 100.0
+    shadow_steps: int = 48
+    ao_samples: int = 5
+    ambient: float = 0.25
+    default_color: tuple = (0.8, 0.8, 0.8)
+
+    FIELDS = (
+        Param("width", "int", "image width in pixels", 640, minimum=1, maximum=MAX_SIZE),
+        Param("height", "int", "image height in pixels", 480, minimum=1, maximum=MAX_SIZE),
+        Param("max_steps", "int", "most tracing steps per ray; a ray still short of the "
+              "surface then counts as a miss", 256, minimum=1, maximum=100000),
+        Param("epsilon", "float", "a ray hits where |f| < epsilon * t (t: distance along "
+              "the ray)", 1e-3, minimum=0.0, maximum=0.1, exclusive=True),
+        Param("max_distance", "float", "rays miss beyond this distance", 100.0,
+              minimum=0.0, exclusive=True),
+        Param("shadow_steps", "int", "steps of each soft-shadow ray (0: no shadows)", 48,
+              minimum=0, maximum=1000),
+        Param("ao_samples", "int", "ambient-occlusion samples along the normal (0: none)", 5,
+              minimum=0, maximum=32),
+        Param("ambient", "float", "ambient light level", 0.25, minimum=0.0, maximum=1.0),
+        Param("default_color", "color", "colour of surfaces no node paints",
+              (0.8, 0.8, 0.8)),
+    )
+
+    def __post_init__(self) -> None:
+        self._checked()
+
+    def replace(self, **changes: Any) -> "RenderSettings":
+        """A copy with some fields changed (validated)."""
+        values = {f.name: getattr(self, f.name) for f in fields(self)}
+        values.update({k: v for k, v in changes.items() if v is not None})
+        return RenderSettings(**values)

@@ -1,0 +1,149 @@
+// sdfc sphere tracer.  Every evaluation of the scene goes through the single
+// call of sdc_scene() in the loop below: marching, the six normal taps, the
+// soft-shadow rays and the ambient-occlusion samples are phases of one state
+// machine, so drivers that inline every call site (Mesa) inline the scene once.
+
+const int SDC_MARCH = 0;
+const int SDC_NORMAL = 1;
+const int SDC_SHADOW = 2;
+const int SDC_AO = 3;
+const int SDC_DONE = 4;
+const float SDC_SHADOW_K = 8.0;
+
+vec3 sdc_light_dir(int k, vec3 pos) {
+    vec4 l = sdc_light_pos[k];
+    return l.w > 0.5 ? normalize(l.xyz - pos) : normalize(l.xyz);
+}
+
+float sdc_light_dist(int k, vec3 pos) {
+    vec4 l = sdc_light_pos[k];
+    return l.w > 0.5 ? length(l.xyz - pos) : sdc_max_distance;
+}
+
+vec3 sdc_light_term(int k, vec3 pos, vec3 nrm, vec3 rd, vec3 base, float shade) {
+    vec3 l = sdc_light_dir(k, pos);
+    float diffuse = max(dot(nrm, l), 0.0);
+    vec3 hv = normalize(l - rd);
+    float spec = 0.3 * pow(max(dot(nrm, hv), 0.0), 32.0);
+    return (base * diffuse + spec) * sdc_light_color[k] * shade;
+}
+
+vec3 sdc_tap(int k) {
+    float s = (k % 2 == 0) ? 1.0 : -1.0;
+    int axis = k / 2;
+    return s * vec3(axis == 0 ? 1.0 : 0.0, axis == 1 ? 1.0 : 0.0, axis == 2 ? 1.0 : 0.0);
+}
+
+void main() {
+    vec2 uv = (2.0 * gl_FragCoord.xy - sdc_resolution) / sdc_resolution.y;
+    vec3 ro = sdc_cam_pos;
+    vec3 rd = normalize(sdc_cam_forward + uv.x * sdc_cam_right + uv.y * sdc_cam_up);
+
+    int phase = SDC_MARCH;
+    int steps = 0;
+    int evals = 0;
+    int k = 0;
+    float t = 0.0;
+    vec3 pos = ro;
+    vec4 surf = vec4(0.0);
+    vec3 grad = vec3(0.0);
+    vec3 nrm = vec3(0.0);
+    vec3 base = vec3(0.0);
+    vec3 lit = vec3(0.0);
+    float h = 0.0;
+    float st = 0.0;
+    float shade = 1.0;
+    int sstep = 0;
+    vec3 spos = vec3(0.0);
+    vec3 ldir = vec3(0.0);
+    float ldist = 0.0;
+    float occ = 0.0;
+    float ao = 1.0;
+    bool hit = false;
+
+    int budget = sdc_max_steps + 6 + SDC_LIGHTS * sdc_shadow_steps + sdc_ao_samples;
+    for (int i = 0; i < budget; i++) {
+        if (phase == SDC_DONE) break;
+        vec3 q;
+        if (phase == SDC_MARCH) q = ro + rd * t;
+        else if (phase == SDC_NORMAL) q = pos + sdc_tap(k) * h;
+        else if (phase == SDC_SHADOW) q = spos + ldir * st;
+        else q = pos + nrm * (0.01 + 0.12 * float(k) / float(max(sdc_ao_samples - 1, 1)));
+
+        vec4 r = sdc_scene(q);
+        evals++;
+
+        if (phase == SDC_MARCH) {
+            steps++;
+            if (abs(r.x) < sdc_epsilon * t) {
+                hit = true;
+                pos = q;
+                surf = r;
+                h = max(sdc_epsilon * t, 1e-4);
+                phase = SDC_NORMAL;
+                k = 0;
+            } else {
+                t += abs(r.x) * sdc_inv_lipschitz;
+                if (t > sdc_max_distance || steps >= sdc_max_steps) phase = SDC_DONE;
+            }
+        } else if (phase == SDC_NORMAL) {
+            grad[k / 2] += (k % 2 == 0 ? r.x : -r.x);
+            k++;
+            if (k == 6) {
+                nrm = dot(grad, grad) > 0.0 ? normalize(grad) : -rd;
+                base = surf.y < 0.0 ? sdc_default_color : surf.yzw;
+                k = 0;
+                if (sdc_shadow_steps > 0 && SDC_LIGHTS > 0) {
+                    phase = SDC_SHADOW;
+                    spos = pos + nrm * (2.0 * h);
+                    ldir = sdc_light_dir(0, spos);
+                    ldist = sdc_light_dist(0, spos);
+                    st = 0.02;
+                    shade = 1.0;
+                    sstep = 0;
+                } else {
+                    for (int j = 0; j < SDC_LIGHTS; j++) lit += sdc_light_term(j, pos, nrm, rd, base, 1.0);
+                    phase = sdc_ao_samples > 0 ? SDC_AO : SDC_DONE;
+                }
+            }
+        } else if (phase == SDC_SHADOW) {
+            sstep++;
+            shade = min(shade, SDC_SHADOW_K * r.x / st);
+            st += clamp(abs(r.x) * sdc_inv_lipschitz, 0.01, 0.5);
+            if (r.x < sdc_epsilon * st || st > ldist || sstep >= sdc_shadow_steps) {
+                if (r.x < sdc_epsilon * st) shade = 0.0;
+                lit += sdc_light_term(k, pos, nrm, rd, base, clamp(shade, 0.0, 1.0));
+                k++;
+                if (k < SDC_LIGHTS) {
+                    ldir = sdc_light_dir(k, spos);
+                    ldist = sdc_light_dist(k, spos);
+                    st = 0.02;
+                    shade = 1.0;
+                    sstep = 0;
+                } else {
+                    k = 0;
+                    phase = sdc_ao_samples > 0 ? SDC_AO : SDC_DONE;
+                }
+            }
+        } else {
+            float hk = 0.01 + 0.12 * float(k) / float(max(sdc_ao_samples - 1, 1));
+            occ += (hk - r.x) * pow(0.75, float(k));
+            k++;
+            if (k >= sdc_ao_samples) {
+                ao = clamp(1.0 - 3.0 * occ, 0.0, 1.0);
+                phase = SDC_DONE;
+            }
+        }
+    }
+
+    vec3 color;
+    if (hit) {
+        vec3 c = base * sdc_ambient * ao + lit;
+        color = pow(clamp(c, 0.0, 1.0), vec3(1.0 / 2.2));
+    } else {
+        color = mix(sdc_bg_bottom, sdc_bg_top, 0.5 + 0.5 * rd.y);
+    }
+    sdc_out_color = vec4(color, hit ? 1.0 : 0.0);
+    sdc_out_geom = vec4(nrm, hit ? t : -1.0);
+    sdc_out_stats = vec4(float(steps), float(evals), 0.0, 0.0);
+}
