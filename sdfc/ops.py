@@ -189,12 +189,12 @@ def np_difference(a, b):
 
 # ---------------------------------------------------------------- the table
 
-def _radius(doc: str = "radius", default=1.0, minimum: float = 0.0, exclusive=True) -> Param:
-    return Param("radius", "float", doc, default, minimum=minimum, exclusive=exclusive)
+def _radius(doc: str = "radius", exclusive: bool = True) -> Param:
+    return Param("radius", "float", doc, minimum=0.0, exclusive=exclusive)
 
 
 def _size(doc: str) -> Param:
-    return Param("size", "vec3", doc, (1.0, 1.0, 1.0), minimum=0.0, exclusive=True)
+    return Param("size", "vec3", doc, minimum=0.0, exclusive=True)
 
 
 def _rounded_box_check(p: dict):
@@ -224,7 +224,7 @@ def _axis_rotation(axis):
     return lambda p: (_rotation(axis, p["angle"]), 1.0)
 
 
-ANGLE = Param("angle", "float", "angle in degrees, right-handed about the axis", 0.0)
+ANGLE = Param("angle", "float", "angle in degrees, right-handed about the axis")
 
 _PRIMITIVE = dict(category="primitive")
 _COMBINATOR = dict(category="combinator", min_children=2, max_children=None)
@@ -241,33 +241,32 @@ OPS: tuple[Op, ...] = (
        bounds=lambda p, _: _box(np.asarray(p["size"]) / 2), **_PRIMITIVE),
     Op("rounded_box", doc="box of overall size `size` whose edges are rounded inward by `radius`",
        params=(_size("overall edge lengths along x, y, z"),
-               _radius("rounding radius, at most half the smallest size", 0.1, exclusive=False)),
+               _radius("rounding radius, at most half the smallest size", exclusive=False)),
        glsl="sdc_rounded_box", numpy=np_rounded_box,
        prepare=lambda p: (tuple(s / 2 for s in p["size"]), p["radius"]),
        bounds=lambda p, _: _box(np.asarray(p["size"]) / 2), check=_rounded_box_check,
        **_PRIMITIVE),
     Op("torus", doc="ring in the XZ plane around the Y axis",
-       params=(Param("major_radius", "float", "radius of the ring's centre line", 1.0,
+       params=(Param("major_radius", "float", "radius of the ring's centre line",
                      minimum=0.0, exclusive=True),
-               Param("minor_radius", "float", "radius of the tube", 0.25, minimum=0.0,
+               Param("minor_radius", "float", "radius of the tube", minimum=0.0,
                      exclusive=True)),
        glsl="sdc_torus", numpy=np_torus,
        bounds=lambda p, _: _box([p["major_radius"] + p["minor_radius"], p["minor_radius"],
                                  p["major_radius"] + p["minor_radius"]]), **_PRIMITIVE),
     Op("capsule", doc="segment from a to b swept by a sphere",
-       params=(Param("a", "vec3", "first end of the segment", (0.0, -0.5, 0.0)),
-               Param("b", "vec3", "second end of the segment", (0.0, 0.5, 0.0)),
-               _radius(default=0.25)),
+       params=(Param("a", "vec3", "first end of the segment"),
+               Param("b", "vec3", "second end of the segment"),
+               _radius()),
        glsl="sdc_capsule", numpy=np_capsule, bounds=_capsule_bounds, **_PRIMITIVE),
     Op("cylinder", doc="capped cylinder along Y, centred; height is the full length",
-       params=(_radius(default=0.5),
-               Param("height", "float", "full length along Y", 1.0, minimum=0.0, exclusive=True)),
+       params=(_radius(),
+               Param("height", "float", "full length along Y", minimum=0.0, exclusive=True)),
        glsl="sdc_cylinder", numpy=np_cylinder,
        prepare=lambda p: (p["radius"], p["height"] / 2),
        bounds=lambda p, _: _box([p["radius"], p["height"] / 2, p["radius"]]), **_PRIMITIVE),
     Op("plane", doc="half-space dot(p, n) - offset <= 0 (n is normalised)",
-       params=(Param("normal", "vec3", "outward normal (normalised by sdfc)", (0.0, 1.0, 0.0),
-                     nonzero=True),
+       params=(Param("normal", "vec3", "outward normal (normalised by sdfc)", nonzero=True),
                Param("offset", "float", "signed distance of the plane from the origin", 0.0)),
        glsl="sdc_plane", numpy=np_plane,
        prepare=lambda p: (tuple(np.asarray(p["normal"]) / np.linalg.norm(p["normal"])),
@@ -276,7 +275,7 @@ OPS: tuple[Op, ...] = (
     Op("disc", doc="flat disc of `radius` in XZ swept by a sphere of diameter `thickness`",
        params=(_radius(),
                Param("thickness", "float", "full thickness (the sweeping sphere's diameter)",
-                     0.1, minimum=0.0, exclusive=True)),
+                     minimum=0.0, exclusive=True)),
        glsl="sdc_disc", numpy=np_disc,
        prepare=lambda p: (p["radius"], p["thickness"] / 2),
        bounds=lambda p, _: _box([p["radius"] + p["thickness"] / 2, p["thickness"] / 2,
@@ -294,10 +293,10 @@ OPS: tuple[Op, ...] = (
        exact=lambda p, ex: False, exact_doc="bound", lipschitz_doc="max of children",
        **_COMBINATOR),
     Op("translate", doc="moves the child by offset", params=(
-        Param("offset", "vec3", "translation", (0.0, 0.0, 0.0)),), affine=_translate,
+        Param("offset", "vec3", "translation"),), affine=_translate,
        exact_doc="as the child", lipschitz_doc="as the child", **_TRANSFORM),
     Op("rotate", doc="rotates the child by angle degrees about axis", params=(
-        Param("axis", "vec3", "rotation axis (normalised by sdfc)", (0.0, 1.0, 0.0), nonzero=True),
+        Param("axis", "vec3", "rotation axis (normalised by sdfc)", nonzero=True),
         ANGLE), affine=lambda p: (_rotation(p["axis"], p["angle"]), 1.0),
        exact_doc="as the child", lipschitz_doc="as the child", **_TRANSFORM),
     *(Op(f"rotate_{a}", doc=f"rotates the child by angle degrees about the {a.upper()} axis",
@@ -305,7 +304,7 @@ OPS: tuple[Op, ...] = (
          exact_doc="as the child", lipschitz_doc="as the child", **_TRANSFORM)
       for a, v in (("x", (1, 0, 0)), ("y", (0, 1, 0)), ("z", (0, 0, 1)))),
     Op("scale", doc="uniform scale s * f(p / s)", params=(
-        Param("factor", "float", "scale factor", 1.0, minimum=0.0, exclusive=True),),
+        Param("factor", "float", "scale factor", minimum=0.0, exclusive=True),),
        affine=_scale, exact_doc="as the child", lipschitz_doc="as the child", **_TRANSFORM),
 )
 
