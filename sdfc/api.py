@@ -8,7 +8,8 @@ accepts ``color=(r, g, b)``.
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 from . import ops
 from .nodes import Node, make
@@ -47,7 +48,7 @@ def _builder(op: ops.Op) -> Callable[..., Node]:
 def _bind(op: ops.Op, names: list[str], args: tuple, kwargs: dict) -> dict:
     if len(args) > len(names):
         raise TypeError(f"{op.name}() takes at most {len(names)} positional parameters")
-    out = dict(zip(names, args))
+    out = dict(zip(names, args, strict=False))
     clash = set(out) & set(kwargs)
     if clash:
         raise TypeError(f"{op.name}() got {sorted(clash)[0]!r} twice")

@@ -35,7 +35,7 @@ class SceneError(SdfcError, ValueError):
         tail = f", got {_short(self.got)}" if self.show_got else ""
         return f"{where}{self.path}: {self.expected}{tail}"
 
-    def with_source(self, source: str) -> "SceneError":
+    def with_source(self, source: str) -> SceneError:
         """The same error, naming the file it came from."""
         return SceneError(self.path, self.expected, self.got, source, show_got=self.show_got)
 

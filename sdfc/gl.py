@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import hashlib
 import os
-from typing import TYPE_CHECKING, Callable
+from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import moderngl
 import numpy as np
@@ -124,7 +125,7 @@ def _scratch_framebuffer(ctx: moderngl.Context) -> moderngl.Framebuffer:
     return _scratch[id(ctx)]
 
 
-def render(scene: "Scene", opts: RenderSettings,
+def render(scene: Scene, opts: RenderSettings,
            progress: Callable[[int, int], None] | None = None) -> dict[str, np.ndarray]:
     """Trace ``scene`` on the GPU; see ``Scene.render`` for the result."""
     ctx = context()

@@ -9,7 +9,7 @@ Targets: ``glsl`` (desktop ``#version 330 core``) and ``webgl2`` (GLSL ES
 from __future__ import annotations
 
 import math
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 from . import ops
@@ -70,7 +70,7 @@ layout(location = 2) out vec4 sdc_out_stats;
 """
 
 
-@lru_cache(maxsize=None)
+@cache
 def shader_file(name: str) -> str:
     """The text of a file in shaders/."""
     return (SHADER_DIR / name).read_text()

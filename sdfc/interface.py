@@ -16,7 +16,7 @@ if TYPE_CHECKING:
     from .scene import Scene
 
 
-def frame_uniforms(scene: "Scene", opts: RenderSettings) -> dict[str, object]:
+def frame_uniforms(scene: Scene, opts: RenderSettings) -> dict[str, object]:
     """Uniform name -> value (numpy float32 arrays, Python ints)."""
     right, up, forward = scene.camera.basis()
     lights = scene.lights

@@ -73,29 +73,33 @@ class Program:
 
 
 class _Packer:
-    """First-fit packing of numbers into vec4 slots."""
+    """Best-fit packing of numbers into vec4 slots (a float fills the spare
+    component a vec3 left), in constant time per number."""
 
     def __init__(self) -> None:
         self.used: list[int] = []
         self.data: list[list[float]] = []
         self.memo: dict[tuple, Slot] = {}
+        self.free: dict[int, list[int]] = {1: [], 2: [], 3: []}  # spare floats -> slots
 
-    def put(self, owner: bytes, k: int, value) -> Slot:
+    def put(self, owner: bytes, k: object, value) -> Slot:
         key = (owner, k)
         if key in self.memo:
             return self.memo[key]
         vals = tuple(float(v) for v in value) if isinstance(value, tuple) else (float(value),)
         w = len(vals)
-        for i, used in enumerate(self.used):
-            if used + w <= 4:
-                break
-        else:
+        spare = next((c for c in range(w, 4) if self.free[c]), None)
+        if spare is None:
             i = len(self.used)
             self.used.append(0)
             self.data.append([0.0] * 4)
+        else:
+            i = self.free[spare].pop()
         off = self.used[i]
         self.data[i][off:off + w] = vals
         self.used[i] += w
+        if self.used[i] < 4:
+            self.free[4 - self.used[i]].append(i)
         slot = Slot(i, off, w, vals)
         self.memo[key] = slot
         return slot

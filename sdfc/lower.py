@@ -34,7 +34,7 @@ class LNode:
     kind: str
     op: str
     args: tuple
-    children: tuple["LNode", ...]
+    children: tuple[LNode, ...]
     scale: float | None = None
     lipschitz: float = 1.0
     exact: bool = True

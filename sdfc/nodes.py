@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import hashlib
 import struct
-from typing import Any, Iterator, Sequence
+from collections.abc import Iterator, Sequence
+from typing import Any
 
 from . import ops
 from .errors import SceneError
@@ -26,7 +27,7 @@ class Node:
     __slots__ = ("op", "params", "color", "children", "digest", "depth", "count")
 
     def __init__(self, op: str, params: tuple, color: tuple | None,
-                 children: tuple["Node", ...]) -> None:
+                 children: tuple[Node, ...]) -> None:
         object.__setattr__(self, "op", op)
         object.__setattr__(self, "params", params)
         object.__setattr__(self, "color", color)
@@ -68,20 +69,20 @@ class Node:
         return dict(self.params)
 
     # --------------------------------------------------------- building
-    def colored(self, color: Sequence[float]) -> "Node":
+    def colored(self, color: Sequence[float]) -> Node:
         """This node with ``color`` (RGB in [0, 1]) for its unpainted surfaces."""
         return Node(self.op, self.params, ops.COLOR.check(list(color), "color"), self.children)
 
-    def __or__(self, other: "Node") -> "Node":
+    def __or__(self, other: Node) -> Node:
         return make("union", {}, (self, other))
 
-    def __and__(self, other: "Node") -> "Node":
+    def __and__(self, other: Node) -> Node:
         return make("intersection", {}, (self, other))
 
-    def __sub__(self, other: "Node") -> "Node":
+    def __sub__(self, other: Node) -> Node:
         return make("difference", {}, (self, other))
 
-    def walk(self) -> Iterator["Node"]:
+    def walk(self) -> Iterator[Node]:
         """Every node of the tree, parents before children (iterative)."""
         stack = [self]
         while stack:
@@ -89,7 +90,7 @@ class Node:
             yield node
             stack.extend(reversed(node.children))
 
-    def unique(self) -> list["Node"]:
+    def unique(self) -> list[Node]:
         """Distinct subtrees, children before parents (a topological order)."""
         seen: set[bytes] = set()
         order: list[Node] = []

@@ -15,8 +15,8 @@ painted yet".  Transforms receive the inverse transform of the point.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
 
 import numpy as np
 

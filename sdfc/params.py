@@ -122,7 +122,7 @@ class Param:
                 item.update(self._range_schema())
             out = {"type": "array", "items": item, "minItems": 3, "maxItems": 3}
         out["description"] = self.doc
-        if not self.required:
+        if not self.required and self.default is not None:
             out["default"] = self.to_json(self.default)
         return out
 

@@ -117,7 +117,7 @@ def eval_tree(root: Node, points: np.ndarray) -> np.ndarray:
 
 # ------------------------------------------------------------ tracing
 
-def render(scene: "Scene", opts: RenderSettings) -> dict[str, np.ndarray]:
+def render(scene: Scene, opts: RenderSettings) -> dict[str, np.ndarray]:
     """Trace ``scene`` in numpy (float32), mirroring shaders/trace.frag."""
     u = frame_uniforms(scene, opts)
     f32 = np.float32

@@ -120,7 +120,7 @@ class Scene:
         """The scene-file text of this scene."""
         return sceneio.dumps(self.to_dict())
 
-    def replace(self, **changes: Any) -> "Scene":
+    def replace(self, **changes: Any) -> Scene:
         """A copy with some of root, camera, lights, background, settings changed."""
         values = {k: getattr(self, k) for k in ("root", "camera", "lights", "background",
                                                  "settings")}

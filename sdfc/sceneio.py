@@ -10,9 +10,10 @@ from __future__ import annotations
 import json
 import os
 import sys
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 from . import ops
 from .errors import SceneError, UsageError
@@ -21,11 +22,12 @@ from .settings import Background, Camera, Light, RenderSettings
 
 TOP_LEVEL = ("scene", "camera", "lights", "background", "render")
 NODE_KEYS = ("op", "color", "children")
-# JSON nesting allowed: two levels (object + children array) per node, plus the top.
-_JSON_DEPTH = 2 * MAX_DEPTH + 8
+# JSON nesting allowed: the top object, then two levels per node (its object and
+# its children array), then one for a vector parameter of the deepest node.
+_JSON_DEPTH = 2 * MAX_DEPTH + 1
 
 
-def load(source: str | os.PathLike | dict) -> "Scene":  # noqa: F821
+def load(source: str | os.PathLike | dict) -> Scene:  # noqa: F821
     """Load a scene from a JSON file path or from an already parsed dict."""
     from .scene import Scene
 
@@ -42,7 +44,7 @@ def load(source: str | os.PathLike | dict) -> "Scene":  # noqa: F821
     return loads(text, name)
 
 
-def loads(text: str, source: str = "<string>") -> "Scene":  # noqa: F821
+def loads(text: str, source: str = "<string>") -> Scene:  # noqa: F821
     """Load a scene from JSON text; ``source`` names it in errors."""
     from .scene import Scene
 
@@ -59,7 +61,7 @@ def loads(text: str, source: str = "<string>") -> "Scene":  # noqa: F821
     return _from_dict(data, source, Scene)
 
 
-def _from_dict(data: Any, source: str, scene_cls) -> "Scene":  # noqa: F821
+def _from_dict(data: Any, source: str, scene_cls) -> Scene:  # noqa: F821
     try:
         if not isinstance(data, dict):
             raise SceneError("/", "a JSON object with a \"scene\" field", data)

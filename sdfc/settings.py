@@ -24,7 +24,7 @@ class Record:
     FIELDS: ClassVar[tuple[Param, ...]] = ()
 
     @classmethod
-    def from_json(cls, data: Any, path: str) -> "Record":
+    def from_json(cls, data: Any, path: str) -> Record:
         if not isinstance(data, dict):
             raise SceneError(path, "an object", data)
         known = {p.name: p for p in cls.FIELDS}
@@ -183,7 +183,7 @@ class RenderSettings(Record):
     def __post_init__(self) -> None:
         self._checked()
 
-    def replace(self, **changes: Any) -> "RenderSettings":
+    def replace(self, **changes: Any) -> RenderSettings:
         """A copy with some fields changed (validated)."""
         values = {f.name: getattr(self, f.name) for f in fields(self)}
         values.update({k: v for k, v in changes.items() if v is not None})

@@ -1,0 +1,85 @@
+"""Shared fixtures: scene files, random trees built from the operation table."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import sdfc
+from sdfc import ops
+from sdfc.errors import SceneError
+from sdfc.nodes import Node, make
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENES = sorted((ROOT / "scenes").glob("*.json"))
+
+
+def scene_ids(paths):
+    return [p.stem for p in paths]
+
+
+@pytest.fixture(scope="session")
+def gl_ready():
+    """A real EGL context; the suite requires one (no skipping)."""
+    from sdfc import gl
+
+    return gl.context()
+
+
+def random_value(p, rng: np.random.Generator):
+    if p.kind == "enum":
+        return str(rng.choice(p.choices))
+    if p.kind == "color":
+        return tuple(rng.uniform(0, 1, 3))
+    lo = p.minimum if p.minimum is not None else -1.0
+    lo = max(lo, -1.0)
+    base = 0.15 if p.minimum is not None and p.minimum >= 0 else lo
+    hi = p.maximum if p.maximum is not None else base + 1.0
+    if p.name == "angle":
+        base, hi = -180.0, 180.0
+    if p.kind == "int":
+        return int(rng.integers(int(max(base, lo)), int(min(hi, base + 4)) + 1))
+    if p.kind == "float":
+        return float(rng.uniform(base, hi))
+    return tuple(float(x) for x in rng.uniform(base, hi, 3))
+
+
+def random_node(op: ops.Op, rng: np.random.Generator, children=()) -> Node:
+    for _ in range(100):
+        params = {p.name: random_value(p, rng) for p in op.params}
+        try:
+            return make(op.name, params, children)
+        except SceneError:
+            continue
+    raise AssertionError(f"could not draw parameters for {op.name}")
+
+
+def random_tree(rng: np.random.Generator, depth: int = 4) -> Node:
+    """A random tree over every kind of row (bounded primitives at the leaves)."""
+    prims = [o for o in ops.OPS if o.category == "primitive" and o.name != "plane"]
+    if depth == 0 or rng.uniform() < 0.25:
+        node = random_node(prims[rng.integers(len(prims))], rng)
+        return node.translate(tuple(rng.uniform(-0.5, 0.5, 3)))
+    inner = [o for o in ops.OPS if o.category != "primitive"]
+    op = inner[rng.integers(len(inner))]
+    if op.category == "transform":
+        return random_node(op, rng, (random_tree(rng, depth - 1),))
+    n = int(rng.integers(op.min_children, op.min_children + 2))
+    return random_node(op, rng, tuple(random_tree(rng, depth - 1) for _ in range(n)))
+
+
+def run_cli(*args, env=None, cwd=None):
+    """Run ``python -m sdfc`` as a user would; returns the CompletedProcess."""
+    import subprocess
+    import sys
+
+    full_env = dict(os.environ)
+    full_env.update(env or {})
+    return subprocess.run([sys.executable, "-m", "sdfc", *map(str, args)], capture_output=True,
+                          text=True, env=full_env, cwd=cwd or ROOT, timeout=600)
+
+
+__all__ = ["ROOT", "SCENES", "random_tree", "random_node", "run_cli", "scene_ids", "sdfc"]

@@ -1,0 +1,99 @@
+"""The command line, run as a user runs it."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+from conftest import ROOT, run_cli
+from PIL import Image
+
+import sdfc
+from sdfc import validate
+
+SHOWCASE = ROOT / "scenes" / "showcase.json"
+
+
+def test_render_writes_the_png_the_api_renders(tmp_path, gl_ready):
+    out = tmp_path / "showcase.png"
+    res = run_cli("render", SHOWCASE, "-o", out, "--size", "80x60")
+    assert res.returncode == 0, res.stderr
+    img = np.asarray(Image.open(out))
+    assert img.shape == (60, 80, 3)
+    expected = sdfc.load(SHOWCASE).render(80, 60)["color"]
+    assert np.max(np.abs(img / 255.0 - expected)) <= 0.5 / 255 + 1e-6
+    assert [p.name for p in tmp_path.iterdir()] == ["showcase.png"]
+
+
+def test_render_numpy_backend(tmp_path):
+    out = tmp_path / "x.png"
+    res = run_cli("render", ROOT / "scenes" / "sphere.json", "-o", out, "--size", "24x16",
+                  "--backend", "numpy")
+    assert res.returncode == 0, res.stderr
+    assert Image.open(out).size == (24, 16)
+
+
+def test_bad_size_is_a_usage_error(tmp_path):
+    for size in ("800", "9000x10", "0x5"):
+        res = run_cli("render", SHOWCASE, "-o", tmp_path / "x.png", "--size", size)
+        assert res.returncode == 2 and "--size" in res.stderr
+    assert not list(tmp_path.iterdir())
+
+
+def test_missing_file_is_exit_2():
+    res = run_cli("render", "no/such/scene.json")
+    assert res.returncode == 2
+    assert res.stderr.strip() == "sdfc: error: no/such/scene.json: no such file"
+
+
+def test_compile_writes_valid_glsl(tmp_path):
+    out = tmp_path / "showcase.frag"
+    res = run_cli("compile", SHOWCASE, "-o", out)
+    assert res.returncode == 0, res.stderr
+    text = out.read_text()
+    assert text.startswith("#version 330 core")
+    assert text == sdfc.load(SHOWCASE).compile()
+    validate.validate(text)
+    es = run_cli("compile", SHOWCASE, "--target", "webgl2", "--inline")
+    assert es.returncode == 0 and es.stdout.startswith("#version 300 es")
+    assert "sdc_p[" not in es.stdout
+    vert = run_cli("compile", SHOWCASE, "--vertex")
+    assert vert.returncode == 0 and "gl_VertexID" in vert.stdout
+
+
+def test_check_passes_and_reports(gl_ready):
+    res = run_cli("check", SHOWCASE, "--size", "64x48")
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "hit mask" in res.stdout and "FAIL" not in res.stdout
+
+
+def test_ops_schema_info():
+    ops = run_cli("ops")
+    assert ops.returncode == 0 and "rounded_box" in ops.stdout
+    table = json.loads(run_cli("ops", "--json").stdout)
+    assert [row["op"] for row in table] == [op.name for op in sdfc.OPS]
+    schema = json.loads(run_cli("schema").stdout)
+    assert schema == sdfc.schema()
+    info = json.loads(run_cli("info", "--json").stdout)
+    assert info["gl"]["renderer"] and "Glslang" in info["glslang"]
+    scene_info = json.loads(run_cli("info", SHOWCASE, "--json").stdout)
+    assert scene_info["lipschitz"] == 1.0 and scene_info["field"] == "bound"
+    assert "difference" in scene_info["inexact_ops"]
+
+
+def test_python_m_and_help():
+    res = run_cli("--help")
+    assert res.returncode == 0
+    for cmd in ("render", "compile", "check", "ops", "schema", "info"):
+        assert cmd in res.stdout
+        assert run_cli(cmd, "--help").returncode == 0
+
+
+def test_no_egl_is_exit_3_with_install_hint(tmp_path):
+    env = {"SDFC_LIBEGL": "/nonexistent/libEGL.so.1"}
+    res = run_cli("render", SHOWCASE, "-o", tmp_path / "x.png", env=env)
+    assert res.returncode == 3, res.stderr
+    assert "EGL" in res.stderr and "apt-get install libegl1" in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
+    assert not list(tmp_path.iterdir())
+    assert run_cli("info", env=env).returncode == 3

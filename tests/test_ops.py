@@ -1,0 +1,139 @@
+"""Every row of the operation table: GLSL vs numpy, exactness, Lipschitz bound."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import ROOT
+
+import sdfc
+from sdfc import compare, ops, reference
+from sdfc.glsl import shader_file
+
+ROWS = [op.name for op in ops.OPS]
+PRIMITIVES = [op.name for op in ops.OPS if op.category == "primitive"]
+
+
+def op_scene(name: str) -> sdfc.Scene:
+    return sdfc.load(ROOT / "scenes" / f"{name}.json")
+
+
+@pytest.mark.parametrize("name", ROWS)
+def test_row_is_complete(name):
+    op = ops.get(name)
+    assert op.doc and op.category in ("primitive", "combinator", "transform")
+    assert (ROOT / "scenes" / f"{name}.json").exists(), "one small scene per operation"
+    if op.category == "transform":
+        assert op.affine is not None
+    else:
+        assert op.numpy is not None and f" {op.glsl}(" in shader_file("sdf.glsl")
+    for p in op.params:
+        assert p.doc, f"{name}.{p.name} is undocumented"
+
+
+@pytest.mark.parametrize("name", ROWS)
+def test_gpu_matches_numpy(gl_ready, name):
+    scene = op_scene(name)
+    pts, size = compare.sample_points(scene, 20000, seed=1)
+    gpu = scene.evaluate(pts, backend="gl")
+    ref = scene.evaluate(pts, backend="numpy")
+    assert compare.compare_fields(gpu[:, 0], ref[:, 0], size).ok, \
+        np.max(np.abs(gpu[:, 0] - ref[:, 0])) / size
+    np.testing.assert_allclose(gpu[:, 1:], ref[:, 1:], atol=1e-6)
+
+
+@pytest.mark.parametrize("name", ROWS)
+def test_lines_match_tree_walk(name):
+    """The lowered program (float64) equals the tree as written, walked from the table."""
+    scene = op_scene(name)
+    pts, _ = compare.sample_points(scene, 5000, seed=2)
+    lines = reference.evaluate(scene.program, pts.astype(np.float64))
+    tree = reference.eval_tree(scene.root, pts)
+    np.testing.assert_allclose(lines[:, 0], tree[:, 0], atol=1e-9)
+
+
+def measured_lipschitz(scene, n=100_000, seed=3, h=1e-4):
+    pts, size = compare.sample_points(scene, n, seed=seed)
+    rng = np.random.default_rng(seed + 1)
+    d = rng.normal(size=(n, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    step = h * size
+    a = reference.evaluate(scene.program, pts)[:, 0]
+    b = reference.evaluate(scene.program, pts + d * step)[:, 0]
+    return np.abs(b - a) / step
+
+
+@pytest.mark.parametrize("name", ROWS)
+def test_lipschitz_bound_holds(name):
+    scene = op_scene(name)
+    slopes = measured_lipschitz(scene)
+    assert slopes.max() <= scene.lipschitz * (1 + 1e-6), (slopes.max(), scene.lipschitz)
+
+
+def surface_samples(scene, n=60000, seed=4):
+    """Points on the zero set by Newton projection of random points (float64)."""
+    pts, size = compare.sample_points(scene, n, seed=seed)
+    prog = scene.program
+    h = 1e-6 * size
+    for _ in range(30):
+        f = reference.evaluate(prog, pts)[:, 0]
+        g = np.stack([(reference.evaluate(prog, pts + e * h)[:, 0]
+                       - reference.evaluate(prog, pts - e * h)[:, 0]) / (2 * h)
+                      for e in np.eye(3)], 1)
+        pts = pts - (f / np.maximum(np.sum(g * g, 1), 1e-12))[:, None] * g
+    f = reference.evaluate(prog, pts)[:, 0]
+    return pts[np.abs(f) < 1e-9 * size], size
+
+
+@pytest.mark.parametrize("name", PRIMITIVES)
+def test_exact_primitive_matches_brute_force(name):
+    scene = op_scene(name)
+    assert scene.exact
+    surface, size = surface_samples(scene)
+    assert len(surface) > 20000
+    probes, _ = compare.sample_points(scene, 400, seed=5)
+    f = np.abs(reference.evaluate(scene.program, probes)[:, 0])
+    brute = np.array([np.min(np.linalg.norm(surface - p, axis=1)) for p in probes])
+    # The brute-force distance over-estimates by at most the sampling gap.
+    assert np.all(f <= brute + 1e-9 * size)
+    assert np.quantile(brute - f, 0.95) < 0.02 * size, np.quantile(brute - f, 0.95)
+
+
+@pytest.mark.parametrize("name", PRIMITIVES)
+def test_exact_primitive_has_unit_gradient(name):
+    slopes_scene = op_scene(name)
+    pts, size = compare.sample_points(slopes_scene, 20000, seed=6)
+    h = 1e-6 * size
+    g = np.stack([(reference.evaluate(slopes_scene.program, pts + e * h)[:, 0]
+                   - reference.evaluate(slopes_scene.program, pts - e * h)[:, 0]) / (2 * h)
+                  for e in np.eye(3)], 1)
+    norms = np.linalg.norm(g, axis=1)
+    assert np.mean(np.abs(norms - 1) < 1e-4) > 0.97, np.mean(np.abs(norms - 1) < 1e-4)
+
+
+KNOWN_SURFACE = {
+    # Points on each primitive's surface by its definition in the issue's table.
+    "sphere": (dict(radius=1.5), [(1.5, 0, 0), (0, -1.5, 0)]),
+    "box": (dict(size=(2.0, 1.0, 4.0)), [(1.0, 0, 0), (0, 0.5, 0), (0.3, 0.2, 2.0)]),
+    "rounded_box": (dict(size=(2.0, 1.0, 4.0), radius=0.25), [(1.0, 0, 0), (0, 0, -2.0)]),
+    "torus": (dict(major_radius=1.0, minor_radius=0.25), [(1.25, 0, 0), (0, 0.25, 1.0)]),
+    "capsule": (dict(a=(0, 0, 0), b=(2, 0, 0), radius=0.5), [(-0.5, 0, 0), (1, 0.5, 0)]),
+    "cylinder": (dict(radius=0.5, height=3.0), [(0.5, 0, 0), (0, 1.5, 0.2)]),
+    "plane": (dict(normal=(0, 2, 0), offset=0.5), [(3, 0.5, -7)]),
+    "disc": (dict(radius=1.0, thickness=0.2), [(0.5, 0.1, 0), (1.1, 0, 0)]),
+}
+
+
+@pytest.mark.parametrize("name", PRIMITIVES)
+def test_primitive_geometry_matches_its_definition(name):
+    params, points = KNOWN_SURFACE[name]
+    scene = sdfc.Scene(getattr(sdfc, name)(**params))
+    d = scene.distance(np.array(points, float))
+    np.testing.assert_allclose(d, 0, atol=1e-6)
+
+
+def test_rounded_box_overall_size():
+    scene = sdfc.Scene(sdfc.rounded_box(size=(2.0, 2.0, 2.0), radius=0.5))
+    lo, hi = scene.bounds
+    np.testing.assert_allclose(hi, [1, 1, 1])
+    assert abs(scene.distance(np.array([[1.0, 0, 0]]))[0]) < 1e-6
