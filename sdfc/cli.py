@@ -1,13 +1,16 @@
 """The ``sdfc`` command line.
 
 Exit codes: 0 success, 1 a check found differences, 2 bad input or usage,
-3 no usable GL context, 4 a generated shader was rejected (a bug in sdfc).
+3 no usable GL context, 4 a generated shader was rejected (a bug in sdfc),
+5 some jobs of a batch failed (the others completed), 128 + N a batch stopped
+by signal N.
 """
 
 from __future__ import annotations
 
 import json
 import re
+import signal
 import sys
 import time
 from pathlib import Path
@@ -16,7 +19,8 @@ import click
 import numpy as np
 
 from . import compare, files, glsl, optable, sceneio, validate
-from .errors import SdfcError, UsageError
+from .errors import BatchError, GLContextError, SdfcError, UsageError
+from .outputs import AOVS
 from .settings import MAX_SIZE
 
 SIZE_RE = re.compile(r"^(\d+)x(\d+)$")
@@ -59,22 +63,123 @@ def main() -> None:
     """sdfc compiles signed-distance-field scenes to GLSL and renders them headless.
 
     Exit codes: 0 success, 1 a check found differences, 2 bad input or usage,
-    3 no usable GL context, 4 a generated shader was rejected (please report).
+    3 no usable GL context, 4 a generated shader was rejected (please report),
+    5 some jobs of a batch failed.
     """
 
 
+def _batch_options(func):
+    """The options `render` and `batch` share: where and how the jobs run."""
+    options = [
+        click.option("-j", "--jobs", type=click.IntRange(1, 256), default=1, show_default=True,
+                     help="Worker processes, each with its own EGL context (1: render in "
+                     "this process)."),
+        click.option("--device", metavar="N[,N...]",
+                     help="EGL device indices to pin the workers' contexts to, round-robin "
+                     "(machines with several GPUs; default: $SDFC_DEVICE or the driver's)."),
+        click.option("--shard", metavar="K/N",
+                     help="Render only the K-th of N disjoint, deterministic slices of the "
+                     "jobs (job arrays); videos and contact sheets are left to a run "
+                     "without --shard."),
+        click.option("--resume", is_flag=True,
+                     help="Skip the jobs whose files all exist and are complete."),
+        click.option("--scheduler", metavar="tcp://HOST:PORT",
+                     help="Run the jobs on the workers of this Dask distributed scheduler "
+                     "(pip install 'sdfc[dask]'); outputs must be on a shared file system."),
+        click.option("--report", type=click.Path(dir_okay=False),
+                     help="Write the JSON report of the batch here (per job: outputs, "
+                     "timings, status, error)."),
+        click.option("-q", "--quiet", is_flag=True,
+                     help="No progress bar or log lines; print only failures."),
+    ]
+    for option in reversed(options):
+        func = option(func)
+    return func
+
+
 @main.command()
-@click.argument("scene", type=click.Path(dir_okay=False))
-@click.option("-o", "--output", type=click.Path(dir_okay=False),
-              help="PNG to write (default: the scene's name with .png).")
+@click.argument("scenes", nargs=-1, required=True, type=click.Path(dir_okay=False),
+                metavar="SCENE...")
+@click.option("-o", "--output",
+              help="PNG to write (default: the scene's name with .png); with several scenes "
+              "or frames a pattern such as out/{scene}/{frame:04d}.png (the default then).")
 @click.option("--size", help="WIDTHxHEIGHT in pixels (default: the scene's render block).")
 @click.option("--backend", type=click.Choice(["gl", "numpy"]), default="gl", show_default=True,
               help="gl: the generated shader on EGL; numpy: the CPU reference.")
-@click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
-def render(scene: str, output: str | None, size: str | None, backend: str, quiet: bool) -> None:
-    """Render SCENE (a scene file) to a PNG image."""
+@click.option("--frames", metavar="A:B[:STEP]",
+              help="Frames of an animated scene: A to B-1 every STEP, one frame number, or "
+              "'all' (the scene's animation block).")
+@click.option("--aov", "aovs", multiple=True, type=click.Choice(list(AOVS)),
+              help="What to write, repeatable (default: color): color, depth (16-bit PNG), "
+              "depth_raw (.npy), normal, steps, evals, mask.")
+@click.option("--bits", type=click.Choice(["8", "16"]), default="8", show_default=True,
+              help="Bits per channel of colour and normal PNGs.")
+@click.option("--video", metavar="FILE",
+              help="Also make an animated GIF or an MP4 (by its extension) of the frames; a "
+              "pattern with {scene} for several scenes.")
+@click.option("--contact-sheet", metavar="FILE",
+              help="Also make a PNG contact sheet of the frames (pattern as for --video).")
+@_batch_options
+def render(scenes: tuple[str, ...], output: str | None, size: str | None, backend: str,
+           frames: str | None, aovs: tuple[str, ...], bits: str, video: str | None,
+           contact_sheet: str | None, jobs: int, device: str | None, shard: str | None,
+           resume: bool, scheduler: str | None, report: str | None, quiet: bool) -> None:
+    """Render SCENE (scene files) to PNG images.
+
+    One scene without --frames or any batch option: one image, as the scene's
+    render block says.  Several scenes, --frames or a batch option: a batch
+    (see `sdfc batch`), one job per scene and frame.
+    """
     wh = _size(size)
-    sc = sceneio.load(scene)
+    batch_mode = (len(scenes) > 1 or frames is not None or aovs or bits != "8" or video
+                  or contact_sheet or jobs > 1 or device or shard or resume or scheduler
+                  or report)
+    if not batch_mode:
+        _render_one(scenes[0], output, wh, backend, quiet)
+        return
+    from . import manifest
+
+    if frames is not None:
+        try:
+            manifest.parse_frames(frames, "--frames")
+        except SdfcError as exc:
+            raise UsageError(f"--frames: expected {exc.expected}, got {frames!r}") from None
+    data: dict = {"scenes": list(scenes), "frames": frames if frames is not None else "0",
+                  "aovs": list(aovs or ("color",)), "bits": int(bits), "backend": backend,
+                  "output": output or ("out/{scene}/{frame:04d}.png" if frames is not None
+                                       else "{dir}/{scene}.png")}
+    if wh:
+        data["sizes"] = [list(wh)]
+    if video:
+        data["video"] = {"output": video}
+    if contact_sheet:
+        data["contact_sheet"] = {"output": contact_sheet}
+    try:
+        plan = manifest.plan(data, Path("."), "command line")
+    except SdfcError as exc:
+        raise UsageError(_option_error(exc)) from None
+    _run_batch(plan, jobs, device, shard, resume, scheduler, report, quiet)
+
+
+_OPTION_OF = {"/output": "-o/--output", "/frames": "--frames", "/video": "--video",
+              "/contact_sheet": "--contact-sheet", "/sizes": "--size", "/scenes": "SCENE"}
+
+
+def _option_error(exc: SdfcError) -> str:
+    """A manifest error made from command-line options, named by the option."""
+    path = getattr(exc, "path", "")
+    for prefix, option in _OPTION_OF.items():
+        if path == prefix or path.startswith(prefix + "/"):
+            got = f", got {exc.got!r}" if exc.show_got else ""
+            return f"{option}: expected {exc.expected}{got}"
+    return str(exc)
+
+
+def _render_one(scene: str, output: str | None, wh: tuple[int, int] | None, backend: str,
+                quiet: bool) -> None:
+    from .animation import Animation
+
+    sc = Animation.load(scene).scene(0.0)
     out = Path(output) if output else Path(scene).with_suffix(".png")
     w, h = wh or (sc.settings.width, sc.settings.height)
     start = time.perf_counter()
@@ -93,6 +198,105 @@ def render(scene: str, output: str | None, size: str | None, backend: str, quiet
         click.echo(f"wrote {out} ({w}x{h}, {time.perf_counter() - start:.2f} s, "
                    f"{img['hit'].mean() * 100:.1f}% hit, "
                    f"{img['steps'].mean():.1f} steps/pixel)")
+
+
+@main.command()
+@click.argument("manifest_file", metavar="MANIFEST", type=click.Path(dir_okay=False))
+@click.option("--dry-run", is_flag=True,
+              help="List the jobs and the files each would write; render nothing.")
+@_batch_options
+def batch(manifest_file: str, dry_run: bool, jobs: int, device: str | None, shard: str | None,
+          resume: bool, scheduler: str | None, report: str | None, quiet: bool) -> None:
+    """Run the batch MANIFEST describes (a JSON file: scenes x frames x cameras x
+    parameter sets x sizes x AOVs, an output pattern, videos, contact sheets).
+
+    Exit codes: 0 every job done, 2 a bad manifest, 3 no GL context, 5 some jobs
+    failed (the others are complete; the report lists each), 128 + N stopped by
+    signal N (run again with --resume).
+    """
+    from . import manifest
+
+    plan = manifest.load(manifest_file)
+    if report is None:
+        stem = Path(manifest_file)
+        report = plan.report or str(stem.with_name(stem.stem + ".report.json"))
+        if shard:
+            k, n = _shard(shard)
+            report = str(Path(report).with_suffix(f".shard-{k}-of-{n}.json"))
+    if dry_run:
+        selected = plan.shard(*_shard(shard)) if shard else plan
+        for job in selected.jobs:
+            click.echo(f"{job.id}: " + (", ".join(p for _, p in job.outputs)
+                                        or f"fails: {job.error}"))
+        for seq in selected.sequences:
+            click.echo(f"{seq.kind}: {seq.output} ({len(seq.frames)} frames)")
+        return
+    _run_batch(plan, jobs, device, shard, resume, scheduler, report, quiet)
+
+
+def _shard(value: str) -> tuple[int, int]:
+    m = re.match(r"^\s*(\d+)\s*/\s*(\d+)\s*$", value)
+    if not m or not (1 <= int(m.group(1)) <= int(m.group(2))):
+        raise UsageError(f"--shard: expected K/N with 1 <= K <= N (such as 2/8), got {value!r}")
+    return int(m.group(1)), int(m.group(2))
+
+
+def _devices(value: str | None) -> tuple[int, ...]:
+    if not value:
+        return ()
+    try:
+        devices = tuple(int(v) for v in value.split(","))
+    except ValueError:
+        raise UsageError(f"--device: expected EGL device indices such as 0 or 0,1, got "
+                         f"{value!r}") from None
+    if any(d < 0 for d in devices):
+        raise UsageError(f"--device: device indices are >= 0, got {value!r}")
+    return devices
+
+
+def _run_batch(plan, jobs: int, device: str | None, shard: str | None, resume: bool,
+               scheduler: str | None, report: str | None, quiet: bool) -> None:
+    from . import batch as runner
+
+    devices = _devices(device)
+    label = None
+    if shard:
+        k, n = _shard(shard)
+        plan = plan.shard(k, n)
+        label = f"{k}/{n}"
+    if scheduler:
+        if jobs > 1 or devices:
+            raise UsageError("--scheduler runs the jobs on the Dask workers: --jobs and "
+                             "--device do not apply (set SDFC_DEVICE on each worker)")
+        executor = runner.Dask(scheduler)
+    elif jobs > 1:
+        executor = runner.Processes(jobs, devices)
+    else:
+        executor = runner.InProcess(devices[0] if devices else None)
+    progress = runner.Progress(len(plan.jobs), quiet)
+    outcome = runner.run(plan, executor, resume=resume, progress=progress, report_path=report,
+                         shard=label)
+    summary = outcome.report["summary"]
+    where = f"; report: {outcome.report_path}" if outcome.report_path else ""
+    if not quiet:
+        click.echo(f"sdfc: {summary['jobs']} jobs: {summary['ok']} ok, {summary['skipped']} "
+                   f"skipped, {summary['failed']} failed, {summary['not_run']} not run in "
+                   f"{outcome.report['wall_s']:.1f} s on {executor.name} "
+                   f"({summary['programs_compiled']} programs compiled){where}", err=True)
+    if outcome.interrupted is not None:
+        name = signal.Signals(outcome.interrupted).name
+        click.echo(f"sdfc: error: stopped by {name} with {summary['not_run']} of "
+                   f"{summary['jobs']} jobs not run; run again with --resume to finish",
+                   err=True)
+        sys.exit(outcome.exit_code)
+    if outcome.fatal:
+        raise GLContextError(outcome.fatal)
+    if outcome.failed:
+        bad_seq = outcome.failed - summary["failed"]
+        parts = [f"{summary['failed']} of {summary['jobs']} jobs"] if summary["failed"] else []
+        if bad_seq:
+            parts.append(f"{bad_seq} of {summary['sequences']} videos or contact sheets")
+        raise BatchError(" and ".join(parts) + f" failed{where}")
 
 
 def _progress_bar(total: int, quiet: bool):

@@ -40,6 +40,22 @@ class SceneError(SdfcError, ValueError):
         return SceneError(self.path, self.expected, self.got, source, show_got=self.show_got)
 
 
+class ManifestError(SceneError):
+    """A batch manifest is not valid (``source``, ``path`` and ``expected`` as for
+    ``SceneError``)."""
+
+    def with_source(self, source: str) -> ManifestError:
+        """The same error, naming the manifest file it came from."""
+        return ManifestError(self.path, self.expected, self.got, source,
+                             show_got=self.show_got)
+
+
+class BatchError(SdfcError):
+    """Some jobs of a batch failed (the others completed; the report lists each)."""
+
+    exit_code = 5
+
+
 class UsageError(SdfcError):
     """A command-line or API argument is out of range or malformed."""
 

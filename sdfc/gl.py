@@ -83,6 +83,12 @@ def program(vertex: str, fragment: str | None = None, varyings: tuple[str, ...] 
     return _programs[key]
 
 
+def program_count() -> int:
+    """Programs compiled and linked by this process so far (one per distinct source
+    and context): frames that differ only in numbers add none."""
+    return len(_programs)
+
+
 def _set_uniforms(prog: moderngl.Program, values: dict[str, object]) -> None:
     for name, value in values.items():
         if name not in prog:  # optimised away by the driver

@@ -20,7 +20,7 @@ from .errors import SceneError, UsageError
 from .nodes import MAX_DEPTH, Node, make
 from .settings import Background, Camera, Light, RenderSettings
 
-TOP_LEVEL = ("scene", "camera", "lights", "background", "render")
+TOP_LEVEL = ("scene", "camera", "lights", "background", "render", "animation")
 NODE_KEYS = ("op", "color", "children")
 # JSON nesting allowed: the top object, then two levels per node (its object and
 # its children array), then one for a vector parameter of the deepest node.
@@ -48,17 +48,21 @@ def loads(text: str, source: str = "<string>") -> Scene:  # noqa: F821
     """Load a scene from JSON text; ``source`` names it in errors."""
     from .scene import Scene
 
+    return _from_dict(parse(text, source), source, Scene)
+
+
+def parse(text: str, source: str = "<string>") -> Any:
+    """Parse scene-file JSON text (nesting capped as for ``loads``), without building it."""
     try:
         _check_nesting(text)
     except SceneError as exc:
         raise exc.with_source(source) from None
     try:
         with deep_recursion():
-            data = json.loads(text)
+            return json.loads(text)
     except json.JSONDecodeError as exc:
         raise SceneError("/", f"valid JSON (line {exc.lineno}, column {exc.colno}: "
                          f"{exc.msg})", source=source, show_got=False) from None
-    return _from_dict(data, source, Scene)
 
 
 def _from_dict(data: Any, source: str, scene_cls) -> Scene:  # noqa: F821
@@ -71,6 +75,10 @@ def _from_dict(data: Any, source: str, scene_cls) -> Scene:  # noqa: F821
                                  + ", ".join(TOP_LEVEL), data[key])
         if "scene" not in data:
             raise SceneError("/scene", "the root node (required)", show_got=False)
+        if "animation" in data:  # keyframes are evaluated before: see sdfc/animation.py
+            from .animation import check_block
+
+            check_block(data["animation"], "/animation")
         root = node_from_json(data["scene"], "/scene")
         camera = Camera.from_json(data.get("camera", {}), "/camera")
         lights = data.get("lights")
@@ -237,6 +245,14 @@ def schema() -> dict:
         variants.append({"type": "object", "properties": props, "required": required,
                          "additionalProperties": False, "title": op.name})
     lights = {"type": "array", "items": Light.schema()}
+    from . import animation
+
+    animated, camera_path = animation.block_schemas()
+    records = [Camera.schema(), lights["items"], Background.schema(), RenderSettings.schema()]
+    for props in [v["properties"] for v in variants] + [r["properties"] for r in records]:
+        props.update({k: animation.animatable(v) for k, v in props.items()
+                      if k not in ("op", "children")})
+    records[0]["properties"]["path"] = {"$ref": "#/$defs/camera_path"}
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "title": "sdfc scene",
@@ -245,10 +261,12 @@ def schema() -> dict:
         "required": ["scene"],
         "properties": {
             "scene": {"$ref": "#/$defs/node", "description": "the root node"},
-            "camera": Camera.schema(),
+            "camera": records[0],
             "lights": lights,
-            "background": Background.schema(),
-            "render": RenderSettings.schema(),
+            "background": records[2],
+            "render": records[3],
+            "animation": animated,
         },
-        "$defs": {"node": {"oneOf": variants}},
+        "$defs": {"node": {"oneOf": variants}, "keyframes": animation.keyframes_schema(),
+                  "camera_path": camera_path},
     }

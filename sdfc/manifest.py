@@ -1,0 +1,612 @@
+"""Batch manifests: what to render, expanded into a deterministic list of jobs.
+
+A manifest is JSON (see the README, "Batch rendering").  ``plan(data, base)``
+checks it, with errors that name the file, the JSON path and what was
+expected, and expands it into ``Job``s: scenes x cameras x parameter sets x
+sizes x frames, in that order, each job one frame of one variant writing one
+file per AOV.  A scene that cannot be read becomes a failed job in the plan
+(the rest of the batch goes on); a manifest that cannot be read stops
+everything before any rendering.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import os
+import re
+import string
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from .animation import Animation
+from .errors import ManifestError, SceneError, SdfcError, UsageError
+from .outputs import AOVS, EXTENSIONS, VIDEO_FORMATS
+from .settings import MAX_SIZE, RenderSettings
+
+FIELDS = ("scenes", "frames", "cameras", "params", "sweep", "sizes", "aovs", "bits",
+          "depth_range", "backend", "output", "video", "contact_sheet", "report")
+SCENE_FIELDS = ("path", "name", "frames")
+PLACEHOLDERS = ("scene", "dir", "camera", "params", "size", "width", "height", "frame", "time",
+                "aov")
+SEQUENCE_PLACEHOLDERS = ("scene", "dir", "camera", "params", "size", "width", "height")
+DEFAULT_OUTPUT = "out/{scene}/{frame:04d}.png"
+NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._=+,-]*$")
+FRAMES_RE = re.compile(r"^\s*(\d+)\s*(?::\s*(\d+)\s*(?::\s*(\d+)\s*)?)?$")
+BACKENDS = ("gl", "numpy")
+
+
+@dataclass(frozen=True)
+class Job:
+    """One frame of one variant of one scene, and the files it writes.
+
+    ``data`` is the scene file's JSON with the manifest's camera and parameter
+    overrides applied (shared by the jobs of a variant; ``key`` identifies it);
+    ``error`` is set instead for a scene that could not be read at all.
+    """
+
+    index: int
+    id: str
+    scene: str
+    camera: str
+    params: str
+    frame: int | None
+    time: float | None
+    size: tuple[int, int] | None
+    outputs: tuple[tuple[str, str], ...]
+    aovs: tuple[str, ...] = ("color",)
+    bits: int = 8
+    depth_range: tuple[float, float] | None = None
+    backend: str = "gl"
+    key: str = ""
+    source: str = ""
+    data: dict | None = field(default=None, repr=False, compare=False)
+    error: str | None = None
+
+    def describe(self) -> dict:
+        """The job's identity, as the report lists it."""
+        return {"id": self.id, "scene": self.scene, "camera": self.camera,
+                "params": self.params, "frame": self.frame, "time": self.time,
+                "size": list(self.size) if self.size else None}
+
+
+@dataclass(frozen=True)
+class Sequence:
+    """A file made of the colour frames of one variant: a video or a contact sheet."""
+
+    kind: str          # "video" | "contact_sheet"
+    output: str
+    members: tuple[int, ...]     # job indices, in frame order
+    frames: tuple[tuple[int, str], ...]  # (frame number, colour file)
+    fps: float = 24.0
+    columns: int = 0
+    width: int = 160
+
+
+@dataclass(frozen=True)
+class Plan:
+    """An expanded manifest: every job, the sequences made of them, the report path."""
+
+    jobs: tuple[Job, ...]
+    sequences: tuple[Sequence, ...] = ()
+    report: str | None = None
+    source: str = "<manifest>"
+
+    def shard(self, k: int, n: int) -> Plan:
+        """The K-th of N disjoint slices (jobs whose index is K-1 modulo N); sequences
+        are left to a run over the whole batch."""
+        if not (1 <= k <= n):
+            raise UsageError(f"--shard: expected K/N with 1 <= K <= N, got {k}/{n}")
+        return replace(self, jobs=tuple(j for j in self.jobs if j.index % n == k - 1),
+                       sequences=())
+
+
+def load(path: str | os.PathLike) -> Plan:
+    """Read and expand a manifest file; relative paths in it are relative to its folder."""
+    name = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise UsageError(f"{name}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise UsageError(f"{name}: cannot read: {exc}") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ManifestError("/", f"valid JSON (line {exc.lineno}, column {exc.colno}: "
+                            f"{exc.msg})", source=name, show_got=False) from None
+    except RecursionError:
+        raise ManifestError("/", "JSON nested less deeply", source=name,
+                            show_got=False) from None
+    return plan(data, Path(path).resolve().parent, name)
+
+
+def plan(data: Any, base: str | os.PathLike = ".", source: str = "<manifest>") -> Plan:
+    """Check a parsed manifest and expand it into jobs (see the module docstring)."""
+    try:
+        return _plan(data, Path(base), source)
+    except ManifestError as exc:
+        raise exc.with_source(source) from None
+
+
+def parse_frames(value: Any, where: str = "/frames") -> range | None:
+    """A frames value (``"a:b[:step]"``, ``"a"``, ``"all"``, a number, ``[a, b]``,
+    ``[a, b, step]``) as a range; None for ``"all"``.  Ranges are half-open:
+    ``"0:120"`` is frames 0 to 119."""
+    if value == "all":
+        return None
+    if isinstance(value, bool):
+        raise ManifestError(where, _FRAMES_EXPECTED, value)
+    if isinstance(value, int):
+        parts: list[int] = [value, value + 1]
+    elif isinstance(value, str) and FRAMES_RE.match(value):
+        m = FRAMES_RE.match(value)
+        parts = [int(g) for g in m.groups() if g is not None]
+        if len(parts) == 1:
+            parts.append(parts[0] + 1)
+    elif (isinstance(value, list) and len(value) in (2, 3)
+          and all(isinstance(v, int) and not isinstance(v, bool) for v in value)):
+        parts = list(value)
+    else:
+        raise ManifestError(where, _FRAMES_EXPECTED, value)
+    start, stop = parts[0], parts[1]
+    step = parts[2] if len(parts) == 3 else 1
+    if start < 0 or stop <= start or step < 1:
+        raise ManifestError(where, "frames start >= 0, stop > start and step >= 1", value)
+    return range(start, stop, step)
+
+
+_FRAMES_EXPECTED = ('frames as "start:stop[:step]" (stop excluded), a frame number, '
+                    '[start, stop(, step)] or "all"')
+
+
+def check_pattern(pattern: Any, where: str, allowed: tuple[str, ...]) -> str:
+    """Check an output pattern's placeholders (``{frame:04d}`` and the like)."""
+    if not isinstance(pattern, str) or not pattern.strip():
+        raise ManifestError(where, "an output path pattern such as " + DEFAULT_OUTPUT, pattern)
+    sample = {"scene": "s", "dir": "d", "camera": "c", "params": "p", "size": "1x1",
+              "width": 1, "height": 1, "frame": 1, "time": 0.5, "aov": "color"}
+    try:
+        for _, name, spec, _conv in string.Formatter().parse(pattern):
+            if name is None:
+                continue
+            if name not in allowed:
+                raise ManifestError(where, "placeholders among " + ", ".join(
+                    "{" + a + "}" for a in allowed), pattern)
+            format(sample[name], spec or "")
+    except ValueError as exc:
+        raise ManifestError(where, f"a valid pattern ({exc})", pattern) from None
+    return pattern
+
+
+# ------------------------------------------------------------------ expansion
+def _plan(data: Any, base: Path, source: str) -> Plan:
+    if not isinstance(data, dict):
+        raise ManifestError("/", "a JSON object with a \"scenes\" field", data)
+    for key in data:
+        if key not in FIELDS:
+            raise ManifestError(f"/{key}", "one of the manifest fields " + ", ".join(FIELDS),
+                                data[key])
+    scenes = _scenes(data.get("scenes"))
+    frames = parse_frames(data.get("frames", "all"), "/frames")
+    cameras = _named_list(data.get("cameras"), "/cameras", "camera overrides", "fields",
+                          lambda item, where: _camera(item, where))
+    variants = _variants(data)
+    sizes = _sizes(data.get("sizes"))
+    aovs = _aovs(data.get("aovs", ["color"]))
+    bits = data.get("bits", 8)
+    if bits not in (8, 16) or isinstance(bits, bool):
+        raise ManifestError("/bits", "8 or 16 (bits per channel of colour and normals)", bits)
+    depth_range = _depth_range(data.get("depth_range"))
+    backend = data.get("backend", "gl")
+    if backend not in BACKENDS:
+        raise ManifestError("/backend", "one of " + ", ".join(repr(b) for b in BACKENDS),
+                            backend)
+    pattern = check_pattern(data.get("output", DEFAULT_OUTPUT), "/output", PLACEHOLDERS)
+    videos = _sequence_specs(data.get("video"), "/video", "video", aovs)
+    sheets = _sequence_specs(data.get("contact_sheet"), "/contact_sheet", "contact_sheet", aovs)
+    report = data.get("report")
+    if report is not None and (not isinstance(report, str) or not report.strip()):
+        raise ManifestError("/report", "a file name for the JSON report", report)
+
+    jobs: list[Job] = []
+    groups: dict[tuple, list[Job]] = {}
+    common = {"aovs": aovs, "bits": bits, "depth_range": depth_range, "backend": backend}
+    for i, entry in enumerate(scenes):
+        spath = (base / entry["path"]).resolve() if not Path(entry["path"]).is_absolute() \
+            else Path(entry["path"])
+        name = entry.get("name") or Path(entry["path"]).stem
+        sdir = str(Path(entry["path"]).parent)
+        scene_frames = entry.get("frames", frames)
+        try:
+            raw = Animation.load(spath).data
+        except SdfcError as exc:
+            jobs.append(_broken(len(jobs), name, str(exc)))
+            continue
+        for cname, override in cameras:
+            for vname, sets in variants:
+                try:
+                    merged = _apply(raw, override, sets)
+                    anim = Animation(merged, entry["path"])
+                except ManifestError as exc:  # a setting that does not fit this scene
+                    jobs.append(_broken(len(jobs), name, f"{exc.with_source(source)} (scene "
+                                        f"{entry['path']})", cname, vname))
+                    continue
+                except SceneError as exc:
+                    jobs.append(_broken(len(jobs), name, str(exc), cname, vname))
+                    continue
+                if not anim.animated:  # a static scene is checked once, not per frame
+                    try:
+                        anim.scene(0.0)
+                    except SceneError as exc:
+                        jobs.append(_broken(len(jobs), name, str(exc), cname, vname))
+                        continue
+                key = _digest(merged)
+                numbers = anim.frames if scene_frames is None else scene_frames
+                for size in sizes:
+                    for frame in numbers:
+                        t = anim.time_of(frame)
+                        w, h = size or _own_size(anim, t)
+                        fields = {"scene": name, "dir": sdir, "camera": cname,
+                                  "params": vname, "size": f"{w}x{h}", "width": w,
+                                  "height": h, "frame": frame, "time": t}
+                        outs = tuple((aov, str(base / _output(pattern, fields, aov)))
+                                     for aov in aovs)
+                        job = Job(len(jobs), f"{name}/{cname}/{vname}/{w}x{h}/{frame}", name,
+                                  cname, vname, frame, t, size, outs, key=key,
+                                  source=str(spath), data=merged, **common)
+                        jobs.append(job)
+                        groups.setdefault((i, cname, vname, size, (w, h)), []).append(job)
+    sequences = []
+    for (i, cname, vname, _size, (w, h)), members in groups.items():
+        members.sort(key=lambda j: j.frame)
+        fields = {"scene": members[0].scene, "dir": str(Path(scenes[i]["path"]).parent),
+                  "camera": cname, "params": vname, "size": f"{w}x{h}", "width": w,
+                  "height": h}
+        for spec in videos + sheets:
+            out = str(base / spec["output"].format(**fields))
+            fps = spec.get("fps") or Animation(members[0].data).fps
+            sequences.append(Sequence(spec["kind"], out, tuple(j.index for j in members),
+                                      tuple((j.frame, dict(j.outputs)["color"])
+                                            for j in members),
+                                      fps=float(fps), columns=spec.get("columns", 0),
+                                      width=spec.get("width", 160)))
+    _check_unique(jobs, sequences)
+    report_path = str(base / report) if report else None
+    return Plan(tuple(jobs), tuple(sequences), report_path, source)
+
+
+def _broken(index: int, scene: str, error: str, camera: str = "-", params: str = "-") -> Job:
+    return Job(index, f"{scene}/{camera}/{params}", scene, camera, params, None, None, None, (),
+               error=error)
+
+
+def _output(pattern: str, fields: dict, aov: str) -> str:
+    text = pattern.format(aov=aov, **fields)
+    path = Path(text)
+    ext = EXTENSIONS[aov]
+    if "{aov" not in pattern and aov != "color":
+        return str(path.with_name(f"{path.stem}.{aov}{ext}"))
+    return str(path.with_suffix(ext)) if path.suffix.lower() != ext else text
+
+
+def _own_size(anim: Animation, time: float) -> tuple[int, int]:
+    render = anim.at(time).get("render", {})
+    defaults = RenderSettings()
+    out = []
+    for key in ("width", "height"):
+        value = render.get(key, getattr(defaults, key)) if isinstance(render, dict) else None
+        out.append(value if isinstance(value, int) and not isinstance(value, bool) else
+                   getattr(defaults, key))
+    return out[0], out[1]
+
+
+def _apply(raw: dict, camera: dict, sets: dict[str, tuple[Any, str]]) -> dict:
+    """The scene data with a camera override and parameter settings applied (copies
+    only what changes)."""
+    merged = dict(raw)
+    if camera:
+        cam = dict(merged.get("camera", {})) if isinstance(merged.get("camera"), dict) else {}
+        for key, value in camera.items():
+            if value is None:
+                cam.pop(key, None)
+            else:
+                cam[key] = value
+        merged["camera"] = cam
+    for pointer, (value, where) in sets.items():
+        _set_pointer(merged, pointer, value, f"{where}/{_escape(pointer)}")
+    return merged
+
+
+def _set_pointer(data: dict, pointer: str, value: Any, where: str) -> None:
+    tokens = [t.replace("~1", "/").replace("~0", "~") for t in pointer.split("/")[1:]]
+    container: Any = data
+    for depth, token in enumerate(tokens):
+        last = depth == len(tokens) - 1
+        if isinstance(container, dict):
+            if not last and token not in container:
+                container[token] = {}  # like a missing "render" block: make the object
+            key: Any = token
+        elif isinstance(container, list) and token.isdigit() and int(token) < len(container):
+            key = int(token)
+        else:
+            raise ManifestError(where, f"a pointer to a value of the scene (no "
+                                f"{'/' + '/'.join(tokens[:depth + 1])!r} in it)", pointer)
+        if last:
+            container[key] = value
+        else:
+            child = container[key]
+            copy = dict(child) if isinstance(child, dict) else list(child) \
+                if isinstance(child, list) else child
+            container[key] = copy
+            container = copy
+
+
+def _digest(data: dict) -> str:
+    text = json.dumps(data, sort_keys=True, separators=(",", ":"))
+    return hashlib.blake2b(text.encode(), digest_size=12).hexdigest()
+
+
+def _check_unique(jobs: list[Job], sequences: list[Sequence]) -> None:
+    seen: dict[str, str] = {}
+    for job in jobs:
+        for _, path in job.outputs:
+            if path in seen:
+                raise ManifestError("/output", f"a pattern that gives each job its own files "
+                                    f"(jobs {seen[path]} and {job.id} both write {path}: add "
+                                    "placeholders such as {scene}, {camera}, {params}, {size}"
+                                    ", {frame})", show_got=False)
+            seen[path] = job.id
+    for seq in sequences:
+        if seq.output in seen:
+            raise ManifestError(f"/{seq.kind}", f"an output of its own for each sequence "
+                                f"({seq.output} is written twice: add placeholders such as "
+                                "{scene}, {camera}, {params}, {size})", show_got=False)
+        seen[seq.output] = seq.kind
+
+
+# ------------------------------------------------------------------ fields
+def _scenes(value: Any) -> list[dict]:
+    if not isinstance(value, list) or not value:
+        raise ManifestError("/scenes", "a non-empty array of scene files (required)", value,
+                            show_got=value is not None)
+    out = []
+    names: set[str] = set()
+    for i, item in enumerate(value):
+        where = f"/scenes/{i}"
+        if isinstance(item, str):
+            item = {"path": item}
+        if not isinstance(item, dict):
+            raise ManifestError(where, "a scene file path or {\"path\": ..., \"name\": ..., "
+                                "\"frames\": ...}", item)
+        for key in item:
+            if key not in SCENE_FIELDS:
+                raise ManifestError(f"{where}/{key}", "one of the fields "
+                                    + ", ".join(SCENE_FIELDS), item[key])
+        if not isinstance(item.get("path"), str) or not item["path"].strip():
+            raise ManifestError(f"{where}/path", "a scene file path (required)",
+                                item.get("path"), show_got="path" in item)
+        entry = {"path": item["path"]}
+        if "name" in item:
+            entry["name"] = _name(item["name"], f"{where}/name")
+        if "frames" in item:
+            entry["frames"] = parse_frames(item["frames"], f"{where}/frames")
+        name = entry.get("name") or Path(item["path"]).stem
+        if name in names:
+            raise ManifestError(f"{where}/name" if "name" in item else where,
+                                f"a scene name of its own ({name!r} is used twice: give one "
+                                "a \"name\")", item)
+        names.add(name)
+        out.append(entry)
+    return out
+
+
+def _name(value: Any, where: str) -> str:
+    if not isinstance(value, str) or not NAME_RE.match(value):
+        raise ManifestError(where, "a name of letters, digits and . _ = + , - (it becomes "
+                            "part of file names)", value)
+    return value
+
+
+def _named_list(value: Any, where: str, what: str, noun: str, parse) -> list[tuple[str, Any]]:
+    if value is None:
+        return [("default", parse({}, where))]
+    if not isinstance(value, list) or not value:
+        raise ManifestError(where, f"a non-empty array of {what}", value)
+    out: list[tuple[str, Any]] = []
+    for i, item in enumerate(value):
+        here = f"{where}/{i}"
+        if not isinstance(item, dict):
+            raise ManifestError(here, f"an object with a \"name\" and {noun}", item)
+        if "name" not in item:
+            raise ManifestError(f"{here}/name", "a name (required)", show_got=False)
+        name = _name(item["name"], f"{here}/name")
+        if name in [n for n, _ in out]:
+            raise ManifestError(f"{here}/name", f"a name of its own ({name!r} is used twice)",
+                                name)
+        out.append((name, parse({k: v for k, v in item.items() if k != "name"}, here)))
+    return out
+
+
+def _camera(item: dict, where: str) -> dict:
+    from .settings import Camera
+
+    fields = {p.name: p for p in Camera.FIELDS}
+    for key, value in item.items():
+        if key == "path":
+            if value is not None and not isinstance(value, dict):
+                raise ManifestError(f"{where}/path", "a camera path object, or null to drop "
+                                    "the scene's", value)
+        elif key not in fields:
+            raise ManifestError(f"{where}/{key}", "one of the camera fields "
+                                + ", ".join([*fields, "path"]), value)
+        elif value is not None and not _animated(value):
+            try:
+                fields[key].check(value, f"{where}/{key}")
+            except SceneError as exc:
+                raise ManifestError(exc.path, exc.expected, exc.got) from None
+    return item
+
+
+def _animated(value: Any) -> bool:
+    return isinstance(value, dict) or (isinstance(value, list)
+                                       and any(isinstance(v, (dict, list)) for v in value))
+
+
+def _variants(data: dict) -> list[tuple[str, dict[str, tuple[Any, str]]]]:
+    """(name, {pointer: (value, manifest path of the setting)}) of every parameter set."""
+    def parse(item: dict, where: str) -> dict:
+        for key in item:
+            if key != "set":
+                raise ManifestError(f"{where}/{key}", "the field \"set\" (besides \"name\")",
+                                    item[key])
+        sets = item.get("set", {})
+        if not isinstance(sets, dict):
+            raise ManifestError(f"{where}/set", "an object of JSON pointer -> value", sets)
+        for pointer in sets:
+            _check_pointer(pointer, f"{where}/set")
+        return sets
+
+    named = [(n, {k: (v, f"/params/{i}/set") for k, v in s.items()}) for i, (n, s) in
+             enumerate(_named_list(data.get("params"), "/params", "parameter sets",
+                                   "\"set\"", parse))]
+    sweep = data.get("sweep")
+    if sweep is None:
+        return named
+    if not isinstance(sweep, dict) or not sweep:
+        raise ManifestError("/sweep", "an object of JSON pointer -> array of values", sweep)
+    axes = []
+    for pointer, values in sweep.items():
+        where = f"/sweep/{_escape(pointer)}"
+        _check_pointer(pointer, "/sweep")
+        if not isinstance(values, list) or not values:
+            raise ManifestError(where, "a non-empty array of values", values)
+        label = pointer.rsplit("/", 1)[-1]
+        axes.append([(f"{label}={_label(v)}", pointer, v) for v in values])
+    out = []
+    for name, sets in named:
+        for combo in itertools.product(*axes):
+            merged = dict(sets)
+            merged.update({pointer: (v, "/sweep") for _, pointer, v in combo})
+            label = ",".join(lbl for lbl, _, _ in combo)
+            out.append((label if name == "default" else f"{name},{label}", merged))
+    return out
+
+
+def _check_pointer(pointer: str, where: str) -> None:
+    if not isinstance(pointer, str) or not pointer.startswith("/") or pointer == "/":
+        raise ManifestError(where, "JSON pointers into the scene file such as "
+                            "/scene/children/1/radius", pointer)
+
+
+def _label(value: Any) -> str:
+    if isinstance(value, list):
+        return "_".join(_label(v) for v in value)
+    if isinstance(value, float):
+        text = f"{value:g}"
+    else:
+        text = json.dumps(value, separators=(",", ":"))
+    return re.sub(r"[^A-Za-z0-9._+-]", "-", text)
+
+
+def _sizes(value: Any) -> list[tuple[int, int] | None]:
+    if value is None:
+        return [None]
+    if not isinstance(value, list) or not value:
+        raise ManifestError("/sizes", "a non-empty array of sizes (\"WIDTHxHEIGHT\" or "
+                            "[width, height])", value)
+    out: list[tuple[int, int] | None] = []
+    for i, item in enumerate(value):
+        size = parse_size(item, f"/sizes/{i}")
+        if size in out:
+            raise ManifestError(f"/sizes/{i}", "a size listed once", item)
+        out.append(size)
+    return out
+
+
+def parse_size(item: Any, where: str) -> tuple[int, int]:
+    """``"WxH"`` or ``[w, h]`` as a (w, h) pair of pixel counts."""
+    m = re.match(r"^\s*(\d+)x(\d+)\s*$", item) if isinstance(item, str) else None
+    if m:
+        w, h = int(m.group(1)), int(m.group(2))
+    elif (isinstance(item, list) and len(item) == 2
+          and all(isinstance(v, int) and not isinstance(v, bool) for v in item)):
+        w, h = item
+    else:
+        raise ManifestError(where, "a size \"WIDTHxHEIGHT\" or [width, height]", item)
+    if not (1 <= w <= MAX_SIZE and 1 <= h <= MAX_SIZE):
+        raise ManifestError(where, f"each side between 1 and {MAX_SIZE} pixels", item)
+    return w, h
+
+
+def _aovs(value: Any) -> tuple[str, ...]:
+    if not isinstance(value, list) or not value:
+        raise ManifestError("/aovs", "a non-empty array of AOVs among " + ", ".join(AOVS),
+                            value)
+    for i, item in enumerate(value):
+        if item not in AOVS:
+            raise ManifestError(f"/aovs/{i}", "one of " + ", ".join(AOVS), item)
+        if item in value[:i]:
+            raise ManifestError(f"/aovs/{i}", "an AOV listed once", item)
+    return tuple(value)
+
+
+def _depth_range(value: Any) -> tuple[float, float] | None:
+    if value is None:
+        return None
+    ok = (isinstance(value, list) and len(value) == 2
+          and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+          and 0 <= value[0] < value[1])
+    if not ok:
+        raise ManifestError("/depth_range", "[near, far] with 0 <= near < far (ray distances "
+                            "mapped to 0 and 65535)", value)
+    return float(value[0]), float(value[1])
+
+
+def _sequence_specs(value: Any, where: str, kind: str, aovs: tuple[str, ...]) -> list[dict]:
+    if value is None:
+        return []
+    items = value if isinstance(value, list) else [value]
+    allowed = ("output", "fps") if kind == "video" else ("output", "columns", "width")
+    out = []
+    for i, item in enumerate(items):
+        here = f"{where}/{i}" if isinstance(value, list) else where
+        if not isinstance(item, dict):
+            raise ManifestError(here, "an object with an \"output\" pattern", item)
+        for key in item:
+            if key not in allowed:
+                raise ManifestError(f"{here}/{key}", "one of the fields " + ", ".join(allowed),
+                                    item[key])
+        if "color" not in aovs:
+            raise ManifestError(here, "\"color\" among the aovs (it is made of the colour "
+                                "frames)", show_got=False)
+        pattern = check_pattern(item.get("output"), f"{here}/output", SEQUENCE_PLACEHOLDERS)
+        spec: dict = {"kind": kind, "output": pattern}
+        suffix = Path(pattern).suffix.lower()
+        if kind == "video" and suffix not in VIDEO_FORMATS:
+            raise ManifestError(f"{here}/output", "a file name ending in "
+                                + " or ".join(VIDEO_FORMATS), pattern)
+        if kind == "contact_sheet" and suffix != ".png":
+            raise ManifestError(f"{here}/output", "a file name ending in .png", pattern)
+        for key, ok, want in _SEQUENCE_NUMBERS:
+            if key in item:
+                v = item[key]
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or not ok(v):
+                    raise ManifestError(f"{here}/{key}", want, v)
+                spec[key] = v
+        out.append(spec)
+    return out
+
+
+_SEQUENCE_NUMBERS = (
+    ("fps", lambda v: 0 < v <= 1000, "frames per second, > 0 and <= 1000"),
+    ("columns", lambda v: isinstance(v, int) and v >= 1, "an integer >= 1"),
+    ("width", lambda v: isinstance(v, int) and 8 <= v <= MAX_SIZE,
+     f"a thumbnail width in pixels, an integer >= 8 and <= {MAX_SIZE}"),
+)
+
+
+def _escape(key: str) -> str:
+    return key.replace("~", "~0").replace("/", "~1")
