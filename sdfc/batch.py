@@ -143,6 +143,8 @@ def _init_worker(devices: tuple[int, ...], counter: Any) -> None:
     hand cleanly (temporary files removed); pick this worker's device."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _stop)
+    threading.Thread(target=_exit_with_parent, args=(os.getppid(),), daemon=True,
+                     name="sdfc-parent-watch").start()
     if devices:
         with counter.get_lock():
             i = counter.value
@@ -151,6 +153,15 @@ def _init_worker(devices: tuple[int, ...], counter: Any) -> None:
     import numpy as np
 
     np.seterr(all="ignore")
+
+
+def _exit_with_parent(parent: int) -> None:
+    """End this worker when the batch process is gone (killed with SIGKILL, say):
+    an orphan would otherwise wait for work forever.  The next run removes a
+    temporary file it may leave."""
+    while os.getppid() == parent:
+        time.sleep(0.5)
+    os._exit(1)
 
 
 def _stop(signum: int, frame: Any) -> None:
@@ -216,14 +227,15 @@ class Processes:
                     break
             if not suspects:
                 break
-            # The pool is broken: retry the suspects alone, then go on with the rest.
+            # The pool is broken: run the suspects again one at a time, in a new pool
+            # (a new one again after each death), then go on with the rest.
+            pool = self._new_pool()
             for job in sorted(suspects, key=lambda j: j.index):
-                pool = self._new_pool()
                 try:
                     yield pool.submit(run_job, job).result()
                 except BrokenProcessPool:
                     yield _result(job, "failed", DIED)
-            pool = self._new_pool()
+                    pool = self._new_pool()
 
     def abort(self) -> None:
         """Stop the workers now: each removes the temporary file it was writing."""
@@ -275,6 +287,7 @@ class Dask:
             from distributed import Client
         except ImportError:
             raise UsageError("--scheduler needs Dask: pip install 'sdfc[dask]'") from None
+        _check_reachable(address)
         try:
             self.client = Client(address, timeout=timeout, set_as_default=False)
         except (OSError, TimeoutError, ValueError) as exc:
@@ -317,6 +330,27 @@ class Dask:
     def close(self) -> None:
         """Disconnect from the scheduler."""
         self.client.close()
+
+
+def _check_reachable(address: str) -> None:
+    """Fail at once, with a clear message, when nothing listens at a tcp:// address
+    (Dask itself would retry until its timeout)."""
+    from urllib.parse import urlsplit
+
+    parts = urlsplit(address if "://" in address else f"tcp://{address}")
+    if parts.scheme != "tcp":
+        return
+    try:
+        port = parts.port
+    except ValueError:
+        port = None
+    if not parts.hostname or port is None:
+        raise UsageError(f"--scheduler: expected tcp://HOST:PORT, got {address!r}")
+    try:
+        socket.create_connection((parts.hostname, port), timeout=10).close()
+    except OSError as exc:
+        raise UsageError(f"--scheduler {address}: cannot reach the Dask scheduler "
+                         f"({exc.strerror or exc})") from None
 
 
 # ------------------------------------------------------------------ progress

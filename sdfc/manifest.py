@@ -169,15 +169,19 @@ def check_pattern(pattern: Any, where: str, allowed: tuple[str, ...]) -> str:
     sample = {"scene": "s", "dir": "d", "camera": "c", "params": "p", "size": "1x1",
               "width": 1, "height": 1, "frame": 1, "time": 0.5, "aov": "color"}
     try:
-        for _, name, spec, _conv in string.Formatter().parse(pattern):
-            if name is None:
-                continue
-            if name not in allowed:
-                raise ManifestError(where, "placeholders among " + ", ".join(
-                    "{" + a + "}" for a in allowed), pattern)
-            format(sample[name], spec or "")
+        fields = [(name, spec) for _, name, spec, _conv in string.Formatter().parse(pattern)
+                  if name is not None]
     except ValueError as exc:
         raise ManifestError(where, f"a valid pattern ({exc})", pattern) from None
+    for name, spec in fields:
+        if name not in allowed:
+            raise ManifestError(where, "placeholders among " + ", ".join(
+                "{" + a + "}" for a in allowed), pattern)
+        try:
+            format(sample[name], spec or "")
+        except ValueError as exc:
+            raise ManifestError(where, f"a valid format for {{{name}}} ({exc})",
+                                pattern) from None
     return pattern
 
 
@@ -229,7 +233,7 @@ def _plan(data: Any, base: Path, source: str) -> Plan:
             for vname, sets in variants:
                 try:
                     merged = _apply(raw, override, sets)
-                    anim = Animation(merged, entry["path"])
+                    anim = Animation(merged, str(spath))
                 except ManifestError as exc:  # a setting that does not fit this scene
                     jobs.append(_broken(len(jobs), name, f"{exc.with_source(source)} (scene "
                                         f"{entry['path']})", cname, vname))
@@ -327,7 +331,12 @@ def _set_pointer(data: dict, pointer: str, value: Any, where: str) -> None:
         last = depth == len(tokens) - 1
         if isinstance(container, dict):
             if not last and token not in container:
-                container[token] = {}  # like a missing "render" block: make the object
+                if depth == 0 and token in _BLOCKS:  # a block the scene leaves out
+                    container[token] = {}
+                else:
+                    raise ManifestError(where, f"a pointer to a value of the scene (no "
+                                        f"{'/' + '/'.join(tokens[:depth + 1])!r} in it)",
+                                        pointer)
             key: Any = token
         elif isinstance(container, list) and token.isdigit() and int(token) < len(container):
             key = int(token)
@@ -342,6 +351,9 @@ def _set_pointer(data: dict, pointer: str, value: Any, where: str) -> None:
                 if isinstance(child, list) else child
             container[key] = copy
             container = copy
+
+
+_BLOCKS = ("camera", "background", "render", "animation")
 
 
 def _digest(data: dict) -> str:

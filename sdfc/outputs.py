@@ -92,12 +92,13 @@ def npy(array: np.ndarray) -> bytes:
 
 def read_rgb8(path: str | os.PathLike) -> np.ndarray:
     """An image file as (H, W, 3) uint8 (16-bit PNGs are scaled down)."""
-    with Image.open(path) as im:
-        if im.mode in ("RGB", "L", "P", "RGBA"):
+    data = Path(path).read_bytes()
+    if not (data[:8] == b"\x89PNG\r\n\x1a\n" and data[24] == 16):
+        with Image.open(io.BytesIO(data)) as im:
             return np.asarray(im.convert("RGB"))
-    import png as pypng
+    import png as pypng  # Pillow reads 16-bit RGB as 8 bits by truncation
 
-    w, h, rows, info = pypng.Reader(filename=str(path)).asDirect()
+    w, h, rows, info = pypng.Reader(bytes=data).asDirect()
     planes = info["planes"]
     data = np.vstack([np.asarray(r, dtype=np.uint32) for r in rows]).reshape(h, w, planes)
     data = (data * 255 + 32767) // 65535 if info["bitdepth"] == 16 else data
