@@ -23,10 +23,12 @@ globals().update(BUILDERS)
 
 
 def compile(scene: Scene, target: str = "glsl", inline: bool = False) -> str:  # noqa: A001
-    """Fragment shader source of ``scene`` for ``target`` ("glsl" or "webgl2").
+    """``scene`` compiled for ``target``: "glsl" or "webgl2" (a fragment shader
+    with the uniform interface of the README), "shadertoy" (code for
+    Shadertoy's Image tab) or "html" (a self-contained WebGL2 page).
 
     ``inline=True`` bakes every number in as a constant instead of reading the
-    ``sdc_p`` uniform array."""
+    ``sdc_p`` uniform array (the "shadertoy" export always does)."""
     return scene.compile(target, inline)
 
 

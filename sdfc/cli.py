@@ -18,7 +18,7 @@ from pathlib import Path
 import click
 import numpy as np
 
-from . import compare, files, glsl, optable, sceneio, validate
+from . import compare, export, files, glsl, optable, sceneio, validate
 from .errors import BatchError, GLContextError, SdfcError, UsageError
 from .outputs import AOVS
 from .settings import MAX_SIZE
@@ -311,21 +311,34 @@ def _progress_bar(total: int, quiet: bool):
 @click.argument("scene", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", type=click.Path(dir_okay=False),
               help="File to write (default: standard output).")
-@click.option("--target", type=click.Choice(list(glsl.TARGETS)), default="glsl",
-              show_default=True, help="glsl: #version 330 core; webgl2: GLSL ES 3.00.")
-@click.option("--inline", is_flag=True, help="Bake the numbers in as constants.")
-@click.option("--vertex", is_flag=True, help="Write the matching vertex shader instead.")
+@click.option("--target", type=click.Choice(list(export.TARGETS)), default="glsl",
+              show_default=True,
+              help="; ".join(f"{k}: {v}" for k, v in export.TARGET_HELP.items()) + ".")
+@click.option("--inline", is_flag=True,
+              help="Bake the numbers in as constants (shadertoy: always).")
+@click.option("--vertex", is_flag=True,
+              help="Write the matching vertex shader instead (glsl and webgl2).")
 @click.option("--no-validate", is_flag=True, help="Skip the glslangValidator check.")
 def compile_cmd(scene: str, output: str | None, target: str, inline: bool, vertex: bool,
                 no_validate: bool) -> None:
-    """Compile SCENE to a fragment shader (uniform interface: see the README)."""
+    """Compile SCENE for a target: a fragment shader (uniform interface: see the
+    README), Shadertoy code or a WebGL2 page."""
+    if vertex and target not in glsl.TARGETS:
+        raise UsageError(f"--vertex: the {target} target has no separate vertex shader "
+                         f"(it applies to {' and '.join(glsl.TARGETS)})")
     sc = sceneio.load(scene)
-    source = glsl.vertex(target) if vertex else sc.compile(target, inline)
+    if vertex:
+        source = glsl.vertex(target)
+        checks = [("vert", source)]
+    else:
+        source = export.compile(sc, target, inline, name=Path(scene).stem)
+        checks = export.shaders(sc, target, inline)
     if not no_validate:
         if validate.glslang_path() is None:
             click.echo(f"sdfc: warning: not validated: {validate.INSTALL_HINT}", err=True)
         else:
-            validate.validate(source, "vert" if vertex else "frag")
+            for stage, text in checks:
+                validate.validate(text, stage)
     if output:
         files.write_text(output, source)
     else:

@@ -1,16 +1,23 @@
 """Stage ``render``: SSA program + target -> GLSL source text (no GL here).
 
 Targets: ``glsl`` (desktop ``#version 330 core``) and ``webgl2`` (GLSL ES
-3.00).  Numbers are read from the packed uniform array ``sdc_p`` unless
-``inline=True`` bakes them in as constants.  Every literal goes through
+3.00), whose tracer inputs are the uniforms of ``TRACE_UNIFORMS``, and
+``shadertoy`` (the body of a Shadertoy Image tab: no ``#version``, every input
+a constant, a ``mainImage`` entry point).  All three share the tracer of
+``shaders/trace.frag``: only the declarations of its inputs and the small
+entry point differ.  Numbers are read from the packed uniform array ``sdc_p``
+unless ``inline=True`` bakes them in as constants.  Every literal goes through
 ``literal`` so that each has a decimal point and NaN/inf never reach GLSL.
 """
 
 from __future__ import annotations
 
 import math
+import re
 from functools import cache
 from pathlib import Path
+
+import numpy as np
 
 from . import ops
 from .linearize import Function, Line, Program, Slot
@@ -69,6 +76,19 @@ layout(location = 1) out vec4 sdc_out_geom;
 layout(location = 2) out vec4 sdc_out_stats;
 """
 
+TRACE_MAIN = """
+void main() {
+    sdc_trace(gl_FragCoord.xy, sdc_out_color, sdc_out_geom, sdc_out_stats);
+}
+"""
+
+# Tracer inputs that change from frame to frame in a Shadertoy export (set by
+# sdc_setup() in shaders/shadertoy.frag); every other input is a constant.
+SHADERTOY_VARIABLES = ("sdc_resolution", "sdc_cam_pos", "sdc_cam_right", "sdc_cam_up",
+                       "sdc_cam_forward")
+
+_UNIFORM_RE = re.compile(r"^uniform (\w+) (\w+)(\[\w+\])?;$", re.M)
+
 
 @cache
 def shader_file(name: str) -> str:
@@ -90,12 +110,25 @@ def literal(x: float) -> str:
     return text
 
 
+def literal32(x: float) -> str:
+    """The shortest GLSL float literal that a 32-bit float reads as
+    ``float32(x)``: the value a uniform set to ``x`` holds (``0.1`` rather
+    than ``0.10000000149011612``); refuses NaN and infinity."""
+    f = np.float32(x)
+    if not np.isfinite(f):
+        raise ValueError(f"cannot write {x!r} as a 32-bit GLSL literal")
+    short = float(str(f))
+    # Exact whether the compiler reads the text straight to 32 bits or
+    # through a double first; otherwise write the float32 value in full.
+    return literal(short if np.float32(short) == f else float(f))
+
+
 def _slot(slot: Slot, inline: bool) -> str:
     if not inline:
         return f"sdc_p[{slot.index}].{slot.swizzle()}"
     if slot.width == 1:
-        return literal(slot.value[0])
-    return f"vec{slot.width}(" + ", ".join(literal(v) for v in slot.value) + ")"
+        return literal32(slot.value[0])
+    return f"vec{slot.width}(" + ", ".join(literal32(v) for v in slot.value) + ")"
 
 
 def _expr(line: Line, inline: bool) -> str:
@@ -112,8 +145,35 @@ def _expr(line: Line, inline: bool) -> str:
     return f"sdc_leaf({call})" if spec.category == "primitive" else call
 
 
-def _function(fn: Function, inline: bool) -> str:
-    out = [f"// {fn.comment}", f"vec4 {fn.name}(vec3 sdc_v0) {{"]
+def trace_inputs() -> list[tuple[str, str, bool]]:
+    """(GLSL type, name, is an array) of each input of the tracer, in the
+    order of ``TRACE_UNIFORMS``."""
+    return [(m.group(1), m.group(2), bool(m.group(3)))
+            for m in _UNIFORM_RE.finditer(TRACE_UNIFORMS)]
+
+
+def value(type_: str, x: object) -> str:
+    """A GLSL constant expression of type ``type_`` (``int``, ``float``,
+    ``vec2``..``vec4``, or ``T[]`` for an array of T) holding ``x`` (floats
+    as 32-bit floats, see ``literal32``)."""
+    if type_.endswith("[]"):
+        inner = type_[:-2]
+        items = list(x)  # type: ignore[call-overload]
+        return f"{inner}[{len(items)}](" + ", ".join(value(inner, v) for v in items) + ")"
+    if type_ == "int":
+        return str(int(x))  # type: ignore[call-overload]
+    if type_ == "float":
+        return literal32(float(x))  # type: ignore[arg-type]
+    if type_ in ("vec2", "vec3", "vec4"):
+        comps = np.asarray(x, dtype=np.float64).reshape(-1)
+        if len(comps) != int(type_[3]):
+            raise ValueError(f"{type_} needs {type_[3]} numbers, got {len(comps)}")
+        return f"{type_}(" + ", ".join(literal32(v) for v in comps) + ")"
+    raise ValueError(f"no GLSL constant of type {type_!r}")
+
+
+def _function(fn: Function, inline: bool, note: str = "") -> str:
+    out = [f"// {fn.name}: {fn.comment}{note}", f"vec4 {fn.name}(vec3 sdc_v0) {{"]
     for line in fn.lines[1:]:
         type_ = "vec3" if line.type == "point" else "vec4"
         out.append(f"    {type_} sdc_v{line.dst} = {_expr(line, inline)};")
@@ -122,24 +182,71 @@ def _function(fn: Function, inline: bool) -> str:
     return "\n".join(out)
 
 
-def scene_code(program: Program, inline: bool = False) -> str:
-    """Declarations and functions that define ``vec4 sdc_scene(vec3 p)``."""
+def scene_code(program: Program, inline: bool = False,
+               notes: dict[str, str] | None = None) -> str:
+    """Declarations and functions that define ``vec4 sdc_scene(vec3 p)``.
+
+    ``notes`` maps a function name to text appended to the comment above it
+    (for example where in the scene file the node is)."""
+    notes = notes or {}
     parts = []
     if program.slots and not inline:
         parts.append(f"uniform vec4 sdc_p[{program.slots}];\n")
     parts.append(shader_file("sdf.glsl"))
-    parts.extend(_function(fn, inline) + "\n" for fn in program.functions)
+    parts.extend(_function(fn, inline, notes.get(fn.name, "")) + "\n"
+                 for fn in program.functions)
     return "\n".join(parts)
 
 
-def fragment(program: Program, lights: int, target: str = "glsl", inline: bool = False) -> str:
-    """The tracing fragment shader for ``target``."""
-    _check_target(target)
-    defs = (f"const int SDC_LIGHTS = {lights};\n"
+def _light_defs(lights: int) -> str:
+    return (f"const int SDC_LIGHTS = {lights};\n"
             f"#define SDC_LIGHT_SLOTS {max(lights, 1)}\n")
+
+
+def fragment(program: Program, lights: int, target: str = "glsl", inline: bool = False,
+             notes: dict[str, str] | None = None) -> str:
+    """The tracing fragment shader for ``target`` (``glsl`` or ``webgl2``):
+    the uniforms of ``TRACE_UNIFORMS`` in, three colour outputs out."""
+    _check_target(target)
     return "\n".join([HEADERS[target] + "// Generated by sdfc: sphere tracing of a signed "
-                      "distance field.\n", defs, TRACE_UNIFORMS, OUTPUTS,
-                      scene_code(program, inline), shader_file("trace.frag")])
+                      "distance field.\n", _light_defs(lights), TRACE_UNIFORMS, OUTPUTS,
+                      scene_code(program, inline, notes), shader_file("trace.frag"),
+                      TRACE_MAIN])
+
+
+def shadertoy(program: Program, lights: int, constants: dict[str, object],
+              notes: dict[str, str] | None = None, preamble: str = "") -> str:
+    """The text of a Shadertoy Image tab tracing ``program``.
+
+    ``constants`` holds the value of every tracer input that is not in
+    ``SHADERTOY_VARIABLES`` (names and types as in ``TRACE_UNIFORMS``) and of
+    the scene's camera for ``shaders/shadertoy.frag`` (``sdc_home_eye``,
+    ``sdc_home_target``, ``sdc_home_up``, ``sdc_home_right``,
+    ``sdc_home_cam_up``, ``sdc_home_forward``: vec3; ``sdc_tan_half_fov``:
+    float).  ``preamble`` is a comment put first."""
+    decls = ["// Render settings, background and lights of the scene, baked in."]
+    variables = ["// Set for each frame by sdc_setup() (see the end of the file)."]
+    for type_, name, is_array in trace_inputs():
+        if name in SHADERTOY_VARIABLES:
+            variables.append(f"{type_} {name};")
+            continue
+        if name not in constants:
+            raise ValueError(f"no value for the tracer input {name}")
+        if is_array:
+            decls.append(f"const {type_} {name}[SDC_LIGHT_SLOTS] = "
+                         f"{value(type_ + '[]', constants[name])};")
+        else:
+            decls.append(f"const {type_} {name} = {value(type_, constants[name])};")
+    decls.append("")
+    decls.append("// The scene's camera (what the view is with the mouse untouched).")
+    for name in ("sdc_home_eye", "sdc_home_target", "sdc_home_up", "sdc_home_right",
+                 "sdc_home_cam_up", "sdc_home_forward"):
+        decls.append(f"const vec3 {name} = {value('vec3', constants[name])};")
+    decls.append(f"const float sdc_tan_half_fov = "
+                 f"{value('float', constants['sdc_tan_half_fov'])};")
+    return "\n".join([preamble, _light_defs(lights), "\n".join(decls) + "\n",
+                      "\n".join(variables) + "\n", scene_code(program, True, notes),
+                      shader_file("trace.frag"), shader_file("shadertoy.frag")])
 
 
 def vertex(target: str = "glsl") -> str:

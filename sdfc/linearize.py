@@ -48,6 +48,7 @@ class Function:
     lines: tuple[Line, ...]
     result: int
     comment: str
+    digest: bytes = b""  # of the lowered node the function computes
 
 
 @dataclass(frozen=True)
@@ -189,7 +190,7 @@ def linearize(lowered: Lowered) -> Program:
                     dst = kids[0]
                 memo[(node.digest, point)] = dst
                 results.append(dst)
-        return Function(name, tuple(lines), results[-1], f"{top.op}")
+        return Function(name, tuple(lines), results[-1], f"{top.op}", top.digest)
 
     main = body(lowered.root, "sdc_scene")
     done: dict[str, Function] = {}

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from . import glsl, sceneio
+from . import sceneio
 from .errors import SceneError, UsageError
 from .linearize import Program, linearize
 from .lower import lower
@@ -64,8 +64,12 @@ class Scene:
         return self.program.bounds
 
     def compile(self, target: str = "glsl", inline: bool = False) -> str:
-        """Fragment shader source of this scene for ``target``."""
-        return glsl.fragment(self.program, len(self.lights), target, inline)
+        """The scene compiled for ``target``: ``glsl`` or ``webgl2`` (fragment
+        shader), ``shadertoy`` (Image-tab code) or ``html`` (a WebGL2 page);
+        see ``sdfc.export``."""
+        from . import export
+
+        return export.compile(self, target, inline)
 
     # ------------------------------------------------------------ evaluation
     def distance(self, points: Any, backend: str = "numpy") -> np.ndarray:

@@ -2,6 +2,14 @@
 // call of sdc_scene() in the loop below: marching, the six normal taps, the
 // soft-shadow rays and the ambient-occlusion samples are phases of one state
 // machine, so drivers that inline every call site (Mesa) inline the scene once.
+//
+// Inputs: the target declares, before this file, sdc_resolution, the camera
+// (sdc_cam_pos, sdc_cam_right, sdc_cam_up, sdc_cam_forward), sdc_inv_lipschitz,
+// sdc_epsilon, sdc_max_distance, sdc_max_steps, sdc_shadow_steps,
+// sdc_ao_samples, sdc_ambient, sdc_default_color, sdc_bg_top, sdc_bg_bottom,
+// sdc_light_pos[], sdc_light_color[] and SDC_LIGHTS: uniforms in the glsl and
+// webgl2 targets, constants (and camera variables) in the Shadertoy one.
+// Each target's own main() (or mainImage()) calls sdc_trace() once.
 
 const int SDC_MARCH = 0;
 const int SDC_NORMAL = 1;
@@ -34,8 +42,11 @@ vec3 sdc_tap(int k) {
     return s * vec3(axis == 0 ? 1.0 : 0.0, axis == 1 ? 1.0 : 0.0, axis == 2 ? 1.0 : 0.0);
 }
 
-void main() {
-    vec2 uv = (2.0 * gl_FragCoord.xy - sdc_resolution) / sdc_resolution.y;
+// Traces the ray through pixel centre `frag` (window coordinates, origin at
+// the bottom left).  out_color: rgb, a = 1 on a hit; out_geom: normal and ray
+// distance (-1 on misses); out_stats: tracing steps and field evaluations.
+void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_stats) {
+    vec2 uv = (2.0 * frag - sdc_resolution) / sdc_resolution.y;
     vec3 ro = sdc_cam_pos;
     vec3 rd = normalize(sdc_cam_forward + uv.x * sdc_cam_right + uv.y * sdc_cam_up);
 
@@ -61,8 +72,10 @@ void main() {
     float ao = 1.0;
     bool hit = false;
 
-    int budget = sdc_max_steps + 6 + SDC_LIGHTS * sdc_shadow_steps + sdc_ao_samples;
-    for (int i = 0; i < budget; i++) {
+    // Enough iterations for every phase; a constant expression where the
+    // settings are constants (Shadertoy), as some ES compilers prefer.
+    for (int i = 0; i < sdc_max_steps + 6 + SDC_LIGHTS * sdc_shadow_steps + sdc_ao_samples;
+         i++) {
         if (phase == SDC_DONE) break;
         vec3 q;
         if (phase == SDC_MARCH) q = ro + rd * t;
@@ -143,7 +156,7 @@ void main() {
     } else {
         color = mix(sdc_bg_bottom, sdc_bg_top, 0.5 + 0.5 * rd.y);
     }
-    sdc_out_color = vec4(color, hit ? 1.0 : 0.0);
-    sdc_out_geom = vec4(nrm, hit ? t : -1.0);
-    sdc_out_stats = vec4(float(steps), float(evals), 0.0, 0.0);
+    out_color = vec4(color, hit ? 1.0 : 0.0);
+    out_geom = vec4(nrm, hit ? t : -1.0);
+    out_stats = vec4(float(steps), float(evals), 0.0, 0.0);
 }
