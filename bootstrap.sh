@@ -4,13 +4,14 @@
 #   ./bootstrap.sh showcase   # install what is missing, render scenes/showcase.json to showcase.png
 #   ./bootstrap.sh test       # install what is missing, run the whole test suite
 #
-# Installs, only when missing: Mesa's EGL and llvmpipe, glslang-tools (apt, as
-# root or through sudo), then a virtual environment in .venv with sdfc and its
-# test dependencies.  Afterwards `. .venv/bin/activate` puts `sdfc` on PATH.
+# Installs, only when missing: Mesa's EGL and llvmpipe, glslang-tools and
+# Chromium (the tests open the html export in it headless) with apt, as root
+# or through sudo, then a virtual environment in .venv with sdfc and its test
+# dependencies.  Afterwards `. .venv/bin/activate` puts `sdfc` on PATH.
 set -euo pipefail
 cd "$(dirname "$0")"
 
-APT_PACKAGES=(libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri libgbm1 glslang-tools)
+APT_PACKAGES=(libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri libgbm1 glslang-tools chromium)
 
 apt_install() {
     local missing=()
