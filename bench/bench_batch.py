@@ -105,10 +105,13 @@ def main() -> None:
         for jobs in map(int, args.jobs.split(",")):
             wall, report = batch(folder, scene, args.frames, args.size, jobs)
             s = report["summary"]
+            per = {k: statistics.mean(j["timings"][k] for j in report["jobs"]) * 1e3
+                   for k in ("load_s", "render_s", "write_s")}
             rows.append((f"`sdfc batch --jobs {jobs}` (fresh process: start-up, compile, "
                          "PNGs, report)", wall, f"{wall / base:.3f} ({wall / same:.3f} vs "
                          "the frames warm)", f"{s['ok']} frames, {s['programs_compiled']} "
-                         "programs compiled"))
+                         f"programs compiled; per frame {per['load_s']:.1f} ms scene, "
+                         f"{per['render_s']:.0f} ms render, {per['write_s']:.1f} ms PNG"))
     print(f"| run | seconds | vs {args.frames} x one warm frame | notes |")
     print("| --- | ---: | ---: | --- |")
     for name, seconds, ratio, notes in rows:

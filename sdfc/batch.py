@@ -138,12 +138,12 @@ class InProcess:
         """Release what the executor holds."""
 
 
-def _init_worker(devices: tuple[int, ...], counter: Any) -> None:
+def _init_worker(devices: tuple[int, ...], counter: Any, parent: int) -> None:
     """A worker process's start: the parent handles Ctrl-C; SIGTERM ends the job at
     hand cleanly (temporary files removed); pick this worker's device."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _stop)
-    threading.Thread(target=_exit_with_parent, args=(os.getppid(),), daemon=True,
+    threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True,
                      name="sdfc-parent-watch").start()
     if devices:
         with counter.get_lock():
@@ -156,9 +156,10 @@ def _init_worker(devices: tuple[int, ...], counter: Any) -> None:
 
 
 def _exit_with_parent(parent: int) -> None:
-    """End this worker when the batch process is gone (killed with SIGKILL, say):
-    an orphan would otherwise wait for work forever.  The next run removes a
-    temporary file it may leave."""
+    """End this worker when the batch process ``parent`` is gone (killed with
+    SIGKILL, say, perhaps before this worker had started): an orphan would
+    otherwise wait for work forever.  The next run removes a temporary file it
+    may leave."""
     while os.getppid() == parent:
         time.sleep(0.5)
     os._exit(1)
@@ -190,7 +191,7 @@ class Processes:
             self._pool.shutdown(wait=True, cancel_futures=True)
         self._pool = ProcessPoolExecutor(self.workers, mp_context=self._ctx,
                                          initializer=_init_worker,
-                                         initargs=(self.devices, self._counter))
+                                         initargs=(self.devices, self._counter, os.getpid()))
         return self._pool
 
     def run(self, jobs: list[Job]) -> Iterator[dict]:

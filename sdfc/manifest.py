@@ -256,7 +256,8 @@ def _plan(data: Any, base: Path, source: str) -> Plan:
                         fields = {"scene": name, "dir": sdir, "camera": cname,
                                   "params": vname, "size": f"{w}x{h}", "width": w,
                                   "height": h, "frame": frame, "time": t}
-                        outs = tuple((aov, str(base / _output(pattern, fields, aov)))
+                        outs = tuple((aov, os.path.normpath(base / _output(pattern, fields,
+                                                                            aov)))
                                      for aov in aovs)
                         job = Job(len(jobs), f"{name}/{cname}/{vname}/{w}x{h}/{frame}", name,
                                   cname, vname, frame, t, size, outs, key=key,
@@ -270,7 +271,7 @@ def _plan(data: Any, base: Path, source: str) -> Plan:
                   "camera": cname, "params": vname, "size": f"{w}x{h}", "width": w,
                   "height": h}
         for spec in videos + sheets:
-            out = str(base / spec["output"].format(**fields))
+            out = os.path.normpath(base / spec["output"].format(**fields))
             fps = spec.get("fps") or Animation(members[0].data).fps
             sequences.append(Sequence(spec["kind"], out, tuple(j.index for j in members),
                                       tuple((j.frame, dict(j.outputs)["color"])
@@ -278,7 +279,7 @@ def _plan(data: Any, base: Path, source: str) -> Plan:
                                       fps=float(fps), columns=spec.get("columns", 0),
                                       width=spec.get("width", 160)))
     _check_unique(jobs, sequences)
-    report_path = str(base / report) if report else None
+    report_path = os.path.normpath(base / report) if report else None
     return Plan(tuple(jobs), tuple(sequences), report_path, source)
 
 

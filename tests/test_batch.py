@@ -402,6 +402,14 @@ def test_workers_end_with_a_killed_batch(tmp_path, gl_ready):
     res = run_cli("batch", m, "--resume", "-q")
     assert res.returncode == 0 and not temporaries(tmp_path)
     assert len(list((tmp_path / "out").iterdir())) == 60
+    # killed while its workers are still starting up: they end too
+    proc = sdfc_process("batch", m, "--jobs", "2")
+    deadline = time.monotonic() + 60
+    while not (workers := worker_processes(proc.pid)) and time.monotonic() < deadline:
+        time.sleep(0.002)
+    assert workers
+    proc.kill()
+    proc.communicate(timeout=60)
 
 
 # ------------------------------------------------------------------ many machines
@@ -516,3 +524,51 @@ def test_progress_bar_on_a_terminal_log_lines_otherwise():
     q.update(row)
     q.update({**row, "status": "failed", "error": "boom"})
     assert quiet.getvalue() == "sdfc: [2/2] s/default/default/8x8/0: failed: boom\n"
+
+
+def test_readme_documents_every_field_and_its_examples_parse():
+    from sdfc import animation
+
+    readme = (ROOT / "README.md").read_text()
+    batch_part = readme[readme.index("## Batch rendering"):readme.index("## How it works")]
+    for name in manifest.FIELDS + outputs.AOVS:
+        assert f"| `{name}` |" in batch_part, name
+    anim_part = readme[readme.index("## Animation"):readme.index("## Batch rendering")]
+    for name in animation.INTERPOLATIONS + animation.PATH_TYPES + animation.KEY_FIELDS:
+        assert f"`{name}`" in anim_part, name
+    for p in animation.PATH_FIELDS + animation.ANIMATION_FIELDS:
+        assert f"`{p.name}`" in anim_part, p.name
+    plan = manifest.load(ROOT / "examples" / "turntable.json")
+    assert len(plan.jobs) == 2 * 96 and len(plan.sequences) == 4
+    spin = Animation.load(ROOT / "examples" / "spin.json")
+    assert spin.frames == range(96) and spin.frame(50).camera.eye != spin.frame(0).camera.eye
+
+
+def test_readme_examples_are_valid():
+    import re
+
+    readme = (ROOT / "README.md").read_text()
+    anim_part = readme[readme.index("## Animation"):readme.index("## Batch rendering")]
+    batch_part = readme[readme.index("## Batch rendering"):readme.index("## How it works")]
+    (scene_text,) = re.findall(r"```json\n(.*?)```", anim_part, re.S)
+    anim = Animation(json.loads(scene_text))
+    assert anim.frames == range(96) and anim.scene(1.5).root.op == "union"
+    (manifest_text,) = re.findall(r"```json\n(.*?)```", batch_part, re.S)
+    plan = manifest.plan(json.loads(manifest_text), ROOT)
+    assert {j.scene for j in plan.jobs} == {"showcase", "spin"}
+
+
+def test_device_pinning(tmp_path, gl_ready):
+    m = write(tmp_path / "m.json", {"scenes": [str(SPHERE)], "frames": "0:4",
+                                    "sizes": ["16x12"], "output": "{frame}.png"})
+    res = run_cli("batch", m, "--jobs", "2", "--device", "0", "-q")
+    assert res.returncode == 0, res.stderr
+    report = json.loads((tmp_path / "m.report.json").read_text())
+    assert report["executor"] == "2 worker processes on devices 0"
+    # a device that is not there: no GL context, exit 3, the report says so
+    res = run_cli("batch", m, "--device", "99")
+    assert res.returncode == 3, res.stderr
+    assert "device index 99" in res.stderr.splitlines()[-1]
+    assert json.loads((tmp_path / "m.report.json").read_text())["status"] == "no GL context"
+    res = run_cli("batch", m, "--device", "x")
+    assert res.returncode == 2 and "--device" in res.stderr
