@@ -1,9 +1,11 @@
 """Python builders, generated from the operation table.
 
-Primitives and combinators become functions (``sdfc.sphere(radius=1)``,
-``sdfc.union(a, b, c)``); transforms become both functions taking the child
-last and methods of ``Node`` (``node.translate((1, 0, 0))``).  Every builder
-accepts ``color=(r, g, b)``.
+Rows without children become functions of their parameters
+(``sdfc.sphere(radius=1)``), rows with several children functions of the
+children (``sdfc.union(a, b, c)``, ``sdfc.smooth_union(a, b, radius=0.2)``), and
+rows with one child (transforms, warps, deformations, modifiers) both functions
+taking the child last and methods of ``Node`` (``node.translate((1, 0, 0))``,
+``node.twist(rate=2)``).  Every builder accepts ``color=(r, g, b)``.
 """
 
 from __future__ import annotations
@@ -23,10 +25,10 @@ def _signature(op: ops.Op) -> str:
 def _builder(op: ops.Op) -> Callable[..., Node]:
     names = [p.name for p in op.params]
 
-    if op.category == "primitive":
+    if op.max_children == 0:
         def build(*args: Any, color=None, **kwargs: Any) -> Node:
             return make(op.name, _bind(op, names, args, kwargs), (), color)
-    elif op.category == "combinator":
+    elif op.max_children != 1:
         def build(*children: Node, color=None, **kwargs: Any) -> Node:
             return make(op.name, kwargs, children, color)
     else:
@@ -38,8 +40,8 @@ def _builder(op: ops.Op) -> Callable[..., Node]:
     build.__name__ = op.name
     build.__qualname__ = op.name
     params = "\n".join(f"    {p.name}: {p.doc} ({p.expected()})" for p in op.params)
-    kids = {"primitive": "", "combinator": "*children, ", "transform": ""}[op.category]
-    tail = ", child" if op.category == "transform" else ""
+    kids = "*children, " if op.max_children not in (0, 1) else ""
+    tail = ", child" if op.max_children == 1 else ""
     build.__doc__ = (f"{op.name}({kids}{_signature(op)}{tail}, color=None) -> Node\n\n"
                      f"{op.doc[0].upper() + op.doc[1:]}.\n\n{params}")
     return build
@@ -68,5 +70,5 @@ def _method(op: ops.Op, build: Callable[..., Node]) -> Callable[..., Node]:
 BUILDERS: dict[str, Callable[..., Node]] = {}
 for _op in ops.OPS:
     BUILDERS[_op.name] = _builder(_op)
-    if _op.category == "transform":
+    if _op.max_children == 1:
         setattr(Node, _op.name, _method(_op, BUILDERS[_op.name]))

@@ -19,7 +19,6 @@ from pathlib import Path
 
 import numpy as np
 
-from . import ops
 from .linearize import Function, Line, Program, Slot
 
 SHADER_DIR = Path(__file__).resolve().parent.parent / "shaders"
@@ -138,11 +137,16 @@ def _expr(line: Line, inline: bool) -> str:
         return f"{a[0]} - {s[0]}"
     if line.op == "call":
         return f"{line.callee}({a[0]})"
-    if line.op in ("affine", "scale_dist", "paint"):
-        return f"sdc_{line.op}({', '.join(a + s)})"
-    spec = ops.get(line.op)
-    call = f"{spec.glsl}({', '.join(a + s)})"
-    return f"sdc_leaf({call})" if spec.category == "primitive" else call
+    if line.op == "add":
+        return f"{a[0]} + {a[1]}"
+    call = f"{line.helper}({', '.join(a + s)})"
+    return f"{line.wrap}({call})" if line.wrap else call
+
+
+GLSL_TYPES = {"point": "vec3", "dist": "vec4", "field": "float"}
+
+# Helper files every scene function may use, in dependency order.
+HELPER_FILES = ("noise.glsl", "sdf.glsl", "curves.glsl")
 
 
 def trace_inputs() -> list[tuple[str, str, bool]]:
@@ -175,8 +179,7 @@ def value(type_: str, x: object) -> str:
 def _function(fn: Function, inline: bool, note: str = "") -> str:
     out = [f"// {fn.name}: {fn.comment}{note}", f"vec4 {fn.name}(vec3 sdc_v0) {{"]
     for line in fn.lines[1:]:
-        type_ = "vec3" if line.type == "point" else "vec4"
-        out.append(f"    {type_} sdc_v{line.dst} = {_expr(line, inline)};")
+        out.append(f"    {GLSL_TYPES[line.type]} sdc_v{line.dst} = {_expr(line, inline)};")
     out.append(f"    return sdc_v{fn.result};")
     out.append("}")
     return "\n".join(out)
@@ -189,13 +192,85 @@ def scene_code(program: Program, inline: bool = False,
     ``notes`` maps a function name to text appended to the comment above it
     (for example where in the scene file the node is)."""
     notes = notes or {}
+    functions = [_function(fn, inline, notes.get(fn.name, "")) + "\n"
+                 for fn in program.functions]
     parts = []
     if program.slots and not inline:
         parts.append(f"uniform vec4 sdc_p[{program.slots}];\n")
-    parts.append(shader_file("sdf.glsl"))
-    parts.extend(_function(fn, inline, notes.get(fn.name, "")) + "\n"
-                 for fn in program.functions)
+    parts.extend(helpers(set(_IDENT_RE.findall("".join(functions)))))
+    parts.extend(functions)
     return "\n".join(parts)
+
+
+_IDENT_RE = re.compile(r"\b[A-Za-z_]\w*")
+# The first line of a function definition in a helper file: type, name and
+# "(" (a ";" before any "{" makes it a prototype).  Anything else at the top
+# level is always kept.
+_FUNC_RE = re.compile(r"^[A-Za-z_][\w ]*?\b(\w+)\s*\([^;{]*(\{|$)")
+
+
+def _helper_chunks(name: str) -> list[tuple[str | None, str]]:
+    """A helper file cut into top-level pieces: (function name, its text with
+    the comment lines right above it), or (None, other text)."""
+    chunks: list[tuple[str | None, str]] = []
+    pending: list[str] = []
+    lines = shader_file(name).splitlines(keepends=True)
+    i = 0
+    while i < len(lines):
+        m = _FUNC_RE.match(lines[i])
+        if m is None:
+            pending.append(lines[i])
+            i += 1
+            continue
+        body: list[str] = []
+        depth, opened = 0, False
+        while i < len(lines):
+            code = lines[i].split("//")[0]
+            depth += code.count("{") - code.count("}")
+            opened = opened or "{" in code
+            body.append(lines[i])
+            i += 1
+            if opened and depth == 0:
+                break
+        k = len(pending)
+        while k > 0 and pending[k - 1].lstrip().startswith("//"):
+            k -= 1
+        chunks.append((None, "".join(pending[:k])))
+        chunks.append((m.group(1), "".join(pending[k:] + body)))
+        pending = []
+    chunks.append((None, "".join(pending)))
+    return chunks
+
+
+def helpers(used: set[str]) -> list[str]:
+    """The text of each helper file (``HELPER_FILES``, in order) cut down to
+    the functions that the identifiers ``used`` reach, directly or through
+    other helpers; a file none of whose functions is reached is left out
+    when the rest of it is only comments."""
+    files = [_helper_chunks(name) for name in HELPER_FILES]
+    bodies: dict[str, list[str]] = {}
+    for chunks in files:
+        for fn, text in chunks:
+            if fn is not None:
+                bodies.setdefault(fn, []).append(text)
+    reached: set[str] = set()
+    todo = [name for name in used if name in bodies]
+    while todo:
+        name = todo.pop()
+        if name in reached:
+            continue
+        reached.add(name)
+        for text in bodies[name]:
+            todo.extend(w for w in _IDENT_RE.findall(text) if w in bodies and w not in reached)
+    out = []
+    for chunks in files:
+        kept = [(fn, text) for fn, text in chunks if fn is None or fn in reached]
+        if not any(fn for fn, _ in kept) and not any(
+                line.strip() and not line.strip().startswith("//")
+                for _, text in kept for line in text.splitlines()):
+            continue
+        out.append(re.sub(r"\n{3,}", "\n\n", "".join(text for _, text in kept)))
+    return out
 
 
 def _light_defs(lights: int) -> str:

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import ops
 from .lower import LNode, Lowered
 
 
@@ -32,7 +33,14 @@ class Slot:
 
 @dataclass(frozen=True)
 class Line:
-    """``dst = op(args..., slots...)``; ``type`` is ``point`` or ``dist``."""
+    """``dst = wrap(helper(args..., slots...))``.
+
+    ``type`` is ``point`` (vec3), ``dist`` (vec4: distance and colour) or
+    ``field`` (float); ``op`` names the table row or lowered form it comes
+    from; ``helper`` is the GLSL function (numpy twin in the reference), except
+    for the forms written inline: ``input``, ``translate`` (p - offset),
+    ``add`` (a + b) and ``call`` (of ``callee``).
+    """
 
     dst: int
     type: str
@@ -40,6 +48,8 @@ class Line:
     args: tuple[int, ...]
     slots: tuple[Slot, ...] = ()
     callee: str = ""
+    helper: str = ""
+    wrap: str = ""
 
 
 @dataclass(frozen=True)
@@ -106,6 +116,36 @@ class _Packer:
         return slot
 
 
+def _finish(node: LNode, point: int, slots: tuple, kids: list[int], emit, packer) -> int:
+    """Emit the lines that combine a node's evaluated children; returns its value."""
+    if node.kind == "comb":
+        helper = ops.get(node.op).glsl
+        dst = kids[0]
+        for k in kids[1:]:
+            dst = emit("dist", node.op, (dst, k), slots, helper=helper)
+        return dst
+    if node.kind == "mod":
+        return emit("dist", node.op, (kids[0], point), slots, helper=ops.get(node.op).glsl)
+    if node.kind == "blend":
+        total = kids[0]
+        for k in kids[1:]:
+            total = emit("field", "add", (total, k))
+        return emit("dist", node.op, (total,), slots, helper=ops.get(node.op).glsl,
+                    wrap="sdc_leaf")
+    if node.kind == "paint":
+        return emit("dist", "paint", (kids[0],), slots, helper="sdc_paint")
+    if node.kind == "warp":
+        post = ops.get(node.op).post
+        if post is None:
+            return kids[0]
+        bound = emit("field", node.op, (point,), slots, helper=post.glsl)
+        return emit("dist", post.mode, (kids[0], bound), helper=f"sdc_{post.mode}_dist")
+    if node.scale is not None:  # translate / affine that scales
+        factor = packer.put(node.digest, "scale", node.scale)
+        return emit("dist", "scale_dist", (kids[0],), (factor,), helper="sdc_scale_dist")
+    return kids[0]
+
+
 def linearize(lowered: Lowered) -> Program:
     """Turn the lowered DAG into SSA functions (pure)."""
     uses: Counter[bytes] = Counter()
@@ -133,14 +173,15 @@ def linearize(lowered: Lowered) -> Program:
         memo: dict[tuple[bytes, int], int] = {}
         counter = [1]
 
-        def emit(type_: str, op: str, args: tuple, slots: tuple = (), callee: str = "") -> int:
+        def emit(type_: str, op: str, args: tuple, slots: tuple = (), callee: str = "",
+                 helper: str = "", wrap: str = "") -> int:
             dst = counter[0]
             counter[0] += 1
-            lines.append(Line(dst, type_, op, args, slots, callee))
+            lines.append(Line(dst, type_, op, args, slots, callee, helper, wrap))
             return dst
 
         results: list[int] = []
-        # Work items: ("eval", node, point) or ("finish", node, point, extra).
+        # Work items: ("eval", node, point, is_top) or ("finish", node, point, slots).
         work: list[tuple] = [("eval", top, 0, True)]
         while work:
             item = work.pop()
@@ -159,17 +200,21 @@ def linearize(lowered: Lowered) -> Program:
                     results.append(dst)
                     continue
                 slots = tuple(packer.put(node.digest, k, a) for k, a in enumerate(node.args))
-                if node.kind == "prim":
-                    dst = emit("dist", node.op, (point,), slots)
+                if node.kind in ("prim", "field"):
+                    spec = ops.get(node.op)
+                    dst = (emit("dist", node.op, (point,), slots, helper=spec.glsl,
+                                wrap="sdc_leaf") if node.kind == "prim" else
+                           emit("field", node.op, (point,), slots, helper=spec.glsl))
                     memo[key] = dst
                     results.append(dst)
                     continue
-                if node.kind in ("translate", "affine"):
-                    inner = emit("point", node.kind, (point,), slots)
-                    work.append(("finish", node, point, slots))
+                work.append(("finish", node, point, slots))
+                if node.kind in ("translate", "affine", "warp"):
+                    helper = ops.get(node.op).glsl if node.kind == "warp" else f"sdc_{node.kind}"
+                    inner = emit("point", node.kind if node.kind != "warp" else node.op,
+                                 (point,), slots, helper=helper)
                     work.append(("eval", node.children[0], inner, False))
-                else:  # comb, paint: children at the same point
-                    work.append(("finish", node, point, slots))
+                else:  # comb, mod, blend, paint: children at the same point
                     for c in reversed(node.children):
                         work.append(("eval", c, point, False))
             else:
@@ -177,17 +222,7 @@ def linearize(lowered: Lowered) -> Program:
                 n = len(node.children)
                 kids = results[len(results) - n:]
                 del results[len(results) - n:]
-                if node.kind == "comb":
-                    dst = kids[0]
-                    for k in kids[1:]:
-                        dst = emit("dist", node.op, (dst, k))
-                elif node.kind == "paint":
-                    dst = emit("dist", "paint", (kids[0],), slots)
-                elif node.scale is not None:
-                    factor = packer.put(node.digest, "scale", node.scale)
-                    dst = emit("dist", "scale_dist", (kids[0],), (factor,))
-                else:
-                    dst = kids[0]
+                dst = _finish(node, point, slots, kids, emit, packer)
                 memo[(node.digest, point)] = dst
                 results.append(dst)
         return Function(name, tuple(lines), results[-1], f"{top.op}", top.digest)

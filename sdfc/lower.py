@@ -1,11 +1,13 @@
 """Stage ``lower``: scene tree -> deduplicated DAG of lowered nodes.
 
-Lowering fuses every chain of affine transforms into one transform (a plain
+Lowering expands macro rows (a pyramid into half-spaces, a polyline into round
+cones), fuses every chain of affine transforms into one transform (a plain
 offset when the chain only translates, a 3x4 matrix otherwise, plus a distance
-factor when it scales), turns node colours into ``paint`` nodes, merges
-identical subtrees, and annotates each lowered node with its Lipschitz bound,
-exactness and bounding box from the operation table.  It is a pure function
-of the tree and never recurses.
+factor, the smallest singular value, when it scales), turns node colours into
+``paint`` nodes, merges identical subtrees, and annotates each lowered node
+with its Lipschitz bound, exactness and bounding box from the operation table.
+It is a pure function of the tree and never recurses (expansions are lowered
+on their own, one level deep).
 """
 
 from __future__ import annotations
@@ -17,18 +19,24 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import ops
+from .errors import SceneError
 from .nodes import Node
 from .ops import Box
+
+# Lowered kinds: the row categories, plus the forms the compiler introduces.
+KIND_OF_CATEGORY = {"primitive": "prim", "combinator": "comb", "modifier": "mod",
+                    "warp": "warp", "field": "field", "blend": "blend"}
 
 
 @dataclass(frozen=True, eq=False)
 class LNode:
     """A lowered node.
 
-    ``kind`` is ``prim`` or ``comb`` (``op`` names the table row), ``translate``
-    or ``affine`` (``args`` holds the offset, or the three rows of the inverse
-    matrix; ``scale`` the distance factor or None), or ``paint`` (``args`` holds
-    the colour).
+    ``kind`` is ``prim``, ``comb``, ``mod``, ``warp``, ``field`` or ``blend``
+    (``op`` names the table row and ``args`` holds the helper's numbers),
+    ``translate`` or ``affine`` (``args`` holds the offset, or the three rows
+    of the inverse matrix; ``scale`` the distance factor or None), or
+    ``paint`` (``args`` holds the colour).
     """
 
     kind: str
@@ -55,82 +63,120 @@ class Lowered:
     nodes_in: int        # nodes of the tree as written
     nodes_unique: int    # distinct subtrees of the tree
     nodes_lowered: int   # distinct lowered nodes (after fusion and dedup)
-    inexact: tuple[str, ...]  # ops whose result is only a bound
+    inexact: tuple[str, ...]  # ops whose result is only a bound though their children are exact
+
+
+class _Interner:
+    """Merges lowered nodes with the same content."""
+
+    def __init__(self) -> None:
+        self.nodes: dict[bytes, LNode] = {}
+
+    def __call__(self, node: LNode) -> LNode:
+        h = hashlib.blake2b(digest_size=16)
+        h.update(f"{node.kind}/{node.op}/{node.scale is not None}/{node.exact}".encode())
+        h.update(_pack(node.args) + _pack(node.scale or 0.0) + _pack(node.lipschitz))
+        h.update(np.asarray(node.bounds, dtype=np.float64).tobytes())
+        for c in node.children:
+            h.update(c.digest)
+        key = h.digest()
+        if key not in self.nodes:
+            object.__setattr__(node, "digest", key)
+            self.nodes[key] = node
+        return self.nodes[key]
 
 
 def lower(root: Node) -> Lowered:
     """Lower a scene tree (pure; see the module docstring)."""
-    interned: dict[bytes, LNode] = {}
-
-    def intern(node: LNode) -> LNode:
-        h = hashlib.blake2b(digest_size=16)
-        h.update(f"{node.kind}/{node.op}/{node.scale is not None}".encode())
-        h.update(_pack(node.args) + _pack(node.scale or 0.0))
-        for c in node.children:
-            h.update(c.digest)
-        key = h.digest()
-        if key not in interned:
-            object.__setattr__(node, "digest", key)
-            interned[key] = node
-        return interned[key]
-
-    done: dict[bytes, LNode] = {}
     inexact: list[str] = []
+    low = _lower_tree(root, _Interner(), inexact, _first_paths(root))
+    return Lowered(low, root.count, len(root.unique()), _count(low), tuple(inexact))
+
+
+def lowered_nodes(root: Node) -> dict[bytes, LNode]:
+    """The lowered node of every distinct subtree of ``root``, by its digest."""
+    done: dict[bytes, LNode] = {}
+    _lower_tree(root, _Interner(), [], _first_paths(root), done)
+    return done
+
+
+def _lower_tree(root: Node, intern: _Interner, inexact: list[str],
+                paths: dict[bytes, str], done: dict[bytes, LNode] | None = None) -> LNode:
+    done = {} if done is None else done
     for node in root.unique():
-        spec = node.spec
-        params = node.param_dict()
-        kids = [done[c.digest] for c in node.children]
-        if spec.category == "primitive":
-            low = LNode("prim", node.op, spec.shader_args(params), (),
-                        lipschitz=spec.lipschitz(params, []), exact=spec.exact(params, []),
-                        bounds=spec.bounds(params, []))
-        elif spec.category == "combinator":
-            low = LNode("comb", node.op, (), tuple(kids),
-                        lipschitz=spec.lipschitz(params, [k.lipschitz for k in kids]),
-                        exact=spec.exact(params, [k.exact for k in kids]),
-                        bounds=spec.bounds(params, [k.bounds for k in kids]))
-        else:
-            low = _fuse(spec, params, kids[0])
-        if not low.exact and all(k.exact for k in kids) and node.op not in inexact:
-            inexact.append(node.op)
-        low = intern(low)
+        try:
+            low = _lower_node(node, [done[c.digest] for c in node.children], intern, inexact)
+        except SceneError as exc:  # a rule refused: name the node it belongs to
+            where = paths.get(node.digest, "")
+            raise SceneError(f"{where}/{exc.path.lstrip('/')}", exc.expected, exc.got,
+                             show_got=exc.show_got) from None
         if node.color is not None:
             low = intern(LNode("paint", "paint", (node.color,), (low,), lipschitz=low.lipschitz,
                                exact=low.exact, bounds=low.bounds))
         done[node.digest] = low
-    return Lowered(done[root.digest], root.count, len(done), _count(done[root.digest]),
-                   tuple(inexact))
+    return done[root.digest]
+
+
+def _lower_node(node: Node, kids: list[LNode], intern: _Interner,
+                inexact: list[str]) -> LNode:
+    spec = node.spec
+    params = node.param_dict()
+    if spec.expand is not None:
+        sub = _lower_tree(spec.expand(params, node.children), intern, inexact, {})
+        low = LNode(sub.kind, sub.op, sub.args, sub.children, sub.scale,
+                    lipschitz=spec.lipschitz(params, kids), exact=spec.exact(params, kids),
+                    bounds=spec.bounds(params, kids), forward=sub.forward)
+    elif spec.category == "transform":
+        low = _fuse(spec, params, kids[0])
+    else:
+        low = LNode(KIND_OF_CATEGORY[spec.category], node.op, spec.shader_args(params, kids),
+                    tuple(kids), lipschitz=spec.lipschitz(params, kids),
+                    exact=spec.exact(params, kids), bounds=spec.bounds(params, kids))
+    if (spec.category != "field" and not low.exact and all(k.exact for k in kids)
+            and node.op not in inexact):
+        inexact.append(node.op)
+    return intern(low)
 
 
 def _fuse(spec: ops.Op, params: dict, child: LNode) -> LNode:
     """Transform ``spec`` applied over ``child``, fused with it if it is a transform."""
-    matrix, factor = spec.affine(params)
+    matrix = spec.affine(params)
     translate_only = spec.name == "translate"
-    scale = factor if spec.name == "scale" else None
+    scales = spec.scales
     if child.kind in ("translate", "affine"):
         matrix = matrix @ child.forward
         translate_only = translate_only and child.kind == "translate"
-        if child.scale is not None:
-            scale = (scale if scale is not None else 1.0) * child.scale
+        scales = scales or child.scale is not None
         child = child.children[0]
-    inverse = np.linalg.inv(matrix)
+    sv = np.linalg.svd(matrix[:3, :3], compute_uv=False)
+    similar = sv[0] - sv[-1] <= 1e-12 * sv[0]
     if translate_only:
         kind, args = "translate", (tuple(matrix[:3, 3]),)
     else:
-        kind, args = "affine", tuple(tuple(row) for row in inverse[:3])
-    return LNode(kind, kind, args, (child,), scale=scale, lipschitz=child.lipschitz,
-                 exact=child.exact, bounds=_transform_box(matrix, child.bounds),
-                 forward=matrix)
+        kind, args = "affine", tuple(tuple(row) for row in np.linalg.inv(matrix)[:3])
+    return LNode(kind, kind, args, (child,), scale=float(sv[-1]) if scales else None,
+                 lipschitz=child.lipschitz, exact=child.exact and similar,
+                 bounds=_transform_box(matrix, child.bounds), forward=matrix)
 
 
 def _transform_box(matrix: np.ndarray, box: Box) -> Box:
-    lo, hi = box
-    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+    if not ops.core.bounded(box):
         return ops.INF_BOX
-    corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
-                        for z in (lo[2], hi[2])])
-    moved = corners @ matrix.T
-    return moved[:, :3].min(axis=0), moved[:, :3].max(axis=0)
+    moved = ops.core.corners(box) @ matrix[:3, :3].T + matrix[:3, 3]
+    return moved.min(axis=0), moved.max(axis=0)
+
+
+def _first_paths(root: Node) -> dict[bytes, str]:
+    """JSON pointer of the first place each distinct subtree appears."""
+    paths = {root.digest: "/scene"}
+    stack = [root]
+    while stack:
+        node = stack.pop()
+        for i, c in enumerate(node.children):
+            if c.digest not in paths:
+                paths[c.digest] = f"{paths[node.digest]}/children/{i}"
+                stack.append(c)
+    return paths
 
 
 def _count(root: LNode) -> int:

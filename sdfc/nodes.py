@@ -138,9 +138,16 @@ def make(op: str, params: dict, children: Sequence[Node] = (), color=None,
     if n < spec.min_children or (spec.max_children is not None and n > spec.max_children):
         raise SceneError(f"{where}/children", f"{spec.arity_text()} children for {op}",
                          f"{n}", show_got=True)
-    for c in children:
+    for i, c in enumerate(children):
         if not isinstance(c, Node):
             raise SceneError(f"{where}/children", "sdfc nodes", c)
+        if (c.spec.category == "field") != (spec.category == "blend"):
+            expected = ("a blob field (blob, blob_segment)" if spec.category == "blend" else
+                        "a shape: blob fields only go under blend")
+            raise SceneError(f"{where}/children/{i}/op", expected, c.op)
+    if color is not None and spec.category == "field":
+        raise SceneError(f"{where}/color", "no colour on a blob field (paint the blend)",
+                         color)
     if color is not None:
         color = ops.COLOR.check(list(color) if isinstance(color, tuple) else color,
                                 f"{where}/color")
@@ -149,6 +156,8 @@ def make(op: str, params: dict, children: Sequence[Node] = (), color=None,
 
 def _pack(value: Any) -> bytes:
     if isinstance(value, tuple):
+        if value and isinstance(value[0], tuple):
+            return b"l" + struct.pack("<I", len(value)) + b"".join(_pack(v) for v in value)
         return b"v" + struct.pack(f"<{len(value)}d", *value)
     if isinstance(value, str):
         return b"s" + value.encode() + b"\0"

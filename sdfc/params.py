@@ -16,7 +16,7 @@ from .errors import SceneError
 
 REQUIRED: Any = object()  # marker: the parameter has no default
 
-KINDS = ("float", "vec3", "int", "enum", "color")
+KINDS = ("float", "vec3", "int", "enum", "color", "floats", "vec3s")
 
 
 @dataclass(frozen=True)
@@ -37,6 +37,8 @@ class Param:
     exclusive: bool = False
     nonzero: bool = False
     choices: tuple[str, ...] = ()
+    min_items: int = 1  # floats / vec3s: list lengths accepted
+    max_items: int | None = None
 
     @property
     def required(self) -> bool:
@@ -47,11 +49,20 @@ class Param:
         """Number of floats the value occupies."""
         return 3 if self.kind in ("vec3", "color") else 1
 
+    def _items(self) -> str:
+        if self.max_items == self.min_items:
+            return f"{self.min_items}"
+        if self.max_items is None:
+            return f"{self.min_items} or more"
+        return f"{self.min_items} to {self.max_items}"
+
     def expected(self) -> str:
         """Words for what this parameter accepts, used in error messages."""
         if self.kind == "enum":
             return "one of " + ", ".join(repr(c) for c in self.choices)
         noun = {
+            "floats": f"an array of {self._items()} finite numbers",
+            "vec3s": f"an array of {self._items()} points [x, y, z]",
             "float": "a finite number",
             "int": "an integer",
             "vec3": "an array of 3 finite numbers",
@@ -85,6 +96,8 @@ class Param:
                 raise SceneError(path, self.expected(), value)
             self._check_range((number,), path, value)
             return number
+        if self.kind in ("floats", "vec3s"):
+            return self._check_list(value, path)
         # vec3 / color
         if not isinstance(value, (list, tuple)) or len(value) != 3:
             raise SceneError(path, self.expected(), value)
@@ -96,6 +109,19 @@ class Param:
             raise SceneError(path, self.expected(), value)
         return numbers
 
+    def _check_list(self, value: Any, path: str) -> tuple:
+        n = len(value) if isinstance(value, (list, tuple)) else -1
+        if n < self.min_items or (self.max_items is not None and n > self.max_items):
+            raise SceneError(path, self.expected(), value)
+        if self.kind == "floats":
+            numbers = tuple(_finite(v) for v in value)
+            if any(x is None for x in numbers):
+                raise SceneError(path, self.expected(), value)
+            self._check_range(numbers, path, value)
+            return numbers
+        item = Param(self.name, "vec3", self.doc)
+        return tuple(item.check(v, f"{path}/{i}") for i, v in enumerate(value))
+
     def _check_range(self, numbers: tuple, path: str, raw: Any) -> None:
         lo, hi = (0.0, 1.0) if self.kind == "color" else (self.minimum, self.maximum)
         for n in numbers:
@@ -105,12 +131,20 @@ class Param:
                 raise SceneError(path, self.expected(), raw)
 
     def to_json(self, value: Any) -> Any:
-        return list(value) if self.width == 3 else value
+        if self.kind == "vec3s":
+            return [list(v) for v in value]
+        return list(value) if self.width == 3 or self.kind == "floats" else value
 
     def schema(self) -> dict:
         """The JSON Schema of this parameter."""
         if self.kind == "enum":
             out: dict = {"enum": list(self.choices)}
+        elif self.kind in ("floats", "vec3s"):
+            item = ({"type": "number", **self._range_schema()} if self.kind == "floats" else
+                    {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3})
+            out = {"type": "array", "items": item, "minItems": self.min_items}
+            if self.max_items is not None:
+                out["maxItems"] = self.max_items
         elif self.kind in ("float", "int"):
             out = {"type": "number" if self.kind == "float" else "integer"}
             out.update(self._range_schema())

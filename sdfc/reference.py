@@ -16,7 +16,9 @@ import numpy as np
 from . import ops
 from .interface import frame_uniforms, images
 from .linearize import Function, Program
+from .lower import lowered_nodes
 from .nodes import Node
+from .ops.core import with_distance
 from .sceneio import deep_recursion
 from .settings import RenderSettings
 
@@ -29,19 +31,13 @@ SHADOW_K = 8.0
 # ------------------------------------------------------------ lowered forms
 # numpy twins of the lowered-form helpers at the end of shaders/sdf.glsl.
 
-def np_translate(p, offset):
-    return p - offset
-
-
 def np_affine(p, r0, r1, r2):
     rows = np.stack([r0, r1, r2]).astype(p.dtype)
     return p @ rows[:, :3].T + rows[:, 3]
 
 
 def np_scale_dist(d, factor):
-    out = d.copy()
-    out[..., 0] = d[..., 0] * factor
-    return out
+    return with_distance(d, d[..., 0] * factor)
 
 
 def np_paint(d, color):
@@ -49,8 +45,17 @@ def np_paint(d, color):
         [d[..., :1], np.broadcast_to(np.asarray(color, d.dtype), d.shape[:-1] + (3,))], -1), d)
 
 
-LOWERED = {"translate": np_translate, "affine": np_affine, "scale_dist": np_scale_dist,
-           "paint": np_paint}
+def np_max_dist(d, x):
+    return with_distance(d, np.maximum(d[..., 0], x))
+
+
+def np_min_dist(d, x):
+    return with_distance(d, np.minimum(d[..., 0], x))
+
+
+HELPERS = {**ops.numpy_helpers(), "sdc_affine": np_affine, "sdc_scale_dist": np_scale_dist,
+           "sdc_paint": np_paint, "sdc_max_dist": np_max_dist, "sdc_min_dist": np_min_dist,
+           "sdc_leaf": ops.leaf}
 
 
 # ------------------------------------------------------------ field evaluation
@@ -70,32 +75,45 @@ def _run(fns: dict[str, Function], fn: Function, p: np.ndarray) -> np.ndarray:
         consts = [np.asarray(s.value, dtype) if s.width > 1 else dtype.type(s.value[0])
                   for s in line.slots]
         if line.op == "call":
-            vals[line.dst] = _run(fns, fns[line.callee], args[0])
-        elif line.op in LOWERED:
-            vals[line.dst] = LOWERED[line.op](*args, *consts)
+            out = _run(fns, fns[line.callee], args[0])
+        elif line.op == "translate":
+            out = args[0] - consts[0]
+        elif line.op == "add":
+            out = args[0] + args[1]
         else:
-            spec = ops.get(line.op)
-            out = spec.numpy(*args, *consts)
-            vals[line.dst] = ops._leaf(out.astype(dtype)) if spec.category == "primitive" \
-                else out
+            out = HELPERS[line.helper](*args, *consts)
+            if line.wrap:
+                out = HELPERS[line.wrap](np.asarray(out, dtype))
+        vals[line.dst] = np.asarray(out, dtype)
     return vals[fn.result]
 
 
 def eval_tree(root: Node, points: np.ndarray) -> np.ndarray:
-    """(N, 4) field of the tree as written, float64, straight from the table."""
+    """(N, 4) field of the tree as written, float64, straight from the table: no
+    fusion, no deduplication, each node's own row (the numbers a row derives
+    from its children's bounds come from the compiler's annotations)."""
+    info = lowered_nodes(root)
     work: list[tuple[Node, np.ndarray, bool]] = [(root, np.asarray(points, np.float64), False)]
     results: list[np.ndarray] = []
     while work:
         node, p, expanded = work.pop()
         spec, params = node.spec, node.param_dict()
-        if spec.category == "primitive":
-            d = ops._leaf(spec.numpy(p, *spec.shader_args(params)))
+        kids_info = [info[c.digest] for c in node.children]
+        args = () if spec.category == "transform" or spec.expand else \
+            spec.shader_args(params, kids_info)
+        if spec.expand is not None:
+            d = eval_tree(spec.expand(params, node.children), p)
+        elif spec.category == "primitive":
+            d = ops.leaf(spec.numpy(p, *args))
+        elif spec.category == "field":
+            d = spec.numpy(p, *args)
         elif not expanded:
             work.append((node, p, True))
             if spec.category == "transform":
-                matrix, _ = spec.affine(params)
-                inv = np.linalg.inv(matrix)
+                inv = np.linalg.inv(spec.affine(params))
                 work.append((node.children[0], p @ inv[:3, :3].T + inv[:3, 3], False))
+            elif spec.category == "warp":
+                work.append((node.children[0], spec.numpy(p, *args), False))
             else:
                 work.extend((c, p, False) for c in reversed(node.children))
             continue
@@ -103,16 +121,33 @@ def eval_tree(root: Node, points: np.ndarray) -> np.ndarray:
             n = len(node.children)
             kids = results[len(results) - n:]
             del results[len(results) - n:]
-            if spec.category == "combinator":
-                d = kids[0]
-                for k in kids[1:]:
-                    d = spec.numpy(d, k)
-            else:
-                d = np_scale_dist(kids[0], spec.affine(params)[1])
+            d = _combine(spec, params, p, args, kids)
         if node.color is not None:
             d = np_paint(d, node.color)
         results.append(d)
     return results[0]
+
+
+def _combine(spec: ops.Op, params: dict, p: np.ndarray, args: tuple, kids: list) -> np.ndarray:
+    """A node's value from its children's, in the tree walk."""
+    if spec.category == "combinator":
+        d = kids[0]
+        for k in kids[1:]:
+            d = spec.numpy(d, k, *args)
+        return d
+    if spec.category == "modifier":
+        return spec.numpy(kids[0], p, *args)
+    if spec.category == "blend":
+        return ops.leaf(spec.numpy(sum(kids[1:], kids[0]), *args))
+    if spec.category == "warp":
+        if spec.post is None:
+            return kids[0]
+        bound = spec.post.numpy(p, *args)
+        return (np_max_dist if spec.post.mode == "max" else np_min_dist)(kids[0], bound)
+    if spec.scales:
+        sv = np.linalg.svd(spec.affine(params)[:3, :3], compute_uv=False)
+        return np_scale_dist(kids[0], sv[-1])
+    return kids[0]
 
 
 # ------------------------------------------------------------ tracing

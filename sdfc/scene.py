@@ -37,6 +37,9 @@ class Scene:
     def __post_init__(self) -> None:
         if not isinstance(self.root, Node):
             raise SceneError("scene", "an sdfc node", self.root)
+        if self.root.spec.category == "field":
+            raise SceneError("/scene/op", "a shape (a blob field goes under blend)",
+                             self.root.op)
         if self.root.depth > MAX_DEPTH:
             raise SceneError("/scene", f"nesting at most {MAX_DEPTH} nodes deep",
                              f"{self.root.depth} levels")

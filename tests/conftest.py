@@ -57,18 +57,42 @@ def random_node(op: ops.Op, rng: np.random.Generator, children=()) -> Node:
     raise AssertionError(f"could not draw parameters for {op.name}")
 
 
+def _leaves() -> list[Node]:
+    """Roots of the small per-operation scenes that are bounded shapes."""
+    out = []
+    for path in SCENES:
+        root = sdfc.load(path).root
+        if root.spec.category != "blend" and np.all(np.isfinite(sdfc.Scene(root).bounds[0])):
+            out.append(root)
+    return out
+
+
+LEAVES: list[Node] = []
+INNER = [o for o in ops.OPS if o.category in ("combinator", "modifier", "transform", "warp")]
+
+
 def random_tree(rng: np.random.Generator, depth: int = 4) -> Node:
-    """A random tree over every kind of row (bounded primitives at the leaves)."""
-    prims = [o for o in ops.OPS if o.category == "primitive" and o.name != "plane"]
+    """A random tree: per-operation scenes at the leaves, random rows of every
+    other category above them (redrawn until the compiler accepts them)."""
+    if not LEAVES:
+        LEAVES.extend(_leaves())
     if depth == 0 or rng.uniform() < 0.25:
-        node = random_node(prims[rng.integers(len(prims))], rng)
-        return node.translate(tuple(rng.uniform(-0.5, 0.5, 3)))
-    inner = [o for o in ops.OPS if o.category != "primitive"]
-    op = inner[rng.integers(len(inner))]
-    if op.category == "transform":
-        return random_node(op, rng, (random_tree(rng, depth - 1),))
-    n = int(rng.integers(op.min_children, op.min_children + 2))
-    return random_node(op, rng, tuple(random_tree(rng, depth - 1) for _ in range(n)))
+        leaf = LEAVES[rng.integers(len(LEAVES))]
+        return leaf.translate(tuple(rng.uniform(-0.5, 0.5, 3)))
+    for _ in range(200):
+        op = INNER[rng.integers(len(INNER))]
+        n = 1 if op.max_children == 1 else int(rng.integers(op.min_children,
+                                                            (op.max_children or 3) + 1))
+        kids = tuple(random_tree(rng, depth - 1) for _ in range(n))
+        try:
+            node = random_node(op, rng, kids)
+            scene = sdfc.Scene(node)
+            scene.program  # noqa: B018  (lowering checks the rules)
+        except (SceneError, AssertionError):
+            continue
+        if scene.lipschitz < 50:
+            return node
+    raise AssertionError("could not draw a random tree")
 
 
 def run_cli(*args, env=None, cwd=None):

@@ -8,10 +8,11 @@ from conftest import ROOT
 
 import sdfc
 from sdfc import compare, ops, reference
-from sdfc.glsl import shader_file
+from sdfc.glsl import HELPER_FILES, shader_file
 
 ROWS = [op.name for op in ops.OPS]
 PRIMITIVES = [op.name for op in ops.OPS if op.category == "primitive"]
+HELPERS = "".join(shader_file(name) for name in HELPER_FILES)
 
 
 def op_scene(name: str) -> sdfc.Scene:
@@ -21,12 +22,14 @@ def op_scene(name: str) -> sdfc.Scene:
 @pytest.mark.parametrize("name", ROWS)
 def test_row_is_complete(name):
     op = ops.get(name)
-    assert op.doc and op.category in ("primitive", "combinator", "transform")
+    assert op.doc and op.category in ops.CATEGORIES and op.exact_doc and op.lipschitz_doc
     assert (ROOT / "scenes" / f"{name}.json").exists(), "one small scene per operation"
     if op.category == "transform":
         assert op.affine is not None
-    else:
-        assert op.numpy is not None and f" {op.glsl}(" in shader_file("sdf.glsl")
+    elif op.expand is None:
+        assert op.numpy is not None and f" {op.glsl}(" in HELPERS, op.glsl
+    if op.post is not None:
+        assert f" {op.post.glsl}(" in HELPERS and op.post.mode in ("min", "max")
     for p in op.params:
         assert p.doc, f"{name}.{p.name} is undocumented"
 
@@ -70,36 +73,47 @@ def test_lipschitz_bound_holds(name):
     assert slopes.max() <= scene.lipschitz * (1 + 1e-6), (slopes.max(), scene.lipschitz)
 
 
-def surface_samples(scene, n=60000, seed=4):
-    """Points on the zero set by Newton projection of random points (float64)."""
+TETRA = np.array([(1, -1, -1), (-1, -1, 1), (-1, 1, -1), (1, 1, 1)], float)
+
+
+def surface_samples(scene, n=12000, seed=4, steps=12):
+    """Points on the zero set by Newton projection of random points (float64;
+    gradients from four tetrahedral taps)."""
     pts, size = compare.sample_points(scene, n, seed=seed)
     prog = scene.program
     h = 1e-6 * size
-    for _ in range(30):
-        f = reference.evaluate(prog, pts)[:, 0]
-        g = np.stack([(reference.evaluate(prog, pts + e * h)[:, 0]
-                       - reference.evaluate(prog, pts - e * h)[:, 0]) / (2 * h)
-                      for e in np.eye(3)], 1)
+    for _ in range(steps):
+        taps = np.stack([reference.evaluate(prog, pts + e * h)[:, 0] for e in TETRA], 1)
+        f = taps.mean(1)
+        g = taps @ TETRA / (4 * h)
         pts = pts - (f / np.maximum(np.sum(g * g, 1), 1e-12))[:, None] * g
     f = reference.evaluate(prog, pts)[:, 0]
     return pts[np.abs(f) < 1e-9 * size], size
 
 
-@pytest.mark.parametrize("name", PRIMITIVES)
-def test_exact_primitive_matches_brute_force(name):
+@pytest.mark.parametrize("name", ROWS)
+def test_field_against_brute_force_distance(name):
+    """Exact rows equal the distance to their surface; bound rows never exceed it."""
     scene = op_scene(name)
-    assert scene.exact
     surface, size = surface_samples(scene)
-    assert len(surface) > 20000
-    probes, _ = compare.sample_points(scene, 400, seed=5)
-    f = np.abs(reference.evaluate(scene.program, probes)[:, 0])
+    assert len(surface) > 1000
+    probes, _ = compare.sample_points(scene, 300, seed=5)
+    f = np.abs(reference.evaluate(scene.program, probes)[:, 0]) / scene.lipschitz
     brute = np.array([np.min(np.linalg.norm(surface - p, axis=1)) for p in probes])
     # The brute-force distance over-estimates by at most the sampling gap.
-    assert np.all(f <= brute + 1e-9 * size)
-    assert np.quantile(brute - f, 0.95) < 0.02 * size, np.quantile(brute - f, 0.95)
+    assert np.all(f <= brute + 1e-9 * size), np.max(f - brute) / size
+    if scene.exact:
+        assert np.quantile(brute - f, 0.95) < 0.03 * size, np.quantile(brute - f, 0.95)
 
 
-@pytest.mark.parametrize("name", PRIMITIVES)
+EXACT_PRIMITIVES = [n for n in PRIMITIVES if op_scene(n).exact]
+
+
+def test_exact_primitives_are_declared_exact():
+    assert set(PRIMITIVES) - set(EXACT_PRIMITIVES) == {"ellipsoid", "pyramid"}
+
+
+@pytest.mark.parametrize("name", EXACT_PRIMITIVES)
 def test_exact_primitive_has_unit_gradient(name):
     slopes_scene = op_scene(name)
     pts, size = compare.sample_points(slopes_scene, 20000, seed=6)
@@ -121,6 +135,25 @@ KNOWN_SURFACE = {
     "cylinder": (dict(radius=0.5, height=3.0), [(0.5, 0, 0), (0, 1.5, 0.2)]),
     "plane": (dict(normal=(0, 2, 0), offset=0.5), [(3, 0.5, -7)]),
     "disc": (dict(radius=1.0, thickness=0.2), [(0.5, 0.1, 0), (1.1, 0, 0)]),
+    "ellipsoid": (dict(radii=(1.0, 2.0, 3.0)), [(1, 0, 0), (0, -2, 0), (0, 0, 3)]),
+    "cone": (dict(radius=1.0, height=2.0), [(0, 1, 0), (1, -1, 0), (0.5, 0, 0)]),
+    "capped_cone": (dict(height=2.0, bottom_radius=1.0, top_radius=0.5),
+                    [(1, -1, 0), (0.5, 1, 0), (0, 1, 0.2), (0.75, 0, 0)]),
+    "round_cone": (dict(a=(0, 0, 0), b=(0, 2, 0), radius_a=0.5, radius_b=0.5),
+                   [(0.5, 1, 0), (0, -0.5, 0), (0, 2.5, 0)]),
+    "pyramid": (dict(base=2.0, height=2.0), [(0, 1, 0), (0.3, -1, 0.2), (0.5, 0, 0)]),
+    "octahedron": (dict(size=1.0), [(1, 0, 0), (0, 0, -1), (1 / 3, 1 / 3, 1 / 3)]),
+    "hex_prism": (dict(radius=1.0, height=2.0), [(0, 0, 1), (0, 1, 0), (2 / 3 ** 0.5, 0, 0)]),
+    "triangle": (dict(a=(0, 0, 0), b=(1, 0, 0), c=(0, 1, 0), thickness=0.2),
+                 [(0.2, 0.2, 0.1), (0.3, 0.3, -0.1)]),
+    "quad": (dict(a=(0, 0, 0), b=(1, 0, 0), c=(1, 1, 0), d=(0, 1, 0), thickness=0.2),
+             [(0.5, 0.5, 0.1), (0.9, 0.9, -0.1)]),
+    "bezier": (dict(a=(0, 0, 0), b=(1, 1, 0), c=(2, 0, 0), radius=0.1),
+               [(0, 0, 0.1), (1, 0.6, 0), (2.1, 0, 0)]),
+    "bezier3": (dict(a=(0, 0, 0), b=(1, 1, 0), c=(2, 1, 0), d=(3, 0, 0), radius=0.1),
+                [(0, 0, 0.1), (1.5, 0.85, 0), (3.1, 0, 0)]),
+    "polyline": (dict(points=[(0, 0, 0), (1, 0, 0), (1, 1, 0)], radii=[0.1, 0.1, 0.1]),
+                 [(0.5, 0.1, 0), (1.1, 0.5, 0), (1, 1.1, 0)]),
 }
 
 

@@ -1,0 +1,82 @@
+"""Blobs (Wyvill): compactly supported fields around point and segment
+skeletons, summed by ``blend`` and turned into a distance bound.
+
+Each field is g(r) = s (1 - r^2 / R^2)^3 for r < R, else 0, with r the distance
+to the skeleton; its slope is at most 96 s / (25 sqrt(5) R) = 1.7173 s / R.
+``blend`` returns (T - sum g) / sum(L_i): a field with Lipschitz bound 1 whose
+zero set is the iso-surface sum g = T, so it is a distance bound.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..params import Param
+from .core import Op, arr, clamp, dot, hull
+
+SLOPE = 96 / (25 * math.sqrt(5))  # max |g'| for R = s = 1
+
+
+def _falloff(r2, radius, strength):
+    t = np.maximum(1 - r2 / (radius * radius), 0)
+    return strength * t * t * t
+
+
+def np_blob(p, centre, radius, strength):
+    d = p - arr(centre)
+    return _falloff(dot(d, d), radius, strength)
+
+
+def np_blob_segment(p, a, b, radius, strength):
+    pa = p - arr(a)
+    ba = arr(b) - arr(a)
+    h = clamp(dot(pa, ba) / np.maximum(dot(ba, ba), np.float32(1e-20)), 0, 1)
+    d = pa - ba * h[..., None]
+    return _falloff(dot(d, d), radius, strength)
+
+
+def np_blend(total, threshold, inv_lipschitz):
+    return (threshold - total) * inv_lipschitz
+
+
+RADIUS = Param("radius", "float", "radius of the field's support", minimum=0.0, exclusive=True)
+STRENGTH = Param("strength", "float", "field value at the skeleton", 1.0, minimum=0.0,
+                 exclusive=True)
+
+
+def _field_lipschitz(p: dict, kids) -> float:
+    return SLOPE * p["strength"] / p["radius"]
+
+
+def _field(name, doc, params, glsl, numpy, bounds) -> Op:
+    return Op(name, "field", doc, params, glsl=glsl, numpy=numpy, lipschitz=_field_lipschitz,
+              exact=lambda p, kids: False, bounds=bounds, exact_doc="field (under blend)",
+              lipschitz_doc="1.7173 strength / radius")
+
+
+def _total_lipschitz(kids) -> float:
+    return sum(k.lipschitz for k in kids)
+
+
+BLOBS: tuple[Op, ...] = (
+    _field("blob", "point skeleton: field s (1 - r^2 / R^2)^3 around `centre`; only under "
+           "blend", (Param("centre", "vec3", "the skeleton point", (0.0, 0.0, 0.0)), RADIUS,
+                     STRENGTH), "sdc_blob", np_blob,
+           lambda p, _: (np.asarray(p["centre"]) - p["radius"],
+                         np.asarray(p["centre"]) + p["radius"])),
+    _field("blob_segment", "segment skeleton a-b with the same field; only under blend",
+           (Param("a", "vec3", "first end"), Param("b", "vec3", "second end"), RADIUS, STRENGTH),
+           "sdc_blob_segment", np_blob_segment,
+           lambda p, _: (np.minimum(p["a"], p["b"]) - p["radius"],
+                         np.maximum(p["a"], p["b"]) + p["radius"])),
+    Op("blend", "blend", "sum of blob fields; the surface is where the sum reaches "
+       "`threshold`", (Param("threshold", "float", "iso-value T of the summed field", 0.5,
+                             minimum=0.0, exclusive=True),),
+       min_children=1, max_children=None, glsl="sdc_blend", numpy=np_blend,
+       prepare=lambda p, kids: (p["threshold"], 1 / _total_lipschitz(kids)),
+       lipschitz=lambda p, kids: 1.0, exact=lambda p, kids: False,
+       bounds=lambda p, kids: hull([k.bounds for k in kids]),
+       exact_doc="bound: (T - sum g) / sum L_i", lipschitz_doc="1"),
+)

@@ -1,0 +1,211 @@
+"""The ``Op`` row type of the operation table and helpers shared by its rows.
+
+Categories, and the GLSL helper signature each implies (numpy twins have the
+same signature, on arrays):
+
+- ``primitive``:  ``float h(vec3 p, args...)``          a distance
+- ``combinator``: ``vec4 h(vec4 a, vec4 b, args...)``   folded over 2+ children
+- ``modifier``:   ``vec4 h(vec4 d, vec3 p, args...)``   one child's distance reshaped
+- ``transform``:  affine; fused by the compiler into one matrix or offset
+- ``warp``:       ``vec3 h(vec3 p, args...)``           the point given to the child,
+                  then optionally ``float post(vec3 p, args...)`` combined with the
+                  child's distance by max (a lower bound outside the warp's region)
+                  or min (a bound on copies in other cells)
+- ``field``:      ``float h(vec3 p, args...)``          a blob's field value, only
+                  under ``blend``
+- ``blend``:      ``vec4 h(float sum, args...)``        the sum of its fields to a distance
+
+``prepare`` turns a node's parameters (and what the compiler knows of its
+children) into the helper's numeric arguments; ``expand`` rewrites a node into
+other rows (a pyramid into half-spaces); rules raise ``SceneError`` with the
+parameter name as path, which the compiler re-roots at the node.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from ..errors import SceneError
+from ..params import Param
+
+Box = tuple[np.ndarray, np.ndarray]  # (lo, hi); components may be +-inf
+INF_BOX: Box = (np.full(3, -np.inf), np.full(3, np.inf))
+
+CATEGORIES = ("primitive", "combinator", "modifier", "transform", "warp", "field", "blend")
+
+
+class Info(Protocol):
+    """What the compiler knows of a child when applying a rule."""
+
+    lipschitz: float
+    exact: bool
+    bounds: Box
+
+
+@dataclass(frozen=True)
+class Post:
+    """A warp's second helper, combined with the child's distance by ``mode``."""
+
+    glsl: str
+    numpy: Callable
+    mode: str  # "max" | "min"
+
+
+def _max_lipschitz(p: dict, kids: Sequence[Info]) -> float:
+    return max((k.lipschitz for k in kids), default=1.0)
+
+
+def _all_exact(p: dict, kids: Sequence[Info]) -> bool:
+    return all(k.exact for k in kids)
+
+
+@dataclass(frozen=True)
+class Op:
+    """One row of the operation table."""
+
+    name: str
+    category: str
+    doc: str
+    params: tuple[Param, ...]
+    min_children: int = 0
+    max_children: int | None = 0
+    glsl: str | None = None
+    numpy: Callable | None = None
+    prepare: Callable[[dict, Sequence[Info]], tuple] | None = None
+    lipschitz: Callable[[dict, Sequence[Info]], float] = _max_lipschitz
+    exact: Callable[[dict, Sequence[Info]], bool] = _all_exact
+    bounds: Callable[[dict, Sequence[Info]], Box] = lambda p, kids: INF_BOX
+    affine: Callable[[dict], np.ndarray] | None = None  # transforms: forward 4x4 matrix
+    scales: bool = False  # transforms that may scale: the distance gets a factor
+    post: Post | None = None
+    expand: Callable[[dict, tuple], object] | None = None  # -> Node
+    check: Callable[[dict], tuple[str, str] | None] = lambda p: None
+    exact_doc: str = "exact"
+    lipschitz_doc: str = "1"
+    param_index: dict = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        assert self.category in CATEGORIES, self.category
+        object.__setattr__(self, "param_index", {p.name: p for p in self.params})
+
+    def shader_args(self, params: dict, kids: Sequence[Info] = ()) -> tuple:
+        """The helper's numeric arguments for a node with ``params``."""
+        if self.prepare is not None:
+            return self.prepare(params, kids)
+        return tuple(params[p.name] for p in self.params)
+
+    def validate(self, params: dict, path: str) -> None:
+        problem = self.check(params)
+        if problem is not None:
+            name, expected = problem
+            raise SceneError(f"{path}/{name}", expected, params[name])
+
+    def arity_text(self) -> str:
+        if self.max_children == 0:
+            return "none"
+        if self.max_children is None:
+            return f"{self.min_children} or more"
+        if self.min_children == self.max_children:
+            return str(self.min_children)
+        return f"{self.min_children} to {self.max_children}"
+
+
+# ---------------------------------------------------------------- shared helpers
+
+def length(v: np.ndarray) -> np.ndarray:
+    return np.sqrt(np.sum(v * v, axis=-1))
+
+
+def arr(x):
+    """A vector argument as an array: as given when the reference passes one (in
+    the dtype it runs in), float64 from Python tuples."""
+    return x if isinstance(x, np.ndarray) else np.asarray(x, dtype=np.float64)
+
+
+def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.sum(a * b, axis=-1)
+
+
+def clamp(x, lo, hi):
+    return np.minimum(np.maximum(x, lo), hi)
+
+
+def mix(a, b, t):
+    return a * (1 - t) + b * t
+
+
+def centred_box(half) -> Box:
+    h = np.asarray(half, dtype=np.float64)
+    return (-h, h.copy())
+
+
+def hull(boxes: Sequence[Box]) -> Box:
+    return (np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0))
+
+
+def meet(boxes: Sequence[Box]) -> Box:
+    return (np.max([b[0] for b in boxes], axis=0), np.min([b[1] for b in boxes], axis=0))
+
+
+def grow(box: Box, r: float) -> Box:
+    return (box[0] - r, box[1] + r)
+
+
+def bounded(box: Box) -> bool:
+    return bool(np.all(np.isfinite(box[0])) and np.all(np.isfinite(box[1])))
+
+
+def need_bounded(box: Box, what: str) -> None:
+    if not bounded(box):
+        raise SceneError("children", f"a bounded child for {what} (a plane has no bounds)",
+                         show_got=False)
+
+
+def corners(box: Box) -> np.ndarray:
+    lo, hi = box
+    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                     for z in (lo[2], hi[2])])
+
+
+def leaf(d: np.ndarray) -> np.ndarray:
+    """A distance value with no colour yet (the numpy twin of sdc_leaf)."""
+    out = np.full(d.shape + (4,), -1.0, dtype=d.dtype)
+    out[..., 0] = d
+    return out
+
+
+def pick(cond: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.where(cond[..., None], a, b)
+
+
+def with_distance(d: np.ndarray, x: np.ndarray) -> np.ndarray:
+    out = d.copy()
+    out[..., 0] = x
+    return out
+
+
+def rotation(axis: Sequence[float], degrees: float) -> np.ndarray:
+    """Right-handed rotation by ``degrees`` about ``axis`` (the course's R_u), 4x4."""
+    u = np.asarray(axis, dtype=np.float64)
+    u = u / np.linalg.norm(u)
+    a = math.radians(degrees)
+    c, s = math.cos(a), math.sin(a)
+    x, y, z = u
+    r = np.array([
+        [c + x * x * (1 - c), x * y * (1 - c) - z * s, x * z * (1 - c) + y * s],
+        [y * x * (1 - c) + z * s, c + y * y * (1 - c), y * z * (1 - c) - x * s],
+        [z * x * (1 - c) - y * s, z * y * (1 - c) + x * s, c + z * z * (1 - c)],
+    ])
+    m = np.eye(4)
+    m[:3, :3] = r
+    return m
+
+
+def unit(v: Sequence[float]) -> tuple[float, float, float]:
+    a = np.asarray(v, dtype=np.float64)
+    return tuple(float(x) for x in a / np.linalg.norm(a))

@@ -1,0 +1,319 @@
+"""Transforms (affine, fused by the compiler into one matrix) and the
+domain-repetition warps: symmetry, mirror, repetition, circular arrays,
+elongation.  The inverse transform is applied to the point, in the order
+written."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import SceneError
+from ..params import Param
+from .core import (
+    INF_BOX,
+    Op,
+    Post,
+    arr,
+    bounded,
+    clamp,
+    corners,
+    need_bounded,
+    rotation,
+    unit,
+)
+
+# ---------------------------------------------------------------- affine rows
+
+ANGLE = Param("angle", "float", "angle in degrees, right-handed about the axis")
+
+
+def _translate(p: dict) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, 3] = p["offset"]
+    return m
+
+
+def _scale(factors) -> np.ndarray:
+    return np.diag([*factors, 1.0])
+
+
+def _axis_rotation(axis):
+    return lambda p: rotation(axis, p["angle"])
+
+
+def _matrix(p: dict) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, :] = np.asarray(p["matrix"], dtype=np.float64).reshape(3, 4)
+    return m
+
+
+def _invertible(p: dict):
+    s = np.linalg.svd(np.asarray(p["matrix"]).reshape(3, 4)[:, :3], compute_uv=False)
+    if s[-1] < 1e-9 * max(s[0], 1e-300):
+        return "matrix", "an invertible matrix (its 3x3 part has a zero singular value)"
+    return None
+
+
+def _affine(name, doc, params, affine, scales=False) -> Op:
+    return Op(name, "transform", doc, params, min_children=1, max_children=1, affine=affine,
+              scales=scales, exact_doc="as the child" if not scales else
+              "as the child for a similarity, else a bound",
+              lipschitz_doc="as the child" if not scales else "as the child (distance x min "
+              "singular value)")
+
+
+AFFINE: tuple[Op, ...] = (
+    _affine("translate", "moves the child by offset",
+            (Param("offset", "vec3", "translation"),), _translate),
+    _affine("rotate", "rotates the child by angle degrees about axis",
+            (Param("axis", "vec3", "rotation axis (normalised by sdfc)", nonzero=True), ANGLE),
+            lambda p: rotation(p["axis"], p["angle"])),
+    *(_affine(f"rotate_{a}", f"rotates the child by angle degrees about the {a.upper()} axis",
+              (ANGLE,), _axis_rotation(v))
+      for a, v in (("x", (1, 0, 0)), ("y", (0, 1, 0)), ("z", (0, 0, 1)))),
+    _affine("scale", "uniform scale: s f(p / s)",
+            (Param("factor", "float", "scale factor", minimum=0.0, exclusive=True),),
+            lambda p: _scale([p["factor"]] * 3), scales=True),
+    _affine("scale_xyz", "non-uniform scale: min(s) f(p / s), a bound",
+            (Param("factors", "vec3", "scale factors along x, y, z", minimum=0.0,
+                   exclusive=True),), lambda p: _scale(p["factors"]), scales=True),
+    Op("matrix", "transform", "general affine transform: the 3x4 matrix [A | t] row by row "
+       "maps the child's space to the world; the distance is scaled by A's smallest singular "
+       "value", (Param("matrix", "floats", "12 numbers: rows of [A | t]", min_items=12,
+                       max_items=12),),
+       min_children=1, max_children=1, affine=_matrix, scales=True, check=_invertible,
+       exact_doc="as the child for a similarity, else a bound",
+       lipschitz_doc="as the child (distance x min singular value)"),
+)
+
+
+# ---------------------------------------------------------------- warps: numpy twins
+
+def np_symmetry(p, mask):
+    m = arr(mask)
+    return p * (1 - m) + np.abs(p) * m
+
+
+def np_mirror(p, normal, offset):
+    n = arr(normal)
+    k = np.maximum(np.sum(p * n, -1) - offset, 0)
+    return p - (2 * k)[..., None] * n
+
+
+def _cells(p, period, count):
+    """Cell index of each point along each repeated axis (0 where period is 0)."""
+    per = arr(period)
+    safe = np.where(per > 0, per, 1)
+    k = np.floor(p / safe + 0.5)
+    cnt = arr(count)
+    k = np.where(cnt >= 0, clamp(k, -cnt, cnt), k)
+    return np.where(per > 0, k, 0), per
+
+
+def np_repeat(p, period, count, margin):
+    k, per = _cells(p, period, count)
+    return p - per * k
+
+
+def np_repeat_bound(p, period, count, margin):
+    """Lower bound of the distance to every other copy: to the nearest face of the
+    own cell that has a neighbour beyond it, plus the child's clearance."""
+    k, per = _cells(p, period, count)
+    q = p - per * k
+    cnt = arr(count)
+    big = np.float32(1e30)
+    plus = np.where((per > 0) & ((cnt < 0) | (k < cnt)), per / 2 - q, big)
+    minus = np.where((per > 0) & ((cnt < 0) | (k > -cnt)), per / 2 + q, big)
+    return np.min(np.minimum(plus, minus), -1) + margin
+
+
+def _sector(p, count):
+    s = p.dtype.type(2 * math.pi) / count  # 6.2831855 in float32, as in the shader
+    a = np.arctan2(p[..., 2], p[..., 0])
+    k = np.floor(a / s + 0.5)
+    ang = k * s
+    c, sn = np.cos(ang), np.sin(ang)
+    q = np.stack([c * p[..., 0] + sn * p[..., 2], p[..., 1], -sn * p[..., 0] + c * p[..., 2]],
+                 -1)
+    return q, s
+
+
+def np_circular(p, count, margin):
+    return _sector(p, count)[0]
+
+
+def np_circular_bound(p, count, margin):
+    q, s = _sector(p, count)
+    h = s / 2
+    inner = np.minimum(np.sin(h) * q[..., 0] - np.cos(h) * q[..., 2],
+                       np.sin(h) * q[..., 0] + np.cos(h) * q[..., 2])
+    return inner + margin
+
+
+def np_elongate(p, half):
+    h = arr(half)
+    return p - clamp(p, -h, h)
+
+
+# ---------------------------------------------------------------- warps: rules
+
+AXES = ("x", "y", "z", "xy", "xz", "yz", "xyz")
+
+
+def _mask(axes: str) -> tuple[float, float, float]:
+    return tuple(1.0 if a in axes else 0.0 for a in "xyz")
+
+
+def _symmetry_bounds(p, kids):
+    lo, hi = kids[0].bounds
+    m = np.asarray(_mask(p["axes"])) > 0
+    reach = np.maximum(np.abs(lo), np.abs(hi))
+    return np.where(m, -reach, lo), np.where(m, reach, hi)
+
+
+def _symmetry_exact(p, kids) -> bool:
+    lo = kids[0].bounds[0]
+    m = np.asarray(_mask(p["axes"])) > 0
+    return kids[0].exact and bool(np.all(lo[m] >= 0))
+
+
+def _mirror_side(p, box) -> np.ndarray:
+    n = np.asarray(unit(p["normal"]))
+    return corners(box) @ n - p["offset"]
+
+
+def _mirror_bounds(p, kids):
+    box = kids[0].bounds
+    if not bounded(box):
+        return INF_BOX
+    n = np.asarray(unit(p["normal"]))
+    pts = corners(box)
+    k = np.maximum(pts @ n - p["offset"], 0)
+    flipped = pts - 2 * (pts @ n - p["offset"])[:, None] * n
+    pts = np.concatenate([pts - 2 * k[:, None] * n, flipped])
+    return pts.min(0), pts.max(0)
+
+
+def _repeat_margin(p: dict, kids) -> float:
+    box = kids[0].bounds
+    need_bounded(box, "repetition")
+    per = np.asarray(p["period"])
+    reach = np.maximum(np.abs(box[0]), np.abs(box[1]))
+    clear = np.where(per > 0, per / 2 - reach, np.inf)
+    m = float(clear.min())
+    if not m > 0:
+        axis = "xyz"[int(np.argmin(clear))]
+        raise SceneError("period", f"a period along {axis} greater than twice the child's "
+                         f"reach from the origin ({2 * reach.max():g}), so that each copy "
+                         "fits in its cell", list(p["period"]))
+    return m
+
+
+def _repeat_args(count_of):
+    def prepare(p: dict, kids) -> tuple:
+        return (p["period"], count_of(p), _repeat_margin(p, kids))
+    return prepare
+
+
+def _repeat_bounds(count_of):
+    def bounds(p: dict, kids):
+        lo, hi = kids[0].bounds
+        per = np.asarray(p["period"])
+        cnt = np.asarray(count_of(p))
+        reach = np.where(cnt >= 0, per * cnt, np.where(per > 0, np.inf, 0))
+        return lo - reach, hi + reach
+    return bounds
+
+
+def _period_check(p: dict):
+    if not any(x > 0 for x in p["period"]):
+        return "period", "at least one positive period"
+    return None
+
+
+def _finite_check(p: dict):
+    if any(not float(c).is_integer() for c in p["count"]):
+        return "count", "whole numbers of copies on each side"
+    return _period_check(p)
+
+
+def _circular_margin(p: dict, kids) -> float:
+    box = kids[0].bounds
+    need_bounded(box, "a circular array")
+    h = math.pi / p["count"]
+    pts = corners(box)
+    inner = np.minimum(math.sin(h) * pts[:, 0] - math.cos(h) * pts[:, 2],
+                       math.sin(h) * pts[:, 0] + math.cos(h) * pts[:, 2])
+    m = float(inner.min())
+    if not m > 0:
+        raise SceneError("count", f"a count whose sectors hold the child: its bounding box "
+                         f"must lie within {180 / p['count']:g} degrees of the +X axis, "
+                         "clear of the Y axis", p["count"])
+    return m
+
+
+def _circular_bounds(p: dict, kids):
+    lo, hi = kids[0].bounds
+    r = float(np.max(np.hypot(corners((lo, hi))[:, 0], corners((lo, hi))[:, 2])))
+    return np.array([-r, lo[1], -r]), np.array([r, hi[1], r])
+
+
+def _warp(name, doc, params, glsl, numpy, **kw) -> Op:
+    return Op(name, "warp", doc, params, min_children=1, max_children=1, glsl=glsl,
+              numpy=numpy, lipschitz_doc=kw.pop("lipschitz_doc", "as the child"), **kw)
+
+
+def _never(p, kids) -> bool:
+    return False
+
+
+REPEAT_DOC = ("bound: each copy is cut at its cell's faces plus the child's clearance, so "
+              "no copy is ever overestimated")
+
+WARPS: tuple[Op, ...] = (
+    _warp("symmetry", "mirrors space across the planes x = 0, y = 0 and/or z = 0: f(|p|) on "
+          "the chosen axes", (Param("axes", "enum", "axes to fold", "x", choices=AXES),),
+          "sdc_symmetry", np_symmetry, prepare=lambda p, kids: (_mask(p["axes"]),),
+          exact=_symmetry_exact, bounds=_symmetry_bounds,
+          exact_doc="as the child if it lies on the positive side, else a bound"),
+    _warp("mirror", "mirrors the side of the plane dot(p, n) = offset that n points to onto "
+          "the other side", (Param("normal", "vec3", "plane normal (normalised by sdfc)",
+                                   nonzero=True),
+                             Param("offset", "float", "plane offset along the normal", 0.0)),
+          "sdc_mirror", np_mirror, prepare=lambda p, kids: (unit(p["normal"]), p["offset"]),
+          exact=lambda p, kids: kids[0].exact and bounded(kids[0].bounds)
+          and bool(np.all(_mirror_side(p, kids[0].bounds) <= 0)), bounds=_mirror_bounds,
+          exact_doc="as the child if it lies on the far side, else a bound"),
+    _warp("repeat", "repeats the child forever with the given period along each axis (0: "
+          "no repetition along that axis); the child must fit within one cell",
+          (Param("period", "vec3", "cell size along x, y, z (0: not repeated)",
+                 minimum=0.0),), "sdc_repeat", np_repeat,
+          prepare=_repeat_args(lambda p: (-1.0, -1.0, -1.0)),
+          post=Post("sdc_repeat_bound", np_repeat_bound, "min"),
+          exact=_never, bounds=_repeat_bounds(lambda p: (-1.0, -1.0, -1.0)),
+          check=_period_check, exact_doc=REPEAT_DOC),
+    _warp("repeat_finite", "repeats the child `count` times on each side of the original "
+          "along each axis (2 count + 1 copies)",
+          (Param("period", "vec3", "cell size along x, y, z (0: not repeated)", minimum=0.0),
+           Param("count", "vec3", "copies on each side along x, y, z", minimum=0.0)),
+          "sdc_repeat", np_repeat, prepare=_repeat_args(lambda p: p["count"]),
+          post=Post("sdc_repeat_bound", np_repeat_bound, "min"),
+          exact=_never, bounds=_repeat_bounds(lambda p: p["count"]), check=_finite_check,
+          exact_doc=REPEAT_DOC),
+    _warp("circular", "circular array: `count` copies of the child around the Y axis; the "
+          "child sits around the +X axis within half a sector",
+          (Param("count", "int", "number of copies", minimum=2, maximum=4096),),
+          "sdc_circular", np_circular,
+          prepare=lambda p, kids: (float(p["count"]), _circular_margin(p, kids)),
+          post=Post("sdc_circular_bound", np_circular_bound, "min"),
+          exact=_never, bounds=_circular_bounds, exact_doc=REPEAT_DOC),
+    _warp("elongate", "stretches the child by inserting `size` of extra length along each "
+          "axis at the origin", (Param("size", "vec3", "extra length along x, y, z",
+                                       minimum=0.0),),
+          "sdc_elongate", np_elongate, prepare=lambda p, kids: (tuple(s / 2 for s in p["size"]),),
+          exact=_never, bounds=lambda p, kids: (kids[0].bounds[0] - np.asarray(p["size"]) / 2,
+                                                kids[0].bounds[1] + np.asarray(p["size"]) / 2),
+          exact_doc="bound (exact outside for an exact child)"),
+)
