@@ -212,6 +212,37 @@ class Animation:
         """The validated ``Scene`` of frame number ``frame``."""
         return self.scene(self.time_of(frame))
 
+    def uniform_table(self, frames: range | None = None, width: int | None = None,
+                      height: int | None = None) -> dict[str, Any]:
+        """Every uniform of the tracer at each frame, for an export that plays the
+        animation from a table (shader code is the same for every frame: only
+        numbers move).  Returns ``{"time": (F,) array, "source": the GLSL,
+        name: (F, ...) array}``; raises ``SceneError`` if the scene's shape (and
+        so its GLSL) changes during the animation."""
+        import numpy as np
+
+        from .interface import frame_uniforms
+
+        frames = self.frames if frames is None else frames
+        rows: dict[str, list] = {}
+        source = None
+        for f in frames:
+            scene = self.frame(f)
+            glsl = scene.compile()
+            if source is None:
+                source = glsl
+            elif glsl != source:
+                raise SceneError("/", "a scene whose shape stays the same in every frame "
+                                 f"(frame {f} compiles to other code than frame "
+                                 f"{frames[0]})", source=self.source, show_got=False)
+            opts = scene.settings.replace(width=width, height=height)
+            for name, value in frame_uniforms(scene, opts).items():
+                rows.setdefault(name, []).append(value)
+        table: dict[str, Any] = {k: np.array(v) for k, v in rows.items()}
+        table["time"] = np.array([self.time_of(f) for f in frames])
+        table["source"] = source
+        return table
+
 
 def at(data: dict, time: float, source: str = "<dict>") -> dict:
     """The plain scene dict of the (possibly animated) scene ``data`` at ``time``."""

@@ -218,3 +218,28 @@ def test_deep_trees_are_walked_without_recursion():
     while "children" in leaf:
         leaf = leaf["children"][0]
     assert math.isclose(leaf["radius"], 0.75)
+
+
+def test_uniform_table_for_exports():
+    from sdfc.interface import frame_uniforms
+
+    data = json.loads(SHOWCASE.read_text())
+    data["camera"]["path"] = {"type": "orbit", "period": 2}
+    data["scene"]["children"][1]["children"][1]["radius"] = [[0, 0.5], [1, 0.9]]
+    anim = Animation(data)
+    table = anim.uniform_table(range(0, 48, 8), 64, 48)
+    assert table["time"].tolist() == pytest.approx([f / 24 for f in range(0, 48, 8)])
+    assert table["sdc_p"].shape[0] == 6 and table["source"] == anim.frame(0).compile()
+    scene = anim.frame(16)
+    expected = frame_uniforms(scene, scene.settings.replace(width=64, height=48))
+    for name, value in expected.items():
+        assert np.array_equal(table[name][2], np.asarray(value)), name
+    assert not np.array_equal(table["sdc_p"][0], table["sdc_p"][2])
+    # a shape that changes over time cannot be played from one table
+    twins = {"scene": {"op": "union", "children": [
+        {"op": "sphere", "radius": [[0, 0.5], [1, 1.0]]},
+        {"op": "translate", "offset": [1, 0, 0], "children": [
+            {"op": "sphere", "radius": 1.0}]}]}}
+    assert Animation(twins).at(1)["scene"]["children"][0]["radius"] == 1.0
+    with pytest.raises(sdfc.SceneError, match="shape stays the same"):
+        Animation(twins).uniform_table(range(0, 25, 24))

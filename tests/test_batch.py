@@ -375,7 +375,7 @@ def test_a_killed_worker_loses_nothing(tmp_path, gl_ready):
     proc = sdfc_process("batch", m, "--jobs", "2")
     wait_for_files(out, "*.png", 4, proc)
     workers = worker_processes(proc.pid)
-    assert workers
+    assert workers, proc.communicate()[1]
     os.kill(workers[0], signal.SIGKILL)
     _, err = proc.communicate(timeout=300)
     assert proc.returncode == 0, err   # the jobs it held ran again elsewhere
