@@ -326,7 +326,13 @@ def compile_cmd(scene: str, output: str | None, target: str, inline: bool, verte
     if vertex and target not in glsl.TARGETS:
         raise UsageError(f"--vertex: the {target} target has no separate vertex shader "
                          f"(it applies to {' and '.join(glsl.TARGETS)})")
-    sc = sceneio.load(scene)
+    from .animation import Animation
+
+    anim = Animation.load(scene)
+    sc = anim.scene(0.0)
+    if anim.animated and not vertex:
+        click.echo(f"sdfc: warning: {scene} is animated; the {target} export shows it at "
+                   "t = 0 (exports do not animate yet)", err=True)
     if vertex:
         source = glsl.vertex(target)
         checks = [("vert", source)]

@@ -20,7 +20,7 @@ from pathlib import Path
 import moderngl
 import numpy as np
 import pytest
-from conftest import SCENES, run_cli, scene_ids
+from conftest import ROOT, SCENES, run_cli, scene_ids
 from PIL import Image
 
 import sdfc
@@ -445,6 +445,17 @@ def test_shared_subtrees_stay_functions_with_their_place():
     assert per_wheel < 200, "a copy of the subtree costs a call, not its code"
 
 
+@pytest.mark.parametrize("target", ["glsl", "shadertoy"])
+def test_exports_hold_only_the_functions_they_call(target):
+    for path in SCENES:
+        code = strip_comments(sdfc.compile(sdfc.load(path), target=target))
+        defined = re.findall(r"^\w+ (sdc_\w+)\(", code, re.M)
+        assert defined, path.stem
+        for name in set(defined):
+            calls = len(re.findall(rf"\b{name}\(", code)) - defined.count(name)
+            assert calls >= 1, f"{path.stem}: {name} is defined but never called"
+
+
 # ------------------------------------------------------------ API and command line
 
 def test_api_targets():
@@ -466,3 +477,15 @@ def test_cli_compile_writes_the_export(tmp_path, target):
     assert res.returncode == 2 and "--vertex" in res.stderr
     assert not (tmp_path / "v").exists()
     assert [p.name for p in tmp_path.iterdir()] == [out.name]
+
+
+def test_cli_compile_of_an_animated_scene_exports_its_first_instant(tmp_path):
+    spin = ROOT / "examples" / "spin.json"
+    out = tmp_path / "spin.glsl"
+    res = run_cli("compile", spin, "--target", "shadertoy", "-o", out)
+    assert res.returncode == 0, res.stderr
+    assert "is animated" in res.stderr and "t = 0" in res.stderr
+    from sdfc.animation import Animation
+
+    assert out.read_text() == export.compile(Animation.load(spin).scene(0.0), "shadertoy",
+                                             name="spin")
