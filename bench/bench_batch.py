@@ -4,12 +4,12 @@
 
 Renders a FRAMES-frame turntable of scenes/showcase.json at SIZE x SIZE with
 `sdfc batch` (a fresh process each: start-up, the one compile, every frame,
-the PNG writes and the report included) and compares its wall time with
-FRAMES times one warm frame (the median of 5 renders of frame 0 once its
-program is compiled, readback included).  Also prints FRAMES warm frames of
-the turntable rendered one after the other by the API (each rebuilt from the
-scene file, no files written), and the programs each batch compiled.
-Prints a Markdown table.
+the PNG writes and the report included) and compares it with FRAMES times one
+warm frame (the median of 5 renders of frame 0 once its program is compiled,
+readback included) and with the same FRAMES frames rendered warm one after the
+other (render calls only).  Each row gives wall seconds and CPU seconds (all
+threads and worker processes: llvmpipe renders on CPU threads, so on a shared
+machine CPU time is the steadier measure).  Prints a Markdown table.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -43,44 +44,55 @@ def turntable(frames: int) -> dict:
     return data
 
 
-def warm_frame(anim: Animation, size: int) -> float:
+def warm_frame(anim: Animation, size: int) -> tuple[float, float]:
+    """Median wall and CPU seconds of a render of frame 0 once its program is compiled."""
     scene = anim.frame(0)
     scene.render(size, size)  # compile + first draw
-    times = []
+    wall, cpu = [], []
     for _ in range(5):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         scene.render(size, size)
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    return statistics.median(wall), statistics.median(cpu)
 
 
-def render_only(anim: Animation, frames: int, size: int) -> float:
-    """Seconds to render every frame with a warm program (scenes built beforehand)."""
+def render_only(anim: Animation, frames: int, size: int) -> tuple[float, float]:
+    """Wall and CPU seconds to render every frame with a warm program (scenes built
+    beforehand)."""
     scenes = [anim.frame(f) for f in range(frames)]
-    total = 0.0
+    wall = cpu = 0.0
     for scene in scenes:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         scene.render(size, size)
-        total += time.perf_counter() - t0
-    return total
+        wall += time.perf_counter() - t0
+        cpu += time.process_time() - c0
+    return wall, cpu
 
 
-def batch(folder: Path, scene: Path, frames: int, size: int, jobs: int) -> tuple[float, dict]:
+def batch(folder: Path, scene: Path, frames: int, size: int,
+          jobs: int) -> tuple[float, float, dict]:
+    """Wall and CPU seconds of `sdfc batch` over the frames in a fresh process (its
+    workers included), and its report."""
     out = folder / f"jobs{jobs}"
     manifest = {"scenes": [str(scene)], "frames": f"0:{frames}", "sizes": [f"{size}x{size}"],
                 "output": str(out / "{frame:04d}.png"), "report": str(out / "report.json")}
     path = folder / f"manifest{jobs}.json"
     path.write_text(json.dumps(manifest))
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     res = subprocess.run([sys.executable, "-m", "sdfc", "batch", str(path), "-q", "--jobs",
                           str(jobs)], cwd=ROOT, capture_output=True, text=True)
     wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     if res.returncode != 0:
         raise SystemExit(f"batch failed ({res.returncode}): {res.stderr}")
-    return wall, json.loads((out / "report.json").read_text())
+    return wall, cpu, json.loads((out / "report.json").read_text())
 
 
 def main() -> None:
+    """Measure and print the table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=120)
     parser.add_argument("--size", type=int, default=256)
@@ -95,27 +107,32 @@ def main() -> None:
         data = turntable(args.frames)
         scene.write_text(json.dumps(data))
         anim = Animation(data, str(scene))
-        warm = warm_frame(anim, args.size)
-        base = args.frames * warm
-        same = render_only(anim, args.frames, args.size)
-        rows = [("one warm frame (frame 0, median of 5)", warm, "", ""),
-                (f"{args.frames} x one warm frame", base, "1.000", ""),
-                (f"the {args.frames} frames, each rendered warm (render calls only)", same,
-                 f"{same / base:.3f}", "the same work as the batch, without its overhead")]
+        warm, warm_cpu = warm_frame(anim, args.size)
+        same, same_cpu = render_only(anim, args.frames, args.size)
+        n = args.frames
+        rows = [("one warm frame (frame 0, median of 5)", warm, warm_cpu, "", ""),
+                (f"{n} x one warm frame", n * warm, n * warm_cpu, "1.000", "1.000"),
+                (f"the {n} frames, each rendered warm (render calls only)", same, same_cpu,
+                 f"{same / (n * warm):.3f}", f"{same_cpu / (n * warm_cpu):.3f}")]
+        notes = {}
         for jobs in map(int, args.jobs.split(",")):
-            wall, report = batch(folder, scene, args.frames, args.size, jobs)
+            wall, cpu, report = batch(folder, scene, n, args.size, jobs)
             s = report["summary"]
             per = {k: statistics.mean(j["timings"][k] for j in report["jobs"]) * 1e3
                    for k in ("load_s", "render_s", "write_s")}
-            rows.append((f"`sdfc batch --jobs {jobs}` (fresh process: start-up, compile, "
-                         "PNGs, report)", wall, f"{wall / base:.3f} ({wall / same:.3f} vs "
-                         "the frames warm)", f"{s['ok']} frames, {s['programs_compiled']} "
-                         f"programs compiled; per frame {per['load_s']:.1f} ms scene, "
-                         f"{per['render_s']:.0f} ms render, {per['write_s']:.1f} ms PNG"))
-    print(f"| run | seconds | vs {args.frames} x one warm frame | notes |")
-    print("| --- | ---: | ---: | --- |")
-    for name, seconds, ratio, notes in rows:
-        print(f"| {name} | {seconds:.2f} | {ratio} | {notes} |", flush=True)
+            name = f"`sdfc batch --jobs {jobs}`"
+            rows.append((name, wall, cpu, f"{wall / (n * warm):.3f}",
+                         f"{cpu / (n * warm_cpu):.3f}"))
+            notes[name] = (f"{s['ok']} frames, {s['programs_compiled']} programs compiled; "
+                           f"per frame {per['load_s']:.1f} ms scene, {per['render_s']:.0f} "
+                           f"ms render, {per['write_s']:.1f} ms PNG")
+    print(f"| run | wall s | CPU s | wall vs {n} x warm | CPU vs {n} x warm |")
+    print("| --- | ---: | ---: | ---: | ---: |")
+    for name, wall, cpu, rw, rc in rows:
+        print(f"| {name} | {wall:.2f} | {cpu:.2f} | {rw} | {rc} |", flush=True)
+    print()
+    for name, text in notes.items():
+        print(f"{name}: {text} (start-up, the compile, PNG writes and the report included)")
 
 
 if __name__ == "__main__":

@@ -30,10 +30,13 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .errors import SceneError, UsageError
 from .params import Param
+
+if TYPE_CHECKING:
+    from .scene import Scene
 
 INTERPOLATIONS = ("linear", "smooth", "spline", "step")
 INTERPOLATION_DOC = {
@@ -192,7 +195,7 @@ class Animation:
             raise exc.with_source(self.source) from None
         return out
 
-    def scene(self, time: float = 0.0):
+    def scene(self, time: float = 0.0) -> Scene:
         """The validated ``Scene`` at ``time``; errors name the file and the time."""
         from . import sceneio
 
@@ -208,7 +211,7 @@ class Animation:
             raise SceneError(path, exc.expected, exc.got, where,
                              show_got=exc.show_got) from None
 
-    def frame(self, frame: int):
+    def frame(self, frame: int) -> Scene:
         """The validated ``Scene`` of frame number ``frame``."""
         return self.scene(self.time_of(frame))
 
@@ -540,6 +543,7 @@ def animatable(schema: dict, ref: str = "#/$defs/keyframes") -> dict:
 def block_schemas() -> tuple[dict, dict]:
     """JSON Schemas of the top-level ``animation`` object and of ``camera.path``."""
     def record(params: tuple[Param, ...], required: list[str]) -> dict:
+        """The schema of an object whose fields are ``params``."""
         return {"type": "object", "additionalProperties": False, "required": required,
                 "properties": {p.name: p.schema() for p in params}}
 

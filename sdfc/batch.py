@@ -203,10 +203,18 @@ class Processes:
         while pending:
             inflight: dict = {}
             suspects: list[Job] = []
-            while pending or inflight:
+            broken = False
+            while (pending or inflight) and not broken:
                 while pending and len(inflight) < 2 * self.workers:
                     job = pending.popleft()
-                    inflight[pool.submit(run_job, job)] = job
+                    try:
+                        inflight[pool.submit(run_job, job)] = job
+                    except BrokenProcessPool:  # it broke since the last look
+                        pending.appendleft(job)
+                        broken = True
+                        break
+                if not inflight:
+                    continue
                 done, _ = wait(inflight, return_when=FIRST_COMPLETED)
                 for future in done:
                     job = inflight.pop(future)
@@ -214,22 +222,22 @@ class Processes:
                         yield future.result()
                     except BrokenProcessPool:
                         suspects.append(job)
+                        broken = True
                     except Exception as exc:
                         yield _result(job, "failed", f"{type(exc).__name__}: {exc}")
-                if suspects:  # the pool is broken: collect what it still held
-                    wait(inflight)
-                    for future, job in inflight.items():
-                        try:
-                            yield future.result()
-                        except BrokenProcessPool:
-                            suspects.append(job)
-                        except Exception as exc:
-                            yield _result(job, "failed", f"{type(exc).__name__}: {exc}")
-                    break
-            if not suspects:
+            if not broken:
                 break
-            # The pool is broken: run the suspects again one at a time, in a new pool
-            # (a new one again after each death), then go on with the rest.
+            # The pool is broken: collect what it still held, run those jobs again
+            # one at a time in a new pool (a new one again after each death), then
+            # go on with the rest.
+            wait(inflight)
+            for future, job in inflight.items():
+                try:
+                    yield future.result()
+                except BrokenProcessPool:
+                    suspects.append(job)
+                except Exception as exc:
+                    yield _result(job, "failed", f"{type(exc).__name__}: {exc}")
             pool = self._new_pool()
             for job in sorted(suspects, key=lambda j: j.index):
                 try:
@@ -240,9 +248,11 @@ class Processes:
 
     def abort(self) -> None:
         """Stop the workers now: each removes the temporary file it was writing."""
-        if self._pool is not None:
-            self._pool.shutdown(wait=False, cancel_futures=True)
-        children = multiprocessing.active_children()
+        if self._pool is None:
+            return
+        # The pool's own processes (not any other child of this process).
+        children = list((getattr(self._pool, "_processes", None) or {}).values())
+        self._pool.shutdown(wait=False, cancel_futures=True)
         for child in children:
             child.terminate()
         for child in children:

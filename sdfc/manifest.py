@@ -471,6 +471,7 @@ def _animated(value: Any) -> bool:
 def _variants(data: dict) -> list[tuple[str, dict[str, tuple[Any, str]]]]:
     """(name, {pointer: (value, manifest path of the setting)}) of every parameter set."""
     def parse(item: dict, where: str) -> dict:
+        """The settings of one parameter set."""
         for key in item:
             if key != "set":
                 raise ManifestError(f"{where}/{key}", "the field \"set\" (besides \"name\")",
