@@ -31,7 +31,13 @@ import time
 import uuid
 from collections import OrderedDict, deque
 from collections.abc import Callable, Iterator
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, ThreadPoolExecutor, wait
+from concurrent.futures import (
+    FIRST_COMPLETED,
+    Future,
+    ProcessPoolExecutor,
+    ThreadPoolExecutor,
+    wait,
+)
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, replace
 from datetime import UTC, datetime
@@ -54,12 +60,19 @@ _STOPPING = False
 def run_job(job: Job) -> dict:
     """Render one job and write its files; never raises for a failed job (the
     result says ``"status": "failed"`` and why)."""
+    result, image = render_job(job)
+    return result if image is None else write_job(job, result, image)
+
+
+def render_job(job: Job) -> tuple[dict, dict | None]:
+    """The first half of ``run_job``: the job's result so far and its images (None
+    if it failed)."""
     if _STOPPING:
         raise SystemExit(143)
     result = _result(job, "failed")
     if job.error is not None:
         result["error"] = job.error
-        return result
+        return result, None
     t0 = time.perf_counter()
     try:
         anim = _animation(job)
@@ -70,25 +83,44 @@ def run_job(job: Job) -> dict:
         image = scene.render(w, h, backend=job.backend)
         result["compiled"] = _programs() - before if job.backend == "gl" else 0
         t2 = time.perf_counter()
-        depth_range = job.depth_range or (0.0, scene.settings.max_distance)
+        result["timings"] = {"load_s": round(t1 - t0, 6), "render_s": round(t2 - t1, 6)}
+        result["depth_range"] = job.depth_range or (0.0, scene.settings.max_distance)
+        return result, image
+    except Exception as exc:
+        _failed(result, exc)
+        return result, None
+
+
+def write_job(job: Job, result: dict, image: dict) -> dict:
+    """The second half of ``run_job``: encode and write the job's files."""
+    t0 = time.perf_counter()
+    depth_range = result.pop("depth_range")
+    try:
         for aov, path in job.outputs:
-            data = outputs.encode(aov, image, job.bits, depth_range)
+            data = outputs.encode(aov, image, job.bits, depth_range, job.compression)
             Path(path).parent.mkdir(parents=True, exist_ok=True)
             files.write_bytes(path, data)
-        t3 = time.perf_counter()
-        result.update(status="ok", hit=round(float(image["hit"].mean()), 6),
-                      steps=round(float(image["steps"].mean()), 3),
-                      timings={"load_s": round(t1 - t0, 6), "render_s": round(t2 - t1, 6),
-                               "write_s": round(t3 - t2, 6), "total_s": round(t3 - t0, 6)})
-    except GLContextError as exc:
-        result.update(error=str(exc), fatal=True)
-    except SdfcError as exc:
-        result["error"] = str(exc)
-    except MemoryError:
-        result["error"] = "out of memory"
-    except Exception as exc:  # a bug or a driver failure: report it, go on with the rest
-        result["error"] = f"{type(exc).__name__}: {exc}".strip()
+    except Exception as exc:
+        _failed(result, exc)
+        return result
+    timings = result["timings"]
+    timings["write_s"] = round(time.perf_counter() - t0, 6)
+    timings["total_s"] = round(sum(timings.values()), 6)
+    result.update(status="ok", hit=round(float(image["hit"].mean()), 6),
+                  steps=round(float(image["steps"].mean()), 3))
     return result
+
+
+def _failed(result: dict, exc: Exception) -> None:
+    result["status"] = "failed"
+    if isinstance(exc, GLContextError):
+        result.update(error=str(exc), fatal=True)
+    elif isinstance(exc, SdfcError):
+        result["error"] = str(exc)
+    elif isinstance(exc, MemoryError):
+        result["error"] = "out of memory"
+    else:  # a bug, a full disk or a driver failure: report it, go on with the rest
+        result["error"] = f"{type(exc).__name__}: {exc}".strip()
 
 
 def _result(job: Job, status: str, error: str | None = None) -> dict:
@@ -118,7 +150,8 @@ def _programs() -> int:
 
 # ------------------------------------------------------------------ executors
 class InProcess:
-    """Runs the jobs one after the other in this process."""
+    """Runs the jobs one after the other in this process; a job's files are
+    encoded and written on a thread of their own while the next frame renders."""
 
     name = "this process"
 
@@ -127,9 +160,21 @@ class InProcess:
             os.environ["SDFC_DEVICE"] = str(device)
 
     def run(self, jobs: list[Job]) -> Iterator[dict]:
-        """Yield each job's result as it completes."""
-        for job in jobs:
-            yield run_job(job)
+        """Yield each job's result as it completes, in order."""
+        # Leaving the with block (even on Ctrl-C) waits for the files in hand.
+        with ThreadPoolExecutor(1, thread_name_prefix="sdfc-write") as writer:
+            queued: deque[Future] = deque()
+            for job in jobs:
+                result, image = render_job(job)
+                if image is None:
+                    queued.append(Future())
+                    queued[-1].set_result(result)
+                else:
+                    queued.append(writer.submit(write_job, job, result, image))
+                while queued and (len(queued) > 2 or queued[0].done()):
+                    yield queued.popleft().result()
+            while queued:
+                yield queued.popleft().result()
 
     def abort(self) -> None:
         """Stop at once (nothing runs in the background here)."""

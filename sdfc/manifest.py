@@ -27,7 +27,8 @@ from .outputs import AOVS, EXTENSIONS, VIDEO_FORMATS
 from .settings import MAX_SIZE, RenderSettings
 
 FIELDS = ("scenes", "frames", "cameras", "params", "sweep", "sizes", "aovs", "bits",
-          "depth_range", "backend", "output", "video", "contact_sheet", "report")
+          "compression", "depth_range", "backend", "output", "video", "contact_sheet",
+          "report")
 SCENE_FIELDS = ("path", "name", "frames")
 PLACEHOLDERS = ("scene", "dir", "camera", "params", "size", "width", "height", "frame", "time",
                 "aov")
@@ -58,6 +59,7 @@ class Job:
     outputs: tuple[tuple[str, str], ...]
     aovs: tuple[str, ...] = ("color",)
     bits: int = 8
+    compression: int = 6
     depth_range: tuple[float, float] | None = None
     backend: str = "gl"
     key: str = ""
@@ -203,6 +205,10 @@ def _plan(data: Any, base: Path, source: str) -> Plan:
     bits = data.get("bits", 8)
     if bits not in (8, 16) or isinstance(bits, bool):
         raise ManifestError("/bits", "8 or 16 (bits per channel of colour and normals)", bits)
+    compression = data.get("compression", 6)
+    if isinstance(compression, bool) or compression not in range(10):
+        raise ManifestError("/compression", "a PNG compression level, an integer from 0 "
+                            "(none, fastest) to 9 (smallest files)", compression)
     depth_range = _depth_range(data.get("depth_range"))
     backend = data.get("backend", "gl")
     if backend not in BACKENDS:
@@ -217,7 +223,8 @@ def _plan(data: Any, base: Path, source: str) -> Plan:
 
     jobs: list[Job] = []
     groups: dict[tuple, list[Job]] = {}
-    common = {"aovs": aovs, "bits": bits, "depth_range": depth_range, "backend": backend}
+    common = {"aovs": aovs, "bits": bits, "compression": compression,
+              "depth_range": depth_range, "backend": backend}
     for i, entry in enumerate(scenes):
         spath = (base / entry["path"]).resolve() if not Path(entry["path"]).is_absolute() \
             else Path(entry["path"])

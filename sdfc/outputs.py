@@ -39,45 +39,47 @@ _PNG_END = b"\x00\x00\x00\x00IEND\xaeB`\x82"
 
 
 def encode(aov: str, image: dict[str, np.ndarray], bits: int = 8,
-           depth_range: tuple[float, float] = (0.0, 100.0)) -> bytes:
-    """The file contents of ``aov`` from a render's dict of arrays."""
+           depth_range: tuple[float, float] = (0.0, 100.0), level: int = 6) -> bytes:
+    """The file contents of ``aov`` from a render's dict of arrays; ``level`` is
+    the PNG (zlib) compression level, 0 to 9."""
     if aov == "color":
-        return png(image["color"], bits)
+        return png(image["color"], bits, level)
     if aov == "normal":
-        return png(image["normal"] * 0.5 + 0.5, bits)
+        return png(image["normal"] * 0.5 + 0.5, bits, level)
     if aov == "depth":
         near, far = depth_range
         scaled = (image["depth"].astype(np.float64) - near) / (far - near)
         scaled = np.where(np.isfinite(scaled), np.clip(scaled, 0.0, 1.0), 1.0)
-        return png_uint(np.round(scaled * 65535).astype(np.uint16))
+        return png_uint(np.round(scaled * 65535).astype(np.uint16), level)
     if aov == "depth_raw":
         return npy(image["depth"].astype(np.float32))
     if aov in ("steps", "evals"):
-        return png_uint(np.clip(image[aov], 0, 65535).astype(np.uint16))
+        return png_uint(np.clip(image[aov], 0, 65535).astype(np.uint16), level)
     if aov == "mask":
-        return png_uint(np.where(image["hit"], 255, 0).astype(np.uint8))
+        return png_uint(np.where(image["hit"], 255, 0).astype(np.uint8), level)
     raise UsageError(f"unknown AOV {aov!r}; expected one of {', '.join(AOVS)}")
 
 
-def png(rgb: np.ndarray, bits: int = 8) -> bytes:
+def png(rgb: np.ndarray, bits: int = 8, level: int = 6) -> bytes:
     """RGB PNG of an (H, W, 3) float image in [0, 1], 8 or 16 bits per channel."""
     top = 255 if bits == 8 else 65535
     values = np.round(np.clip(rgb, 0.0, 1.0) * top)
-    return png_uint(values.astype(np.uint8 if bits == 8 else np.uint16))
+    return png_uint(values.astype(np.uint8 if bits == 8 else np.uint16), level)
 
 
-def png_uint(pixels: np.ndarray) -> bytes:
+def png_uint(pixels: np.ndarray, level: int = 6) -> bytes:
     """PNG of an (H, W) greyscale or (H, W, 3) RGB array of uint8 or uint16."""
     if pixels.dtype == np.uint8:
         mode = "L" if pixels.ndim == 2 else "RGB"
         buf = io.BytesIO()
-        Image.fromarray(np.ascontiguousarray(pixels), mode).save(buf, format="PNG")
+        Image.fromarray(np.ascontiguousarray(pixels), mode).save(buf, format="PNG",
+                                                                 compress_level=level)
         return buf.getvalue()
     import png as pypng  # Pillow writes no 16-bit RGB PNG
 
     h, w = pixels.shape[:2]
     planes = 1 if pixels.ndim == 2 else pixels.shape[2]
-    writer = pypng.Writer(w, h, greyscale=planes == 1, bitdepth=16, compression=6)
+    writer = pypng.Writer(w, h, greyscale=planes == 1, bitdepth=16, compression=level)
     buf = io.BytesIO()
     writer.write_array(buf, np.ascontiguousarray(pixels, dtype=np.uint16).reshape(-1))
     return buf.getvalue()

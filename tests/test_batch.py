@@ -123,6 +123,7 @@ def test_bad_manifests_are_one_line_exit_2_naming_file_and_path(tmp_path):
         ({"scenes": ["a.json"], "aovs": ["colour"]}, "/aovs/0: one of color, depth"),
         ({"scenes": ["a.json"], "sizes": ["32x"]}, '/sizes/0: a size "WIDTHxHEIGHT"'),
         ({"scenes": ["a.json"], "bits": 12}, "/bits: 8 or 16"),
+        ({"scenes": ["a.json"], "compression": 10}, "/compression: a PNG compression level"),
         ({"scenes": ["a.json"], "cameras": [{"name": "a b"}]}, "/cameras/0/name: a name of"),
         ({"scenes": ["a.json"], "cameras": [{"name": "c", "fov": 0}]},
          "/cameras/0/fov: a finite number > 0"),
@@ -249,6 +250,7 @@ def test_aovs_videos_and_contact_sheet(tmp_path, gl_ready):
     spin = turntable(tmp_path, period=1.0)
     m = write(tmp_path / "m.json", {
         "scenes": [str(spin)], "frames": "0:24:6", "sizes": ["34x22"], "bits": 16,
+        "compression": 1,
         "aovs": list(outputs.AOVS), "depth_range": [0, 20],
         "output": "out/{aov}/{frame:03d}.png",
         "video": [{"output": "out/{scene}.gif", "fps": 10}, {"output": "out/{scene}.mp4"}],
@@ -263,7 +265,8 @@ def test_aovs_videos_and_contact_sheet(tmp_path, gl_ready):
     image = scene.render(34, 22)
     png16 = (out / "color" / "012.png").read_bytes()
     assert png16[24:26] == bytes([16, 2])  # IHDR: 16 bits per channel, RGB
-    assert png16 == outputs.png(image["color"], 16)
+    assert png16 == outputs.png(image["color"], 16, level=1)
+    assert png16 != outputs.png(image["color"], 16)  # the level did reach the encoder
     depth16 = np.asarray(Image.open(out / "depth" / "012.png")).astype(np.float64)
     hit = image["hit"]
     near = np.minimum(image["depth"][hit], 20)  # the far plane goes past the range
