@@ -97,42 +97,57 @@ def main() -> None:
     parser.add_argument("--frames", type=int, default=120)
     parser.add_argument("--size", type=int, default=256)
     parser.add_argument("--jobs", default="1,2", help="worker counts to run the batch with")
+    parser.add_argument("--repeat", type=int, default=2,
+                        help="rounds, each measuring everything once; the table keeps the "
+                        "fastest of each (steadier on a shared machine)")
     args = parser.parse_args()
     info = gl.info()
     print(f"GL: {info['renderer']} ({info['version']}), {os.cpu_count()} CPUs, "
-          f"{args.frames} frames at {args.size}x{args.size}\n")
+          f"{args.frames} frames at {args.size}x{args.size}, best of {args.repeat}, "
+          f"load average before {os.getloadavg()[0]:.1f}\n")
+    n = args.frames
+    best: dict[str, tuple[float, float]] = {}
+    notes: dict[str, str] = {}
+
+    def keep(name: str, wall: float, cpu: float) -> None:
+        old = best.get(name)
+        best[name] = (wall, cpu) if old is None else (min(old[0], wall), min(old[1], cpu))
+
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         scene = folder / "turntable.json"
-        data = turntable(args.frames)
+        data = turntable(n)
         scene.write_text(json.dumps(data))
         anim = Animation(data, str(scene))
-        warm, warm_cpu = warm_frame(anim, args.size)
-        same, same_cpu = render_only(anim, args.frames, args.size)
-        n = args.frames
-        rows = [("one warm frame (frame 0, median of 5)", warm, warm_cpu, "", ""),
-                (f"{n} x one warm frame", n * warm, n * warm_cpu, "1.000", "1.000"),
-                (f"the {n} frames, each rendered warm (render calls only)", same, same_cpu,
-                 f"{same / (n * warm):.3f}", f"{same_cpu / (n * warm_cpu):.3f}")]
-        notes = {}
-        for jobs in map(int, args.jobs.split(",")):
-            wall, cpu, report = batch(folder, scene, n, args.size, jobs)
-            s = report["summary"]
-            per = {k: statistics.mean(j["timings"][k] for j in report["jobs"]) * 1e3
-                   for k in ("load_s", "render_s", "write_s")}
-            name = f"`sdfc batch --jobs {jobs}`"
-            rows.append((name, wall, cpu, f"{wall / (n * warm):.3f}",
-                         f"{cpu / (n * warm_cpu):.3f}"))
-            notes[name] = (f"{s['ok']} frames, {s['programs_compiled']} programs compiled; "
-                           f"per frame {per['load_s']:.1f} ms scene, {per['render_s']:.0f} "
-                           f"ms render, {per['write_s']:.1f} ms PNG")
+        for _ in range(args.repeat):
+            keep("warm", *warm_frame(anim, args.size))
+            keep("same", *render_only(anim, n, args.size))
+            for jobs in map(int, args.jobs.split(",")):
+                wall, cpu, report = batch(folder, scene, n, args.size, jobs)
+                name = f"`sdfc batch --jobs {jobs}`"
+                keep(name, wall, cpu)
+                s = report["summary"]
+                per = {k: statistics.mean(j["timings"][k] for j in report["jobs"]) * 1e3
+                       for k in ("load_s", "render_s", "write_s")}
+                notes[name] = (f"{s['ok']} frames, {s['programs_compiled']} programs "
+                               f"compiled; per frame {per['load_s']:.1f} ms to build the "
+                               f"scene, {per['render_s']:.0f} ms to render, "
+                               f"{per['write_s']:.1f} ms to write its PNG")
+    warm, warm_cpu = best.pop("warm")
+    base, base_cpu = n * warm, n * warm_cpu
+    rows = [("one warm frame (frame 0, median of 5)", warm, warm_cpu, "", ""),
+            (f"{n} x one warm frame", base, base_cpu, "1.000", "1.000")]
+    labels = {"same": f"the {n} frames, each rendered warm (render calls only)"}
+    for name, (wall, cpu) in best.items():
+        rows.append((labels.get(name, name), wall, cpu, f"{wall / base:.3f}",
+                     f"{cpu / base_cpu:.3f}"))
     print(f"| run | wall s | CPU s | wall vs {n} x warm | CPU vs {n} x warm |")
     print("| --- | ---: | ---: | ---: | ---: |")
     for name, wall, cpu, rw, rc in rows:
         print(f"| {name} | {wall:.2f} | {cpu:.2f} | {rw} | {rc} |", flush=True)
-    print()
+    print(f"\nload average after {os.getloadavg()[0]:.1f}")
     for name, text in notes.items():
-        print(f"{name}: {text} (start-up, the compile, PNG writes and the report included)")
+        print(f"{name}, last round: {text}")
 
 
 if __name__ == "__main__":

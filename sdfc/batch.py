@@ -449,6 +449,13 @@ class Progress:
         elif not self.quiet:
             print(f"sdfc: {text}", file=self.stream, flush=True)
 
+    def warn(self, text: str) -> None:
+        """A line about a failure that is not a job's: shown even when quiet."""
+        if self.bar is not None:
+            self.bar.write(f"sdfc: {text}", file=self.stream)
+        else:
+            print(f"sdfc: {text}", file=self.stream, flush=True)
+
     def close(self) -> None:
         """Remove the bar."""
         if self.bar is not None:
@@ -512,9 +519,10 @@ def run(plan: Plan, executor: Any = None, *, resume: bool = False,
     crashed: Exception | None = None
     previous = _catch_sigterm()
     sequences: list[dict] = []
+    stream = executor.run(todo)
     try:
         try:
-            for result in executor.run(todo):
+            for result in stream:
                 results[result["index"]] = result
                 progress.update(result)
                 if result.get("fatal"):
@@ -532,6 +540,7 @@ def run(plan: Plan, executor: Any = None, *, resume: bool = False,
             crashed = exc
             executor.abort()
         finally:
+            stream.close()  # a stream left early finishes the files it holds
             executor.close()
     finally:
         _restore_sigterm(previous)
@@ -577,7 +586,7 @@ def _assemble(seq: Sequence, results: dict[int, dict], resume: bool,
     bad = sum(1 for s in statuses if s not in ("ok", "skipped"))
     if bad:
         row["error"] = f"{bad} of its {len(statuses)} frames failed"
-        progress.note(f"{seq.output}: not made: {row['error']}")
+        progress.warn(f"{seq.output}: not made: {row['error']}")
         return row
     if resume and all(s == "skipped" for s in statuses) and outputs.is_complete(seq.output):
         row["status"] = "skipped"
@@ -600,7 +609,7 @@ def _assemble(seq: Sequence, results: dict[int, dict], resume: bool,
         row.update(status="ok", seconds=round(time.perf_counter() - t0, 3))
         progress.note(f"wrote {seq.output} ({len(frames)} frames)")
     if row["error"]:
-        progress.note(f"{seq.output}: failed: {row['error']}")
+        progress.warn(f"{seq.output}: failed: {row['error']}")
     return row
 
 
@@ -615,6 +624,7 @@ def _sweep(folders: list[str]) -> None:
 
 
 def _raise_interrupted(signum: int, frame: Any) -> None:
+    signal.signal(signum, signal.SIG_IGN)  # once: let the clean-up and the report finish
     raise Interrupted(signum)
 
 

@@ -59,7 +59,7 @@ class Job:
     outputs: tuple[tuple[str, str], ...]
     aovs: tuple[str, ...] = ("color",)
     bits: int = 8
-    compression: int = 6
+    compression: int = 1
     depth_range: tuple[float, float] | None = None
     backend: str = "gl"
     key: str = ""
@@ -205,7 +205,7 @@ def _plan(data: Any, base: Path, source: str) -> Plan:
     bits = data.get("bits", 8)
     if bits not in (8, 16) or isinstance(bits, bool):
         raise ManifestError("/bits", "8 or 16 (bits per channel of colour and normals)", bits)
-    compression = data.get("compression", 6)
+    compression = data.get("compression", 1)
     if isinstance(compression, bool) or compression not in range(10):
         raise ManifestError("/compression", "a PNG compression level, an integer from 0 "
                             "(none, fastest) to 9 (smallest files)", compression)

@@ -84,32 +84,46 @@ def test_broken_scene_among_good_ones(tmp_path, gl_ready):
         {"op": "sphere", "radius": 1}, {"op": "box", "size": [1, -2, 1]}]}})
     (tmp_path / "garbled.json").write_text('{"scene": {"op": ')
     spin = turntable(tmp_path, scene=SPHERE)
+    write(tmp_path / "shrinks.json", {"scene": {"op": "sphere", "radius": [[0, 1], [1, -1]]},
+                                      "animation": {"fps": 1}})
     m = write(tmp_path / "m.json", {
         "scenes": [str(SPHERE), "broken.json", "garbled.json", spin.name,
-                   {"path": str(BOX), "frames": 0}],
+                   {"path": str(BOX), "frames": 0}, "shrinks.json"],
         "frames": "0:3", "sizes": ["32x24"], "aovs": ["color", "mask"],
-        "output": "out/{scene}/{frame:04d}.png", "report": "out/report.json"})
+        "output": "out/{scene}/{frame:04d}.png", "report": "out/report.json",
+        "video": {"output": "out/{scene}.gif"}})
     res = run_cli("batch", m, "-q")
     assert res.returncode == 5, res.stderr
-    assert "2 of 9 jobs failed" in res.stderr.splitlines()[-1]
+    assert res.stderr.splitlines()[-1].startswith(
+        "sdfc: error: 4 of 12 jobs and 1 of 4 videos or contact sheets failed")
     out = tmp_path / "out"
     report = json.loads((out / "report.json").read_text())
-    assert report["status"] == "failed" and report["summary"]["ok"] == 7
+    assert report["status"] == "failed" and report["summary"]["ok"] == 8
+    shrinks = [j for j in report["jobs"] if j["scene"] == "shrinks"]
+    assert [j["status"] for j in shrinks] == ["ok", "failed", "failed"]
+    assert shrinks[1]["error"] == f"{tmp_path / 'shrinks.json'} at t=1 s: /scene/radius: " \
+                                  "a finite number > 0, got -1.0"
+    videos = {Path(v["output"]).name: (v["status"], v["error"]) for v in report["sequences"]}
+    assert videos["shrinks.gif"] == ("failed", "2 of its 3 frames failed")
+    assert videos["sphere.gif"] == ("ok", None) and (out / "sphere.gif").exists()
+    assert not (out / "shrinks.gif").exists()
     bad = {j["scene"]: j["error"] for j in report["jobs"] if j["status"] == "failed"}
     assert bad["broken"] == f"{broken}: /scene/children/1/size: an array of 3 finite numbers " \
                             "> 0, got [1, -2, 1]"
     assert bad["garbled"].startswith(f"{tmp_path / 'garbled.json'}: /: valid JSON (line 1")
     # every good output is there and whole; nothing of the broken scenes
     good = sorted(str(p.relative_to(out)) for p in out.rglob("*.png"))
-    assert good == sorted(f"{s}/{f:04d}{x}.png" for s in ("box", "sphere", "sphere_turn")
-                          for f in ((0,) if s == "box" else (0, 1, 2)) for x in ("", ".mask"))
+    assert good == sorted([f"{s}/{f:04d}{x}.png" for s in ("box", "sphere", "sphere_turn")
+                           for f in ((0,) if s == "box" else (0, 1, 2)) for x in ("", ".mask")]
+                          + ["shrinks/0000.png", "shrinks/0000.mask.png"])
     for path in out.rglob("*.png"):
         assert outputs.is_complete(path)
         assert Image.open(path).size == (32, 24)
     expected = sdfc.load(SPHERE).render(32, 24)["color"]
-    assert (out / "sphere" / "0002.png").read_bytes() == outputs.png(expected)
-    # the broken scene's failures are also said on standard error, one line each
-    assert sum("failed:" in line for line in res.stderr.splitlines()) == 2
+    assert (out / "sphere" / "0002.png").read_bytes() == outputs.png(expected, level=1)
+    # the failures are also said on standard error, one line each
+    assert sum(": failed: " in line for line in res.stderr.splitlines()) == 4
+    assert "shrinks.gif: not made: 2 of its 3 frames failed" in res.stderr
 
 
 def test_bad_manifests_are_one_line_exit_2_naming_file_and_path(tmp_path):
@@ -180,7 +194,7 @@ def test_a_setting_that_does_not_fit_one_scene_fails_only_that_scene(tmp_path, g
     data["scene"]["children"][1]["color"] = [0, 0, 1]
     data["render"]["ambient"] = 0.5
     expected = sdfc.load(data).render(16, 12)["color"]
-    assert (tmp_path / "showcase.png").read_bytes() == outputs.png(expected)
+    assert (tmp_path / "showcase.png").read_bytes() == outputs.png(expected, level=1)
 
 
 # ------------------------------------------------------------------ animation
@@ -204,14 +218,14 @@ def test_animated_frame_equals_the_scene_set_by_hand(tmp_path, gl_ready):
     by_hand["scene"]["children"][1]["children"][1]["radius"] = 0.75
     by_hand["scene"]["children"][2]["offset"] = [-1.8, 0.1, 0.2]
     image = sdfc.load(by_hand).render(40, 30)
-    assert (tmp_path / "out" / "2.png").read_bytes() == outputs.png(image["color"])
+    assert (tmp_path / "out" / "2.png").read_bytes() == outputs.png(image["color"], level=1)
     depth = np.load(tmp_path / "out" / "2.depth_raw.npy")
     assert np.array_equal(depth, image["depth"])
     # and frame 0 has the keys' first values
     by_hand["scene"]["children"][1]["children"][1]["radius"] = 0.5
     by_hand["scene"]["children"][2]["offset"] = [-1.8, -0.4, 0.2]
     assert (tmp_path / "out" / "0.png").read_bytes() == \
-        outputs.png(sdfc.load(by_hand).render(40, 30)["color"])
+        outputs.png(sdfc.load(by_hand).render(40, 30)["color"], level=1)
     assert (tmp_path / "out" / "1.png").read_bytes() != (tmp_path / "out" / "2.png").read_bytes()
 
 
@@ -250,7 +264,7 @@ def test_aovs_videos_and_contact_sheet(tmp_path, gl_ready):
     spin = turntable(tmp_path, period=1.0)
     m = write(tmp_path / "m.json", {
         "scenes": [str(spin)], "frames": "0:24:6", "sizes": ["34x22"], "bits": 16,
-        "compression": 1,
+        "compression": 6,
         "aovs": list(outputs.AOVS), "depth_range": [0, 20],
         "output": "out/{aov}/{frame:03d}.png",
         "video": [{"output": "out/{scene}.gif", "fps": 10}, {"output": "out/{scene}.mp4"}],
@@ -265,8 +279,8 @@ def test_aovs_videos_and_contact_sheet(tmp_path, gl_ready):
     image = scene.render(34, 22)
     png16 = (out / "color" / "012.png").read_bytes()
     assert png16[24:26] == bytes([16, 2])  # IHDR: 16 bits per channel, RGB
-    assert png16 == outputs.png(image["color"], 16, level=1)
-    assert png16 != outputs.png(image["color"], 16)  # the level did reach the encoder
+    assert png16 == outputs.png(image["color"], 16, level=6)
+    assert png16 != outputs.png(image["color"], 16, level=1)  # the level reached the encoder
     depth16 = np.asarray(Image.open(out / "depth" / "012.png")).astype(np.float64)
     hit = image["hit"]
     near = np.minimum(image["depth"][hit], 20)  # the far plane goes past the range
@@ -488,7 +502,7 @@ def test_render_short_form(tmp_path, gl_ready):
     assert res.returncode == 0, res.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["box.png", "sphere.png"]
     assert (tmp_path / "box.png").read_bytes() == \
-        outputs.png(sdfc.load(BOX).render(20, 10)["color"])
+        outputs.png(sdfc.load(BOX).render(20, 10)["color"], level=1)
     assert "[2/2]" in res.stderr  # a log line per job off a terminal
     res = run_cli("render", SPHERE, BOX, "-o", tmp_path / "same.png")
     assert res.returncode == 2 and "-o/--output: expected a pattern" in res.stderr
