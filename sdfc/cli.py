@@ -426,7 +426,17 @@ def _scene_info(sc) -> dict:
     }
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    click.echo(f"sdfc: warning: {message}", err=True)
+
+
 def run() -> None:
     """Entry point of the ``sdfc`` script."""
+    import warnings
+
+    from .sceneio import SceneWarning
+
     np.seterr(all="ignore")
+    warnings.simplefilter("once", SceneWarning)
+    warnings.showwarning = _show_warning
     main()

@@ -137,13 +137,11 @@ def _expr(line: Line, inline: bool) -> str:
         return f"{a[0]} - {s[0]}"
     if line.op == "call":
         return f"{line.callee}({a[0]})"
-    if line.op == "add":
-        return f"{a[0]} + {a[1]}"
     call = f"{line.helper}({', '.join(a + s)})"
     return f"{line.wrap}({call})" if line.wrap else call
 
 
-GLSL_TYPES = {"point": "vec3", "dist": "vec4", "field": "float"}
+GLSL_TYPES = {"point": "vec3", "dist": "vec4", "field": "vec2", "scalar": "float"}
 
 # Helper files every scene function may use, in dependency order.
 HELPER_FILES = ("noise.glsl", "sdf.glsl", "curves.glsl")

@@ -35,11 +35,12 @@ class Slot:
 class Line:
     """``dst = wrap(helper(args..., slots...))``.
 
-    ``type`` is ``point`` (vec3), ``dist`` (vec4: distance and colour) or
-    ``field`` (float); ``op`` names the table row or lowered form it comes
-    from; ``helper`` is the GLSL function (numpy twin in the reference), except
-    for the forms written inline: ``input``, ``translate`` (p - offset),
-    ``add`` (a + b) and ``call`` (of ``callee``).
+    ``type`` is ``point`` (vec3), ``dist`` (vec4: distance and colour),
+    ``field`` (vec2: a blob's field and support distance) or ``scalar``
+    (float); ``op`` names the table row or lowered form it comes from;
+    ``helper`` is the GLSL function (numpy twin in the reference), except for
+    the forms written inline: ``input``, ``translate`` (p - offset) and ``call``
+    (of ``callee``).
     """
 
     dst: int
@@ -129,7 +130,7 @@ def _finish(node: LNode, point: int, slots: tuple, kids: list[int], emit, packer
     if node.kind == "blend":
         total = kids[0]
         for k in kids[1:]:
-            total = emit("field", "add", (total, k))
+            total = emit("field", "add", (total, k), helper="sdc_field_add")
         return emit("dist", node.op, (total,), slots, helper=ops.get(node.op).glsl,
                     wrap="sdc_leaf")
     if node.kind == "paint":
@@ -138,7 +139,7 @@ def _finish(node: LNode, point: int, slots: tuple, kids: list[int], emit, packer
         post = ops.get(node.op).post
         if post is None:
             return kids[0]
-        bound = emit("field", node.op, (point,), slots, helper=post.glsl)
+        bound = emit("scalar", node.op, (point,), slots, helper=post.glsl)
         return emit("dist", post.mode, (kids[0], bound), helper=f"sdc_{post.mode}_dist")
     if node.scale is not None:  # translate / affine that scales
         factor = packer.put(node.digest, "scale", node.scale)

@@ -18,6 +18,7 @@ from .interface import frame_uniforms, images
 from .linearize import Function, Program
 from .lower import lowered_nodes
 from .nodes import Node
+from .ops.blobs import np_field_add
 from .ops.core import with_distance
 from .sceneio import deep_recursion
 from .settings import RenderSettings
@@ -55,7 +56,7 @@ def np_min_dist(d, x):
 
 HELPERS = {**ops.numpy_helpers(), "sdc_affine": np_affine, "sdc_scale_dist": np_scale_dist,
            "sdc_paint": np_paint, "sdc_max_dist": np_max_dist, "sdc_min_dist": np_min_dist,
-           "sdc_leaf": ops.leaf}
+           "sdc_leaf": ops.leaf, "sdc_field_add": np_field_add}
 
 
 # ------------------------------------------------------------ field evaluation
@@ -78,8 +79,6 @@ def _run(fns: dict[str, Function], fn: Function, p: np.ndarray) -> np.ndarray:
             out = _run(fns, fns[line.callee], args[0])
         elif line.op == "translate":
             out = args[0] - consts[0]
-        elif line.op == "add":
-            out = args[0] + args[1]
         else:
             out = HELPERS[line.helper](*args, *consts)
             if line.wrap:
@@ -138,7 +137,10 @@ def _combine(spec: ops.Op, params: dict, p: np.ndarray, args: tuple, kids: list)
     if spec.category == "modifier":
         return spec.numpy(kids[0], p, *args)
     if spec.category == "blend":
-        return ops.leaf(spec.numpy(sum(kids[1:], kids[0]), *args))
+        total = kids[0]
+        for k in kids[1:]:
+            total = np_field_add(total, k)
+        return ops.leaf(spec.numpy(total, *args))
     if spec.category == "warp":
         if spec.post is None:
             return kids[0]

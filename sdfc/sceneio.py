@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import sys
+import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -20,7 +22,8 @@ from .errors import SceneError, UsageError
 from .nodes import MAX_DEPTH, Node, make
 from .settings import Background, Camera, Light, RenderSettings
 
-TOP_LEVEL = ("scene", "camera", "lights", "background", "render", "animation")
+TOP_LEVEL = ("scene", "defs", "camera", "lights", "background", "render", "animation")
+DEF_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_.-]{0,63}$")
 NODE_KEYS = ("op", "color", "children")
 # JSON nesting allowed: the top object, then two levels per node (its object and
 # its children array), then one for a vector parameter of the deepest node.
@@ -79,7 +82,19 @@ def _from_dict(data: Any, source: str, scene_cls) -> Scene:  # noqa: F821
             from .animation import check_block
 
             check_block(data["animation"], "/animation")
-        root = node_from_json(data["scene"], "/scene")
+        defs = _build_defs(data.get("defs", {}))
+        used: set[str] = set()
+        root = node_from_json(data["scene"], "/scene", defs, used)
+        reached, todo = set(used), list(used)
+        while todo:  # names used through other definitions count as used
+            for dep in defs[todo.pop()].refs:
+                if dep not in reached:
+                    reached.add(dep)
+                    todo.append(dep)
+        for name in defs:
+            if name not in reached:
+                warnings.warn(SceneWarning(f"{source}: /defs/{_escape(name)}: defined but "
+                                           "never used"), stacklevel=2)
         camera = Camera.from_json(data.get("camera", {}), "/camera")
         lights = data.get("lights")
         if lights is None:
@@ -98,9 +113,77 @@ def _from_dict(data: Any, source: str, scene_cls) -> Scene:  # noqa: F821
         raise exc.with_source(source) from None
 
 
-def node_from_json(data: Any, path: str = "/scene") -> Node:
-    """Build a node tree from its JSON form, children before parents, no recursion."""
-    # Each frame: (json object, its path, children built so far or None).
+class SceneWarning(UserWarning):
+    """Something in a scene file that is allowed but probably a mistake."""
+
+
+class _Def:
+    """A named definition: its node, and the names it refers to."""
+
+    def __init__(self, name: str, node: Node, refs: set[str]) -> None:
+        self.name, self.node, self.refs = name, node, refs
+
+
+def _refs_in(data: Any) -> set[str]:
+    """Names referred to anywhere in a node's JSON (iterative)."""
+    out: set[str] = set()
+    stack = [data]
+    while stack:
+        obj = stack.pop()
+        if isinstance(obj, dict):
+            if isinstance(obj.get("ref"), str):
+                out.add(obj["ref"])
+            stack.extend(obj.get("children", []) if isinstance(obj.get("children"), list)
+                         else [])
+    return out
+
+
+def _build_defs(data: Any) -> dict[str, _Def]:
+    """Build the definitions of ``"defs"`` in dependency order; refuse cycles."""
+    if not isinstance(data, dict):
+        raise SceneError("/defs", "an object of named nodes", data)
+    for name in data:
+        if not DEF_NAME.match(name):
+            raise SceneError(f"/defs/{_escape(name)}", "a name of letters, digits, _ . - "
+                             "(starting with a letter or _, at most 64)", name)
+    deps = {name: _refs_in(node) for name, node in data.items()}
+    order: list[str] = []
+    state: dict[str, int] = {}  # 1 visiting, 2 done
+    for start in data:
+        stack: list[tuple[str, list[str]]] = [(start, [start])]
+        while stack:
+            name, trail = stack.pop()
+            if state.get(name) == 2:
+                continue
+            if state.get(name) == 1:  # all its dependencies are done now
+                state[name] = 2
+                order.append(name)
+                continue
+            state[name] = 1
+            stack.append((name, trail))
+            for dep in sorted(deps[name]):
+                if dep not in data:
+                    continue  # reported where it is used
+                if state.get(dep) == 1:
+                    cycle = " -> ".join(trail[trail.index(dep):] + [dep]) if dep in trail \
+                        else f"{name} -> {dep}"
+                    raise SceneError(f"/defs/{_escape(dep)}", "a definition that does not "
+                                     f"refer to itself, directly or not ({cycle})",
+                                     show_got=False)
+                if state.get(dep) != 2:
+                    stack.append((dep, trail + [dep]))
+    built: dict[str, _Def] = {}
+    for name in order:
+        node = node_from_json(data[name], f"/defs/{_escape(name)}", built, set())
+        built[name] = _Def(name, node, deps[name])
+    return built
+
+
+def node_from_json(data: Any, path: str = "/scene", defs: dict[str, _Def] | None = None,
+                   used: set[str] | None = None) -> Node:
+    """Build a node tree from its JSON form, children before parents, no recursion.
+    ``{"ref": NAME}`` stands for the definition NAME of ``defs``."""
+    defs = defs or {}
     built: dict[int, Node] = {}
     stack: list[tuple[Any, str, bool]] = [(data, path, False)]
     while stack:
@@ -108,6 +191,9 @@ def node_from_json(data: Any, path: str = "/scene") -> Node:
         if not expanded:
             if not isinstance(obj, dict):
                 raise SceneError(where, "a node object {\"op\": ...}", obj)
+            if "ref" in obj:
+                built[id(obj)] = _ref(obj, where, defs, used)
+                continue
             children = obj.get("children", [])
             if not isinstance(children, list):
                 raise SceneError(f"{where}/children", "an array of nodes", children)
@@ -126,6 +212,23 @@ def node_from_json(data: Any, path: str = "/scene") -> Node:
         node = make(op, params, kids, obj.get("color"), path=where)
         built[id(obj)] = node
     return built[id(data)]
+
+
+def _ref(obj: dict, where: str, defs: dict[str, _Def], used: set[str] | None) -> Node:
+    for key in obj:
+        if key not in ("ref", "color"):
+            raise SceneError(f"{where}/{_escape(key)}", "only ref and color in a reference",
+                             obj[key])
+    name = obj["ref"]
+    if not isinstance(name, str) or name not in defs:
+        known = ", ".join(sorted(defs)) or "none are defined"
+        raise SceneError(f"{where}/ref", f"the name of a definition ({known})", name)
+    if used is not None:
+        used.add(name)
+    node = defs[name].node
+    if "color" in obj:
+        node = make(node.op, node.param_dict(), node.children, obj["color"], path=where)
+    return node
 
 
 def node_to_json(root: Node) -> dict:
@@ -227,6 +330,12 @@ def _escape(key: str) -> str:
     return key.replace("~", "~0").replace("/", "~1")
 
 
+REF_SCHEMA = {"type": "object", "title": "ref", "required": ["ref"],
+              "additionalProperties": False,
+              "properties": {"ref": {"type": "string", "description": "name of a definition"},
+                             "color": ops.COLOR.schema()}}
+
+
 def schema() -> dict:
     """The JSON Schema (draft 2020-12) of scene files, generated from the table."""
     variants = []
@@ -261,12 +370,16 @@ def schema() -> dict:
         "required": ["scene"],
         "properties": {
             "scene": {"$ref": "#/$defs/node", "description": "the root node"},
+            "defs": {"type": "object", "description": "named nodes, used by "
+                     "{\"ref\": NAME}; each becomes one GLSL function",
+                     "additionalProperties": {"$ref": "#/$defs/node"}},
             "camera": records[0],
             "lights": lights,
             "background": records[2],
             "render": records[3],
             "animation": animated,
         },
-        "$defs": {"node": {"oneOf": variants}, "keyframes": animation.keyframes_schema(),
+        "$defs": {"node": {"oneOf": variants + [REF_SCHEMA]},
+                  "keyframes": animation.keyframes_schema(),
                   "camera_path": camera_path},
     }

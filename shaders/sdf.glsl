@@ -299,27 +299,33 @@ vec3 sdc_warp_noise(vec3 p, float amplitude, float frequency, float octaves, flo
     return p - (amplitude * m) * delta;
 }
 
-// Blobs: fields summed by blend.
+// Blobs: a field value is vec2(g, distance to the blob's support), summed by blend.
 float sdc_falloff(float r2, float radius, float strength) {
     float t = max(1.0 - r2 / (radius * radius), 0.0);
     return strength * t * t * t;
 }
 
-float sdc_blob(vec3 p, vec3 centre, float radius, float strength) {
-    vec3 d = p - centre;
-    return sdc_falloff(dot(d, d), radius, strength);
+vec2 sdc_field(float r2, float radius, float strength) {
+    return vec2(sdc_falloff(r2, radius, strength), sqrt(r2) - radius);
 }
 
-float sdc_blob_segment(vec3 p, vec3 a, vec3 b, float radius, float strength) {
+vec2 sdc_blob(vec3 p, vec3 centre, float radius, float strength) {
+    vec3 d = p - centre;
+    return sdc_field(dot(d, d), radius, strength);
+}
+
+vec2 sdc_blob_segment(vec3 p, vec3 a, vec3 b, float radius, float strength) {
     vec3 pa = p - a;
     vec3 ba = b - a;
     float h = clamp(dot(pa, ba) / max(dot(ba, ba), 1e-20), 0.0, 1.0);
     vec3 d = pa - ba * h;
-    return sdc_falloff(dot(d, d), radius, strength);
+    return sdc_field(dot(d, d), radius, strength);
 }
 
-float sdc_blend(float total, float threshold, float inv_lipschitz) {
-    return (threshold - total) * inv_lipschitz;
+vec2 sdc_field_add(vec2 a, vec2 b) { return vec2(a.x + b.x, min(a.y, b.y)); }
+
+float sdc_blend(vec2 total, float threshold, float inv_lipschitz) {
+    return max((threshold - total.x) * inv_lipschitz, total.y);
 }
 
 // Lowered forms (sdfc/lower.py): fused transforms, distance scaling, colour.

@@ -4,7 +4,11 @@ skeletons, summed by ``blend`` and turned into a distance bound.
 Each field is g(r) = s (1 - r^2 / R^2)^3 for r < R, else 0, with r the distance
 to the skeleton; its slope is at most 96 s / (25 sqrt(5) R) = 1.7173 s / R.
 ``blend`` returns (T - sum g) / sum(L_i): a field with Lipschitz bound 1 whose
-zero set is the iso-surface sum g = T, so it is a distance bound.
+zero set is the iso-surface sum g = T, so it is a distance bound.  Far from
+the blobs that is the constant T / sum(L_i), which would make the tracer crawl:
+each field also reports the distance to its support (skeleton distance minus R),
+a second lower bound of the distance to the surface, and blend takes the max.
+A field value is therefore a pair (g, support distance).
 """
 
 from __future__ import annotations
@@ -24,9 +28,13 @@ def _falloff(r2, radius, strength):
     return strength * t * t * t
 
 
+def _field(r2, radius, strength):
+    return np.stack([_falloff(r2, radius, strength), np.sqrt(r2) - radius], -1)
+
+
 def np_blob(p, centre, radius, strength):
     d = p - arr(centre)
-    return _falloff(dot(d, d), radius, strength)
+    return _field(dot(d, d), radius, strength)
 
 
 def np_blob_segment(p, a, b, radius, strength):
@@ -34,11 +42,15 @@ def np_blob_segment(p, a, b, radius, strength):
     ba = arr(b) - arr(a)
     h = clamp(dot(pa, ba) / np.maximum(dot(ba, ba), np.float32(1e-20)), 0, 1)
     d = pa - ba * h[..., None]
-    return _falloff(dot(d, d), radius, strength)
+    return _field(dot(d, d), radius, strength)
+
+
+def np_field_add(a, b):
+    return np.stack([a[..., 0] + b[..., 0], np.minimum(a[..., 1], b[..., 1])], -1)
 
 
 def np_blend(total, threshold, inv_lipschitz):
-    return (threshold - total) * inv_lipschitz
+    return np.maximum((threshold - total[..., 0]) * inv_lipschitz, total[..., 1])
 
 
 RADIUS = Param("radius", "float", "radius of the field's support", minimum=0.0, exclusive=True)
@@ -50,7 +62,7 @@ def _field_lipschitz(p: dict, kids) -> float:
     return SLOPE * p["strength"] / p["radius"]
 
 
-def _field(name, doc, params, glsl, numpy, bounds) -> Op:
+def _field_row(name, doc, params, glsl, numpy, bounds) -> Op:
     return Op(name, "field", doc, params, glsl=glsl, numpy=numpy, lipschitz=_field_lipschitz,
               exact=lambda p, kids: False, bounds=bounds, exact_doc="field (under blend)",
               lipschitz_doc="1.7173 strength / radius")
@@ -61,12 +73,12 @@ def _total_lipschitz(kids) -> float:
 
 
 BLOBS: tuple[Op, ...] = (
-    _field("blob", "point skeleton: field s (1 - r^2 / R^2)^3 around `centre`; only under "
+    _field_row("blob", "point skeleton: field s (1 - r^2 / R^2)^3 around `centre`; only under "
            "blend", (Param("centre", "vec3", "the skeleton point", (0.0, 0.0, 0.0)), RADIUS,
                      STRENGTH), "sdc_blob", np_blob,
            lambda p, _: (np.asarray(p["centre"]) - p["radius"],
                          np.asarray(p["centre"]) + p["radius"])),
-    _field("blob_segment", "segment skeleton a-b with the same field; only under blend",
+    _field_row("blob_segment", "segment skeleton a-b with the same field; only under blend",
            (Param("a", "vec3", "first end"), Param("b", "vec3", "second end"), RADIUS, STRENGTH),
            "sdc_blob_segment", np_blob_segment,
            lambda p, _: (np.minimum(p["a"], p["b"]) - p["radius"],
@@ -78,5 +90,6 @@ BLOBS: tuple[Op, ...] = (
        prepare=lambda p, kids: (p["threshold"], 1 / _total_lipschitz(kids)),
        lipschitz=lambda p, kids: 1.0, exact=lambda p, kids: False,
        bounds=lambda p, kids: hull([k.bounds for k in kids]),
-       exact_doc="bound: (T - sum g) / sum L_i", lipschitz_doc="1"),
+       exact_doc="bound: max((T - sum g) / sum L_i, distance to the supports)",
+       lipschitz_doc="1"),
 )
