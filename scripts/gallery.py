@@ -1,6 +1,9 @@
 """Render the README's pictures with sdfc itself.
 
-    python scripts/gallery.py            # writes docs/showcase.png and docs/gallery/*.png
+    python scripts/gallery.py     # docs/showcase.png, docs/gallery/*.png
+
+The showcase at 800x600, the modelling showcases at 480x360 and a labelled
+contact sheet of the one-operation scenes.
 """
 
 from __future__ import annotations
@@ -12,33 +15,43 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
-from PIL import Image  # noqa: E402
+from PIL import Image, ImageDraw  # noqa: E402
+from tqdm import tqdm  # noqa: E402
 
 import sdfc  # noqa: E402
 from sdfc import files  # noqa: E402
 
+SHOWCASES = ("twisted_column", "blob_creature", "noisy_rock", "colonnade")
+TILE = (160, 120)
+
+
+def _png(path: Path, rgb: np.ndarray) -> None:
+    files.write_bytes(path, files.png_bytes(rgb))
+
 
 def main() -> None:
     docs = ROOT / "docs"
-    (docs / "gallery").mkdir(parents=True, exist_ok=True)
-    showcase = sdfc.load(ROOT / "scenes" / "showcase.json")
-    files.write_bytes(docs / "showcase.png", files.png_bytes(showcase.render(800, 600)["color"]))
-    tiles = []
-    for path in sorted((ROOT / "scenes").glob("*.json")):
-        if path.stem == "showcase":
-            continue
-        img = sdfc.load(path).render(160, 120)["color"]
-        tiles.append((path.stem, img))
-    cols = 6
-    rows = (len(tiles) + cols - 1) // cols
-    sheet = np.ones((rows * 120, cols * 160, 3), np.float32)
-    for i, (_, img) in enumerate(tiles):
+    gallery = docs / "gallery"
+    gallery.mkdir(parents=True, exist_ok=True)
+    _png(docs / "showcase.png",
+         sdfc.load(ROOT / "scenes" / "showcase.json").render(800, 600)["color"])
+    for name in tqdm(SHOWCASES, desc="showcases"):
+        _png(gallery / f"{name}.png", sdfc.load(ROOT / "scenes" / f"{name}.json")
+             .render(480, 360)["color"])
+    singles = [p for p in sorted((ROOT / "scenes").glob("*.json"))
+               if p.stem not in SHOWCASES + ("showcase",)]
+    cols = 8
+    rows = (len(singles) + cols - 1) // cols
+    sheet = Image.new("RGB", (cols * TILE[0], rows * TILE[1]), "white")
+    draw = ImageDraw.Draw(sheet)
+    for i, path in enumerate(tqdm(singles, desc="operations")):
+        img = sdfc.load(path).render(*TILE)["color"]
+        tile = Image.fromarray(np.round(np.clip(img, 0, 1) * 255).astype(np.uint8))
         r, c = divmod(i, cols)
-        sheet[r * 120:(r + 1) * 120, c * 160:(c + 1) * 160] = img
-    files.write_bytes(docs / "gallery" / "operations.png", files.png_bytes(sheet))
-    names = ", ".join(name for name, _ in tiles)
-    print(f"wrote docs/showcase.png and docs/gallery/operations.png ({names})")
-    Image.open(docs / "showcase.png").verify()
+        sheet.paste(tile, (c * TILE[0], r * TILE[1]))
+        draw.text((c * TILE[0] + 4, r * TILE[1] + 3), path.stem, fill=(20, 20, 20))
+    sheet.save(gallery / "operations.png")
+    print(f"wrote docs/showcase.png and {len(SHOWCASES) + 1} pictures in docs/gallery/")
 
 
 if __name__ == "__main__":

@@ -22,6 +22,7 @@ DEFAULT_LIGHTS = (
 )
 
 BACKENDS = ("numpy", "gl")
+MAX_LIGHTS = 8  # with the step caps, keeps a pixel's loop within every driver's limits
 
 
 @dataclass(frozen=True)
@@ -44,6 +45,8 @@ class Scene:
             raise SceneError("/scene", f"nesting at most {MAX_DEPTH} nodes deep",
                              f"{self.root.depth} levels")
         object.__setattr__(self, "lights", tuple(self.lights))
+        if len(self.lights) > MAX_LIGHTS:
+            raise SceneError("/lights", f"at most {MAX_LIGHTS} lights", f"{len(self.lights)}")
 
     # ------------------------------------------------------------ compiler
     @cached_property

@@ -166,13 +166,13 @@ class RenderSettings(Record):
         Param("width", "int", "image width in pixels", 640, minimum=1, maximum=MAX_SIZE),
         Param("height", "int", "image height in pixels", 480, minimum=1, maximum=MAX_SIZE),
         Param("max_steps", "int", "most tracing steps per ray; a ray still short of the "
-              "surface then counts as a miss", 256, minimum=1, maximum=100000),
+              "surface then counts as a miss", 256, minimum=1, maximum=10000),
         Param("epsilon", "float", "a ray hits where |f| < epsilon * t (t: distance along "
               "the ray)", 1e-3, minimum=0.0, maximum=0.1, exclusive=True),
         Param("max_distance", "float", "rays miss beyond this distance", 100.0,
               minimum=0.0, exclusive=True),
         Param("shadow_steps", "int", "steps of each soft-shadow ray (0: no shadows)", 48,
-              minimum=0, maximum=1000),
+              minimum=0, maximum=256),
         Param("ao_samples", "int", "ambient-occlusion samples along the normal (0: none)", 5,
               minimum=0, maximum=32),
         Param("ambient", "float", "ambient light level", 0.25, minimum=0.0, maximum=1.0),
