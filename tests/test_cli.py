@@ -97,3 +97,17 @@ def test_no_egl_is_exit_3_with_install_hint(tmp_path):
     assert len(res.stderr.strip().splitlines()) == 1
     assert not list(tmp_path.iterdir())
     assert run_cli("info", env=env).returncode == 3
+
+
+def test_outputs_get_the_usual_permissions(tmp_path):
+    out = tmp_path / "s.png"
+    assert run_cli("render", SHOWCASE, "-o", out, "--size", "8x6").returncode == 0
+    assert out.stat().st_mode & 0o777 == 0o666 & ~_umask()
+
+
+def _umask() -> int:
+    import os
+
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
