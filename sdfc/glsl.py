@@ -21,9 +21,11 @@ import numpy as np
 
 from .linearize import Function, Line, Program, Slot
 
-SHADER_DIR = Path(__file__).resolve().parent.parent / "shaders"
-if not SHADER_DIR.is_dir():  # installed wheel: shaders are package data
-    SHADER_DIR = Path(__file__).resolve().parent / "shaders"
+# An installed wheel carries the helpers as sdfc/shaders; a checkout has them in
+# shaders/ beside the package.
+SHADER_DIR = Path(__file__).resolve().parent / "shaders"
+if not SHADER_DIR.is_dir():
+    SHADER_DIR = Path(__file__).resolve().parent.parent / "shaders"
 
 TARGETS = ("glsl", "webgl2")
 
@@ -68,6 +70,10 @@ uniform vec3 sdc_bg_top;
 uniform vec3 sdc_bg_bottom;
 uniform vec4 sdc_light_pos[SDC_LIGHT_SLOTS];
 uniform vec3 sdc_light_color[SDC_LIGHT_SLOTS];
+uniform int sdc_tracer;
+uniform float sdc_relaxation;
+uniform float sdc_march_step;
+uniform int sdc_refine_steps;
 """
 
 OUTPUTS = """layout(location = 0) out vec4 sdc_out_color;
