@@ -55,8 +55,18 @@ float sdc_fbm(vec3 p, float octaves, float lacunarity, float gain, float seed) {
     return total;
 }
 
-float sdc_region(vec3 p, vec3 centre, float radius, float falloff) {
+// Weight of a region-limited deformation: 1 inside a sphere (shape 0) or box
+// (shape 1) about centre, fading to 0 over falloff; 1 everywhere for falloff 0.
+float sdc_region(vec3 p, vec3 centre, float radius, vec3 size, float falloff, float shape) {
     if (falloff <= 0.0) return 1.0;
-    float t = clamp((length(p - centre) - radius) / falloff, 0.0, 1.0);
+    vec3 q = p - centre;
+    float d;
+    if (shape < 0.5) {
+        d = length(q) - radius;
+    } else {
+        vec3 e = abs(q) - size / 2.0;
+        d = length(max(e, 0.0)) + min(max(e.x, max(e.y, e.z)), 0.0);
+    }
+    float t = clamp(d / falloff, 0.0, 1.0);
     return 1.0 - t * t * (3.0 - 2.0 * t);
 }

@@ -179,9 +179,9 @@ vec4 sdc_shell(vec4 d, vec3 p, float half_thickness) {
 
 vec4 sdc_displace(vec4 d, vec3 p, float amplitude, float frequency, float octaves,
                   float lacunarity, float gain, float seed, vec3 centre, float radius,
-                  float falloff) {
+                  vec3 size, float falloff, float shape) {
     float n = sdc_fbm(p * frequency, octaves, lacunarity, gain, seed);
-    float m = sdc_region(p, centre, radius, falloff);
+    float m = sdc_region(p, centre, radius, size, falloff, shape);
     return vec4(d.x + amplitude * m * n, d.yzw);
 }
 
@@ -290,8 +290,9 @@ float sdc_taper_outside(vec3 p, float rate, float radius, float lo, float hi) {
 }
 
 vec3 sdc_warp_noise(vec3 p, float amplitude, float frequency, float octaves, float lacunarity,
-                    float gain, float seed, vec3 centre, float radius, float falloff) {
-    float m = sdc_region(p, centre, radius, falloff);
+                    float gain, float seed, vec3 centre, float radius, vec3 size,
+                    float falloff, float shape) {
+    float m = sdc_region(p, centre, radius, size, falloff, shape);
     vec3 q = p * frequency;
     vec3 delta = vec3(sdc_fbm(q, octaves, lacunarity, gain, seed),
                       sdc_fbm(q, octaves, lacunarity, gain, seed + 1013.0),

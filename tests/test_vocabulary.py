@@ -68,7 +68,7 @@ def test_bezier_distance_matches_dense_sampling(ctrl):
     probes = np.random.default_rng(1).uniform(-2, 2, (300, 3))
     exact = curves.bezier_distance(probes, ctrl)
     size = 4.0
-    for p, d in zip(probes, exact):
+    for p, d in zip(probes, exact, strict=True):
         dense = np.min(np.linalg.norm(curve - p, axis=1))
         # Dense sampling overestimates by at most (spacing / 2)^2 / (2 d).
         assert d <= dense + 1e-9 and dense - d < 1e-6 * size, (p, d, dense)
@@ -185,3 +185,31 @@ def test_rule_errors_name_the_node(tmp_path):
     res = run_cli("compile", write(tmp_path, doc))
     assert res.returncode == 2
     assert "/scene/children/1/period: a period along x greater than twice" in res.stderr
+
+
+@pytest.mark.parametrize("region", [
+    dict(region="sphere", centre=(0.5, 0.3, 0.0), radius=0.4, falloff=0.3),
+    dict(region="box", centre=(-0.3, 0.0, 0.2), size=(0.6, 2.0, 0.5), falloff=0.25),
+])
+@pytest.mark.parametrize("op", ["displace", "warp_noise"])
+def test_region_limited_deformation(gl_ready, region, op):
+    base = sdfc.rounded_box(size=(1.6, 1.2, 1.2), radius=0.1)
+    node = getattr(base, op)(amplitude=0.1, frequency=4.0, octaves=2, **region)
+    scene, plain = sdfc.Scene(node), sdfc.Scene(base)
+    pts, size = compare.sample_points(scene, 20000, seed=3)
+    gpu, ref = scene.distance(pts, "gl"), scene.distance(pts)
+    assert compare.compare_fields(gpu, ref, size).ok
+    # Untouched far from the region, deformed inside it.
+    c = np.asarray(region["centre"])
+    reach = region.get("radius", 0) + np.max(region.get("size", (0, 0, 0))) + region["falloff"]
+    far = np.linalg.norm(pts - c, axis=1) > reach * 1.8 + 0.01
+    np.testing.assert_allclose(ref[far], plain.distance(pts[far]), atol=1e-6)
+    near = np.linalg.norm(pts - c, axis=1) < 0.05
+    if near.any():
+        assert np.max(np.abs(ref[near] - plain.distance(pts[near]))) > 1e-4
+    step = 1e-4 * size
+    d = np.random.default_rng(0).normal(size=pts.shape)
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    slopes = np.abs(reference.evaluate(scene.program, pts + d * step)[:, 0]
+                    - reference.evaluate(scene.program, pts)[:, 0]) / step
+    assert slopes.max() <= scene.lipschitz

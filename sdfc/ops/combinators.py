@@ -76,9 +76,9 @@ def np_shell(d, p, half_thickness):
 
 
 def np_displace(d, p, amplitude, frequency, octaves, lacunarity, gain, seed, centre, radius,
-                falloff):
+                size, falloff, shape):
     n = noise.np_fbm(p * frequency, octaves, lacunarity, gain, seed)
-    m = noise.np_region(p, centre, radius, falloff)
+    m = noise.np_region(p, centre, radius, size, falloff, shape)
     return with_distance(d, d[..., 0] + amplitude * m * n)
 
 

@@ -88,8 +88,8 @@ NOISE_SEEDS = (0, 1013, 2027)  # seed offsets of the three displacement channels
 
 
 def np_warp_noise(p, amplitude, frequency, octaves, lacunarity, gain, seed, centre, radius,
-                  falloff):
-    m = noise.np_region(p, centre, radius, falloff)
+                  size, falloff, shape):
+    m = noise.np_region(p, centre, radius, size, falloff, shape)
     delta = np.stack([noise.np_fbm(p * frequency, octaves, lacunarity, gain, seed + k)
                       for k in NOISE_SEEDS], -1)
     return p - (amplitude * m)[..., None] * delta

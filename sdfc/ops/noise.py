@@ -88,17 +88,25 @@ def np_fbm(p: np.ndarray, octaves, lacunarity, gain, seed) -> np.ndarray:
     return total
 
 
-def np_region(p, centre, radius, falloff):
-    """Weight of a region-limited deformation: 1 within radius of centre, fading to
-    0 over falloff (smoothstep); 1 everywhere when falloff is 0."""
+def np_region(p, centre, radius, size, falloff, shape):
+    """Weight of a region-limited deformation: 1 within the region (a sphere of
+    radius about centre, shape 0, or a box of size about centre, shape 1), fading
+    to 0 over falloff beyond it (smoothstep); 1 everywhere when falloff is 0."""
     if falloff <= 0:
         return np.ones(p.shape[:-1], p.dtype)
-    r = np.sqrt(np.sum((p - np.asarray(centre, p.dtype)) ** 2, -1))
-    t = np.clip((r - radius) / falloff, 0, 1)
+    q = p - np.asarray(centre, p.dtype)
+    if shape < 0.5:
+        d = np.sqrt(np.sum(q * q, -1)) - radius
+    else:
+        e = np.abs(q) - np.asarray(size, p.dtype) / 2
+        d = np.sqrt(np.sum(np.maximum(e, 0) ** 2, -1)) + np.minimum(np.max(e, -1), 0)
+    t = np.clip(d / falloff, 0, 1)
     return 1 - t * t * (3 - 2 * t)
 
 
 # ---------------------------------------------------------------- parameters and bounds
+
+REGIONS = ("sphere", "box")
 
 NOISE_PARAMS = (
     Param("amplitude", "float", "amplitude a of the noise", minimum=0.0),
@@ -109,9 +117,13 @@ NOISE_PARAMS = (
           exclusive=True),
     Param("gain", "float", "amplitude factor between octaves", 0.5, minimum=0.0),
     Param("seed", "int", "noise seed", 0, minimum=0, maximum=2 ** 24),
-    Param("centre", "vec3", "centre of the region the deformation is limited to",
-          (0.0, 0.0, 0.0)),
-    Param("radius", "float", "radius of full effect around the centre", 0.0, minimum=0.0),
+    Param("region", "enum", "shape of the region the deformation is limited to",
+          "sphere", choices=REGIONS),
+    Param("centre", "vec3", "centre of the region", (0.0, 0.0, 0.0)),
+    Param("radius", "float", "sphere region: radius of full effect about the centre", 0.0,
+          minimum=0.0),
+    Param("size", "vec3", "box region: full edge lengths of full effect", (0.0, 0.0, 0.0),
+          minimum=0.0),
     Param("falloff", "float", "width over which the effect fades out beyond radius "
           "(0: no region, the deformation applies everywhere)", 0.0, minimum=0.0),
 )
@@ -119,7 +131,8 @@ NOISE_PARAMS = (
 
 def noise_args(p: dict, kids=()) -> tuple:
     return (p["amplitude"], p["frequency"], float(p["octaves"]), p["lacunarity"], p["gain"],
-            float(p["seed"]), p["centre"], p["radius"], p["falloff"])
+            float(p["seed"]), p["centre"], p["radius"], p["size"], p["falloff"],
+            float(REGIONS.index(p["region"])))
 
 
 def fbm_max(p: dict) -> float:
