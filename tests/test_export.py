@@ -426,6 +426,16 @@ def test_html_page_is_self_contained():
     assert sdfc.compile(scene, target="webgl2").strip() in page
     inline = export.html(scene, inline=True)
     assert not re.search(r"\bsdc_p\b", inline) and "uniform vec4 sdc_p[" in page
+    for stage, source in export.shaders(scene, "html", inline=True):
+        validate.validate(source, stage)
+
+
+def test_readme_documents_every_tracer_input():
+    readme = (ROOT / "README.md").read_text()
+    table = readme[readme.index("### Uniform interface of the generated shader"):]
+    table = table[:table.index("\nOutputs:")]
+    for type_, name, _ in glsl.trace_inputs():
+        assert re.search(rf"`({type_} )?{name}(\[\])?`", table), name
 
 
 # ------------------------------------------------------------ compact, readable code
