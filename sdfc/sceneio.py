@@ -336,6 +336,22 @@ REF_SCHEMA = {"type": "object", "title": "ref", "required": ["ref"],
                              "color": ops.COLOR.schema()}}
 
 
+def _node_schema(variants: list[dict]) -> dict:
+    """A node: a reference, or an object whose ``op`` picks one variant.
+
+    Written as if/then on ``op`` rather than ``oneOf``: a validator then checks a
+    node's children against its own variant only, in time linear in the tree
+    (``oneOf`` tries every variant at every level, exponential in the depth)."""
+    names = [v["properties"]["op"]["const"] for v in variants]
+    rules: list[dict] = [
+        {"if": {"required": ["ref"]}, "then": REF_SCHEMA,
+         "else": {"required": ["op"], "properties": {"op": {"enum": names}}}},
+    ]
+    rules += [{"if": {"required": ["op"], "properties": {"op": {"const": name}}},
+               "then": variant} for name, variant in zip(names, variants, strict=True)]
+    return {"type": "object", "allOf": rules}
+
+
 def schema() -> dict:
     """The JSON Schema (draft 2020-12) of scene files, generated from the table."""
     variants = []
@@ -379,7 +395,7 @@ def schema() -> dict:
             "render": records[3],
             "animation": animated,
         },
-        "$defs": {"node": {"oneOf": variants + [REF_SCHEMA]},
+        "$defs": {"node": _node_schema(variants),
                   "keyframes": animation.keyframes_schema(),
                   "camera_path": camera_path},
     }

@@ -24,9 +24,15 @@ def test_round_trip_gives_equal_tree_and_identical_glsl(path):
     assert again.compile("webgl2", inline=True) == scene.compile("webgl2", inline=True)
 
 
+@pytest.fixture(scope="module")
+def validator():
+    jsonschema.Draft202012Validator.check_schema(sdfc.schema())
+    return jsonschema.Draft202012Validator(sdfc.schema())
+
+
 @pytest.mark.parametrize("path", SCENES, ids=scene_ids(SCENES))
-def test_scene_files_follow_the_schema(path):
-    jsonschema.validate(json.loads(path.read_text()), sdfc.schema())
+def test_scene_files_follow_the_schema(validator, path):
+    validator.validate(json.loads(path.read_text()))
 
 
 def test_schema_rejects_what_the_loader_rejects():
