@@ -21,7 +21,7 @@ import numpy as np
 from . import compare, export, files, glsl, optable, sceneio, validate
 from .errors import BatchError, GLContextError, SdfcError, UsageError
 from .outputs import AOVS
-from .settings import MAX_SIZE
+from .settings import MAX_SIZE, TRACERS
 
 SIZE_RE = re.compile(r"^(\d+)x(\d+)$")
 
@@ -114,6 +114,9 @@ def _batch_options(func):
               "depth_raw (.npy), normal, steps, evals, mask.")
 @click.option("--bits", type=click.Choice(["8", "16"]), default="8", show_default=True,
               help="Bits per channel of colour and normal PNGs.")
+@click.option("--tracer", type=click.Choice(list(TRACERS)),
+              help="How rays find the surface (default: the scene's render block, else "
+              "sphere): march, sphere or enhanced.")
 @click.option("--video", metavar="FILE",
               help="Also make an animated GIF or an MP4 (by its extension) of the frames; a "
               "pattern with {scene} for several scenes.")
@@ -121,7 +124,8 @@ def _batch_options(func):
               help="Also make a PNG contact sheet of the frames (pattern as for --video).")
 @_batch_options
 def render(scenes: tuple[str, ...], output: str | None, size: str | None, backend: str,
-           frames: str | None, aovs: tuple[str, ...], bits: str, video: str | None,
+           frames: str | None, aovs: tuple[str, ...], bits: str, tracer: str | None,
+           video: str | None,
            contact_sheet: str | None, jobs: int, device: str | None, shard: str | None,
            resume: bool, scheduler: str | None, report: str | None, quiet: bool) -> None:
     """Render SCENE (scene files) to PNG images.
@@ -135,7 +139,7 @@ def render(scenes: tuple[str, ...], output: str | None, size: str | None, backen
                   or contact_sheet or jobs > 1 or device or shard or resume or scheduler
                   or report)
     if not batch_mode:
-        _render_one(scenes[0], output, wh, backend, quiet)
+        _render_one(scenes[0], output, wh, backend, quiet, tracer)
         return
     from . import manifest
 
@@ -150,6 +154,8 @@ def render(scenes: tuple[str, ...], output: str | None, size: str | None, backen
                                        else "{dir}/{scene}.png")}
     if wh:
         data["sizes"] = [list(wh)]
+    if tracer:
+        data["params"] = [{"name": tracer, "set": {"/render/tracer": tracer}}]
     if video:
         data["video"] = {"output": video}
     if contact_sheet:
@@ -176,10 +182,12 @@ def _option_error(exc: SdfcError) -> str:
 
 
 def _render_one(scene: str, output: str | None, wh: tuple[int, int] | None, backend: str,
-                quiet: bool) -> None:
+                quiet: bool, tracer: str | None = None) -> None:
     from .animation import Animation
 
     sc = Animation.load(scene).scene(0.0)
+    if tracer:
+        sc = sc.replace(settings=sc.settings.replace(tracer=tracer))
     out = Path(output) if output else Path(scene).with_suffix(".png")
     w, h = wh or (sc.settings.width, sc.settings.height)
     start = time.perf_counter()
@@ -355,10 +363,14 @@ def compile_cmd(scene: str, output: str | None, target: str, inline: bool, verte
 @click.argument("scene", type=click.Path(dir_okay=False))
 @click.option("--size", default="160x120", show_default=True, help="WIDTHxHEIGHT of the check.")
 @click.option("--points", default=4096, show_default=True, help="Random points for the field.")
-def check(scene: str, size: str, points: int) -> None:
+@click.option("--tracer", type=click.Choice(list(TRACERS)),
+              help="Tracer of both renders (default: the scene's render block, else sphere).")
+def check(scene: str, size: str, points: int, tracer: str | None) -> None:
     """Compare the GPU with the numpy reference on SCENE; exit 1 on differences."""
     w, h = _size(size)
     sc = sceneio.load(scene)
+    if tracer:
+        sc = sc.replace(settings=sc.settings.replace(tracer=tracer))
     pts, extent = compare.sample_points(sc, points)
     results = [compare.compare_fields(sc.distance(pts, "gl"), sc.distance(pts, "numpy"),
                                       extent)]

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .settings import RenderSettings
+from .settings import TRACERS, RenderSettings
 
 if TYPE_CHECKING:
     from .scene import Scene
@@ -47,6 +47,10 @@ def frame_uniforms(scene: Scene, opts: RenderSettings) -> dict[str, object]:
         "sdc_bg_bottom": np.asarray(scene.background.bottom, f32),
         "sdc_light_pos": pos,
         "sdc_light_color": col,
+        "sdc_tracer": TRACERS.index(opts.tracer),
+        "sdc_relaxation": f32(opts.relaxation),
+        "sdc_march_step": f32(opts.march_step),
+        "sdc_refine_steps": int(opts.refine_steps),
         "sdc_p": scene.program.values.astype(f32),
     }
 
@@ -58,4 +62,4 @@ def images(color: np.ndarray, geom: np.ndarray, stats: np.ndarray) -> dict[str, 
     normal = np.where(hit[..., None], geom[..., :3], 0.0).astype(np.float32)
     return {"color": np.clip(color[..., :3], 0, 1), "depth": depth, "normal": normal,
             "steps": stats[..., 0].astype(np.int32), "evals": stats[..., 1].astype(np.int32),
-            "hit": hit}
+            "hit": hit, "t": stats[..., 2].astype(np.float32)}

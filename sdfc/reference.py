@@ -21,7 +21,7 @@ from .nodes import Node
 from .ops.blobs import np_field_add
 from .ops.core import with_distance
 from .sceneio import deep_recursion
-from .settings import RenderSettings
+from .settings import TRACERS, RenderSettings
 
 if TYPE_CHECKING:
     from .scene import Scene
@@ -176,25 +176,8 @@ def render(scene: Scene, opts: RenderSettings) -> dict[str, np.ndarray]:
     n = len(rd)
     eps, tmax, inv_l = u["sdc_epsilon"], u["sdc_max_distance"], u["sdc_inv_lipschitz"]
 
-    # March.
-    t = np.zeros(n, f32)
-    steps = np.zeros(n, np.int32)
-    hit = np.zeros(n, bool)
-    surf = np.zeros((n, 4), f32)
-    active = np.arange(n)
-    for _ in range(u["sdc_max_steps"]):
-        if not len(active):
-            break
-        q = ro + rd[active] * t[active, None]
-        r = field(q)
-        steps[active] += 1
-        is_hit = np.abs(r[:, 0]) < eps * t[active]
-        hit[active[is_hit]] = True
-        surf[active[is_hit]] = r[is_hit]
-        go = active[~is_hit]
-        t[go] += np.abs(r[~is_hit, 0]) * inv_l
-        alive = (t[go] <= tmax) & (steps[go] < u["sdc_max_steps"])
-        active = go[alive]
+    # March (every tracer), then the normal taps and shading of the hits.
+    t, steps, hit, surf = _march(field, ro, rd, u)
     evals = steps.copy()
 
     # Normals: central differences, h = max(eps * t, 1e-4).
@@ -250,8 +233,93 @@ def render(scene: Scene, opts: RenderSettings) -> dict[str, np.ndarray]:
 
     out_color = np.concatenate([color, hit[:, None].astype(f32)], -1)
     out_geom = np.concatenate([normal, depth[:, None]], -1)
-    out_stats = np.stack([steps, evals, np.zeros(n), np.zeros(n)], -1).astype(f32)
+    out_stats = np.stack([steps, evals, t, np.zeros(n)], -1).astype(f32)
     return images(layer(out_color), layer(out_geom), layer(out_stats))
+
+
+def _march(field, ro, rd, u):
+    """The march phase of shaders/trace.frag for every pixel at once: the
+    tracer ``u["sdc_tracer"]`` (march with bisection, sphere, enhanced) with
+    the shared termination rule.  Returns t, steps, hit and the field at the
+    hit points."""
+    f32 = np.float32
+    n = len(rd)
+    eps, tmax, inv_l = u["sdc_epsilon"], u["sdc_max_distance"], u["sdc_inv_lipschitz"]
+    max_steps, tracer = u["sdc_max_steps"], u["sdc_tracer"]
+    step, refine_max = u["sdc_march_step"], u["sdc_refine_steps"]
+    t = np.zeros(n, f32)
+    steps = np.zeros(n, np.int32)
+    hit = np.zeros(n, bool)
+    surf = np.zeros((n, 4), f32)
+    tprev = np.zeros(n, f32)
+    fprev = np.zeros(n, f32)
+    relax = np.ones(n, f32)
+    lo = np.zeros(n, f32)
+    hi = np.zeros(n, f32)
+    flo = np.zeros(n, f32)
+    refined = np.zeros(n, np.int32)
+    refining = np.zeros(n, bool)
+    active = np.arange(n)
+    while len(active):
+        a = active
+        r = field(ro + rd[a] * t[a, None])
+        d = r[:, 0]
+        steps[a] += 1
+        ta = t[a]
+        rad = np.abs(d) * inv_l
+        found = np.abs(d) < eps * ta
+        ref = refining[a]
+        overshot = np.zeros(len(a), bool)
+        found = np.where(ref, found | (hi[a] - lo[a] < eps * ta) | (refined[a] >= refine_max)
+                         | (steps[a] >= max_steps), found)
+        if tracer == TRACERS.index("enhanced"):
+            first = a[steps[a] == 1]
+            flo[first] = d[steps[a] == 1]
+            overshot = ~ref & (relax[a] > 1) & ((rad + fprev[a] < ta - tprev[a])
+                                                | ((d < 0) != (flo[a] < 0)))
+            found &= ~overshot
+        hit[a[found]] = True
+        surf[a[found]] = r[found]
+        # Bisection of a bracket.
+        b = ~found & ref
+        keep = (d < 0) == (flo[a] < 0)
+        lo[a[b & keep]] = ta[b & keep]
+        flo[a[b & keep]] = d[b & keep]
+        hi[a[b & ~keep]] = ta[b & ~keep]
+        t[a[b]] = f32(0.5) * (lo[a[b]] + hi[a[b]])
+        refined[a[b]] += 1
+        go = ~found & ~ref
+        if tracer == TRACERS.index("march"):
+            change = go & (steps[a] > 1) & ((d < 0) != (fprev[a] < 0))
+            c = a[change]
+            refining[c] = True
+            lo[c], flo[c], hi[c] = tprev[c], fprev[c], ta[change]
+            t[c] = f32(0.5) * (lo[c] + hi[c])
+            m = a[go & ~change]
+            tprev[m] = t[m]
+            fprev[m] = d[go & ~change]
+            t[m] += step
+        elif tracer == TRACERS.index("enhanced"):
+            o = a[go & overshot]
+            relax[o] = 1.0
+            t[o] = tprev[o] + fprev[o]
+            sel = go & ~overshot
+            m = a[sel]
+            gap = t[m] - tprev[m]
+            moved = gap > 0
+            with np.errstate(divide="ignore", invalid="ignore"):
+                c = np.clip((fprev[m] - rad[sel]) / np.where(moved, gap, f32(1)), f32(0), f32(1))
+            w = np.minimum(u["sdc_relaxation"], np.floor(f32(32) / (f32(1) + c)) * f32(0.0625))
+            relax[m] = np.where(moved, w, f32(1)).astype(f32)
+            tprev[m] = t[m]
+            fprev[m] = rad[sel]
+            t[m] += relax[m] * rad[sel]
+        else:
+            t[a[go]] += rad[go]
+        marching = ~found & ~refining[a]
+        done = marching & ((t[a] > tmax) | (steps[a] >= max_steps))
+        active = a[~found & ~done]
+    return t, steps, hit, surf
 
 
 def _shadow(field, spos, k, u, eps, tmax, inv_l):

@@ -98,6 +98,21 @@ class Scene:
 
         return reference.evaluate(self.program, pts.astype(np.float32))
 
+    def project(self, points: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Newton steps from each point ((N, 3)) onto the surface: the points
+        on it and their residual |f| (float64); see ``sdfc.geometry``."""
+        from . import geometry
+
+        return geometry.project(self, _points(points))
+
+    def curvature(self, points: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Gaussian and mean curvature of the level set of f through each point
+        (Hessian by finite differences; a sphere of radius r gives 1/r^2 and
+        1/r, see ``sdfc.geometry`` for the sign convention)."""
+        from . import geometry
+
+        return geometry.curvature(self, _points(points))
+
     def render(self, width: int | None = None, height: int | None = None,
                backend: str = "gl", **settings: Any) -> dict[str, np.ndarray]:
         """Trace the scene. Returns a dict of arrays, rows top to bottom:

@@ -15,6 +15,7 @@ import numpy as np
 from .errors import SceneError
 from .params import Param
 
+TRACERS = ("march", "sphere", "enhanced")  # order = the tracer's uniform int
 MAX_SIZE = 8192  # largest image side accepted, in pixels (documented cap)
 
 
@@ -161,6 +162,10 @@ class RenderSettings(Record):
     ao_samples: int = 5
     ambient: float = 0.25
     default_color: tuple = (0.8, 0.8, 0.8)
+    tracer: str = "sphere"
+    relaxation: float = 1.6
+    march_step: float = 0.02
+    refine_steps: int = 16
 
     FIELDS = (
         Param("width", "int", "image width in pixels", 640, minimum=1, maximum=MAX_SIZE),
@@ -178,6 +183,16 @@ class RenderSettings(Record):
         Param("ambient", "float", "ambient light level", 0.25, minimum=0.0, maximum=1.0),
         Param("default_color", "color", "colour of surfaces no node paints",
               (0.8, 0.8, 0.8)),
+        Param("tracer", "enum", "how rays find the surface: march (fixed steps of "
+              "march_step, then bisection), sphere (steps of the field over its Lipschitz "
+              "bound), enhanced (over-relaxed sphere steps with the safe fallback)", "sphere",
+              choices=TRACERS),
+        Param("relaxation", "float", "enhanced tracer: largest over-relaxation factor of "
+              "its steps (1: sphere tracing)", 1.6, minimum=1.0, maximum=2.0),
+        Param("march_step", "float", "march tracer: length of each fixed step", 0.02,
+              minimum=0.0, exclusive=True),
+        Param("refine_steps", "int", "march tracer: most bisection steps refining a sign "
+              "change", 16, minimum=0, maximum=64),
     )
 
     def __post_init__(self) -> None:

@@ -7,7 +7,9 @@
 // (sdc_cam_pos, sdc_cam_right, sdc_cam_up, sdc_cam_forward), sdc_inv_lipschitz,
 // sdc_epsilon, sdc_max_distance, sdc_max_steps, sdc_shadow_steps,
 // sdc_ao_samples, sdc_ambient, sdc_default_color, sdc_bg_top, sdc_bg_bottom,
-// sdc_light_pos[], sdc_light_color[] and SDC_LIGHTS: uniforms in the glsl and
+// sdc_light_pos[], sdc_light_color[], SDC_LIGHTS, and the tracer's choice and
+// parameters sdc_tracer (0 march, 1 sphere, 2 enhanced), sdc_relaxation,
+// sdc_march_step and sdc_refine_steps: uniforms in the glsl and
 // webgl2 targets, constants (and camera variables) in the Shadertoy one.
 // Each target's own main() (or mainImage()) calls sdc_trace() once.
 
@@ -16,6 +18,10 @@ const int SDC_NORMAL = 1;
 const int SDC_SHADOW = 2;
 const int SDC_AO = 3;
 const int SDC_DONE = 4;
+const int SDC_REFINE = 5;
+const int SDC_TRACER_MARCH = 0;
+const int SDC_TRACER_SPHERE = 1;
+const int SDC_TRACER_ENHANCED = 2;
 const float SDC_SHADOW_K = 8.0;
 
 vec3 sdc_light_dir(int k, vec3 pos) {
@@ -71,6 +77,17 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
     float occ = 0.0;
     float ao = 1.0;
     bool hit = false;
+    // Tracer state: the previous march point and what was found there (the
+    // field value for march, the unbounding radius for enhanced), the
+    // over-relaxation factor of the step that led to t, and the bracket
+    // [lo, hi] of a sign change.
+    float tprev = 0.0;
+    float fprev = 0.0;
+    float relax = 1.0;
+    float lo = 0.0;
+    float hi = 0.0;
+    float flo = 0.0;
+    int refined = 0;
 
     // Enough iterations for every phase; a constant expression where the
     // settings are constants (Shadertoy), as some ES compilers prefer.
@@ -78,7 +95,7 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
          i++) {
         if (phase == SDC_DONE) break;
         vec3 q;
-        if (phase == SDC_MARCH) q = ro + rd * t;
+        if (phase == SDC_MARCH || phase == SDC_REFINE) q = ro + rd * t;
         else if (phase == SDC_NORMAL) q = pos + sdc_tap(k) * h;
         else if (phase == SDC_SHADOW) q = spos + ldir * st;
         else q = pos + nrm * (0.01 + 0.12 * float(k) / float(max(sdc_ao_samples - 1, 1)));
@@ -86,18 +103,76 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
         vec4 r = sdc_scene(q);
         evals++;
 
-        if (phase == SDC_MARCH) {
+        if (phase == SDC_MARCH || phase == SDC_REFINE) {
+            // Shared termination rule: a hit where |f| < epsilon * t; a miss
+            // beyond sdc_max_distance or after sdc_max_steps steps.
             steps++;
-            if (abs(r.x) < sdc_epsilon * t) {
+            float rad = abs(r.x) * sdc_inv_lipschitz;
+            bool found = abs(r.x) < sdc_epsilon * t;
+            bool overshot = false;
+            if (phase == SDC_REFINE) {
+                // Bisection of the bracket; it ends on the surface.
+                found = found || hi - lo < sdc_epsilon * t || refined >= sdc_refine_steps
+                        || steps >= sdc_max_steps;
+            } else if (sdc_tracer == SDC_TRACER_ENHANCED) {
+                // The relaxed step went past where the two unbounding spheres
+                // overlap, or through the surface (f changed sign): go back to
+                // the safe step from the previous point.
+                if (steps == 1) flo = r.x;
+                overshot = relax > 1.0 && (rad + fprev < t - tprev || (r.x < 0.0) != (flo < 0.0));
+                found = found && !overshot;
+            }
+            if (found) {
                 hit = true;
                 pos = q;
                 surf = r;
                 h = max(sdc_epsilon * t, 1e-4);
                 phase = SDC_NORMAL;
                 k = 0;
+            } else if (phase == SDC_REFINE) {
+                if ((r.x < 0.0) == (flo < 0.0)) {
+                    lo = t;
+                    flo = r.x;
+                } else {
+                    hi = t;
+                }
+                t = 0.5 * (lo + hi);
+                refined++;
+            } else if (sdc_tracer == SDC_TRACER_MARCH) {
+                if (steps > 1 && (r.x < 0.0) != (fprev < 0.0)) {
+                    phase = SDC_REFINE;
+                    lo = tprev;
+                    flo = fprev;
+                    hi = t;
+                    t = 0.5 * (lo + hi);
+                } else {
+                    tprev = t;
+                    fprev = r.x;
+                    t += sdc_march_step;
+                }
+            } else if (overshot) {
+                relax = 1.0;
+                t = tprev + fprev;
+            } else if (sdc_tracer == SDC_TRACER_ENHANCED) {
+                // Over-relaxed step.  The factor, at most sdc_relaxation, is
+                // the largest that keeps the next unbounding sphere overlapping
+                // this one if f falls along the ray at the rate c measured over
+                // the last step: 2 / (1 + c), rounded down to a sixteenth so that
+                // rounding differences between devices rarely change it.  No
+                // relaxation before a rate is known.
+                relax = 1.0;
+                if (t > tprev) {
+                    float c = clamp((fprev - rad) / (t - tprev), 0.0, 1.0);
+                    relax = min(sdc_relaxation, floor(32.0 / (1.0 + c)) * 0.0625);
+                }
+                tprev = t;
+                fprev = rad;
+                t += relax * rad;
             } else {
-                t += abs(r.x) * sdc_inv_lipschitz;
-                if (t > sdc_max_distance || steps >= sdc_max_steps) phase = SDC_DONE;
+                t += rad;
+            }
+            if (phase == SDC_MARCH && (t > sdc_max_distance || steps >= sdc_max_steps)) {
+                phase = SDC_DONE;
             }
         } else if (phase == SDC_NORMAL) {
             grad[k / 2] += (k % 2 == 0 ? r.x : -r.x);
@@ -158,5 +233,5 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
     }
     out_color = vec4(color, hit ? 1.0 : 0.0);
     out_geom = vec4(nrm, hit ? t : -1.0);
-    out_stats = vec4(float(steps), float(evals), 0.0, 0.0);
+    out_stats = vec4(float(steps), float(evals), t, 0.0);
 }
