@@ -8,8 +8,14 @@ the PNG writes and the report included) and compares it with FRAMES times one
 warm frame (the median of 5 renders of frame 0 once its program is compiled,
 readback included) and with the same FRAMES frames rendered warm one after the
 other (render calls only).  Each row gives wall seconds and CPU seconds (all
-threads and worker processes: llvmpipe renders on CPU threads, so on a shared
-machine CPU time is the steadier measure).  Prints a Markdown table.
+threads and worker processes).  Prints a Markdown table.
+
+On a machine that other work shares, whole-run timings drift with its load, so
+a second table measures the batch's own costs in a way that load cannot skew:
+frame by frame, in one process, each frame rendered alone and then through the
+batch's code path (scene built from the file, render, PNG encoded and written
+atomically), in alternating order; plus the fixed cost of a batch process
+(start-up, EGL context, the one compile), a one-frame batch less one warm frame.
 """
 
 from __future__ import annotations
@@ -68,6 +74,30 @@ def render_only(anim: Animation, frames: int, size: int) -> tuple[float, float]:
         wall += time.perf_counter() - t0
         cpu += time.process_time() - c0
     return wall, cpu
+
+
+def interleaved(folder: Path, scene: Path, frames: int, size: int) -> tuple[float, float]:
+    """Summed seconds of every frame rendered alone and through the batch's code path
+    (``render_job`` + ``write_job``), the two measured back to back per frame."""
+    from sdfc import batch as runner
+    from sdfc import manifest
+
+    out = folder / "interleaved"
+    plan = manifest.plan({"scenes": [str(scene)], "frames": f"0:{frames}",
+                          "sizes": [f"{size}x{size}"], "output": str(out / "{frame:04d}.png")})
+    alone = through = 0.0
+    for i, job in enumerate(plan.jobs):
+        target = Animation(job.data).scene(job.time)
+        for first in ((True, False) if i % 2 else (False, True)):
+            t0 = time.perf_counter()
+            if first:
+                target.render(size, size)
+                alone += time.perf_counter() - t0
+            else:
+                result, image = runner.render_job(job)
+                runner.write_job(job, result, image)
+                through += time.perf_counter() - t0
+    return alone, through
 
 
 def batch(folder: Path, scene: Path, frames: int, size: int,
@@ -133,6 +163,8 @@ def main() -> None:
                                f"compiled; per frame {per['load_s']:.1f} ms to build the "
                                f"scene, {per['render_s']:.0f} ms to render, "
                                f"{per['write_s']:.1f} ms to write its PNG")
+        alone, through = interleaved(folder, scene, n, args.size)
+        one_frame, _, _ = batch(folder, scene, 1, args.size, 1)
     warm, warm_cpu = best.pop("warm")
     base, base_cpu = n * warm, n * warm_cpu
     rows = [("one warm frame (frame 0, median of 5)", warm, warm_cpu, "", ""),
@@ -145,6 +177,16 @@ def main() -> None:
     print("| --- | ---: | ---: | ---: | ---: |")
     for name, wall, cpu, rw, rc in rows:
         print(f"| {name} | {wall:.2f} | {cpu:.2f} | {rw} | {rc} |", flush=True)
+    fixed = max(one_frame - warm, 0.0)
+    print(f"\n| frame by frame, {n} frames | seconds | per frame (ms) | vs rendering alone |")
+    print("| --- | ---: | ---: | ---: |")
+    print(f"| rendered alone | {alone:.2f} | {alone / n * 1e3:.0f} | 1.000 |")
+    print(f"| through the batch path (scene, render, PNG, atomic write) | {through:.2f} | "
+          f"{through / n * 1e3:.0f} | {through / alone:.3f} |")
+    print(f"| fixed cost of a batch process (a one-frame batch less one warm frame) | "
+          f"{fixed:.2f} | | |")
+    print(f"| {n}-frame batch, estimated (fixed + the batch path) | {fixed + through:.2f} | | "
+          f"{(fixed + through) / alone:.3f} |")
     print(f"\nload average after {os.getloadavg()[0]:.1f}")
     for name, text in notes.items():
         print(f"{name}, last round: {text}")

@@ -515,6 +515,22 @@ def test_render_short_form(tmp_path, gl_ready):
         assert res.returncode == 0 and "--resume" in res.stdout and "--jobs" in res.stdout
 
 
+def test_render_of_an_animated_scene_without_frames_is_frame_0(tmp_path, gl_ready):
+    spin = ROOT / "examples" / "spin.json"
+    res = run_cli("render", spin, "-o", tmp_path / "spin.png", "--size", "32x24")
+    assert res.returncode == 0, res.stderr
+    image = Animation.load(spin).frame(0).render(32, 24)["color"]
+    assert np.array_equal(np.asarray(Image.open(tmp_path / "spin.png")),
+                          np.round(np.clip(image, 0, 1) * 255).astype(np.uint8))
+    bad = write(tmp_path / "bad.json", {"scene": {"op": "sphere",
+                                                  "radius": [[0, 1], [0.5, 2], [0.5, 3]]}})
+    res = run_cli("render", bad, "-o", tmp_path / "bad.png")
+    assert res.returncode == 2
+    assert res.stderr.strip() == (f"sdfc: error: {bad}: /scene/radius/2/0: a time later than "
+                                  "the previous key's (0.5), got 0.5")
+    assert not (tmp_path / "bad.png").exists()
+
+
 def test_progress_bar_on_a_terminal_log_lines_otherwise():
     from sdfc.batch import Progress
 
