@@ -336,9 +336,11 @@ def test_killed_batch_resumed_equals_an_uninterrupted_run(tmp_path, gl_ready):
     proc.kill()
     proc.wait(timeout=60)
     assert proc.returncode == -signal.SIGKILL and done < 60
-    partial = contents(out)
+    # A SIGKILL can land in the middle of a write: that file is still under its
+    # temporary name (swept by the next run); every file under its own name is whole.
+    partial = {k: v for k, v in contents(out).items() if not k.endswith(".tmp")}
     assert 5 <= len(partial) < 120
-    for name in partial:  # whatever exists is whole
+    for name in partial:
         assert outputs.is_complete(out / name), name
     # a writer killed in the middle of a file leaves its temporary file behind
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
