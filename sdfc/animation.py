@@ -29,10 +29,10 @@ import bisect
 import math
 import os
 from dataclasses import dataclass
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from .errors import SceneError, UsageError
+from .errors import escape as _escape
 from .params import Param
 
 if TYPE_CHECKING:
@@ -146,16 +146,10 @@ class Animation:
     @classmethod
     def load(cls, path: str | os.PathLike) -> Animation:
         """Read a scene file (animated or not)."""
-        from . import sceneio
+        from . import files, sceneio
 
         name = str(path)
-        try:
-            text = Path(path).read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise UsageError(f"{name}: no such file") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise UsageError(f"{name}: cannot read: {exc}") from None
-        return cls(sceneio.parse(text, name), name)
+        return cls(sceneio.parse(files.read_text(path), name), name)
 
     @property
     def animated(self) -> bool:
@@ -572,6 +566,3 @@ def _number(value: Any) -> float | None:
 def _pointer(where: tuple) -> str:
     return "/" + "/".join(_escape(str(k)) for k in where)
 
-
-def _escape(key: str) -> str:
-    return key.replace("~", "~0").replace("/", "~1")

@@ -77,3 +77,8 @@ def _short(value: object, limit: int = 60) -> str:
     if isinstance(value, float) and value != value:
         text = "NaN"
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def escape(key: str) -> str:
+    """``key`` as one JSON pointer segment (RFC 6901)."""
+    return key.replace("~", "~0").replace("/", "~1")

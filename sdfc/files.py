@@ -17,6 +17,8 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
+from .errors import UsageError
+
 # Temporary names carry the writer's host and process id, so that a later run can
 # tell the leftovers of a killed writer (SIGKILL leaves no chance to clean up)
 # from the files of a writer still at work: .NAME.sdfc-PID@HOST.RANDOM.tmp
@@ -100,3 +102,14 @@ def _read_umask() -> int:
 # Read once, at import: os.umask can only be read by setting it, which would
 # race with threads that create files (the batch writer thread).
 _UMASK = _read_umask()
+
+
+def read_text(path: str | os.PathLike) -> str:
+    """The UTF-8 text of an input file; UsageError naming it when it cannot be read."""
+    name = str(path)
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise UsageError(f"{name}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise UsageError(f"{name}: cannot read: {exc}") from None

@@ -21,8 +21,10 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from . import files
 from .animation import Animation
 from .errors import ManifestError, SceneError, SdfcError, UsageError
+from .errors import escape as _escape
 from .outputs import AOVS, EXTENSIONS, VIDEO_FORMATS
 from .settings import MAX_SIZE, RenderSettings
 
@@ -108,12 +110,7 @@ class Plan:
 def load(path: str | os.PathLike) -> Plan:
     """Read and expand a manifest file; relative paths in it are relative to its folder."""
     name = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise UsageError(f"{name}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise UsageError(f"{name}: cannot read: {exc}") from None
+    text = files.read_text(path)
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
@@ -628,6 +625,3 @@ _SEQUENCE_NUMBERS = (
      f"a thumbnail width in pixels, an integer >= 8 and <= {MAX_SIZE}"),
 )
 
-
-def _escape(key: str) -> str:
-    return key.replace("~", "~0").replace("/", "~1")

@@ -14,11 +14,11 @@ import sys
 import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
-from pathlib import Path
 from typing import Any
 
-from . import ops
-from .errors import SceneError, UsageError
+from . import files, ops
+from .errors import SceneError
+from .errors import escape as _escape
 from .nodes import MAX_DEPTH, Node, make
 from .settings import Background, Camera, Light, RenderSettings
 
@@ -36,15 +36,7 @@ def load(source: str | os.PathLike | dict) -> Scene:  # noqa: F821
 
     if isinstance(source, dict):
         return _from_dict(source, "<dict>", Scene)
-    path = Path(source)
-    name = str(source)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise UsageError(f"{name}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise UsageError(f"{name}: cannot read: {exc}") from None
-    return loads(text, name)
+    return loads(files.read_text(source), str(source))
 
 
 def loads(text: str, source: str = "<string>") -> Scene:  # noqa: F821
@@ -324,10 +316,6 @@ def _pointer(frames: list[list]) -> str:
     if len(parts) > 12:
         parts = parts[:6] + [f"...({len(parts) - 12} more)..."] + parts[-6:]
     return "/" + "/".join(parts)
-
-
-def _escape(key: str) -> str:
-    return key.replace("~", "~0").replace("/", "~1")
 
 
 REF_SCHEMA = {"type": "object", "title": "ref", "required": ["ref"],
