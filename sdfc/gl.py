@@ -94,7 +94,12 @@ def _set_uniforms(prog: moderngl.Program, values: dict[str, object]) -> None:
         if name not in prog:  # optimised away by the driver
             continue
         if isinstance(value, np.ndarray):
-            prog[name].write(np.ascontiguousarray(value, dtype=np.float32).tobytes())
+            uniform = prog[name]
+            data = np.ascontiguousarray(value, dtype=np.float32)
+            if data.ndim > 1 and len(data) > uniform.array_length:
+                # Drivers drop the tail of an array no code reads.
+                data = data[:uniform.array_length]
+            uniform.write(data.tobytes())
         else:
             prog[name].value = value
 

@@ -74,6 +74,9 @@ uniform int sdc_tracer;
 uniform float sdc_relaxation;
 uniform float sdc_march_step;
 uniform int sdc_refine_steps;
+uniform float sdc_growth;
+uniform vec3 sdc_box_lo;
+uniform vec3 sdc_box_hi;
 """
 
 OUTPUTS = """layout(location = 0) out vec4 sdc_out_color;
@@ -150,7 +153,7 @@ def _expr(line: Line, inline: bool) -> str:
 GLSL_TYPES = {"point": "vec3", "dist": "vec4", "field": "vec2", "scalar": "float"}
 
 # Helper files every scene function may use, in dependency order.
-HELPER_FILES = ("noise.glsl", "sdf.glsl", "curves.glsl")
+HELPER_FILES = ("noise.glsl", "sdf.glsl", "curves.glsl", "segment.glsl")
 
 
 def trace_inputs() -> list[tuple[str, str, bool]]:
@@ -181,8 +184,13 @@ def value(type_: str, x: object) -> str:
 
 
 def _function(fn: Function, inline: bool, note: str = "") -> str:
-    out = [f"// {fn.name}: {fn.comment}{note}", f"vec4 {fn.name}(vec3 sdc_v0) {{"]
-    for line in fn.lines[1:]:
+    types = {line.dst: GLSL_TYPES[line.type] for line in fn.lines}
+    inputs = ", ".join(f"{types[line.dst]} sdc_v{line.dst}" for line in fn.lines
+                       if line.op == "input")
+    out = [f"// {fn.name}: {fn.comment}{note}", f"{types[fn.result]} {fn.name}({inputs}) {{"]
+    for line in fn.lines:
+        if line.op == "input":
+            continue
         out.append(f"    {GLSL_TYPES[line.type]} sdc_v{line.dst} = {_expr(line, inline)};")
     out.append(f"    return sdc_v{fn.result};")
     out.append("}")
@@ -190,14 +198,15 @@ def _function(fn: Function, inline: bool, note: str = "") -> str:
 
 
 def scene_code(program: Program, inline: bool = False,
-               notes: dict[str, str] | None = None) -> str:
-    """Declarations and functions that define ``vec4 sdc_scene(vec3 p)``.
+               notes: dict[str, str] | None = None, bound: bool = True) -> str:
+    """Declarations and functions that define ``vec4 sdc_scene(vec3 p)`` and,
+    with ``bound``, ``float sdc_bound(vec3 a, vec3 d, float len)``.
 
     ``notes`` maps a function name to text appended to the comment above it
     (for example where in the scene file the node is)."""
     notes = notes or {}
     functions = [_function(fn, inline, notes.get(fn.name, "")) + "\n"
-                 for fn in program.functions]
+                 for fn in program.functions + ((program.bound,) if bound else ())]
     parts = []
     if program.slots and not inline:
         parts.append(f"uniform vec4 sdc_p[{program.slots}];\n")
@@ -338,7 +347,7 @@ def points_vertex(program: Program, target: str = "glsl") -> str:
     """A vertex shader that writes ``sdc_scene(sdc_point)`` to ``sdc_value``
     (read back with transform feedback)."""
     _check_target(target)
-    return "\n".join([HEADERS[target], scene_code(program), POINTS_MAIN])
+    return "\n".join([HEADERS[target], scene_code(program, bound=False), POINTS_MAIN])
 
 
 def _check_target(target: str) -> None:

@@ -51,8 +51,23 @@ def frame_uniforms(scene: Scene, opts: RenderSettings) -> dict[str, object]:
         "sdc_relaxation": f32(opts.relaxation),
         "sdc_march_step": f32(opts.march_step),
         "sdc_refine_steps": int(opts.refine_steps),
+        "sdc_growth": f32(opts.growth),
+        **_box(scene, opts),
         "sdc_p": scene.program.values.astype(f32),
     }
+
+
+def _box(scene: Scene, opts: RenderSettings) -> dict[str, np.ndarray]:
+    """The scene's bounding box for the segment tracer's clip, grown by the
+    width of the hit band at the farthest distance; unbounded sides are put
+    beyond anything a ray reaches."""
+    lo, hi = (np.asarray(b, np.float64) for b in scene.program.bounds)
+    eye = np.asarray(scene.camera.eye, np.float64)
+    reach = 2.0 * opts.max_distance + 1.0
+    margin = opts.epsilon * opts.max_distance
+    lo = np.where(np.isfinite(lo), lo - margin, eye - reach)
+    hi = np.where(np.isfinite(hi), hi + margin, eye + reach)
+    return {"sdc_box_lo": lo.astype(np.float32), "sdc_box_hi": hi.astype(np.float32)}
 
 
 def images(color: np.ndarray, geom: np.ndarray, stats: np.ndarray) -> dict[str, np.ndarray]:

@@ -64,12 +64,14 @@ class Function:
 
 @dataclass(frozen=True)
 class Program:
-    """The whole scene as SSA: ``functions[-1]`` is the scene function."""
+    """The whole scene as SSA: ``functions[-1]`` is the scene function and
+    ``bound`` its local Lipschitz bound along a segment (sdfc/segment.py)."""
 
     functions: tuple[Function, ...]
     slots: int
     values: np.ndarray  # (slots, 4) float64
     lowered: Lowered
+    bound: Function
 
     @property
     def lipschitz(self) -> float:
@@ -237,8 +239,11 @@ def linearize(lowered: Lowered) -> Program:
         done[name] = body(node, name)
         order.append(name)
     functions = [done[n] for n in _callees_first(done, order)] + [main]
+    from .segment import bound_function  # it builds on this module's lines
+
+    bound = bound_function(lowered, packer.put)
     values = np.array(packer.data, dtype=np.float64).reshape(-1, 4)
-    return Program(tuple(functions), len(packer.data), values, lowered)
+    return Program(tuple(functions), len(packer.data), values, lowered, bound)
 
 
 def _callees_first(done: dict[str, Function], order: list[str]) -> list[str]:

@@ -54,9 +54,30 @@ def np_min_dist(d, x):
     return with_distance(d, np.minimum(d[..., 0], x))
 
 
+# numpy twins of the composition helpers of shaders/segment.glsl.
+
+def np_seg_const(d, lipschitz):
+    return lipschitz * np.sqrt(np.sum(d * d, -1))
+
+
+def np_seg_add(k, d, extra):
+    return k + extra * np.sqrt(np.sum(d * d, -1))
+
+
+def np_seg_scale(k, factor):
+    return k * factor
+
+
+def np_seg_linear(d, r0, r1, r2):
+    rows = np.stack([r0, r1, r2]).astype(d.dtype)
+    return d @ rows[:, :3].T
+
+
 HELPERS = {**ops.numpy_helpers(), "sdc_affine": np_affine, "sdc_scale_dist": np_scale_dist,
            "sdc_paint": np_paint, "sdc_max_dist": np_max_dist, "sdc_min_dist": np_min_dist,
-           "sdc_leaf": ops.leaf, "sdc_field_add": np_field_add}
+           "sdc_leaf": ops.leaf, "sdc_field_add": np_field_add, "sdc_seg_const": np_seg_const,
+           "sdc_seg_add": np_seg_add, "sdc_seg_scale": np_seg_scale,
+           "sdc_seg_linear": np_seg_linear, "max": np.maximum}
 
 
 # ------------------------------------------------------------ field evaluation
@@ -68,10 +89,20 @@ def evaluate(program: Program, points: np.ndarray) -> np.ndarray:
         return _run(fns, program.functions[-1], points)
 
 
-def _run(fns: dict[str, Function], fn: Function, p: np.ndarray) -> np.ndarray:
-    dtype = p.dtype
-    vals: dict[int, np.ndarray] = {0: p}
-    for line in fn.lines[1:]:
+def local_bound(program: Program, start: np.ndarray, direction: np.ndarray,
+                length: np.ndarray) -> np.ndarray:
+    """(N,) local Lipschitz bound of the field along start + u direction,
+    0 <= u <= length (``sdc_bound``), in the dtype of ``start``."""
+    dtype = start.dtype
+    with deep_recursion():
+        return _run({}, program.bound, start, np.asarray(direction, dtype),
+                    np.asarray(length, dtype))
+
+
+def _run(fns: dict[str, Function], fn: Function, *inputs: np.ndarray) -> np.ndarray:
+    dtype = inputs[0].dtype
+    vals: dict[int, np.ndarray] = dict(enumerate(inputs))
+    for line in fn.lines[len(inputs):]:
         args = [vals[i] for i in line.args]
         consts = [np.asarray(s.value, dtype) if s.width > 1 else dtype.type(s.value[0])
                   for s in line.slots]
@@ -166,6 +197,9 @@ def render(scene: Scene, opts: RenderSettings) -> dict[str, np.ndarray]:
         with deep_recursion():
             return _run(fns, scene_fn, q.astype(f32))
 
+    def bound(q: np.ndarray, d: np.ndarray, length: np.ndarray) -> np.ndarray:
+        return local_bound(scene.program, q.astype(f32), d, length)
+
     ys, xs = np.mgrid[0:h, 0:w].astype(f32)
     frag = np.stack([xs + f32(0.5), ys + f32(0.5)], -1).reshape(-1, 2)
     res = u["sdc_resolution"]
@@ -177,7 +211,7 @@ def render(scene: Scene, opts: RenderSettings) -> dict[str, np.ndarray]:
     eps, tmax, inv_l = u["sdc_epsilon"], u["sdc_max_distance"], u["sdc_inv_lipschitz"]
 
     # March (every tracer), then the normal taps and shading of the hits.
-    t, steps, hit, surf = _march(field, ro, rd, u)
+    t, steps, hit, surf = _march(field, bound, ro, rd, u)
     evals = steps.copy()
 
     # Normals: central differences, h = max(eps * t, 1e-4).
@@ -237,11 +271,23 @@ def render(scene: Scene, opts: RenderSettings) -> dict[str, np.ndarray]:
     return images(layer(out_color), layer(out_geom), layer(out_stats))
 
 
-def _march(field, ro, rd, u):
+def _clip(ro, rd, u):
+    """sdc_clip: the span [near, far] of each ray inside the scene's box."""
+    f32 = np.float32
+    safe = np.where(np.abs(rd) < f32(1e-12), f32(1e-12), rd)
+    inv = (f32(1.0) / safe).astype(f32)
+    ta = (u["sdc_box_lo"] - ro) * inv
+    tb = (u["sdc_box_hi"] - ro) * inv
+    near = np.maximum(f32(0.0), np.max(np.minimum(ta, tb), -1))
+    far = np.minimum(u["sdc_max_distance"], np.min(np.maximum(ta, tb), -1))
+    return near.astype(f32), far.astype(f32)
+
+
+def _march(field, bound, ro, rd, u):
     """The march phase of shaders/trace.frag for every pixel at once: the
-    tracer ``u["sdc_tracer"]`` (march with bisection, sphere, enhanced) with
-    the shared termination rule.  Returns t, steps, hit and the field at the
-    hit points."""
+    tracer ``u["sdc_tracer"]`` (march with bisection, sphere, enhanced,
+    segment) with the shared termination rule.  Returns t, steps, hit and the
+    field at the hit points."""
     f32 = np.float32
     n = len(rd)
     eps, tmax, inv_l = u["sdc_epsilon"], u["sdc_max_distance"], u["sdc_inv_lipschitz"]
@@ -259,7 +305,13 @@ def _march(field, ro, rd, u):
     flo = np.zeros(n, f32)
     refined = np.zeros(n, np.int32)
     refining = np.zeros(n, bool)
+    tend = np.full(n, tmax, f32)
+    seg = np.zeros(n, f32)
     active = np.arange(n)
+    if tracer == TRACERS.index("segment"):
+        t, tend = _clip(ro, rd, u)
+        seg = np.maximum(tend - t, f32(1e-6)).astype(f32)
+        active = np.flatnonzero(t <= tend)
     while len(active):
         a = active
         r = field(ro + rd[a] * t[a, None])
@@ -314,10 +366,18 @@ def _march(field, ro, rd, u):
             tprev[m] = t[m]
             fprev[m] = rad[sel]
             t[m] += relax[m] * rad[sel]
+        elif tracer == TRACERS.index("segment"):
+            m = a[go]
+            fa = np.abs(d[go])
+            kb = bound(ro + rd[m] * t[m, None], rd[m], seg[m])
+            with np.errstate(divide="ignore", invalid="ignore"):
+                stride = np.where(kb > fa / seg[m], fa / kb, seg[m]).astype(f32)
+            t[m] += stride
+            seg[m] = u["sdc_growth"] * stride
         else:
             t[a[go]] += rad[go]
         marching = ~found & ~refining[a]
-        done = marching & ((t[a] > tmax) | (steps[a] >= max_steps))
+        done = marching & ((t[a] > tend[a]) | (steps[a] >= max_steps))
         active = a[~found & ~done]
     return t, steps, hit, surf
 

@@ -15,7 +15,7 @@ import numpy as np
 from .errors import SceneError
 from .params import Param
 
-TRACERS = ("march", "sphere", "enhanced")  # order = the tracer's uniform int
+TRACERS = ("march", "sphere", "enhanced", "segment")  # order = the tracer's uniform int
 MAX_SIZE = 8192  # largest image side accepted, in pixels (documented cap)
 
 
@@ -166,6 +166,7 @@ class RenderSettings(Record):
     relaxation: float = 1.6
     march_step: float = 0.02
     refine_steps: int = 16
+    growth: float = 2.0
 
     FIELDS = (
         Param("width", "int", "image width in pixels", 640, minimum=1, maximum=MAX_SIZE),
@@ -185,7 +186,9 @@ class RenderSettings(Record):
               (0.8, 0.8, 0.8)),
         Param("tracer", "enum", "how rays find the surface: march (fixed steps of "
               "march_step, then bisection), sphere (steps of the field over its Lipschitz "
-              "bound), enhanced (over-relaxed sphere steps with the safe fallback)", "sphere",
+              "bound), enhanced (over-relaxed sphere steps with the safe fallback), segment "
+              "(steps of the field over a local bound of its slope along a candidate "
+              "segment of the ray, inside the scene's bounding box)", "sphere",
               choices=TRACERS),
         Param("relaxation", "float", "enhanced tracer: largest over-relaxation factor of "
               "its steps (1: sphere tracing)", 1.6, minimum=1.0, maximum=2.0),
@@ -193,6 +196,8 @@ class RenderSettings(Record):
               minimum=0.0, exclusive=True),
         Param("refine_steps", "int", "march tracer: most bisection steps refining a sign "
               "change", 16, minimum=0, maximum=64),
+        Param("growth", "float", "segment tracer: the next candidate segment is this "
+              "times the last step", 2.0, minimum=1.0, maximum=16.0, exclusive=True),
     )
 
     def __post_init__(self) -> None:

@@ -8,8 +8,9 @@
 // sdc_epsilon, sdc_max_distance, sdc_max_steps, sdc_shadow_steps,
 // sdc_ao_samples, sdc_ambient, sdc_default_color, sdc_bg_top, sdc_bg_bottom,
 // sdc_light_pos[], sdc_light_color[], SDC_LIGHTS, and the tracer's choice and
-// parameters sdc_tracer (0 march, 1 sphere, 2 enhanced), sdc_relaxation,
-// sdc_march_step and sdc_refine_steps: uniforms in the glsl and
+// parameters sdc_tracer (0 march, 1 sphere, 2 enhanced, 3 segment),
+// sdc_relaxation, sdc_march_step, sdc_refine_steps, sdc_growth and the scene's
+// bounding box sdc_box_lo, sdc_box_hi: uniforms in the glsl and
 // webgl2 targets, constants (and camera variables) in the Shadertoy one.
 // Each target's own main() (or mainImage()) calls sdc_trace() once.
 
@@ -22,6 +23,7 @@ const int SDC_REFINE = 5;
 const int SDC_TRACER_MARCH = 0;
 const int SDC_TRACER_SPHERE = 1;
 const int SDC_TRACER_ENHANCED = 2;
+const int SDC_TRACER_SEGMENT = 3;
 const float SDC_SHADOW_K = 8.0;
 
 vec3 sdc_light_dir(int k, vec3 pos) {
@@ -40,6 +42,19 @@ vec3 sdc_light_term(int k, vec3 pos, vec3 nrm, vec3 rd, vec3 base, float shade) 
     vec3 hv = normalize(l - rd);
     float spec = 0.3 * pow(max(dot(nrm, hv), 0.0), 32.0);
     return (base * diffuse + spec) * sdc_light_color[k] * shade;
+}
+
+// The part [near, far] of the ray inside the scene's bounding box (near > far
+// when the ray misses it).
+vec2 sdc_clip(vec3 ro, vec3 rd) {
+    vec2 span = vec2(0.0, sdc_max_distance);
+    for (int i = 0; i < 3; i++) {
+        float inv = 1.0 / (abs(rd[i]) < 1e-12 ? 1e-12 : rd[i]);
+        float ta = (sdc_box_lo[i] - ro[i]) * inv;
+        float tb = (sdc_box_hi[i] - ro[i]) * inv;
+        span = vec2(max(span.x, min(ta, tb)), min(span.y, max(ta, tb)));
+    }
+    return span;
 }
 
 vec3 sdc_tap(int k) {
@@ -88,6 +103,17 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
     float hi = 0.0;
     float flo = 0.0;
     int refined = 0;
+    // Segment tracing: the candidate segment's length and where the ray
+    // leaves the scene's box (it starts where the ray enters it).
+    float seg = 0.0;
+    float tend = sdc_max_distance;
+    if (sdc_tracer == SDC_TRACER_SEGMENT) {
+        vec2 span = sdc_clip(ro, rd);
+        t = span.x;
+        tend = span.y;
+        seg = max(span.y - span.x, 1e-6);
+        if (span.x > span.y) phase = SDC_DONE;
+    }
 
     // Enough iterations for every phase; a constant expression where the
     // settings are constants (Shadertoy), as some ES compilers prefer.
@@ -153,6 +179,14 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
             } else if (overshot) {
                 relax = 1.0;
                 t = tprev + fprev;
+            } else if (sdc_tracer == SDC_TRACER_SEGMENT) {
+                // Step by |f| over the bound of the slope along the candidate
+                // segment, at most the segment; the next candidate is the step
+                // grown by sdc_growth (Galin et al. 2020).
+                float kb = sdc_bound(q, rd, seg);
+                float stride = kb > abs(r.x) / seg ? abs(r.x) / kb : seg;
+                t += stride;
+                seg = sdc_growth * stride;
             } else if (sdc_tracer == SDC_TRACER_ENHANCED) {
                 // Over-relaxed step.  The factor, at most sdc_relaxation, is
                 // the largest that keeps the next unbounding sphere overlapping
@@ -171,7 +205,7 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
             } else {
                 t += rad;
             }
-            if (phase == SDC_MARCH && (t > sdc_max_distance || steps >= sdc_max_steps)) {
+            if (phase == SDC_MARCH && (t > tend || steps >= sdc_max_steps)) {
                 phase = SDC_DONE;
             }
         } else if (phase == SDC_NORMAL) {

@@ -20,7 +20,7 @@ NAMES = ("sphere", "torus", "plane", "union", "smooth_union", "difference", "ble
 SCENES = [ROOT / "scenes" / f"{n}.json" for n in NAMES]
 # March needs enough fixed steps to cross the scenes; at 1,200 evaluations a
 # pixel its numpy reference is slow on the heaviest fields, which it skips.
-SETTINGS = {"march": {"max_steps": 1200}, "sphere": {}, "enhanced": {}}
+SETTINGS = {"march": {"max_steps": 1200}, "sphere": {}, "enhanced": {}, "segment": {}}
 MARCH_SKIP = {"blob_creature", "displace", "warp_noise"}
 CASES = [pytest.param(p, tr, id=f"{p.stem}-{tr}") for p in SCENES for tr in TRACERS
          if not (tr == "march" and p.stem in MARCH_SKIP)]

@@ -14,7 +14,7 @@ from __future__ import annotations
 from ..params import Param
 from .blobs import BLOBS
 from .combinators import COMBINATORS, MODIFIERS
-from .core import CATEGORIES, INF_BOX, Box, Info, Op, Post, leaf
+from .core import CATEGORIES, INF_BOX, Box, Info, Local, Op, Post, leaf
 from .curves import CURVES
 from .deformations import DEFORMATIONS
 from .primitives import PRIMITIVES
@@ -44,8 +44,10 @@ def numpy_helpers() -> dict:
             out[op.glsl] = op.numpy
         if op.post:
             out[op.post.glsl] = op.post.numpy
+        if op.local:
+            out[op.local.glsl] = op.local.numpy
     return out
 
 
-__all__ = ["CATEGORIES", "COLOR", "INF_BOX", "OPS", "OPS_BY_NAME", "Box", "Info", "Op", "Post",
+__all__ = ["CATEGORIES", "COLOR", "INF_BOX", "OPS", "OPS_BY_NAME", "Box", "Info", "Local", "Op", "Post",
            "get", "leaf", "numpy_helpers"]

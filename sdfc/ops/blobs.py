@@ -7,8 +7,15 @@ to the skeleton; its slope is at most 96 s / (25 sqrt(5) R) = 1.7173 s / R.
 zero set is the iso-surface sum g = T, so it is a distance bound.  Far from
 the blobs that is the constant T / sum(L_i), which would make the tracer crawl:
 each field also reports the distance to its support (skeleton distance minus R),
-a second lower bound of the distance to the surface, and blend takes the max.
-A field value is therefore a pair (g, support distance).
+and blend adds the positive part of the nearest one.  The sum stays 1-Lipschitz
+(inside the supports only the first term varies, outside only the second, and
+the two meet where every g is 0) and a distance bound (from outside, the surface
+is at least T / sum(L_i) beyond the supports).  A field value is therefore a
+pair (g, support distance).
+
+Local bounds (segment tracing): a field's slope counts only where the segment
+meets its support, so a blend's bound along a segment sums the few fields near
+it (at least 1 if the segment may leave the supports).
 """
 
 from __future__ import annotations
@@ -18,7 +25,7 @@ import math
 import numpy as np
 
 from ..params import Param
-from .core import Op, arr, clamp, dot, hull
+from .core import Local, Op, arr, clamp, dot, hull
 
 SLOPE = 96 / (25 * math.sqrt(5))  # max |g'| for R = s = 1
 
@@ -50,7 +57,39 @@ def np_field_add(a, b):
 
 
 def np_blend(total, threshold, inv_lipschitz):
-    return np.maximum((threshold - total[..., 0]) * inv_lipschitz, total[..., 1])
+    return (threshold - total[..., 0]) * inv_lipschitz + np.maximum(total[..., 1], 0)
+
+
+# ---------------------------------------------------------------- local bounds
+
+BLOB_SLOPE = 1.7173003  # SLOPE rounded up, as in shaders/segment.glsl
+
+
+def np_seg_ball(a, d, length_, centre, reach, slope):
+    ca = arr(centre) - a
+    u = clamp(dot(ca, d) / np.maximum(dot(d, d), 1e-30), 0, length_)
+    gap = a + d * u[..., None] - arr(centre)
+    touch = dot(gap, gap) < reach * reach
+    return np.stack([np.where(touch, slope * np.sqrt(dot(d, d)), 0), np.sqrt(dot(ca, ca))
+                     - reach], -1)
+
+
+def np_seg_blob(a, d, length_, centre, radius, strength):
+    return np_seg_ball(a, d, length_, centre, radius, BLOB_SLOPE * strength / radius)
+
+
+def np_seg_blob_segment(a, d, length_, p0, p1, radius, strength):
+    p0, p1 = arr(p0), arr(p1)
+    half = 0.5 * np.sqrt(dot(p1 - p0, p1 - p0))
+    k = np_seg_ball(a, d, length_, 0.5 * (p0 + p1), radius + half,
+                    BLOB_SLOPE * strength / radius)
+    return np.stack([k[..., 0], np_blob_segment(a, p0, p1, radius, strength)[..., 1]], -1)
+
+
+def np_seg_blend(total, d, length_, threshold, inv_lipschitz):
+    dl = np.sqrt(dot(d, d))
+    k = total[..., 0] * inv_lipschitz
+    return np.where(length_ * dl > -total[..., 1], np.maximum(k, dl), k)
 
 
 RADIUS = Param("radius", "float", "radius of the field's support", minimum=0.0, exclusive=True)
@@ -62,8 +101,9 @@ def _field_lipschitz(p: dict, kids) -> float:
     return SLOPE * p["strength"] / p["radius"]
 
 
-def _field_row(name, doc, params, glsl, numpy, bounds) -> Op:
+def _field_row(name, doc, params, glsl, numpy, bounds, local) -> Op:
     return Op(name, "field", doc, params, glsl=glsl, numpy=numpy, lipschitz=_field_lipschitz,
+              local=local,
               exact=lambda p, kids: False, bounds=bounds, exact_doc="field (under blend)",
               lipschitz_doc="1.7173 strength / radius")
 
@@ -77,12 +117,14 @@ BLOBS: tuple[Op, ...] = (
            "blend", (Param("centre", "vec3", "the skeleton point", (0.0, 0.0, 0.0)), RADIUS,
                      STRENGTH), "sdc_blob", np_blob,
            lambda p, _: (np.asarray(p["centre"]) - p["radius"],
-                         np.asarray(p["centre"]) + p["radius"])),
+                         np.asarray(p["centre"]) + p["radius"]),
+           Local("sdc_seg_blob", np_seg_blob)),
     _field_row("blob_segment", "segment skeleton a-b with the same field; only under blend",
            (Param("a", "vec3", "first end"), Param("b", "vec3", "second end"), RADIUS, STRENGTH),
            "sdc_blob_segment", np_blob_segment,
            lambda p, _: (np.minimum(p["a"], p["b"]) - p["radius"],
-                         np.maximum(p["a"], p["b"]) + p["radius"])),
+                         np.maximum(p["a"], p["b"]) + p["radius"]),
+           Local("sdc_seg_blob_segment", np_seg_blob_segment)),
     Op("blend", "blend", "sum of blob fields; the surface is where the sum reaches "
        "`threshold`", (Param("threshold", "float", "iso-value T of the summed field", 0.5,
                              minimum=0.0, exclusive=True),),
@@ -90,6 +132,6 @@ BLOBS: tuple[Op, ...] = (
        prepare=lambda p, kids: (p["threshold"], 1 / _total_lipschitz(kids)),
        lipschitz=lambda p, kids: 1.0, exact=lambda p, kids: False,
        bounds=lambda p, kids: hull([k.bounds for k in kids]),
-       exact_doc="bound: max((T - sum g) / sum L_i, distance to the supports)",
-       lipschitz_doc="1"),
+       exact_doc="bound: (T - sum g) / sum L_i + max(distance to the supports, 0)",
+       lipschitz_doc="1", local=Local("sdc_seg_blend", np_seg_blend)),
 )

@@ -15,6 +15,21 @@ same signature, on arrays):
                   under ``blend``
 - ``blend``:      ``vec4 h(float sum, args...)``        the sum of its fields to a distance
 
+Local Lipschitz bounds along a segment (segment tracing): a row may give a
+``local`` rule, a helper bounding |d . grad f| over the segment a + u d,
+0 <= u <= len, from the segment and its own arguments:
+
+- ``primitive``: ``float h(vec3 a, vec3 d, float len, args...)``
+- ``field``:     ``vec2 h(vec3 a, vec3 d, float len, args...)``: the field's slope
+                 bound, 0 where the segment misses its support, and the support
+                 distance at a
+- ``blend``:     ``float h(vec2 total, vec3 d, float len, args...)``
+
+Every other node composes its children's local bounds by its category (see
+sdfc/segment.py): combinators take the max, modifiers add their own slope,
+transforms map the segment, and a subtree with no local rule anywhere in it
+uses its global bound times |d|.
+
 ``prepare`` turns a node's parameters (and what the compiler knows of its
 children) into the helper's numeric arguments; ``expand`` rewrites a node into
 other rows (a pyramid into half-spaces); rules raise ``SceneError`` with the
@@ -65,6 +80,14 @@ def _all_exact(p: dict, kids: Sequence[Info]) -> bool:
 
 
 @dataclass(frozen=True)
+class Local:
+    """A row's local bound along a segment: GLSL helper and numpy twin."""
+
+    glsl: str
+    numpy: Callable
+
+
+@dataclass(frozen=True)
 class Op:
     """One row of the operation table."""
 
@@ -83,6 +106,7 @@ class Op:
     affine: Callable[[dict], np.ndarray] | None = None  # transforms: forward 4x4 matrix
     scales: bool = False  # transforms that may scale: the distance gets a factor
     post: Post | None = None
+    local: Local | None = None
     expand: Callable[[dict, tuple], object] | None = None  # -> Node
     check: Callable[[dict], tuple[str, str] | None] = lambda p: None
     exact_doc: str = "exact"

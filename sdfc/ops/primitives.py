@@ -8,6 +8,7 @@ import numpy as np
 
 from ..params import Param
 from .core import (
+    Local,
     Op,
     arr,
     centred_box,
@@ -54,6 +55,21 @@ def np_cylinder(p, radius, half_height):
 
 def np_plane(p, normal, offset):
     return dot(p, arr(normal)) - offset
+
+
+def np_seg_plane(a, d, length_, normal, offset):
+    return np.abs(dot(d, arr(normal)))
+
+
+def np_seg_sphere(a, d, length_, radius):
+    b = a + d * np.asarray(length_)[..., None]
+    dl = length(d)
+
+    def slope(x):
+        n = length(x)
+        return np.where(n > 0, np.abs(dot(x, d)) / np.where(n > 0, n, 1), dl)
+
+    return np.maximum(slope(a), slope(b))
 
 
 def np_disc(p, radius, half_thickness):
@@ -229,7 +245,8 @@ def _pyramid(params: dict, children: tuple):
 
 PRIMITIVES: tuple[Op, ...] = (
     _prim("sphere", "sphere centred at the origin", (RADIUS,), "sdc_sphere", np_sphere,
-          lambda p, _: centred_box([p["radius"]] * 3)),
+          lambda p, _: centred_box([p["radius"]] * 3),
+          local=Local("sdc_seg_sphere", np_seg_sphere)),
     _prim("box", "box centred at the origin; size is the full edge lengths", (SIZE,),
           "sdc_box", np_box, lambda p, _: centred_box(np.asarray(p["size"]) / 2),
           prepare=lambda p, _: (tuple(s / 2 for s in p["size"]),)),
@@ -258,7 +275,8 @@ PRIMITIVES: tuple[Op, ...] = (
           (Param("normal", "vec3", "outward normal (normalised by sdfc)", nonzero=True),
            Param("offset", "float", "signed distance of the plane from the origin", 0.0)),
           "sdc_plane", np_plane, lambda p, _: (np.full(3, -np.inf), np.full(3, np.inf)),
-          prepare=lambda p, _: (unit(p["normal"]), p["offset"])),
+          prepare=lambda p, _: (unit(p["normal"]), p["offset"]),
+          local=Local("sdc_seg_plane", np_seg_plane)),
     _prim("disc", "flat disc of `radius` in XZ swept by a sphere of diameter `thickness`",
           (RADIUS, _pos("thickness", "full thickness (the sweeping sphere's diameter)")),
           "sdc_disc", np_disc,

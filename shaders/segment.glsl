@@ -1,0 +1,65 @@
+// Local Lipschitz bounds along a segment a + u d, 0 <= u <= len, for segment
+// tracing (Galin et al. 2020).  Each bounds |d . grad f| over the segment; d
+// is the ray direction carried through the scene's transforms (so not always
+// of unit length).  sdfc/segment.py composes them into sdc_bound().
+
+// A subtree with no local rule: its global bound L times |d|.
+float sdc_seg_const(vec3 d, float lipschitz) { return lipschitz * length(d); }
+
+// A modifier adds its own slope to its child's.
+float sdc_seg_add(float k, vec3 d, float extra) { return k + extra * length(d); }
+
+float sdc_seg_scale(float k, float factor) { return k * factor; }
+
+// A transform's direction: the linear part of sdc_affine.
+vec3 sdc_seg_linear(vec3 d, vec4 r0, vec4 r1, vec4 r2) {
+    return vec3(dot(r0.xyz, d), dot(r1.xyz, d), dot(r2.xyz, d));
+}
+
+// A plane's slope along d is |n . d| everywhere.
+float sdc_seg_plane(vec3 a, vec3 d, float len, vec3 normal, float offset) {
+    return abs(dot(normal, d));
+}
+
+// Along a line, |p| - r is convex in u: its slope is largest in magnitude at
+// an end of the segment.
+float sdc_seg_sphere(vec3 a, vec3 d, float len, float radius) {
+    vec3 b = a + d * len;
+    float ka = dot(a, a) > 0.0 ? abs(dot(a, d)) / length(a) : length(d);
+    float kb = dot(b, b) > 0.0 ? abs(dot(b, d)) / length(b) : length(d);
+    return max(ka, kb);
+}
+
+// Blob fields: their slope bound where the segment meets the support sphere
+// (else 0), and the support distance at a.  1.7173003 is the slope bound of
+// the falloff (1 - r^2)^3, 96 / (25 sqrt 5), rounded up.
+
+vec2 sdc_seg_ball(vec3 a, vec3 d, float len, vec3 centre, float reach, float slope) {
+    vec3 ca = centre - a;
+    float u = clamp(dot(ca, d) / max(dot(d, d), 1e-30), 0.0, len);
+    vec3 gap = a + d * u - centre;
+    return vec2(dot(gap, gap) < reach * reach ? slope * length(d) : 0.0, length(ca) - reach);
+}
+
+vec2 sdc_seg_blob(vec3 a, vec3 d, float len, vec3 centre, float radius, float strength) {
+    return sdc_seg_ball(a, d, len, centre, radius, 1.7173003 * strength / radius);
+}
+
+// The support of a segment skeleton lies within the ball around its midpoint.
+vec2 sdc_seg_blob_segment(vec3 a, vec3 d, float len, vec3 p0, vec3 p1, float radius,
+                          float strength) {
+    float half_len = 0.5 * length(p1 - p0);
+    vec2 k = sdc_seg_ball(a, d, len, 0.5 * (p0 + p1), radius + half_len,
+                          1.7173003 * strength / radius);
+    return vec2(k.x, sdc_blob_segment(a, p0, p1, radius, strength).y);
+}
+
+// The blend (T - sum g) / sum L + max(support distance, 0): inside the
+// supports only the first term varies, by at most the summed slopes of the
+// fields the segment meets; outside them only the second, by |d|, which counts
+// unless the segment cannot leave the supports (it is shorter than a's depth
+// inside them).
+float sdc_seg_blend(vec2 total, vec3 d, float len, float threshold, float inv_lipschitz) {
+    float k = total.x * inv_lipschitz;
+    return len * length(d) > -total.y ? max(k, length(d)) : k;
+}
