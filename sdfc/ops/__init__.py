@@ -49,5 +49,5 @@ def numpy_helpers() -> dict:
     return out
 
 
-__all__ = ["CATEGORIES", "COLOR", "INF_BOX", "OPS", "OPS_BY_NAME", "Box", "Info", "Local", "Op", "Post",
-           "get", "leaf", "numpy_helpers"]
+__all__ = ["CATEGORIES", "COLOR", "INF_BOX", "OPS", "OPS_BY_NAME", "Box", "Info", "Local", "Op",
+           "Post", "get", "leaf", "numpy_helpers"]
