@@ -18,7 +18,7 @@ from .interface import frame_uniforms, images
 from .linearize import Function, Program
 from .lower import lowered_nodes
 from .nodes import Node
-from .ops.blobs import np_field_add
+from .ops.blobs import np_field_add, np_seg_field_add
 from .ops.core import with_distance
 from .sceneio import deep_recursion
 from .settings import TRACERS, RenderSettings
@@ -77,7 +77,8 @@ HELPERS = {**ops.numpy_helpers(), "sdc_affine": np_affine, "sdc_scale_dist": np_
            "sdc_paint": np_paint, "sdc_max_dist": np_max_dist, "sdc_min_dist": np_min_dist,
            "sdc_leaf": ops.leaf, "sdc_field_add": np_field_add, "sdc_seg_const": np_seg_const,
            "sdc_seg_add": np_seg_add, "sdc_seg_scale": np_seg_scale,
-           "sdc_seg_linear": np_seg_linear, "max": np.maximum}
+           "sdc_seg_linear": np_seg_linear, "sdc_seg_field_add": np_seg_field_add,
+           "max": np.maximum}
 
 
 # ------------------------------------------------------------ field evaluation
@@ -319,7 +320,10 @@ def _march(field, bound, ro, rd, u):
         steps[a] += 1
         ta = t[a]
         rad = np.abs(d) * inv_l
-        found = np.abs(d) < eps * ta
+        kb = np.ones(len(a), f32)
+        if tracer == TRACERS.index("segment"):
+            kb = bound(ro + rd[a] * ta[:, None], rd[a], seg[a])
+        found = np.abs(d) < eps * ta * np.minimum(kb, f32(1))
         ref = refining[a]
         overshot = np.zeros(len(a), bool)
         found = np.where(ref, found | (hi[a] - lo[a] < eps * ta) | (refined[a] >= refine_max)
@@ -369,9 +373,8 @@ def _march(field, bound, ro, rd, u):
         elif tracer == TRACERS.index("segment"):
             m = a[go]
             fa = np.abs(d[go])
-            kb = bound(ro + rd[m] * t[m, None], rd[m], seg[m])
             with np.errstate(divide="ignore", invalid="ignore"):
-                stride = np.where(kb > fa / seg[m], fa / kb, seg[m]).astype(f32)
+                stride = np.where(kb[go] > fa / seg[m], fa / kb[go], seg[m]).astype(f32)
             t[m] += stride
             seg[m] = u["sdc_growth"] * stride
         else:

@@ -98,7 +98,7 @@ def bound_function(lowered: Lowered, put: Callable) -> Function:
             for c in node.children:
                 k = emit("field", c.op, (a, d, LENGTH), node_slots(c), ops.get(c.op).local.glsl)
                 total = k if total is None else emit("field", "add", (total, k),
-                                                     helper="sdc_field_add")
+                                                     helper="sdc_seg_field_add")
             return emit("scalar", node.op, (total, d, LENGTH), node_slots(node),
                         ops.get(node.op).local.glsl)
         if node.kind == "comb":

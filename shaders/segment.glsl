@@ -30,36 +30,52 @@ float sdc_seg_sphere(vec3 a, vec3 d, float len, float radius) {
     return max(ka, kb);
 }
 
-// Blob fields: their slope bound where the segment meets the support sphere
-// (else 0), and the support distance at a.  1.7173003 is the slope bound of
-// the falloff (1 - r^2)^3, 96 / (25 sqrt 5), rounded up.
+// Blob fields: their slope bound where the segment meets the support (else
+// 0), and how far along the segment it surely stays inside the support: where
+// it leaves a ball around a that the support holds (0 when a is outside).
+// 1.7173003 is the slope bound of the falloff (1 - r^2)^3, 96 / (25 sqrt 5),
+// rounded up.
+float sdc_seg_exit(vec3 a, vec3 d, vec3 centre, float reach) {
+    vec3 ca = centre - a;
+    float dd = max(dot(d, d), 1e-30);
+    float b = dot(ca, d);
+    float c = dot(ca, ca) - reach * reach;
+    return c < 0.0 ? (b + sqrt(max(b * b - dd * c, 0.0))) / dd : 0.0;
+}
 
-vec2 sdc_seg_ball(vec3 a, vec3 d, float len, vec3 centre, float reach, float slope) {
+float sdc_seg_touch(vec3 a, vec3 d, float len, vec3 centre, float reach, float slope) {
     vec3 ca = centre - a;
     float u = clamp(dot(ca, d) / max(dot(d, d), 1e-30), 0.0, len);
     vec3 gap = a + d * u - centre;
-    return vec2(dot(gap, gap) < reach * reach ? slope * length(d) : 0.0, length(ca) - reach);
+    return dot(gap, gap) < reach * reach ? slope * length(d) : 0.0;
 }
 
 vec2 sdc_seg_blob(vec3 a, vec3 d, float len, vec3 centre, float radius, float strength) {
-    return sdc_seg_ball(a, d, len, centre, radius, 1.7173003 * strength / radius);
+    return vec2(sdc_seg_touch(a, d, len, centre, radius, 1.7173003 * strength / radius),
+                sdc_seg_exit(a, d, centre, radius));
 }
 
-// The support of a segment skeleton lies within the ball around its midpoint.
+// The support of a segment skeleton lies within the ball around its midpoint
+// and holds the ball of radius R around the skeleton point nearest to a.
 vec2 sdc_seg_blob_segment(vec3 a, vec3 d, float len, vec3 p0, vec3 p1, float radius,
                           float strength) {
-    float half_len = 0.5 * length(p1 - p0);
-    vec2 k = sdc_seg_ball(a, d, len, 0.5 * (p0 + p1), radius + half_len,
-                          1.7173003 * strength / radius);
-    return vec2(k.x, sdc_blob_segment(a, p0, p1, radius, strength).y);
+    vec3 ba = p1 - p0;
+    float h = clamp(dot(a - p0, ba) / max(dot(ba, ba), 1e-20), 0.0, 1.0);
+    float reach = radius + 0.5 * length(ba);
+    return vec2(sdc_seg_touch(a, d, len, 0.5 * (p0 + p1), reach,
+                              1.7173003 * strength / radius),
+                sdc_seg_exit(a, d, p0 + ba * h, radius));
 }
+
+// Fields' local bounds add up; the stretch surely inside the supports is the
+// longest of theirs.
+vec2 sdc_seg_field_add(vec2 a, vec2 b) { return vec2(a.x + b.x, max(a.y, b.y)); }
 
 // The blend (T - sum g) / sum L + max(support distance, 0): inside the
 // supports only the first term varies, by at most the summed slopes of the
 // fields the segment meets; outside them only the second, by |d|, which counts
-// unless the segment cannot leave the supports (it is shorter than a's depth
-// inside them).
+// unless the segment surely stays inside the supports.
 float sdc_seg_blend(vec2 total, vec3 d, float len, float threshold, float inv_lipschitz) {
     float k = total.x * inv_lipschitz;
-    return len * length(d) > -total.y ? max(k, length(d)) : k;
+    return len > total.y ? max(k, length(d)) : k;
 }

@@ -105,8 +105,14 @@ def test_plane_bound_is_directional():
 
 
 def test_segment_tracer_cuts_evaluations(gl_ready):
+    # On a blend, sphere tracing with the global bound needs more than twice
+    # the evaluations, and its |f| < epsilon t (f divided by the sum of all
+    # slopes) lets rays stop short of the surface; segment tracing agrees
+    # with the converged reference.
     scene = ten_blobs()
-    plain = scene.render(64, 48, tracer="sphere", shadow_steps=0, ao_samples=0)
-    seg = scene.render(64, 48, tracer="segment", shadow_steps=0, ao_samples=0)
-    assert np.mean(plain["hit"] == seg["hit"]) >= 0.995
+    opts = dict(shadow_steps=0, ao_samples=0)
+    exact = scene.render(64, 48, tracer="sphere", epsilon=1e-6, max_steps=10000, **opts)
+    plain = scene.render(64, 48, tracer="sphere", **opts)
+    seg = scene.render(64, 48, tracer="segment", **opts)
+    assert np.mean(seg["hit"] == exact["hit"]) >= 0.99
     assert seg["evals"].mean() < 0.5 * plain["evals"].mean()

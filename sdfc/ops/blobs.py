@@ -65,31 +65,43 @@ def np_blend(total, threshold, inv_lipschitz):
 BLOB_SLOPE = 1.7173003  # SLOPE rounded up, as in shaders/segment.glsl
 
 
-def np_seg_ball(a, d, length_, centre, reach, slope):
+def np_seg_exit(a, d, centre, reach):
+    ca = arr(centre) - a
+    dd = np.maximum(dot(d, d), 1e-30)
+    b = dot(ca, d)
+    c = dot(ca, ca) - reach * reach
+    return np.where(c < 0, (b + np.sqrt(np.maximum(b * b - dd * c, 0))) / dd, 0)
+
+
+def np_seg_touch(a, d, length_, centre, reach, slope):
     ca = arr(centre) - a
     u = clamp(dot(ca, d) / np.maximum(dot(d, d), 1e-30), 0, length_)
     gap = a + d * u[..., None] - arr(centre)
-    touch = dot(gap, gap) < reach * reach
-    return np.stack([np.where(touch, slope * np.sqrt(dot(d, d)), 0), np.sqrt(dot(ca, ca))
-                     - reach], -1)
+    return np.where(dot(gap, gap) < reach * reach, slope * np.sqrt(dot(d, d)), 0)
 
 
 def np_seg_blob(a, d, length_, centre, radius, strength):
-    return np_seg_ball(a, d, length_, centre, radius, BLOB_SLOPE * strength / radius)
+    return np.stack([np_seg_touch(a, d, length_, centre, radius, BLOB_SLOPE * strength / radius),
+                     np_seg_exit(a, d, centre, radius)], -1)
 
 
 def np_seg_blob_segment(a, d, length_, p0, p1, radius, strength):
     p0, p1 = arr(p0), arr(p1)
-    half = 0.5 * np.sqrt(dot(p1 - p0, p1 - p0))
-    k = np_seg_ball(a, d, length_, 0.5 * (p0 + p1), radius + half,
-                    BLOB_SLOPE * strength / radius)
-    return np.stack([k[..., 0], np_blob_segment(a, p0, p1, radius, strength)[..., 1]], -1)
+    ba = p1 - p0
+    h = clamp(dot(a - p0, ba) / np.maximum(dot(ba, ba), np.float32(1e-20)), 0, 1)
+    reach = radius + 0.5 * np.sqrt(dot(ba, ba))
+    return np.stack([np_seg_touch(a, d, length_, 0.5 * (p0 + p1), reach,
+                                  BLOB_SLOPE * strength / radius),
+                     np_seg_exit(a, d, p0 + ba * h[..., None], radius)], -1)
+
+
+def np_seg_field_add(a, b):
+    return np.stack([a[..., 0] + b[..., 0], np.maximum(a[..., 1], b[..., 1])], -1)
 
 
 def np_seg_blend(total, d, length_, threshold, inv_lipschitz):
-    dl = np.sqrt(dot(d, d))
     k = total[..., 0] * inv_lipschitz
-    return np.where(length_ * dl > -total[..., 1], np.maximum(k, dl), k)
+    return np.where(length_ > total[..., 1], np.maximum(k, np.sqrt(dot(d, d))), k)
 
 
 RADIUS = Param("radius", "float", "radius of the field's support", minimum=0.0, exclusive=True)
