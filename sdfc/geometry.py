@@ -1,8 +1,13 @@
 """Differential geometry of a scene's surface S = {p : f(p) = 0}, on the CPU.
 
-Everything here evaluates the field in float64 with the tree walk of
-``reference.eval_tree`` (the op table's own numpy), so finite differences are
-not drowned by float32 rounding.
+Everything here evaluates the field in float64 with the numpy reference
+(``reference.evaluate`` of the compiled lines, the field ``scene.distance``
+returns and the renderer traces), so finite differences are not drowned by
+float32 rounding and agree with the analytic gradient of ``sdfc.gradient``,
+which differentiates the same lines.  (The tree walk ``reference.eval_tree``
+gives the same field except under a fused chain of non-uniform scales, whose
+distance factor is the smallest singular value of the product rather than the
+product of each transform's.)
 
 Sign convention: f < 0 inside, so the unit normal n = grad f / |grad f| points
 outwards.  The mean curvature is H = div(n) / 2 (half the sum of the principal
@@ -26,10 +31,10 @@ HESS_STEP = 1e-3
 
 
 def field(scene: Scene, points: np.ndarray) -> np.ndarray:
-    """f at ``points`` ((N, 3)), float64, from the tree walk."""
-    from .reference import eval_tree
+    """f at ``points`` ((N, 3)), float64, from the compiled lines."""
+    from .reference import evaluate
 
-    return eval_tree(scene.root, np.asarray(points, np.float64))[:, 0]
+    return evaluate(scene.program, np.asarray(points, np.float64))[:, 0]
 
 
 def gradient(scene: Scene, points: np.ndarray, h: float = GRAD_STEP) -> np.ndarray:

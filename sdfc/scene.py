@@ -98,6 +98,24 @@ class Scene:
 
         return reference.evaluate(self.program, pts.astype(np.float32))
 
+    def gradient(self, points: Any, method: str = "auto") -> np.ndarray:
+        """grad f at ``points`` ((N, 3)), float64.  ``method="analytic"`` propagates
+        the operation table's gradient rules over the compiled lines (exact up to
+        rounding; raises ``sdfc.gradient.NoGradientRule``, a ``ValueError``, naming
+        the first op without a rule), ``"central"`` takes central differences of step
+        1e-5, ``"auto"`` (the default) is analytic when every op of the scene has a
+        rule and central otherwise; see ``sdfc.gradient``."""
+        from . import gradient
+
+        return gradient.scene_gradient(self, _points(points), method)
+
+    def normals(self, points: Any, method: str = "auto") -> np.ndarray:
+        """Unit outward normals grad f / |grad f| at ``points`` ((N, 3)), float64, the
+        gradient taken by ``method`` as in ``gradient``; 0 where it vanishes."""
+        from . import gradient
+
+        return gradient.unit_normals(self.gradient(points, method))
+
     def project(self, points: Any) -> tuple[np.ndarray, np.ndarray]:
         """Newton steps from each point ((N, 3)) onto the surface: the points
         on it and their residual |f| (float64); see ``sdfc.geometry``."""

@@ -82,6 +82,67 @@ def np_displace(d, p, amplitude, frequency, octaves, lacunarity, gain, seed, cen
     return with_distance(d, d[..., 0] + amplitude * m * n)
 
 
+# ---------------------------------------------------------------- analytic gradients
+# Combinators: (d/da, d/db) of the result's distance, a and b the children's values;
+# modifiers: (d/dd, explicit d/dp or None).  The forward pass of sdfc/gradient.py
+# blends the children's gradients with these weights.
+
+
+def _pair(first):
+    w = first.astype(np.float64)
+    return w, 1 - w
+
+
+def grad_union(a, b):
+    return _pair(a[..., 0] < b[..., 0])
+
+
+def grad_intersection(a, b):
+    return _pair(a[..., 0] > b[..., 0])
+
+
+def grad_difference(a, b):
+    wa, wb = _pair(~(-b[..., 0] > a[..., 0]))
+    return wa, -wb
+
+
+def _kernel_slope(a, b, radius, kernel):
+    """-dg/d|a - b| of the smooth-min correction: h^2 / 2 (cubic) or h / 2 (quadratic),
+    so the nearer child (union) or the farther (intersection) weighs 1 - k."""
+    h = np.maximum(radius - np.abs(a - b), 0) / radius
+    return np.where(kernel < 0.5, h * h / 2, h / 2)
+
+
+def grad_smooth_union(a, b, radius, kernel):
+    k = _kernel_slope(a[..., 0], b[..., 0], radius, kernel)
+    wa = np.where(a[..., 0] < b[..., 0], 1 - k, k)
+    return wa, 1 - wa
+
+
+def grad_smooth_intersection(a, b, radius, kernel):
+    k = _kernel_slope(a[..., 0], b[..., 0], radius, kernel)
+    wa = np.where(a[..., 0] > b[..., 0], 1 - k, k)
+    return wa, 1 - wa
+
+
+def grad_smooth_difference(a, b, radius, kernel):
+    wa, wb = grad_smooth_intersection(a, _negate(b), radius, kernel)
+    return wa, -wb
+
+
+def grad_morph(a, b, t):
+    one = np.ones(a.shape[:-1])
+    return (1 - t) * one, t * one
+
+
+def grad_offset(d, p, radius):
+    return np.ones(d.shape[:-1]), None
+
+
+def grad_shell(d, p, half_thickness):
+    return np.where(d[..., 0] < 0, -1.0, 1.0), None
+
+
 # ---------------------------------------------------------------- rows
 
 SMOOTH_RADIUS = Param("radius", "float", "blend radius (the course's r)", minimum=0.0,
@@ -106,30 +167,35 @@ def _never(p, kids) -> bool:
 COMBINATORS: tuple[Op, ...] = (
     _comb("union", "min of the children; keeps the nearest child's colour", "sdc_union",
           np_union, lambda p, kids: hull([k.bounds for k in kids]),
-          exact_doc="exact outside if the children are"),
+          exact_doc="exact outside if the children are", gradient=grad_union),
     _comb("intersection", "max of the children", "sdc_intersection", np_intersection,
-          lambda p, kids: meet([k.bounds for k in kids]), exact=_never, exact_doc="bound"),
+          lambda p, kids: meet([k.bounds for k in kids]), exact=_never, exact_doc="bound",
+          gradient=grad_intersection),
     _comb("difference", "first child minus the others: max(a, -b)", "sdc_difference",
-          np_difference, lambda p, kids: kids[0].bounds, exact=_never, exact_doc="bound"),
+          np_difference, lambda p, kids: kids[0].bounds, exact=_never, exact_doc="bound",
+          gradient=grad_difference),
     _comb("smooth_union", "union with the course's smooth correction: min(a, b) - g(a, b); "
           "colours blend", "sdc_smooth_union", np_smooth_union,
           lambda p, kids: hull([k.bounds for k in kids]), (SMOOTH_RADIUS, KERNEL),
-          prepare=_smooth_args, exact=_never, exact_doc="bound"),
+          prepare=_smooth_args, exact=_never, exact_doc="bound",
+          gradient=grad_smooth_union),
     _comb("smooth_intersection", "intersection with the smooth correction: max(a, b) + "
           "g(a, b)", "sdc_smooth_intersection", np_smooth_intersection,
           lambda p, kids: meet([k.bounds for k in kids]), (SMOOTH_RADIUS, KERNEL),
-          prepare=_smooth_args, exact=_never, exact_doc="bound"),
+          prepare=_smooth_args, exact=_never, exact_doc="bound",
+          gradient=grad_smooth_intersection),
     _comb("smooth_difference", "difference with the smooth correction: max(a, -b) + "
           "g(a, -b)", "sdc_smooth_difference", np_smooth_difference,
           lambda p, kids: kids[0].bounds, (SMOOTH_RADIUS, KERNEL),
-          prepare=_smooth_args, exact=_never, exact_doc="bound"),
+          prepare=_smooth_args, exact=_never, exact_doc="bound",
+          gradient=grad_smooth_difference),
     Op("morph", "combinator", "mix of two fields: (1 - t) a + t b",
        (Param("t", "float", "mix factor: 0 gives the first child, 1 the second", 0.5,
               minimum=0.0, maximum=1.0),),
        min_children=2, max_children=2, glsl="sdc_morph", numpy=np_morph,
        lipschitz=lambda p, kids: (1 - p["t"]) * kids[0].lipschitz + p["t"] * kids[1].lipschitz,
        exact=_never, bounds=lambda p, kids: hull([k.bounds for k in kids]),
-       exact_doc="bound", lipschitz_doc="(1 - t) La + t Lb"),
+       exact_doc="bound", lipschitz_doc="(1 - t) La + t Lb", gradient=grad_morph),
 )
 
 
@@ -151,13 +217,14 @@ MODIFIERS: tuple[Op, ...] = (
               (Param("radius", "float", "offset distance (negative shrinks)"),), "sdc_offset",
               np_offset, exact=lambda p, kids: kids[0].exact and p["radius"] >= 0,
               bounds=lambda p, kids: grow(kids[0].bounds, max(p["radius"], 0.0)),
-              exact_doc="as the child, for radius >= 0", lipschitz_doc="as the child"),
+              exact_doc="as the child, for radius >= 0", lipschitz_doc="as the child",
+              gradient=grad_offset),
     _modifier("shell", "hollows the child into a shell: |d| - thickness / 2",
               (Param("thickness", "float", "full thickness of the shell", minimum=0.0,
                      exclusive=True),), "sdc_shell", np_shell,
               prepare=lambda p, kids: (p["thickness"] / 2,),
               bounds=lambda p, kids: grow(kids[0].bounds, p["thickness"] / 2),
-              exact_doc="as the child", lipschitz_doc="as the child"),
+              exact_doc="as the child", lipschitz_doc="as the child", gradient=grad_shell),
     _modifier("displace", "adds fBm gradient noise to the distance: d + a n(p), optionally "
               "only within a region (centre, radius, falloff)", noise.NOISE_PARAMS,
               "sdc_displace", np_displace, prepare=noise.noise_args,

@@ -30,6 +30,27 @@ sdfc/segment.py): combinators take the max, modifiers add their own slope,
 transforms map the segment, and a subtree with no local rule anywhere in it
 uses its global bound times |d|.
 
+Analytic gradients on the CPU (sdfc/gradient.py): a row may give a
+``gradient`` rule, a numpy function on the same arguments as its numpy twin
+(the helper's numbers last), giving the local derivatives that the forward
+pass over the SSA lines chains together:
+
+- ``primitive``:  ``(N, 3) g(p, args...)``           grad of the distance at p
+- ``combinator``: ``((N,), (N,)) g(a, b, args...)``  d/da and d/db of the
+                  result's distance (a, b: the children's vec4 values); the
+                  gradient is wa grad a + wb grad b
+- ``modifier``:   ``((N,), (N, 3) | None) g(d, p, args...)``  d/dd and the
+                  explicit d/dp of the result's distance
+- ``warp``:       ``(N, 3, 3) g(p, args...)``        the Jacobian dq/dp of the
+                  point q given to the child (a warp with ``post`` has none)
+- ``transform``:  ``(N, 3, 3) g(p, args...)``        the same Jacobian, on the
+                  helper arguments of the lowered form (the offset of
+                  ``translate``, the inverse's three rows of ``affine``); the
+                  lowered distance factor multiplies the gradient
+- ``field``, ``blend``: none yet
+
+A node whose row has no rule makes ``analytic_gradient`` refuse the scene.
+
 ``prepare`` turns a node's parameters (and what the compiler knows of its
 children) into the helper's numeric arguments; ``expand`` rewrites a node into
 other rows (a pyramid into half-spaces); rules raise ``SceneError`` with the
@@ -107,6 +128,7 @@ class Op:
     scales: bool = False  # transforms that may scale: the distance gets a factor
     post: Post | None = None
     local: Local | None = None
+    gradient: Callable | None = None  # analytic gradient rule (see the module docstring)
     expand: Callable[[dict, tuple], object] | None = None  # -> Node
     check: Callable[[dict], tuple[str, str] | None] = lambda p: None
     exact_doc: str = "exact"

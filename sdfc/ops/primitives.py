@@ -173,6 +173,88 @@ def np_quad(p, a, b, c, d, half_thickness):
     return np.sqrt(np.where(outside, edges, face)) - half_thickness
 
 
+# ---------------------------------------------------------------- analytic gradients
+# Each takes the arguments of the numpy twin above and returns grad f at p, (N, 3).
+# Where f has a crease (a box's medial planes, a sphere's centre) they return one
+# side's gradient (0 at a point where every direction is a crease).
+
+
+def _unit_rows(v):
+    """v / |v| row by row, 0 where v is 0."""
+    n = length(v)[..., None]
+    return np.where(n > 0, v / np.where(n > 0, n, 1), 0)
+
+
+def _signs(p):
+    return np.where(p < 0, -1.0, 1.0).astype(p.dtype)
+
+
+def _radial(p):
+    """The unit vector (x, 0, z) / |(x, z)| (0 on the Y axis)."""
+    r = p.copy()
+    r[..., 1] = 0
+    return _unit_rows(r)
+
+
+def _axis(n, i, dtype):
+    out = np.zeros((n, 3), dtype)
+    out[:, i] = 1
+    return out
+
+
+def grad_sphere(p, radius):
+    return _unit_rows(p)
+
+
+def grad_box(p, half):
+    q = np.abs(p) - arr(half)
+    inner = np.eye(3, dtype=p.dtype)[np.argmax(q, axis=-1)]
+    outer = _unit_rows(np.maximum(q, 0))
+    return _signs(p) * np.where((np.max(q, axis=-1) <= 0)[..., None], inner, outer)
+
+
+def grad_rounded_box(p, half, radius):
+    return grad_box(p, arr(half) - radius)
+
+
+def grad_torus(p, major, minor):
+    rho = length(p[..., [0, 2]])
+    q = _unit_rows(np.stack([rho - major, p[..., 1]], axis=-1))
+    return q[..., :1] * _radial(p) + q[..., 1:] * _axis(len(p), 1, p.dtype)
+
+
+def grad_capsule(p, a, b, radius):
+    pa = p - arr(a)
+    ba = arr(b) - arr(a)
+    h = clamp(dot(pa, ba) / np.maximum(dot(ba, ba), arr(1e-20)), 0, 1)
+    return _unit_rows(pa - ba * h[..., None])
+
+
+def grad_cylinder(p, radius, half_height):
+    d = np.stack([length(p[..., [0, 2]]) - radius, np.abs(p[..., 1]) - half_height], axis=-1)
+    inside = (np.max(d, axis=-1) <= 0)[..., None]
+    gd = np.where(inside, np.eye(2, dtype=p.dtype)[np.argmax(d, axis=-1)],
+                  _unit_rows(np.maximum(d, 0)))
+    axial = gd[..., 1:] * _signs(p[..., 1:2])
+    return gd[..., :1] * _radial(p) + axial * _axis(len(p), 1, p.dtype)
+
+
+def grad_plane(p, normal, offset):
+    return np.broadcast_to(arr(normal).astype(p.dtype), p.shape).copy()
+
+
+def grad_disc(p, radius, half_thickness):
+    rho = length(p[..., [0, 2]])
+    q = _unit_rows(np.stack([np.maximum(rho - radius, 0), p[..., 1]], axis=-1))
+    return q[..., :1] * _radial(p) + q[..., 1:] * _axis(len(p), 1, p.dtype)
+
+
+def grad_ellipsoid(p, radii, min_radius):
+    r = arr(radii)
+    n = length(p / r)[..., None]
+    return min_radius * np.where(n > 0, p / (r * r) / np.where(n > 0, n, 1), 0)
+
+
 # ---------------------------------------------------------------- rows
 
 def _pos(name: str, doc: str, *, zero_ok: bool = False) -> Param:
@@ -246,10 +328,10 @@ def _pyramid(params: dict, children: tuple):
 PRIMITIVES: tuple[Op, ...] = (
     _prim("sphere", "sphere centred at the origin", (RADIUS,), "sdc_sphere", np_sphere,
           lambda p, _: centred_box([p["radius"]] * 3),
-          local=Local("sdc_seg_sphere", np_seg_sphere)),
+          local=Local("sdc_seg_sphere", np_seg_sphere), gradient=grad_sphere),
     _prim("box", "box centred at the origin; size is the full edge lengths", (SIZE,),
           "sdc_box", np_box, lambda p, _: centred_box(np.asarray(p["size"]) / 2),
-          prepare=lambda p, _: (tuple(s / 2 for s in p["size"]),)),
+          prepare=lambda p, _: (tuple(s / 2 for s in p["size"]),), gradient=grad_box),
     _prim("rounded_box", "box of overall size `size` whose edges are rounded inward by "
           "`radius`", (Param("size", "vec3", "overall edge lengths along x, y, z", minimum=0.0,
                              exclusive=True),
@@ -257,37 +339,38 @@ PRIMITIVES: tuple[Op, ...] = (
                             zero_ok=True)),
           "sdc_rounded_box", np_rounded_box, lambda p, _: centred_box(np.asarray(p["size"]) / 2),
           prepare=lambda p, _: (tuple(s / 2 for s in p["size"]), p["radius"]),
-          check=_rounded_box_check),
+          check=_rounded_box_check, gradient=grad_rounded_box),
     _prim("torus", "ring in the XZ plane around the Y axis",
           (_pos("major_radius", "radius of the ring's centre line"),
            _pos("minor_radius", "radius of the tube")), "sdc_torus", np_torus,
           lambda p, _: centred_box([p["major_radius"] + p["minor_radius"], p["minor_radius"],
-                                    p["major_radius"] + p["minor_radius"]])),
+                                    p["major_radius"] + p["minor_radius"]]), gradient=grad_torus),
     _prim("capsule", "segment from a to b swept by a sphere",
           (_point("a", "first end of the segment"), _point("b", "second end of the segment"),
            RADIUS), "sdc_capsule", np_capsule,
-          lambda p, _: _seg_bounds([p["a"], p["b"]], p["radius"])),
+          lambda p, _: _seg_bounds([p["a"], p["b"]], p["radius"]), gradient=grad_capsule),
     _prim("cylinder", "capped cylinder along Y, centred; height is the full length",
           (RADIUS, HEIGHT), "sdc_cylinder", np_cylinder,
           lambda p, _: centred_box([p["radius"], p["height"] / 2, p["radius"]]),
-          prepare=lambda p, _: (p["radius"], p["height"] / 2)),
+          prepare=lambda p, _: (p["radius"], p["height"] / 2), gradient=grad_cylinder),
     _prim("plane", "half-space dot(p, n) - offset <= 0 (n is normalised)",
           (Param("normal", "vec3", "outward normal (normalised by sdfc)", nonzero=True),
            Param("offset", "float", "signed distance of the plane from the origin", 0.0)),
           "sdc_plane", np_plane, lambda p, _: (np.full(3, -np.inf), np.full(3, np.inf)),
           prepare=lambda p, _: (unit(p["normal"]), p["offset"]),
-          local=Local("sdc_seg_plane", np_seg_plane)),
+          local=Local("sdc_seg_plane", np_seg_plane), gradient=grad_plane),
     _prim("disc", "flat disc of `radius` in XZ swept by a sphere of diameter `thickness`",
           (RADIUS, _pos("thickness", "full thickness (the sweeping sphere's diameter)")),
           "sdc_disc", np_disc,
           lambda p, _: centred_box([p["radius"] + p["thickness"] / 2, p["thickness"] / 2,
                                     p["radius"] + p["thickness"] / 2]),
-          prepare=lambda p, _: (p["radius"], p["thickness"] / 2)),
+          prepare=lambda p, _: (p["radius"], p["thickness"] / 2), gradient=grad_disc),
     _prim("ellipsoid", "ellipsoid with semi-axes `radii` along x, y, z",
           (Param("radii", "vec3", "semi-axes along x, y, z", minimum=0.0, exclusive=True),),
           "sdc_ellipsoid", np_ellipsoid, lambda p, _: centred_box(p["radii"]),
           prepare=lambda p, _: (p["radii"], min(p["radii"])),
-          exact=lambda p, kids: False, exact_doc="bound: (|p / r| - 1) min(r)"),
+          exact=lambda p, kids: False, exact_doc="bound: (|p / r| - 1) min(r)",
+          gradient=grad_ellipsoid),
     _prim("cone", "cone along Y, centred: base of `radius` at -height/2, apex at +height/2",
           (RADIUS, HEIGHT), "sdc_capped_cone", np_capped_cone,
           lambda p, _: centred_box([p["radius"], p["height"] / 2, p["radius"]]),

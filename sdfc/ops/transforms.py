@@ -56,9 +56,20 @@ def _invertible(p: dict):
     return None
 
 
+def jac_affine(p, *args):
+    """Jacobian dq/dp (N, 3, 3) of a lowered transform on the helper's arguments: the
+    identity for ``translate`` (one offset), the 3x3 part of the inverse's rows for
+    ``affine`` (three rows).  The world gradient is then factor * A^T grad_child."""
+    if len(args) == 1:
+        a = np.eye(3, dtype=p.dtype)
+    else:
+        a = np.stack([arr(r) for r in args]).astype(p.dtype)[:, :3]
+    return np.broadcast_to(a, p.shape[:-1] + (3, 3))
+
+
 def _affine(name, doc, params, affine, scales=False) -> Op:
     return Op(name, "transform", doc, params, min_children=1, max_children=1, affine=affine,
-              scales=scales, exact_doc="as the child" if not scales else
+              scales=scales, gradient=jac_affine, exact_doc="as the child" if not scales else
               "as the child for a similarity, else a bound",
               lipschitz_doc="as the child" if not scales else "as the child (distance x min "
               "singular value)")
@@ -84,6 +95,7 @@ AFFINE: tuple[Op, ...] = (
        "value", (Param("matrix", "floats", "12 numbers: rows of [A | t]", min_items=12,
                        max_items=12),),
        min_children=1, max_children=1, affine=_matrix, scales=True, check=_invertible,
+       gradient=jac_affine,
        exact_doc="as the child for a similarity, else a bound",
        lipschitz_doc="as the child (distance x min singular value)"),
 )
@@ -155,6 +167,29 @@ def np_circular_bound(p, count, margin):
 def np_elongate(p, half):
     h = arr(half)
     return p - clamp(p, -h, h)
+
+
+# ---------------------------------------------------------------- warps: Jacobians
+# dq/dp (N, 3, 3) of the point each warp gives its child (its analytic gradient rule).
+
+
+def _diagonal(v):
+    return v[..., :, None] * np.eye(3, dtype=v.dtype)
+
+
+def jac_symmetry(p, mask):
+    m = arr(mask)
+    return _diagonal((1 - m) + m * np.where(p < 0, -1.0, 1.0).astype(p.dtype))
+
+
+def jac_mirror(p, normal, offset):
+    n = arr(normal)
+    folded = (np.sum(p * n, -1) - offset > 0).astype(p.dtype)
+    return np.eye(3, dtype=p.dtype) - 2 * folded[..., None, None] * np.outer(n, n)
+
+
+def jac_elongate(p, half):
+    return _diagonal((np.abs(p) > arr(half)).astype(p.dtype))
 
 
 # ---------------------------------------------------------------- warps: rules
@@ -276,7 +311,7 @@ WARPS: tuple[Op, ...] = (
     _warp("symmetry", "mirrors space across the planes x = 0, y = 0 and/or z = 0: f(|p|) on "
           "the chosen axes", (Param("axes", "enum", "axes to fold", "x", choices=AXES),),
           "sdc_symmetry", np_symmetry, prepare=lambda p, kids: (_mask(p["axes"]),),
-          exact=_symmetry_exact, bounds=_symmetry_bounds,
+          exact=_symmetry_exact, bounds=_symmetry_bounds, gradient=jac_symmetry,
           exact_doc="as the child if it lies on the positive side, else a bound"),
     _warp("mirror", "mirrors the side of the plane dot(p, n) = offset that n points to onto "
           "the other side", (Param("normal", "vec3", "plane normal (normalised by sdfc)",
@@ -285,6 +320,7 @@ WARPS: tuple[Op, ...] = (
           "sdc_mirror", np_mirror, prepare=lambda p, kids: (unit(p["normal"]), p["offset"]),
           exact=lambda p, kids: kids[0].exact and bounded(kids[0].bounds)
           and bool(np.all(_mirror_side(p, kids[0].bounds) <= 0)), bounds=_mirror_bounds,
+          gradient=jac_mirror,
           exact_doc="as the child if it lies on the far side, else a bound"),
     _warp("repeat", "repeats the child forever with the given period along each axis (0: "
           "no repetition along that axis); the child must fit within one cell",
@@ -315,5 +351,5 @@ WARPS: tuple[Op, ...] = (
           "sdc_elongate", np_elongate, prepare=lambda p, kids: (tuple(s / 2 for s in p["size"]),),
           exact=_never, bounds=lambda p, kids: (kids[0].bounds[0] - np.asarray(p["size"]) / 2,
                                                 kids[0].bounds[1] + np.asarray(p["size"]) / 2),
-          exact_doc="bound (exact outside for an exact child)"),
+          exact_doc="bound (exact outside for an exact child)", gradient=jac_elongate),
 )
