@@ -80,11 +80,13 @@ def render_job(job: Job) -> tuple[dict, dict | None]:
         w, h = job.size or (scene.settings.width, scene.settings.height)
         t1 = time.perf_counter()
         before = _programs() if job.backend == "gl" else 0
-        image = scene.render(w, h, backend=job.backend)
+        image = scene.render(w, h, backend=job.backend,
+                             curvature=outputs.needs_curvature(job.aovs))
         result["compiled"] = _programs() - before if job.backend == "gl" else 0
         t2 = time.perf_counter()
         result["timings"] = {"load_s": round(t1 - t0, 6), "render_s": round(t2 - t1, 6)}
         result["depth_range"] = job.depth_range or (0.0, scene.settings.max_distance)
+        result["curvature_scale"] = scene.settings.curvature_scale
         return result, image
     except Exception as exc:
         _failed(result, exc)
@@ -95,9 +97,11 @@ def write_job(job: Job, result: dict, image: dict) -> dict:
     """The second half of ``run_job``: encode and write the job's files."""
     t0 = time.perf_counter()
     depth_range = result.pop("depth_range")
+    curvature_scale = result.pop("curvature_scale")
     try:
         for aov, path in job.outputs:
-            data = outputs.encode(aov, image, job.bits, depth_range, job.compression)
+            data = outputs.encode(aov, image, job.bits, depth_range, job.compression,
+                                  curvature_scale)
             Path(path).parent.mkdir(parents=True, exist_ok=True)
             files.write_bytes(path, data)
     except Exception as exc:

@@ -20,8 +20,8 @@ import numpy as np
 
 from . import compare, export, files, glsl, optable, sceneio, validate
 from .errors import BatchError, GLContextError, SdfcError, UsageError
-from .outputs import AOVS
-from .settings import MAX_SIZE, TRACERS
+from .outputs import AOV_DOC, AOV_GROUPS, expand_aovs
+from .settings import MAX_SAMPLES, MAX_SIZE, SHADINGS, TRACERS
 
 SIZE_RE = re.compile(r"^(\d+)x(\d+)$")
 
@@ -55,6 +55,38 @@ def _size(value: str | None) -> tuple[int, int] | None:
         raise UsageError(f"--size: each side must be between 1 and {MAX_SIZE} pixels, "
                          f"got {value}")
     return w, h
+
+
+def _samples(value: str | None) -> int | None:
+    if value is None:
+        return None
+    try:
+        n = int(value.strip())
+    except ValueError:
+        n = 0
+    if not 1 <= n <= MAX_SAMPLES or str(n) != value.strip():
+        raise UsageError(f"--samples: expected a whole number of samples per pixel from 1 to "
+                         f"{MAX_SAMPLES}, got {value!r}")
+    return n
+
+
+def _aov_names(values: tuple[str, ...]) -> tuple[str, ...]:
+    """The AOV files that the --aov values (repeatable, comma-separated) name."""
+    names = [n.strip() for v in values for n in v.split(",")]
+    if values and not all(names):
+        raise UsageError(f"--aov: expected a comma-separated list of AOV names such as "
+                         f"color,depth,normal, got {','.join(values)!r}")
+    return expand_aovs(names)
+
+
+_AOV_HELP = ("What to write, comma-separated or repeated (default: color): color (PNG), "
+             "depth (16-bit PNG and .npy), normal (PNG), steps (heat-map PNG and 16-bit PNG "
+             "of the counts), curvature (PNG of the mean-curvature ramp and .npy of H and K); "
+             "single files: " + ", ".join(a for a in AOV_DOC
+                                         if a not in ("color", "normal", *AOV_GROUPS))
+             + ".  Without {aov} in -o the files are OUT.png, OUT.depth.png, "
+             "OUT.depth_raw.npy, OUT.normal.png, OUT.steps_heat.png, OUT.steps.png, "
+             "OUT.curvature.png, OUT.curvature_raw.npy...")
 
 
 @click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
@@ -109,14 +141,19 @@ def _batch_options(func):
 @click.option("--frames", metavar="A:B[:STEP]",
               help="Frames of an animated scene: A to B-1 every STEP, one frame number, or "
               "'all' (the scene's animation block).")
-@click.option("--aov", "aovs", multiple=True, type=click.Choice(list(AOVS)),
-              help="What to write, repeatable (default: color): color, depth (16-bit PNG), "
-              "depth_raw (.npy), normal, steps, evals, mask.")
+@click.option("--aov", "aovs", multiple=True, metavar="AOV[,AOV...]", help=_AOV_HELP)
 @click.option("--bits", type=click.Choice(["8", "16"]), default="8", show_default=True,
               help="Bits per channel of colour and normal PNGs.")
 @click.option("--tracer", type=click.Choice(list(TRACERS)),
               help="How rays find the surface (default: the scene's render block, else "
-              "sphere): march, sphere or enhanced.")
+              "sphere): march, sphere, enhanced or segment.")
+@click.option("--shading", type=click.Choice(list(SHADINGS)),
+              help="Surface colour (default: the scene's render block, else color): color, "
+              "or curvature (the mean curvature on a blue-grey-red ramp).")
+@click.option("--samples", metavar="N",
+              help=f"Supersampling: N sub-pixel rays per pixel (1 to {MAX_SAMPLES}, n-rooks "
+              "pattern), colour averaged in linear light; the other AOVs come from the ray "
+              "through the pixel centre (default: the scene's render block, else 1).")
 @click.option("--video", metavar="FILE",
               help="Also make an animated GIF or an MP4 (by its extension) of the frames; a "
               "pattern with {scene} for several scenes.")
@@ -125,7 +162,7 @@ def _batch_options(func):
 @_batch_options
 def render(scenes: tuple[str, ...], output: str | None, size: str | None, backend: str,
            frames: str | None, aovs: tuple[str, ...], bits: str, tracer: str | None,
-           video: str | None,
+           shading: str | None, samples: str | None, video: str | None,
            contact_sheet: str | None, jobs: int, device: str | None, shard: str | None,
            resume: bool, scheduler: str | None, report: str | None, quiet: bool) -> None:
     """Render SCENE (scene files) to PNG images.
@@ -135,11 +172,15 @@ def render(scenes: tuple[str, ...], output: str | None, size: str | None, backen
     (see `sdfc batch`), one job per scene and frame.
     """
     wh = _size(size)
+    n_samples = _samples(samples)
+    files_wanted = _aov_names(aovs)
     batch_mode = (len(scenes) > 1 or frames is not None or aovs or bits != "8" or video
                   or contact_sheet or jobs > 1 or device or shard or resume or scheduler
                   or report)
+    settings = {"tracer": tracer, "shading": shading, "samples": n_samples}
+    settings = {k: v for k, v in settings.items() if v is not None}
     if not batch_mode:
-        _render_one(scenes[0], output, wh, backend, quiet, tracer)
+        _render_one(scenes[0], output, wh, backend, quiet, settings)
         return
     from . import manifest
 
@@ -149,13 +190,17 @@ def render(scenes: tuple[str, ...], output: str | None, size: str | None, backen
         except SdfcError as exc:
             raise UsageError(f"--frames: expected {exc.expected}, got {frames!r}") from None
     data: dict = {"scenes": list(scenes), "frames": frames if frames is not None else "0",
-                  "aovs": list(aovs or ("color",)), "bits": int(bits), "backend": backend,
+                  "aovs": list(files_wanted or ("color",)), "bits": int(bits),
+                  "backend": backend,
                   "output": output or ("out/{scene}/{frame:04d}.png" if frames is not None
                                        else "{dir}/{scene}.png")}
     if wh:
         data["sizes"] = [list(wh)]
-    if tracer:
-        data["params"] = [{"name": tracer, "set": {"/render/tracer": tracer}}]
+    if settings:
+        name = ",".join(str(v) if k != "samples" else f"samples={v}"
+                        for k, v in settings.items())
+        data["params"] = [{"name": name,
+                           "set": {f"/render/{k}": v for k, v in settings.items()}}]
     if video:
         data["video"] = {"output": video}
     if contact_sheet:
@@ -182,12 +227,12 @@ def _option_error(exc: SdfcError) -> str:
 
 
 def _render_one(scene: str, output: str | None, wh: tuple[int, int] | None, backend: str,
-                quiet: bool, tracer: str | None = None) -> None:
+                quiet: bool, settings: dict | None = None) -> None:
     from .animation import Animation
 
     sc = Animation.load(scene).scene(0.0)
-    if tracer:
-        sc = sc.replace(settings=sc.settings.replace(tracer=tracer))
+    if settings:
+        sc = sc.replace(settings=sc.settings.replace(**settings))
     out = Path(output) if output else Path(scene).with_suffix(".png")
     w, h = wh or (sc.settings.width, sc.settings.height)
     start = time.perf_counter()
@@ -195,8 +240,13 @@ def _render_one(scene: str, output: str | None, wh: tuple[int, int] | None, back
         from . import gl
 
         bar = _progress_bar(h, quiet)
+
+        def advance(done: int, total: int) -> None:  # rows of every pass (--samples)
+            bar.total = total
+            bar.update(done - bar.n)
+
         img = gl.render(sc, sc.settings.replace(width=w, height=h),
-                        progress=(lambda done, total: bar.update(done - bar.n)) if bar else None)
+                        progress=advance if bar else None)
         if bar:
             bar.close()
     else:

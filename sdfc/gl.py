@@ -21,7 +21,7 @@ import numpy as np
 
 from . import glsl
 from .errors import GLContextError, ShaderError
-from .interface import frame_uniforms, images
+from .interface import frame_uniforms, images, subpixel_offsets, supersample, wants_curvature
 from .linearize import Program
 from .settings import RenderSettings
 
@@ -137,11 +137,36 @@ def _scratch_framebuffer(ctx: moderngl.Context) -> moderngl.Framebuffer:
 
 
 def render(scene: Scene, opts: RenderSettings,
-           progress: Callable[[int, int], None] | None = None) -> dict[str, np.ndarray]:
-    """Trace ``scene`` on the GPU; see ``Scene.render`` for the result."""
-    ctx = context()
+           progress: Callable[[int, int], None] | None = None, curvature: bool = False,
+           offset: tuple[float, float] | None = None) -> dict[str, np.ndarray]:
+    """Trace ``scene`` on the GPU; see ``Scene.render`` for the result.
+
+    ``opts.samples`` passes of one program, each with its sub-pixel offset
+    uniform (see ``interface.supersample``), or with ``offset`` the one pass
+    with the rays moved by that many pixels; ``curvature`` adds the mean and
+    Gaussian curvature at the hits.  ``progress(rows done, rows)`` counts the
+    rows of every pass."""
     prog = program(glsl.vertex(), scene.compile("glsl"))
-    _set_uniforms(prog, frame_uniforms(scene, opts))
+    if offset is not None:
+        return _trace(prog, scene, opts, curvature, offset, progress, 0, opts.height)
+    passes = 1 + (len(subpixel_offsets(opts.samples)) if opts.samples > 1 else 0)
+    done = [0]
+
+    def trace(off: tuple[float, float]) -> dict[str, np.ndarray]:
+        image = _trace(prog, scene, opts, curvature, off, progress, done[0] * opts.height,
+                       passes * opts.height)
+        done[0] += 1
+        return image
+
+    return supersample(trace, opts)
+
+
+def _trace(prog: moderngl.Program, scene: Scene, opts: RenderSettings, curvature: bool,
+           offset: tuple[float, float], progress: Callable[[int, int], None] | None,
+           rows_before: int, rows: int) -> dict[str, np.ndarray]:
+    """One pass of the tracer over the whole image."""
+    ctx = context()
+    _set_uniforms(prog, frame_uniforms(scene, opts, curvature, offset))
     w, h = opts.width, opts.height
     textures = [ctx.texture((w, h), 4, dtype="f4") for _ in range(3)]
     fbo = ctx.framebuffer(color_attachments=textures)
@@ -158,7 +183,7 @@ def render(scene: Scene, opts: RenderSettings,
             vao.render(moderngl.TRIANGLES, vertices=3)
             ctx.finish()
             if progress:
-                progress(min(y0 + band, h), h)
+                progress(rows_before + min(y0 + band, h), rows)
         ctx.scissor = None
         layers = [np.frombuffer(fbo.read(components=4, attachment=i, dtype="f4"),
                                 dtype=np.float32).reshape(h, w, 4)[::-1] for i in range(3)]
@@ -167,4 +192,4 @@ def render(scene: Scene, opts: RenderSettings,
         fbo.release()
         for t in textures:
             t.release()
-    return images(*layers)
+    return images(*layers, curvature=wants_curvature(opts, curvature))

@@ -77,6 +77,10 @@ uniform int sdc_refine_steps;
 uniform float sdc_growth;
 uniform vec3 sdc_box_lo;
 uniform vec3 sdc_box_hi;
+uniform int sdc_shading;
+uniform float sdc_hessian_step;
+uniform float sdc_curvature_scale;
+uniform vec2 sdc_subpixel;
 """
 
 OUTPUTS = """layout(location = 0) out vec4 sdc_out_color;

@@ -1,23 +1,34 @@
-"""The values of the tracer's uniforms for one frame.
+"""The values of the tracer's uniforms for one frame, the sub-pixel pattern
+of supersampling and the images read back from the tracer's outputs.
 
 Both the GL runner and the numpy reference read these, so the two trace with
-exactly the same numbers (camera basis, 1/L, epsilon, lights...).
+exactly the same numbers (camera basis, 1/L, epsilon, lights, sub-pixel
+offsets...) and assemble their images the same way.
 """
 
 from __future__ import annotations
 
+import itertools
+import math
+from collections.abc import Callable, Sequence
+from functools import cache
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .settings import TRACERS, RenderSettings
+from .settings import SHADINGS, TRACERS, RenderSettings
 
 if TYPE_CHECKING:
     from .scene import Scene
 
 
-def frame_uniforms(scene: Scene, opts: RenderSettings) -> dict[str, object]:
-    """Uniform name -> value (numpy float32 arrays, Python ints)."""
+def frame_uniforms(scene: Scene, opts: RenderSettings, curvature: bool = False,
+                   offset: Sequence[float] = (0.0, 0.0)) -> dict[str, object]:
+    """Uniform name -> value (numpy float32 arrays, Python ints).
+
+    ``curvature``: compute the mean and Gaussian curvature at the hits (always
+    done with ``opts.shading == "curvature"``); ``offset``: where the rays go
+    through each pixel, in pixels from its centre."""
     right, up, forward = scene.camera.basis()
     lights = scene.lights
     pos = np.zeros((max(len(lights), 1), 4), np.float32)
@@ -53,6 +64,11 @@ def frame_uniforms(scene: Scene, opts: RenderSettings) -> dict[str, object]:
         "sdc_refine_steps": int(opts.refine_steps),
         "sdc_growth": f32(opts.growth),
         **_box(scene, opts),
+        "sdc_shading": SHADINGS.index(opts.shading),
+        "sdc_hessian_step": f32(opts.curvature_step if wants_curvature(opts, curvature)
+                                else 0.0),
+        "sdc_curvature_scale": f32(opts.curvature_scale),
+        "sdc_subpixel": np.asarray(offset, f32).reshape(2),
         "sdc_p": scene.program.values.astype(f32),
     }
 
@@ -70,11 +86,89 @@ def _box(scene: Scene, opts: RenderSettings) -> dict[str, np.ndarray]:
     return {"sdc_box_lo": lo.astype(np.float32), "sdc_box_hi": hi.astype(np.float32)}
 
 
-def images(color: np.ndarray, geom: np.ndarray, stats: np.ndarray) -> dict[str, np.ndarray]:
-    """The AOV dict from the three output layers (rows top to bottom)."""
+def wants_curvature(opts: RenderSettings, curvature: bool = False) -> bool:
+    """Whether the tracer computes curvature: asked for, or the shading needs it."""
+    return curvature or opts.shading == "curvature"
+
+
+def images(color: np.ndarray, geom: np.ndarray, stats: np.ndarray,
+           curvature: bool = False) -> dict[str, np.ndarray]:
+    """The AOV dict from the three output layers (rows top to bottom): colour
+    (rgb, a = hit), geometry (normal, ray distance where tracing stopped) and
+    statistics (steps, evaluations, mean and Gaussian curvature).  With
+    ``curvature`` it holds ``mean_curvature`` and ``gauss_curvature`` too (NaN
+    on misses)."""
     hit = color[..., 3] > 0.5
-    depth = np.where(hit, geom[..., 3], np.inf).astype(np.float32)
+    t = geom[..., 3].astype(np.float32)
+    depth = np.where(hit, t, np.inf).astype(np.float32)
     normal = np.where(hit[..., None], geom[..., :3], 0.0).astype(np.float32)
-    return {"color": np.clip(color[..., :3], 0, 1), "depth": depth, "normal": normal,
-            "steps": stats[..., 0].astype(np.int32), "evals": stats[..., 1].astype(np.int32),
-            "hit": hit, "t": stats[..., 2].astype(np.float32)}
+    out = {"color": np.clip(color[..., :3], 0, 1), "depth": depth, "normal": normal,
+           "steps": stats[..., 0].astype(np.int32), "evals": stats[..., 1].astype(np.int32),
+           "hit": hit, "t": t}
+    if curvature:
+        out["mean_curvature"] = np.where(hit, stats[..., 2], np.nan).astype(np.float32)
+        out["gauss_curvature"] = np.where(hit, stats[..., 3], np.nan).astype(np.float32)
+    return out
+
+
+@cache
+def subpixel_offsets(n: int) -> tuple[tuple[float, float], ...]:
+    """The ``n`` sub-pixel positions of supersampling, in pixels from the pixel
+    centre (x right, y up), sorted by x: one in each column and each row of an
+    n x n grid of cells over the pixel (n-rooks), at the cells' centres.
+
+    For n = m^2 the cells (a m + b, b m + m - 1 - a), a square m x m lattice
+    turned by atan(1/m) (n = 4: the rotated-grid pattern, (+-1/8, +-3/8) and
+    (+-3/8, -+1/8)); otherwise, up to 8, the n-rooks arrangement whose closest
+    two positions are farthest apart (the pattern repeats in every pixel, so
+    across pixel borders too; the first such permutation); beyond 8 the
+    lattice (i, g i mod n) with the g prime to n that spreads them most."""
+    if n < 1:
+        raise ValueError(f"supersampling needs at least 1 sample, got {n}")
+    m = math.isqrt(n)
+    if m * m == n:
+        cells = [(a * m + b, b * m + (m - 1 - a)) for a in range(m) for b in range(m)]
+    elif n <= 8:
+        perms = np.array(list(itertools.permutations(range(n))))
+        cells = [(i, int(y)) for i, y in enumerate(perms[np.argmax(_spread(perms, n))])]
+    else:
+        gs = [g for g in range(1, n) if math.gcd(g, n) == 1]
+        lattices = np.array([[g * i % n for i in range(n)] for g in gs])
+        g = gs[int(np.argmax(_spread(lattices, n)))]
+        cells = [(i, g * i % n) for i in range(n)]
+    return tuple(((x + 0.5) / n - 0.5, (y + 0.5) / n - 0.5) for x, y in sorted(cells))
+
+
+def _spread(rows: np.ndarray, n: int) -> np.ndarray:
+    """For each row (the y cell of x = 0..n-1): the squared distance of its two
+    closest positions, the pattern repeated in every pixel."""
+    i, j = np.triu_indices(n, 1)
+    dx = (j - i)[None, :]
+    dy = np.abs(rows[:, i] - rows[:, j])
+    return np.min(np.minimum(dx, n - dx) ** 2 + np.minimum(dy, n - dy) ** 2, axis=1)
+
+
+GAMMA = 2.2  # the tracer's output encoding (shaders/trace.frag)
+
+
+def average_colors(colors: Sequence[np.ndarray]) -> np.ndarray:
+    """The mean of gamma-encoded (H, W, 3) colours taken in linear light:
+    (sum c^2.2 / n)^(1/2.2), float32."""
+    acc = np.zeros(colors[0].shape, np.float64)
+    for c in colors:
+        acc += np.clip(c, 0.0, 1.0).astype(np.float64) ** GAMMA
+    return ((acc / len(colors)) ** (1.0 / GAMMA)).astype(np.float32)
+
+
+def supersample(trace: Callable[[tuple[float, float]], dict[str, np.ndarray]],
+                opts: RenderSettings) -> dict[str, np.ndarray]:
+    """A frame of ``opts.samples`` passes: ``trace(offset)`` renders the whole
+    image with the rays moved by ``offset`` pixels.  Every image but the
+    colour comes from the pass through the pixel centres; with more than one
+    sample the colour is the linear-light mean of the ``subpixel_offsets``
+    passes (which the centre pass then adds to: n + 1 passes)."""
+    image = trace((0.0, 0.0))
+    if opts.samples > 1:
+        image["color"] = average_colors([trace(off)["color"]
+                                         for off in subpixel_offsets(opts.samples)])
+    return image

@@ -4,7 +4,8 @@ Every encoder returns bytes; the caller writes them with ``files.write_bytes``
 (temporary name, then rename), so no reader ever sees half a file.  Encodings
 are deterministic: the same arrays give the same bytes.
 
-AOVs (arbitrary output variables) of a render and their files: see ``AOV_DOC``.
+AOVs (arbitrary output variables) of a render and their files: see ``AOV_DOC``;
+``sdfc render --aov`` also takes the groups of ``AOV_GROUPS``.
 """
 
 from __future__ import annotations
@@ -21,7 +22,8 @@ from PIL import Image, ImageDraw, ImageFont
 
 from .errors import UsageError
 
-AOVS = ("color", "depth", "depth_raw", "normal", "steps", "evals", "mask")
+AOVS = ("color", "depth", "depth_raw", "normal", "steps", "steps_heat", "evals", "mask",
+        "curvature", "curvature_raw")
 AOV_DOC = {
     "color": "RGB PNG, 8 or 16 bits per channel",
     "depth": "16-bit greyscale PNG of the ray distance from depth_range[0] (0) to "
@@ -29,19 +31,51 @@ AOV_DOC = {
     "depth_raw": ".npy float32 ray distances, inf on misses",
     "normal": "RGB PNG of normal * 0.5 + 0.5 (8 or 16 bits); misses grey",
     "steps": "16-bit greyscale PNG of tracing steps per pixel",
+    "steps_heat": "RGB PNG heat map of tracing steps, from dark blue (0) through red to "
+                  "light yellow (the image's most)",
     "evals": "16-bit greyscale PNG of field evaluations per pixel (clipped at 65535)",
     "mask": "8-bit greyscale PNG, 255 where the ray hit the surface",
+    "curvature": "RGB PNG of the mean curvature H on the ramp of curvature shading (blue "
+                 "concave, grey flat, red convex; render.curvature_scale), unlit; misses "
+                 "black",
+    "curvature_raw": ".npy float32 (H, W, 2): mean curvature H and Gaussian curvature K, "
+                     "NaN on misses",
 }
-EXTENSIONS = {aov: ".npy" if aov == "depth_raw" else ".png" for aov in AOVS}
+EXTENSIONS = {aov: ".npy" if aov.endswith("_raw") else ".png" for aov in AOVS}
+# What each name given to `sdfc render --aov` writes (a name not listed: itself).
+AOV_GROUPS = {"depth": ("depth", "depth_raw"), "steps": ("steps_heat", "steps"),
+              "curvature": ("curvature", "curvature_raw")}
+CURVATURE_AOVS = ("curvature", "curvature_raw")  # need the tracer's curvature
+
+
+def expand_aovs(names: Sequence[str]) -> tuple[str, ...]:
+    """The AOVs (files) that ``sdfc render --aov`` names stand for, each once, in
+    order; an unknown name is a ``UsageError``."""
+    out: list[str] = []
+    for name in names:
+        if name not in AOVS:
+            raise UsageError(f"--aov: unknown AOV {name!r}; expected a comma-separated list "
+                             f"of {', '.join(dict.fromkeys(('color', *AOV_GROUPS, *AOVS)))}")
+        for aov in AOV_GROUPS.get(name, (name,)):
+            if aov not in out:
+                out.append(aov)
+    return tuple(out)
+
+
+def needs_curvature(aovs: Sequence[str]) -> bool:
+    """Whether writing ``aovs`` needs the curvature computed by the tracer."""
+    return any(aov in CURVATURE_AOVS for aov in aovs)
 VIDEO_FORMATS = (".gif", ".mp4")
 
 _PNG_END = b"\x00\x00\x00\x00IEND\xaeB`\x82"
 
 
 def encode(aov: str, image: dict[str, np.ndarray], bits: int = 8,
-           depth_range: tuple[float, float] = (0.0, 100.0), level: int = 6) -> bytes:
+           depth_range: tuple[float, float] = (0.0, 100.0), level: int = 6,
+           curvature_scale: float = 1.0) -> bytes:
     """The file contents of ``aov`` from a render's dict of arrays; ``level`` is
-    the PNG (zlib) compression level, 0 to 9."""
+    the PNG (zlib) compression level, 0 to 9; ``curvature_scale`` the scale of
+    the curvature ramp (the render's ``curvature_scale``)."""
     if aov == "color":
         return png(image["color"], bits, level)
     if aov == "normal":
@@ -57,7 +91,44 @@ def encode(aov: str, image: dict[str, np.ndarray], bits: int = 8,
         return png_uint(np.clip(image[aov], 0, 65535).astype(np.uint16), level)
     if aov == "mask":
         return png_uint(np.where(image["hit"], 255, 0).astype(np.uint8), level)
+    if aov == "steps_heat":
+        return png(heat_map(image["steps"]), 8, level)
+    if aov in CURVATURE_AOVS:
+        if "mean_curvature" not in image:
+            raise UsageError(f"the {aov} AOV needs a render with curvature "
+                             "(render(..., curvature=True))")
+        if aov == "curvature_raw":
+            return npy(np.stack([image["mean_curvature"], image["gauss_curvature"]],
+                                -1).astype(np.float32))
+        rgb = curvature_ramp(image["mean_curvature"], curvature_scale)
+        return png(np.where(image["hit"][..., None], rgb, 0.0), bits, level)
     raise UsageError(f"unknown AOV {aov!r}; expected one of {', '.join(AOVS)}")
+
+
+# Stops of the steps heat map, evenly spaced from 0 to the image's most steps.
+HEAT_STOPS = np.array([(0.05, 0.03, 0.25), (0.45, 0.05, 0.55), (0.85, 0.2, 0.25),
+                       (0.98, 0.6, 0.1), (1.0, 0.98, 0.75)])
+
+
+def heat_map(counts: np.ndarray) -> np.ndarray:
+    """(H, W, 3) colours in [0, 1] of per-pixel counts on ``HEAT_STOPS``, 0 to the
+    largest count."""
+    top = max(int(np.max(counts, initial=0)), 1)
+    x = np.clip(counts.astype(np.float64) / top, 0.0, 1.0) * (len(HEAT_STOPS) - 1)
+    i = np.minimum(np.floor(x).astype(int), len(HEAT_STOPS) - 2)
+    w = (x - i)[..., None]
+    return HEAT_STOPS[i] * (1.0 - w) + HEAT_STOPS[i + 1] * w
+
+
+def curvature_ramp(mean: np.ndarray, scale: float = 1.0) -> np.ndarray:
+    """(H, W, 3) colours of the mean curvature on the ramp of curvature shading
+    (``sdc_curvature_color`` in shaders/trace.frag): u = H s / (1 + |H s|) from
+    grey (0) to red (1) or blue (-1); NaN gives the grey."""
+    v = np.nan_to_num(np.asarray(mean, np.float64) * scale)
+    v = (v / (1.0 + np.abs(v)))[..., None]
+    flat = np.array([0.9, 0.9, 0.86])
+    return np.where(v >= 0, flat + (np.array([0.86, 0.16, 0.1]) - flat) * v,
+                    flat + (np.array([0.1, 0.3, 0.9]) - flat) * -v)
 
 
 def png(rgb: np.ndarray, bits: int = 8, level: int = 6) -> bytes:

@@ -14,14 +14,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from . import ops
-from .interface import frame_uniforms, images
+from .interface import frame_uniforms, images, supersample, wants_curvature
 from .linearize import Function, Program
 from .lower import lowered_nodes
 from .nodes import Node
 from .ops.blobs import np_field_add, np_seg_field_add
 from .ops.core import with_distance
 from .sceneio import deep_recursion
-from .settings import TRACERS, RenderSettings
+from .settings import SHADINGS, TRACERS, RenderSettings
 
 if TYPE_CHECKING:
     from .scene import Scene
@@ -186,9 +186,21 @@ def _combine(spec: ops.Op, params: dict, p: np.ndarray, args: tuple, kids: list)
 
 # ------------------------------------------------------------ tracing
 
-def render(scene: Scene, opts: RenderSettings) -> dict[str, np.ndarray]:
-    """Trace ``scene`` in numpy (float32), mirroring shaders/trace.frag."""
-    u = frame_uniforms(scene, opts)
+def render(scene: Scene, opts: RenderSettings, curvature: bool = False,
+           offset: tuple[float, float] | None = None) -> dict[str, np.ndarray]:
+    """Trace ``scene`` in numpy (float32), mirroring shaders/trace.frag and the
+    GL runner: ``opts.samples`` passes (see ``interface.supersample``), or
+    the one pass with the rays moved by ``offset`` pixels; ``curvature`` adds
+    the mean and Gaussian curvature at the hits."""
+    if offset is not None:
+        return _trace(scene, opts, curvature, offset)
+    return supersample(lambda off: _trace(scene, opts, curvature, off), opts)
+
+
+def _trace(scene: Scene, opts: RenderSettings, curvature: bool,
+           offset: tuple[float, float]) -> dict[str, np.ndarray]:
+    """One pass of shaders/trace.frag over every pixel."""
+    u = frame_uniforms(scene, opts, curvature, offset)
     f32 = np.float32
     w, h = opts.width, opts.height
     fns = {f.name: f for f in scene.program.functions}
@@ -202,7 +214,7 @@ def render(scene: Scene, opts: RenderSettings) -> dict[str, np.ndarray]:
         return local_bound(scene.program, q.astype(f32), d, length)
 
     ys, xs = np.mgrid[0:h, 0:w].astype(f32)
-    frag = np.stack([xs + f32(0.5), ys + f32(0.5)], -1).reshape(-1, 2)
+    frag = np.stack([xs + f32(0.5), ys + f32(0.5)], -1).reshape(-1, 2) + u["sdc_subpixel"]
     res = u["sdc_resolution"]
     uv = (f32(2.0) * frag - res) / res[1]
     rd = u["sdc_cam_forward"] + uv[:, :1] * u["sdc_cam_right"] + uv[:, 1:] * u["sdc_cam_up"]
@@ -215,20 +227,37 @@ def render(scene: Scene, opts: RenderSettings) -> dict[str, np.ndarray]:
     t, steps, hit, surf = _march(field, bound, ro, rd, u)
     evals = steps.copy()
 
-    # Normals: central differences, h = max(eps * t, 1e-4).
+    # Normals: central differences, h = max(eps * t, 1e-4); the taps are hs
+    # apart, sdc_hessian_step if that is larger (curvature).
     hits = np.flatnonzero(hit)
     pos = ro + rd[hits] * t[hits, None]
     hstep = np.maximum(eps * t[hits], f32(1e-4))
+    hs = np.maximum(hstep, u["sdc_hessian_step"])
     grad = np.zeros((len(hits), 3), f32)
+    fsum = np.zeros((len(hits), 3), f32)
     for k in range(6):
         tap = np.zeros(3, f32)
         tap[k // 2] = 1.0 if k % 2 == 0 else -1.0
-        r = field(pos + tap * hstep[:, None])
+        r = field(pos + tap * hs[:, None])
         grad[:, k // 2] += r[:, 0] if k % 2 == 0 else -r[:, 0]
+        fsum[:, k // 2] += r[:, 0]
     evals[hits] += 6
     glen = np.sum(grad * grad, -1)
     nrm = np.where(glen[:, None] > 0, _normalize(grad), -rd[hits])
-    base = np.where(surf[hits, 1:2] < 0, u["sdc_default_color"], surf[hits, 1:])
+    hmean = np.zeros(n, f32)
+    kgauss = np.zeros(n, f32)
+    if u["sdc_hessian_step"] > 0:
+        mixed = np.zeros((len(hits), 3), f32)
+        for k in range(12):
+            r = field(pos + _mixed_tap(k) * hs[:, None])
+            c = k % 4
+            mixed[:, k // 4] += r[:, 0] if c in (0, 3) else -r[:, 0]
+        evals[hits] += 12
+        hmean[hits], kgauss[hits] = _curvature(grad, fsum, mixed, surf[hits, 0], hs)
+    if u["sdc_shading"] == SHADINGS.index("curvature"):
+        base = _curvature_color(hmean[hits], u["sdc_curvature_scale"])
+    else:
+        base = np.where(surf[hits, 1:2] < 0, u["sdc_default_color"], surf[hits, 1:])
 
     # Lights with soft shadows.
     lit = np.zeros((len(hits), 3), f32)
@@ -261,15 +290,67 @@ def render(scene: Scene, opts: RenderSettings) -> dict[str, np.ndarray]:
     color[hits] = np.clip(c, 0, 1) ** f32(1.0 / 2.2)
     normal = np.zeros((n, 3), f32)
     normal[hits] = nrm
-    depth = np.where(hit, t, f32(-1.0))
 
     def layer(a: np.ndarray) -> np.ndarray:
         return a.reshape(h, w, -1)[::-1]
 
     out_color = np.concatenate([color, hit[:, None].astype(f32)], -1)
-    out_geom = np.concatenate([normal, depth[:, None]], -1)
-    out_stats = np.stack([steps, evals, t, np.zeros(n)], -1).astype(f32)
-    return images(layer(out_color), layer(out_geom), layer(out_stats))
+    out_geom = np.concatenate([normal, t[:, None]], -1)
+    out_stats = np.stack([steps, evals, hmean, kgauss], -1).astype(f32)
+    return images(layer(out_color), layer(out_geom), layer(out_stats),
+                  wants_curvature(opts, curvature))
+
+
+def _mixed_tap(k: int) -> np.ndarray:
+    """sdc_mixed_tap: the offset of mixed tap k of the Hessian (pair of axes
+    k // 4: xy, xz, yz; signs k % 4: ++, +-, -+, --)."""
+    m, c = divmod(k, 4)
+    tap = np.zeros(3, np.float32)
+    tap[1 if m == 2 else 0] = 1.0 if c < 2 else -1.0
+    tap[1 if m == 0 else 2] = 1.0 if c % 2 == 0 else -1.0
+    return tap
+
+
+def _curvature(grad, fsum, mixed, f0, hs):
+    """Mean and Gaussian curvature from the taps, as in shaders/trace.frag:
+    g = grad / 2hs, the Hessian's diagonal (f+ + f- - 2 f0) / hs^2 and its
+    mixed terms / 4hs^2, then K = g^T adj(Hf) g / |g|^4 and
+    H = (|g|^2 tr(Hf) - g^T Hf g) / (2 |g|^3) (0 where g = 0)."""
+    f32 = np.float32
+    g = grad / (f32(2.0) * hs)[:, None]
+    d = (fsum - f32(2.0) * f0[:, None]) / (hs * hs)[:, None]
+    m = mixed / (f32(4.0) * hs * hs)[:, None]
+    gx, gy, gz = g.T
+    dx, dy, dz = d.T
+    mx, my, mz = m.T
+    n2 = gx * gx + gy * gy + gz * gz
+    ghg = gx * gx * dx + gy * gy * dy + gz * gz * dz \
+        + f32(2.0) * (gx * gy * mx + gx * gz * my + gy * gz * mz)
+    axx = dy * dz - mz * mz
+    ayy = dx * dz - my * my
+    azz = dx * dy - mx * mx
+    axy = my * mz - mx * dz
+    axz = mx * mz - my * dy
+    ayz = mx * my - dx * mz
+    gag = gx * gx * axx + gy * gy * ayy + gz * gz * azz \
+        + f32(2.0) * (gx * gy * axy + gx * gz * axz + gy * gz * ayz)
+    ok = n2 > 0
+    safe = np.where(ok, n2, f32(1.0))
+    gauss = np.where(ok, gag / (safe * safe), f32(0.0))
+    mean = np.where(ok, (safe * (dx + dy + dz) - ghg) / (f32(2.0) * safe * np.sqrt(safe)),
+                    f32(0.0))
+    return mean.astype(f32), gauss.astype(f32)
+
+
+def _curvature_color(hmean: np.ndarray, scale: np.float32) -> np.ndarray:
+    """sdc_curvature_color: the ramp of curvature shading."""
+    f32 = np.float32
+    v = hmean * scale
+    v = (v / (f32(1.0) + np.abs(v)))[:, None]
+    flat = np.array([0.9, 0.9, 0.86], f32)
+    convex = flat + (np.array([0.86, 0.16, 0.1], f32) - flat) * v
+    concave = flat + (np.array([0.1, 0.3, 0.9], f32) - flat) * -v
+    return np.where(v >= 0, convex, concave).astype(f32)
 
 
 def _clip(ro, rd, u):

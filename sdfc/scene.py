@@ -132,21 +132,34 @@ class Scene:
         return geometry.curvature(self, _points(points))
 
     def render(self, width: int | None = None, height: int | None = None,
-               backend: str = "gl", **settings: Any) -> dict[str, np.ndarray]:
+               backend: str = "gl", curvature: bool = False,
+               offset: tuple[float, float] | None = None,
+               **settings: Any) -> dict[str, np.ndarray]:
         """Trace the scene. Returns a dict of arrays, rows top to bottom:
         ``color`` (H, W, 3) float in [0, 1], ``depth`` (H, W) ray distance (inf
         on misses), ``normal`` (H, W, 3), ``steps`` (H, W) tracing steps,
-        ``evals`` (H, W) field evaluations, ``hit`` (H, W) bool.  Keyword
-        arguments override the scene's render settings."""
+        ``evals`` (H, W) field evaluations, ``hit`` (H, W) bool, ``t`` (H, W)
+        the ray distance where tracing stopped.  With ``curvature`` (or
+        ``shading="curvature"``) also ``mean_curvature`` and
+        ``gauss_curvature`` (H, W), NaN on misses.  Keyword arguments override
+        the scene's render settings: ``samples=N`` averages the colour of N
+        sub-pixel passes in linear light (the other images come from the pass
+        through the pixel centres); ``offset=(dx, dy)`` instead traces the one
+        pass with the rays moved by that many pixels (x right, y up)."""
         _check_backend(backend)
         opts = self.settings.replace(width=width, height=height, **settings)
+        if offset is not None:
+            off = np.asarray(offset, dtype=np.float64)
+            if off.shape != (2,) or not np.all(np.isfinite(off)):
+                raise UsageError(f"offset must be two finite numbers (pixels), got {offset!r}")
+            offset = (float(off[0]), float(off[1]))
         if backend == "gl":
             from . import gl
 
-            return gl.render(self, opts)
+            return gl.render(self, opts, curvature=curvature, offset=offset)
         from . import reference
 
-        return reference.render(self, opts)
+        return reference.render(self, opts, curvature=curvature, offset=offset)
 
     # ------------------------------------------------------------ JSON
     def to_dict(self) -> dict:

@@ -16,6 +16,8 @@ from .errors import SceneError
 from .params import Param
 
 TRACERS = ("march", "sphere", "enhanced", "segment")  # order = the tracer's uniform int
+SHADINGS = ("color", "curvature")  # order = the uniform int sdc_shading
+MAX_SAMPLES = 64  # most supersampling passes of one frame
 MAX_SIZE = 8192  # largest image side accepted, in pixels (documented cap)
 
 
@@ -167,6 +169,10 @@ class RenderSettings(Record):
     march_step: float = 0.02
     refine_steps: int = 16
     growth: float = 2.0
+    shading: str = "color"
+    curvature_step: float = 0.01
+    curvature_scale: float = 1.0
+    samples: int = 1
 
     FIELDS = (
         Param("width", "int", "image width in pixels", 640, minimum=1, maximum=MAX_SIZE),
@@ -198,6 +204,18 @@ class RenderSettings(Record):
               "change", 16, minimum=0, maximum=64),
         Param("growth", "float", "segment tracer: the next candidate segment is this "
               "times the last step", 2.0, minimum=1.0, maximum=16.0, exclusive=True),
+        Param("shading", "enum", "surface colour: color (the scene's colours, lit) or "
+              "curvature (the mean curvature H on a ramp from blue, concave, through grey, "
+              "flat, to red, convex, lit)", "color", choices=SHADINGS),
+        Param("curvature_step", "float", "curvature (shading or AOV): finite-difference "
+              "step of the Hessian's taps, also used by the normal taps then", 0.01,
+              minimum=0.0, maximum=1.0, exclusive=True),
+        Param("curvature_scale", "float", "curvature shading: H is shown as u = H s / "
+              "(1 + |H s|), s this scale (u = 0.5 on a sphere of radius 1 / s)", 1.0,
+              minimum=0.0, exclusive=True),
+        Param("samples", "int", "supersampling: traced sub-pixel positions per pixel, "
+              "colour averaged in linear light (1: the pixel centre only)", 1, minimum=1,
+              maximum=MAX_SAMPLES),
     )
 
     def __post_init__(self) -> None:

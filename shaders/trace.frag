@@ -1,7 +1,8 @@
 // sdfc sphere tracer.  Every evaluation of the scene goes through the single
 // call of sdc_scene() in the loop below: marching, the six normal taps, the
-// soft-shadow rays and the ambient-occlusion samples are phases of one state
-// machine, so drivers that inline every call site (Mesa) inline the scene once.
+// twelve mixed taps of the Hessian (when curvature is wanted), the soft-shadow
+// rays and the ambient-occlusion samples are phases of one state machine, so
+// drivers that inline every call site (Mesa) inline the scene once.
 //
 // Inputs: the target declares, before this file, sdc_resolution, the camera
 // (sdc_cam_pos, sdc_cam_right, sdc_cam_up, sdc_cam_forward), sdc_inv_lipschitz,
@@ -9,8 +10,11 @@
 // sdc_ao_samples, sdc_ambient, sdc_default_color, sdc_bg_top, sdc_bg_bottom,
 // sdc_light_pos[], sdc_light_color[], SDC_LIGHTS, and the tracer's choice and
 // parameters sdc_tracer (0 march, 1 sphere, 2 enhanced, 3 segment),
-// sdc_relaxation, sdc_march_step, sdc_refine_steps, sdc_growth and the scene's
-// bounding box sdc_box_lo, sdc_box_hi: uniforms in the glsl and
+// sdc_relaxation, sdc_march_step, sdc_refine_steps, sdc_growth, the scene's
+// bounding box sdc_box_lo, sdc_box_hi, the shading mode sdc_shading (0 colour,
+// 1 curvature), the Hessian's tap step sdc_hessian_step (0: no curvature),
+// sdc_curvature_scale and the sub-pixel offset of the rays sdc_subpixel (in
+// pixels, from the pixel centre): uniforms in the glsl and
 // webgl2 targets, constants (and camera variables) in the Shadertoy one.
 // Each target's own main() (or mainImage()) calls sdc_trace() once.
 
@@ -20,6 +24,8 @@ const int SDC_SHADOW = 2;
 const int SDC_AO = 3;
 const int SDC_DONE = 4;
 const int SDC_REFINE = 5;
+const int SDC_HESSIAN = 6;
+const int SDC_SHADING_CURVATURE = 1;
 const int SDC_TRACER_MARCH = 0;
 const int SDC_TRACER_SPHERE = 1;
 const int SDC_TRACER_ENHANCED = 2;
@@ -63,11 +69,34 @@ vec3 sdc_tap(int k) {
     return s * vec3(axis == 0 ? 1.0 : 0.0, axis == 1 ? 1.0 : 0.0, axis == 2 ? 1.0 : 0.0);
 }
 
+// Mixed tap k (0..11) of the Hessian: the pair of axes k / 4 (xy, xz, yz) and
+// the signs k % 4 (++, +-, -+, --) of the offsets along them.
+vec3 sdc_mixed_tap(int k) {
+    int m = k / 4;
+    int c = k % 4;
+    vec3 a = m == 2 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0);
+    vec3 b = m == 0 ? vec3(0.0, 1.0, 0.0) : vec3(0.0, 0.0, 1.0);
+    return (c < 2 ? a : -a) + (c % 2 == 0 ? b : -b);
+}
+
+// Curvature shading: the mean curvature H squashed to u = Hs / (1 + |Hs|) in
+// (-1, 1) (s: sdc_curvature_scale) on a ramp from blue (concave) through a
+// light grey (flat) to red (convex).
+vec3 sdc_curvature_color(float hm) {
+    float u = hm * sdc_curvature_scale;
+    u = u / (1.0 + abs(u));
+    vec3 flat_color = vec3(0.9, 0.9, 0.86);
+    return u >= 0.0 ? mix(flat_color, vec3(0.86, 0.16, 0.1), u)
+                    : mix(flat_color, vec3(0.1, 0.3, 0.9), -u);
+}
+
 // Traces the ray through pixel centre `frag` (window coordinates, origin at
-// the bottom left).  out_color: rgb, a = 1 on a hit; out_geom: normal and ray
-// distance (-1 on misses); out_stats: tracing steps and field evaluations.
+// the bottom left) moved by sdc_subpixel.  out_color: rgb, a = 1 on a hit;
+// out_geom: normal and the ray distance where tracing stopped (hit or not);
+// out_stats: tracing steps, field evaluations, mean and Gaussian curvature
+// (0 without a hit or with sdc_hessian_step 0).
 void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_stats) {
-    vec2 uv = (2.0 * frag - sdc_resolution) / sdc_resolution.y;
+    vec2 uv = (2.0 * (frag + sdc_subpixel) - sdc_resolution) / sdc_resolution.y;
     vec3 ro = sdc_cam_pos;
     vec3 rd = normalize(sdc_cam_forward + uv.x * sdc_cam_right + uv.y * sdc_cam_up);
 
@@ -79,6 +108,13 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
     vec3 pos = ro;
     vec4 surf = vec4(0.0);
     vec3 grad = vec3(0.0);
+    // Curvature: the tap step hs (h, or sdc_hessian_step if larger), the sums
+    // f(p + hs e_i) + f(p - hs e_i), the mixed sums (xy, xz, yz) and H, K.
+    float hs = 0.0;
+    vec3 fsum = vec3(0.0);
+    vec3 mixed = vec3(0.0);
+    float hmean = 0.0;
+    float kgauss = 0.0;
     vec3 nrm = vec3(0.0);
     vec3 base = vec3(0.0);
     vec3 lit = vec3(0.0);
@@ -117,17 +153,19 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
 
     // Enough iterations for every phase; a constant expression where the
     // settings are constants (Shadertoy), as some ES compilers prefer.
-    for (int i = 0; i < sdc_max_steps + 6 + SDC_LIGHTS * sdc_shadow_steps + sdc_ao_samples;
+    for (int i = 0; i < sdc_max_steps + 18 + SDC_LIGHTS * sdc_shadow_steps + sdc_ao_samples;
          i++) {
         if (phase == SDC_DONE) break;
         vec3 q;
         if (phase == SDC_MARCH || phase == SDC_REFINE) q = ro + rd * t;
-        else if (phase == SDC_NORMAL) q = pos + sdc_tap(k) * h;
+        else if (phase == SDC_NORMAL) q = pos + sdc_tap(k) * hs;
+        else if (phase == SDC_HESSIAN) q = pos + sdc_mixed_tap(k) * hs;
         else if (phase == SDC_SHADOW) q = spos + ldir * st;
         else q = pos + nrm * (0.01 + 0.12 * float(k) / float(max(sdc_ao_samples - 1, 1)));
 
         vec4 r = sdc_scene(q);
         evals++;
+        bool shading = false;  // the geometry of the hit is complete: shade it
 
         if (phase == SDC_MARCH || phase == SDC_REFINE) {
             // Shared termination rule: a hit where |f| < epsilon * t; a miss
@@ -153,6 +191,7 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
                 pos = q;
                 surf = r;
                 h = max(sdc_epsilon * t, 1e-4);
+                hs = max(h, sdc_hessian_step);
                 phase = SDC_NORMAL;
                 k = 0;
             } else if (phase == SDC_REFINE) {
@@ -210,22 +249,41 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
             }
         } else if (phase == SDC_NORMAL) {
             grad[k / 2] += (k % 2 == 0 ? r.x : -r.x);
+            fsum[k / 2] += r.x;
             k++;
             if (k == 6) {
                 nrm = dot(grad, grad) > 0.0 ? normalize(grad) : -rd;
-                base = surf.y < 0.0 ? sdc_default_color : surf.yzw;
                 k = 0;
-                if (sdc_shadow_steps > 0 && SDC_LIGHTS > 0) {
-                    phase = SDC_SHADOW;
-                    spos = pos + nrm * (2.0 * h);
-                    ldir = sdc_light_dir(0, spos);
-                    ldist = sdc_light_dist(0, spos);
-                    st = 0.02;
-                    shade = 1.0;
-                    sstep = 0;
-                } else {
-                    for (int j = 0; j < SDC_LIGHTS; j++) lit += sdc_light_term(j, pos, nrm, rd, base, 1.0);
-                    phase = sdc_ao_samples > 0 ? SDC_AO : SDC_DONE;
+                if (sdc_hessian_step > 0.0) phase = SDC_HESSIAN;
+                else shading = true;
+            }
+        } else if (phase == SDC_HESSIAN) {
+            int c = k % 4;
+            mixed[k / 4] += (c == 0 || c == 3) ? r.x : -r.x;
+            k++;
+            if (k == 12) {
+                // Gradient and Hessian by central differences; then the
+                // course's K = g^T adj(Hf) g / |g|^4 and
+                // H = (|g|^2 tr(Hf) - g^T Hf g) / (2 |g|^3).
+                k = 0;
+                shading = true;
+                vec3 g = grad / (2.0 * hs);
+                vec3 d = (fsum - 2.0 * surf.x) / (hs * hs);
+                vec3 m = mixed / (4.0 * hs * hs);
+                float n2 = g.x * g.x + g.y * g.y + g.z * g.z;
+                float ghg = g.x * g.x * d.x + g.y * g.y * d.y + g.z * g.z * d.z
+                            + 2.0 * (g.x * g.y * m.x + g.x * g.z * m.y + g.y * g.z * m.z);
+                float axx = d.y * d.z - m.z * m.z;
+                float ayy = d.x * d.z - m.y * m.y;
+                float azz = d.x * d.y - m.x * m.x;
+                float axy = m.y * m.z - m.x * d.z;
+                float axz = m.x * m.z - m.y * d.y;
+                float ayz = m.x * m.y - d.x * m.z;
+                float gag = g.x * g.x * axx + g.y * g.y * ayy + g.z * g.z * azz
+                            + 2.0 * (g.x * g.y * axy + g.x * g.z * axz + g.y * g.z * ayz);
+                if (n2 > 0.0) {
+                    kgauss = gag / (n2 * n2);
+                    hmean = (n2 * (d.x + d.y + d.z) - ghg) / (2.0 * n2 * sqrt(n2));
                 }
             }
         } else if (phase == SDC_SHADOW) {
@@ -256,6 +314,22 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
                 phase = SDC_DONE;
             }
         }
+        if (shading) {
+            if (sdc_shading == SDC_SHADING_CURVATURE) base = sdc_curvature_color(hmean);
+            else base = surf.y < 0.0 ? sdc_default_color : surf.yzw;
+            if (sdc_shadow_steps > 0 && SDC_LIGHTS > 0) {
+                phase = SDC_SHADOW;
+                spos = pos + nrm * (2.0 * h);
+                ldir = sdc_light_dir(0, spos);
+                ldist = sdc_light_dist(0, spos);
+                st = 0.02;
+                shade = 1.0;
+                sstep = 0;
+            } else {
+                for (int j = 0; j < SDC_LIGHTS; j++) lit += sdc_light_term(j, pos, nrm, rd, base, 1.0);
+                phase = sdc_ao_samples > 0 ? SDC_AO : SDC_DONE;
+            }
+        }
     }
 
     vec3 color;
@@ -266,6 +340,6 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
         color = mix(sdc_bg_bottom, sdc_bg_top, 0.5 + 0.5 * rd.y);
     }
     out_color = vec4(color, hit ? 1.0 : 0.0);
-    out_geom = vec4(nrm, hit ? t : -1.0);
-    out_stats = vec4(float(steps), float(evals), t, 0.0);
+    out_geom = vec4(nrm, t);
+    out_stats = vec4(float(steps), float(evals), hmean, kgauss);
 }

@@ -276,7 +276,8 @@ def test_aovs_videos_and_contact_sheet(tmp_path, gl_ready):
     assert names["color"] == ["000.png", "006.png", "012.png", "018.png"]
     assert names["depth_raw"] == ["000.npy", "006.npy", "012.npy", "018.npy"]
     scene = Animation.load(spin).frame(12)
-    image = scene.render(34, 22)
+    # A curvature AOV among them: the job traces with curvature on (wider taps).
+    image = scene.render(34, 22, curvature=True)
     png16 = (out / "color" / "012.png").read_bytes()
     assert png16[24:26] == bytes([16, 2])  # IHDR: 16 bits per channel, RGB
     assert png16 == outputs.png(image["color"], 16, level=6)
