@@ -3,8 +3,10 @@
 The molecule is the blob scene of the public Segment Tracing code (Galin,
 Guerin, Paris, Peytavie, Eurographics 2020; particle centres and MIT licence
 in bench/data): 1,001 blobs of radius 2.25 with the falloff (1 - r^2/R^2)^3,
-summed to the iso-value 0.5, seen from (0, -80, 0) with +z up and an image
-plane at distance 1 of half extent 0.7239 (a 71.8 degree field of view).
+summed to the iso-value 0.5 (the plain field: ``far_field`` 0), seen from
+(0, -80, 0) with +z up and an image plane at distance 1 of half extent 0.7239
+(a 71.8 degree field of view).
+Epsilon 1.5e-5 is the paper's 1e-3 at the molecule's distance (|f| < epsilon t).
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ import sdfc  # noqa: E402
 PARTICLES = Path(__file__).resolve().parent / "data" / "particles.txt"
 
 
-def molecule(epsilon: float = 1e-5, max_steps: int = 512) -> sdfc.Scene:
+def molecule(epsilon: float = 1.5e-5, max_steps: int = 512) -> sdfc.Scene:
     """The molecule scene, 500 x 500."""
     centres = np.loadtxt(PARTICLES)
     blobs = [sdfc.blob(centre=tuple(float(x) for x in c), radius=2.25) for c in centres]
@@ -31,7 +33,8 @@ def molecule(epsilon: float = 1e-5, max_steps: int = 512) -> sdfc.Scene:
                          fov=math.degrees(2 * math.atan(0.7239)))
     settings = sdfc.RenderSettings(width=500, height=500, epsilon=epsilon,
                                    max_distance=200.0, max_steps=max_steps)
-    return sdfc.Scene(sdfc.blend(*blobs, threshold=0.5), camera=camera, settings=settings)
+    root = sdfc.blend(*blobs, threshold=0.5, far_field=0.0)
+    return sdfc.Scene(root, camera=camera, settings=settings)
 
 
 def single_primitive() -> sdfc.Scene:

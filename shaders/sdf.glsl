@@ -325,8 +325,8 @@ vec2 sdc_blob_segment(vec3 p, vec3 a, vec3 b, float radius, float strength) {
 
 vec2 sdc_field_add(vec2 a, vec2 b) { return vec2(a.x + b.x, min(a.y, b.y)); }
 
-float sdc_blend(vec2 total, float threshold, float inv_lipschitz) {
-    return (threshold - total.x) * inv_lipschitz + max(total.y, 0.0);
+float sdc_blend(vec2 total, float threshold, float inv_lipschitz, float far_field) {
+    return (threshold - total.x) * inv_lipschitz + far_field * max(total.y, 0.0);
 }
 
 // Lowered forms (sdfc/lower.py): fused transforms, distance scaling, colour.

@@ -33,7 +33,7 @@ float sdc_seg_sphere(vec3 a, vec3 d, float len, float radius) {
 // Blob fields: their slope bound where the segment meets the support (else
 // 0), and how far along the segment it surely stays inside the support: where
 // it leaves a ball around a that the support holds (0 when a is outside).
-// 1.7173003 is the slope bound of the falloff (1 - r^2)^3, 96 / (25 sqrt 5),
+// 1.7173003 is the largest slope of the falloff (1 - r^2)^3, 96 / (25 sqrt 5),
 // rounded up.
 float sdc_seg_exit(vec3 a, vec3 d, vec3 centre, float reach) {
     vec3 ca = centre - a;
@@ -50,9 +50,18 @@ float sdc_seg_touch(vec3 a, vec3 d, float len, vec3 centre, float reach, float s
     return dot(gap, gap) < reach * reach ? slope * length(d) : 0.0;
 }
 
+// A point field's slope s 6 r / R^2 (1 - r^2 / R^2)^2 is largest at r = R / sqrt 5
+// and falls away on both sides: over the distances [r0, r1] from the centre
+// that the segment spans it is largest at the one nearest R / sqrt 5.
 vec2 sdc_seg_blob(vec3 a, vec3 d, float len, vec3 centre, float radius, float strength) {
-    return vec2(sdc_seg_touch(a, d, len, centre, radius, 1.7173003 * strength / radius),
-                sdc_seg_exit(a, d, centre, radius));
+    vec3 ca = centre - a;
+    float u = clamp(dot(ca, d) / max(dot(d, d), 1e-30), 0.0, len);
+    float r0 = length(a + d * u - centre);
+    float r1 = max(length(ca), length(a + d * len - centre));
+    float r = clamp(0.4472136 * radius, r0, r1);
+    float w = 1.0 - r * r / (radius * radius);
+    float slope = r0 < radius ? 6.0 * strength * r / (radius * radius) * w * w : 0.0;
+    return vec2(slope * length(d), sdc_seg_exit(a, d, centre, radius));
 }
 
 // The support of a segment skeleton lies within the ball around its midpoint
@@ -71,11 +80,12 @@ vec2 sdc_seg_blob_segment(vec3 a, vec3 d, float len, vec3 p0, vec3 p1, float rad
 // longest of theirs.
 vec2 sdc_seg_field_add(vec2 a, vec2 b) { return vec2(a.x + b.x, max(a.y, b.y)); }
 
-// The blend (T - sum g) / sum L + max(support distance, 0): inside the
+// The blend (T - sum g) / sum L + w max(support distance, 0): inside the
 // supports only the first term varies, by at most the summed slopes of the
-// fields the segment meets; outside them only the second, by |d|, which counts
+// fields the segment meets; outside them only the second, by w |d|, which counts
 // unless the segment surely stays inside the supports.
-float sdc_seg_blend(vec2 total, vec3 d, float len, float threshold, float inv_lipschitz) {
+float sdc_seg_blend(vec2 total, vec3 d, float len, float threshold, float inv_lipschitz,
+                    float far_field) {
     float k = total.x * inv_lipschitz;
-    return len > total.y ? max(k, length(d)) : k;
+    return len > total.y ? max(k, far_field * length(d)) : k;
 }

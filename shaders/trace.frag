@@ -130,11 +130,15 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
         evals++;
 
         if (phase == SDC_MARCH || phase == SDC_REFINE) {
-            // Shared termination rule: a hit where |f| < epsilon * t; a miss
-            // beyond sdc_max_distance or after sdc_max_steps steps.
+            // Shared termination rule: a hit where |f| < epsilon * t (and, for
+            // segment tracing, its own distance estimate |f| / K too: its local
+            // bound K may be far below 1); a miss beyond sdc_max_distance or
+            // after sdc_max_steps steps.
             steps++;
             float rad = abs(r.x) * sdc_inv_lipschitz;
-            bool found = abs(r.x) < sdc_epsilon * t;
+            float kb = 1.0;
+            if (sdc_tracer == SDC_TRACER_SEGMENT) kb = sdc_bound(q, rd, seg);
+            bool found = abs(r.x) < sdc_epsilon * t * min(kb, 1.0);
             bool overshot = false;
             if (phase == SDC_REFINE) {
                 // Bisection of the bracket; it ends on the surface.
@@ -183,7 +187,6 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
                 // Step by |f| over the bound of the slope along the candidate
                 // segment, at most the segment; the next candidate is the step
                 // grown by sdc_growth (Galin et al. 2020).
-                float kb = sdc_bound(q, rd, seg);
                 float stride = kb > abs(r.x) / seg ? abs(r.x) / kb : seg;
                 t += stride;
                 seg = sdc_growth * stride;

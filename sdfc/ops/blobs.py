@@ -7,8 +7,8 @@ to the skeleton; its slope is at most 96 s / (25 sqrt(5) R) = 1.7173 s / R.
 zero set is the iso-surface sum g = T, so it is a distance bound.  Far from
 the blobs that is the constant T / sum(L_i), which would make the tracer crawl:
 each field also reports the distance to its support (skeleton distance minus R),
-and blend adds the positive part of the nearest one.  The sum stays 1-Lipschitz
-(inside the supports only the first term varies, outside only the second, and
+and blend adds the positive part of the nearest one (times ``far_field``).  The
+sum stays 1-Lipschitz (inside the supports only the first term varies, outside only the second, and
 the two meet where every g is 0) and a distance bound (from outside, the surface
 is at least T / sum(L_i) beyond the supports).  A field value is therefore a
 pair (g, support distance).
@@ -56,8 +56,8 @@ def np_field_add(a, b):
     return np.stack([a[..., 0] + b[..., 0], np.minimum(a[..., 1], b[..., 1])], -1)
 
 
-def np_blend(total, threshold, inv_lipschitz):
-    return (threshold - total[..., 0]) * inv_lipschitz + np.maximum(total[..., 1], 0)
+def np_blend(total, threshold, inv_lipschitz, far_field):
+    return (threshold - total[..., 0]) * inv_lipschitz + far_field * np.maximum(total[..., 1], 0)
 
 
 # ---------------------------------------------------------------- local bounds
@@ -81,8 +81,16 @@ def np_seg_touch(a, d, length_, centre, reach, slope):
 
 
 def np_seg_blob(a, d, length_, centre, radius, strength):
-    return np.stack([np_seg_touch(a, d, length_, centre, radius, BLOB_SLOPE * strength / radius),
-                     np_seg_exit(a, d, centre, radius)], -1)
+    c = arr(centre)
+    ca = c - a
+    u = clamp(dot(ca, d) / np.maximum(dot(d, d), 1e-30), 0, length_)
+    r0 = np.sqrt(dot(a + d * u[..., None] - c, a + d * u[..., None] - c))
+    end = a + d * np.asarray(length_)[..., None] - c
+    r1 = np.maximum(np.sqrt(dot(ca, ca)), np.sqrt(dot(end, end)))
+    r = clamp(np.float32(0.4472136) * radius, r0, r1)
+    w = 1 - r * r / (radius * radius)
+    slope = np.where(r0 < radius, 6 * strength * r / (radius * radius) * w * w, 0)
+    return np.stack([slope * np.sqrt(dot(d, d)), np_seg_exit(a, d, centre, radius)], -1)
 
 
 def np_seg_blob_segment(a, d, length_, p0, p1, radius, strength):
@@ -99,9 +107,9 @@ def np_seg_field_add(a, b):
     return np.stack([a[..., 0] + b[..., 0], np.maximum(a[..., 1], b[..., 1])], -1)
 
 
-def np_seg_blend(total, d, length_, threshold, inv_lipschitz):
+def np_seg_blend(total, d, length_, threshold, inv_lipschitz, far_field):
     k = total[..., 0] * inv_lipschitz
-    return np.where(length_ > total[..., 1], np.maximum(k, np.sqrt(dot(d, d))), k)
+    return np.where(length_ > total[..., 1], np.maximum(k, far_field * np.sqrt(dot(d, d))), k)
 
 
 RADIUS = Param("radius", "float", "radius of the field's support", minimum=0.0, exclusive=True)
@@ -139,11 +147,16 @@ BLOBS: tuple[Op, ...] = (
            Local("sdc_seg_blob_segment", np_seg_blob_segment)),
     Op("blend", "blend", "sum of blob fields; the surface is where the sum reaches "
        "`threshold`", (Param("threshold", "float", "iso-value T of the summed field", 0.5,
-                             minimum=0.0, exclusive=True),),
+                             minimum=0.0, exclusive=True),
+                       Param("far_field", "float", "weight w of the distance to the supports "
+                             "added outside them: 1 lets sphere tracing stride through empty "
+                             "space, 0 leaves the plain field, which segment tracing crosses "
+                             "faster (its local bound is 0 where no support is met)", 1.0,
+                             minimum=0.0, maximum=1.0)),
        min_children=1, max_children=None, glsl="sdc_blend", numpy=np_blend,
-       prepare=lambda p, kids: (p["threshold"], 1 / _total_lipschitz(kids)),
+       prepare=lambda p, kids: (p["threshold"], 1 / _total_lipschitz(kids), p["far_field"]),
        lipschitz=lambda p, kids: 1.0, exact=lambda p, kids: False,
        bounds=lambda p, kids: hull([k.bounds for k in kids]),
-       exact_doc="bound: (T - sum g) / sum L_i + max(distance to the supports, 0)",
+       exact_doc="bound: (T - sum g) / sum L_i + w max(distance to the supports, 0)",
        lipschitz_doc="1", local=Local("sdc_seg_blend", np_seg_blend)),
 )
