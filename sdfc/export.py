@@ -94,6 +94,8 @@ def compile(scene: Scene, target: str = "glsl", inline: bool = False,  # noqa: A
     baked); ``name`` (for example the scene file's name) titles the
     ``shadertoy`` and ``html`` exports."""
     if target in glsl.TARGETS:
+        if inline:  # a shader with its numbers baked in stands alone
+            scene = standalone(scene)
         return glsl.fragment(scene.program, len(scene.lights), target, inline,
                              function_notes(scene))
     if target == "shadertoy":
@@ -103,10 +105,19 @@ def compile(scene: Scene, target: str = "glsl", inline: bool = False,  # noqa: A
     raise UsageError(f"unknown target {target!r}; expected one of {', '.join(TARGETS)}")
 
 
+def standalone(scene: Scene) -> Scene:
+    """``scene`` compiled without acceleration tables (textures), for exports
+    that must stand alone."""
+    if scene.settings.accel == "inline":
+        return scene
+    return scene.replace(settings=scene.settings.replace(accel="inline"))
+
+
 def shadertoy(scene: Scene, name: str | None = None) -> str:
     """Code for Shadertoy's Image tab: ``mainImage`` tracing ``scene``, with the
     camera, lights, background, render settings and the scene's numbers as
     constants.  iMouse zero gives exactly the scene's camera."""
+    scene = standalone(scene)
     u = frame_uniforms(scene, scene.settings)
     right, up, forward = (u["sdc_cam_right"], u["sdc_cam_up"], u["sdc_cam_forward"])
     constants = dict(u)
@@ -144,6 +155,7 @@ def html(scene: Scene, inline: bool = False, name: str | None = None,
 
     ``fragment`` replaces the page's fragment shader (default: the scene's
     ``webgl2`` shader); the page shows the compiler's log if it fails."""
+    scene = standalone(scene)
     fragment = compile(scene, "webgl2", inline) if fragment is None else fragment
     vertex = glsl.vertex("webgl2")
     u = frame_uniforms(scene, scene.settings)

@@ -104,12 +104,30 @@ def _set_uniforms(prog: moderngl.Program, values: dict[str, object]) -> None:
             prog[name].value = value
 
 
+_tables: dict[tuple[int, int], moderngl.Texture] = {}
+
+
+def _bind_table(ctx: moderngl.Context, prog: moderngl.Program, prog_ir: Program) -> None:
+    """Upload the program's acceleration table (once) and bind it to unit 0."""
+    if prog_ir.table is None or "sdc_table" not in prog:
+        return
+    key = (id(ctx), id(prog_ir.table))
+    if key not in _tables:
+        rows, width, _ = prog_ir.table.shape
+        tex = ctx.texture((width, rows), 4, prog_ir.table.tobytes(), dtype="f4")
+        tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        _tables[key] = tex
+    _tables[key].use(0)
+    prog["sdc_table"].value = 0
+
+
 def evaluate(prog_ir: Program, points: np.ndarray) -> np.ndarray:
     """Distance and colour at each point, computed by the generated GLSL."""
     ctx = context()
     prog = program(glsl.points_vertex(prog_ir), varyings=("sdc_value",))
     if prog_ir.slots:
         _set_uniforms(prog, {"sdc_p": prog_ir.values.astype(np.float32)})
+    _bind_table(ctx, prog, prog_ir)
     pts = np.ascontiguousarray(points, dtype=np.float32)
     # A surfaceless context has no default framebuffer, and without a complete
     # one bound some drivers (Mesa) skip the draw, transform feedback included.
@@ -142,6 +160,7 @@ def render(scene: Scene, opts: RenderSettings,
     ctx = context()
     prog = program(glsl.vertex(), scene.compile("glsl"))
     _set_uniforms(prog, frame_uniforms(scene, opts))
+    _bind_table(ctx, prog, scene.program)
     w, h = opts.width, opts.height
     textures = [ctx.texture((w, h), 4, dtype="f4") for _ in range(3)]
     fbo = ctx.framebuffer(color_attachments=textures)

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import accel
 from .linearize import Function, Line, Program, Slot
 
 # An installed wheel carries the helpers as sdfc/shaders; a checkout has them in
@@ -144,7 +145,7 @@ def _expr(line: Line, inline: bool) -> str:
     s = [_slot(x, inline) for x in line.slots]
     if line.op == "translate":
         return f"{a[0]} - {s[0]}"
-    if line.op == "call":
+    if line.op in ("call", "group"):
         return f"{line.callee}({a[0]})"
     call = f"{line.helper}({', '.join(a + s)})"
     return f"{line.wrap}({call})" if line.wrap else call
@@ -205,11 +206,14 @@ def scene_code(program: Program, inline: bool = False,
     ``notes`` maps a function name to text appended to the comment above it
     (for example where in the scene file the node is)."""
     notes = notes or {}
-    functions = [_function(fn, inline, notes.get(fn.name, "")) + "\n"
-                 for fn in program.functions + ((program.bound,) if bound else ())]
+    functions = [accel.glsl_function(g) for g in program.groups]
+    functions += [_function(fn, inline, notes.get(fn.name, "")) + "\n"
+                  for fn in program.functions + ((program.bound,) if bound else ())]
     parts = []
     if program.slots and not inline:
         parts.append(f"uniform vec4 sdc_p[{program.slots}];\n")
+    if program.groups:
+        parts.append(accel.TABLE_DECL)
     parts.extend(helpers(set(_IDENT_RE.findall("".join(functions)))))
     parts.extend(functions)
     return "\n".join(parts)

@@ -72,6 +72,8 @@ class Program:
     values: np.ndarray  # (slots, 4) float64
     lowered: Lowered
     bound: Function
+    groups: tuple = ()  # accel.Group, evaluated from ``table``
+    table: np.ndarray | None = None  # (rows, accel.TEX_WIDTH, 4) float32
 
     @property
     def lipschitz(self) -> float:
@@ -149,8 +151,18 @@ def _finish(node: LNode, point: int, slots: tuple, kids: list[int], emit, packer
     return kids[0]
 
 
-def linearize(lowered: Lowered) -> Program:
-    """Turn the lowered DAG into SSA functions (pure)."""
+def linearize(lowered: Lowered, accel: str = "auto") -> Program:
+    """Turn the lowered DAG into SSA functions (pure).  ``accel`` is the
+    strategy for large unions (``accel.STRATEGIES``): ``auto`` puts those of
+    ``accel.GROUP_MIN`` or more primitives on a grid, ``grid`` every eligible
+    one, ``inline`` none."""
+    from . import accel as accel_mod
+
+    if accel not in accel_mod.STRATEGIES:
+        raise ValueError(f"unknown acceleration {accel!r}; expected one of "
+                         f"{', '.join(accel_mod.STRATEGIES)}")
+    groups: dict[bytes, accel_mod.Group] = {}
+    group_base = [0]
     uses: Counter[bytes] = Counter()
     stack, seen = [lowered.root], {lowered.root.digest}
     while stack:
@@ -193,6 +205,15 @@ def linearize(lowered: Lowered) -> Program:
                 key = (node.digest, point)
                 if key in memo:
                     results.append(memo[key])
+                    continue
+                if accel_mod.eligible(node, accel):
+                    if node.digest not in groups:
+                        g = accel_mod.build(node, f"sdc_group{len(groups)}", group_base[0])
+                        group_base[0] += accel_mod.texels(g)
+                        groups[node.digest] = g
+                    dst = emit("dist", "group", (point,), callee=groups[node.digest].name)
+                    memo[key] = dst
+                    results.append(dst)
                     continue
                 if not is_top and is_function(node):
                     if node.digest not in names:
@@ -241,9 +262,11 @@ def linearize(lowered: Lowered) -> Program:
     functions = [done[n] for n in _callees_first(done, order)] + [main]
     from .segment import bound_function  # it builds on this module's lines
 
-    bound = bound_function(lowered, packer.put)
+    bound = bound_function(lowered, packer.put, set(groups))
     values = np.array(packer.data, dtype=np.float64).reshape(-1, 4)
-    return Program(tuple(functions), len(packer.data), values, lowered, bound)
+    found = tuple(groups.values())
+    return Program(tuple(functions), len(packer.data), values, lowered, bound, found,
+                   accel_mod.table(list(found)) if found else None)
 
 
 def _callees_first(done: dict[str, Function], order: list[str]) -> list[str]:

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import ops
+from . import accel, ops
 from .interface import frame_uniforms, images
 from .linearize import Function, Program
 from .lower import lowered_nodes
@@ -85,9 +85,13 @@ HELPERS = {**ops.numpy_helpers(), "sdc_affine": np_affine, "sdc_scale_dist": np_
 
 def evaluate(program: Program, points: np.ndarray) -> np.ndarray:
     """(N, 4) distance and colour at ``points``, in the points' dtype."""
-    fns = {f.name: f for f in program.functions}
     with deep_recursion():
-        return _run(fns, program.functions[-1], points)
+        return _run(_callees(program), program.functions[-1], points)
+
+
+def _callees(program: Program) -> dict:
+    """What a line may call by name: functions and accelerated groups."""
+    return {**{f.name: f for f in program.functions}, **{g.name: g for g in program.groups}}
 
 
 def local_bound(program: Program, start: np.ndarray, direction: np.ndarray,
@@ -109,6 +113,8 @@ def _run(fns: dict[str, Function], fn: Function, *inputs: np.ndarray) -> np.ndar
                   for s in line.slots]
         if line.op == "call":
             out = _run(fns, fns[line.callee], args[0])
+        elif line.op == "group":
+            out = accel.evaluate(fns[line.callee], args[0], HELPERS)
         elif line.op == "translate":
             out = args[0] - consts[0]
         else:
@@ -191,7 +197,7 @@ def render(scene: Scene, opts: RenderSettings) -> dict[str, np.ndarray]:
     u = frame_uniforms(scene, opts)
     f32 = np.float32
     w, h = opts.width, opts.height
-    fns = {f.name: f for f in scene.program.functions}
+    fns = _callees(scene.program)
     scene_fn = scene.program.functions[-1]
 
     def field(q: np.ndarray) -> np.ndarray:

@@ -51,8 +51,9 @@ class Scene:
     # ------------------------------------------------------------ compiler
     @cached_property
     def program(self) -> Program:
-        """The lowered, linearized scene (cached)."""
-        return linearize(lower(self.root))
+        """The lowered, linearized scene (cached), large unions accelerated as
+        the ``accel`` setting says."""
+        return linearize(lower(self.root), self.settings.accel)
 
     @property
     def lipschitz(self) -> float:
@@ -122,13 +123,14 @@ class Scene:
         arguments override the scene's render settings."""
         _check_backend(backend)
         opts = self.settings.replace(width=width, height=height, **settings)
+        scene = self if opts.accel == self.settings.accel else self.replace(settings=opts)
         if backend == "gl":
             from . import gl
 
-            return gl.render(self, opts)
+            return gl.render(scene, opts)
         from . import reference
 
-        return reference.render(self, opts)
+        return reference.render(scene, opts)
 
     # ------------------------------------------------------------ JSON
     def to_dict(self) -> dict:

@@ -64,10 +64,12 @@ def local_digests(root: LNode) -> set[bytes]:
     return local
 
 
-def bound_function(lowered: Lowered, put: Callable) -> Function:
+def bound_function(lowered: Lowered, put: Callable, constant: set[bytes] = frozenset()
+                   ) -> Function:
     """The SSA lines of ``sdc_bound``; ``put(digest, key, value)`` packs a
-    number (the packer of ``linearize``, so both functions share slots)."""
-    local = local_digests(lowered.root)
+    number (the packer of ``linearize``, so both functions share slots);
+    nodes in ``constant`` (accelerated groups) use their global bound."""
+    local = local_digests(lowered.root) - set(constant)
     lines = [Line(START, "point", "input", ()), Line(DIRECTION, "point", "input", ()),
              Line(LENGTH, "scalar", "input", ())]
     memo: dict[tuple, int] = {}

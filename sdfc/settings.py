@@ -167,6 +167,7 @@ class RenderSettings(Record):
     march_step: float = 0.02
     refine_steps: int = 16
     growth: float = 2.0
+    accel: str = "auto"
 
     FIELDS = (
         Param("width", "int", "image width in pixels", 640, minimum=1, maximum=MAX_SIZE),
@@ -198,6 +199,9 @@ class RenderSettings(Record):
               "change", 16, minimum=0, maximum=64),
         Param("growth", "float", "segment tracer: the next candidate segment is this "
               "times the last step", 2.0, minimum=1.0, maximum=16.0, exclusive=True),
+        Param("accel", "enum", "large unions: auto (a grid of per-cell child lists for "
+              "unions of 48 or more primitives), grid (for every union of primitives), "
+              "inline (every child written out)", "auto", choices=("auto", "grid", "inline")),
     )
 
     def __post_init__(self) -> None:

@@ -1,0 +1,323 @@
+"""Acceleration of large unions: a grid of per-cell instance lists, evaluated
+by a loop over a packed table instead of one line of code per child.
+
+A ``union`` or ``smooth_union`` whose children are many exact primitives
+(each alone or under one translation or similarity) becomes a *group*: its
+children's numbers go into a float texture (``sdc_table``), a uniform grid over
+the group's box is built at compile time, and each cell lists the children that
+can be the nearest in that cell (or within the smooth radius of it), the
+interval-pruning idea: with U the smallest upper bound of any child's distance
+over the cell (|p - x| + d(x) at the farthest p of the cell, x the centre of the
+child's box), a child whose box is farther than U + radius from the whole cell
+cannot change the result there.  The generated
+function finds the point's cell and folds only its list, in the children's
+order, with the same helper as the full fold: for ``union`` the result is the
+same value and colour; for ``smooth_union`` the same within the blend's
+rounding.  Outside the grid (the group's box grown by a margin m) it returns
+the distance to the grid plus m minus the blend radius, a lower bound of the
+distance to the group.
+
+Code size then grows with the number of distinct primitive kinds in the group,
+not with its children, and each evaluation costs the length of one cell list.
+Shadertoy has no textures: exports compile without groups.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import ops
+from .lower import LNode
+
+STRATEGIES = ("auto", "inline", "grid")
+GROUP_MIN = 48  # children from which "auto" builds a grid
+KINDS = ("sphere", "box", "rounded_box", "capsule", "torus", "cylinder")
+TEX_WIDTH = 1024
+MAX_DIM = 48
+
+
+@dataclass(frozen=True, eq=False)
+class Group:
+    """One accelerated union: its place in the table and its grid."""
+
+    name: str
+    op: str                      # union | smooth_union
+    kinds: tuple[str, ...]
+    widths: tuple[tuple[int, ...], ...]  # per kind: its arguments' widths
+    stride: int                  # texels per child
+    base: int                    # first texel of the children
+    cells_base: int
+    lists_base: int
+    lo: np.ndarray
+    cell: float
+    dims: tuple[int, int, int]
+    margin: float
+    radius: float
+    kernel: float
+    data: np.ndarray             # (children, stride, 4)
+    cells: np.ndarray            # (cells, 4): list offset, count
+    lists: np.ndarray            # (entries,) child indices
+
+
+def _instance(child: LNode) -> tuple[LNode, tuple, float] | None:
+    """(primitive, inverse rows, distance factor) of an eligible child."""
+    if child.kind == "prim":
+        prim, rows, factor = child, tuple(tuple(r) for r in np.eye(3, 4)), 1.0
+    elif child.kind in ("translate", "affine") and child.children[0].kind == "prim":
+        prim = child.children[0]
+        if child.kind == "translate":
+            off = child.args[0]
+            rows = tuple((*np.eye(3)[i], -off[i]) for i in range(3))
+        else:
+            rows = child.args
+        factor = 1.0 if child.scale is None else child.scale
+    else:
+        return None
+    if prim.op not in KINDS or not child.exact or not ops.core.bounded(child.bounds):
+        return None
+    return prim, rows, factor
+
+
+def eligible(node: LNode, strategy: str) -> bool:
+    """Whether ``node`` becomes a group under ``strategy``."""
+    if strategy == "inline" or node.kind != "comb" or node.op not in ("union", "smooth_union"):
+        return False
+    if len(node.children) < (2 if strategy == "grid" else GROUP_MIN):
+        return False
+    return all(_instance(c) is not None for c in node.children)
+
+
+def _box_gap(lo_a, hi_a, lo_b, hi_b) -> np.ndarray:
+    """Smallest distance between boxes a (..., 3) and b (..., 3)."""
+    gap = np.maximum(0, np.maximum(lo_a - hi_b, lo_b - hi_a))
+    return np.sqrt(np.sum(gap * gap, -1))
+
+
+def build(node: LNode, name: str, base: int) -> Group:
+    """The group of an eligible union node, its texels starting at ``base``."""
+    inst = [_instance(c) for c in node.children]
+    kinds = tuple(sorted({p.op for p, _, _ in inst}, key=KINDS.index))
+    widths = []
+    for k in kinds:
+        prim = next(p for p, _, _ in inst if p.op == k)
+        widths.append(tuple(len(a) if isinstance(a, tuple) else 1 for a in prim.args))
+    stride = 4 + max(len(w) for w in widths)
+    data = np.zeros((len(inst), stride, 4))
+    for i, (prim, rows, factor) in enumerate(inst):
+        data[i, :3] = rows
+        data[i, 3, :2] = (kinds.index(prim.op), factor)
+        for j, a in enumerate(prim.args):
+            vals = a if isinstance(a, tuple) else (a,)
+            data[i, 4 + j, :len(vals)] = vals
+    radius, kernel = (node.args[0], node.args[1]) if node.op == "smooth_union" else (0.0, 0.0)
+
+    los = np.array([c.bounds[0] for c in node.children])
+    his = np.array([c.bounds[1] for c in node.children])
+    lo, hi = los.min(0), his.max(0)
+    extent = float(np.max(hi - lo))
+    margin = max(2.0 * radius, 0.02 * extent, 1e-6)
+    lo, hi = lo - margin, hi + margin
+    size = hi - lo
+    cell = 0.5 * float(np.cbrt(np.prod(size) / len(inst)))
+    cell = max(cell, float(np.max(size)) / MAX_DIM)
+    dims = tuple(int(max(1, min(MAX_DIM, np.ceil(s / cell)))) for s in size)
+    # Each child's distance at its box centre x bounds it above everywhere:
+    # d(p) <= |p - x| + d(x) (an exact distance is 1-Lipschitz).
+    centres = 0.5 * (los + his)
+    at_centre = _child_distances(data, kinds, widths, centres)
+    cells, lists = _cell_lists(lo, cell, dims, los, his, centres, at_centre,
+                               radius + 1e-6 * extent)
+    cells_base = base + len(inst) * stride
+    lists_base = cells_base + len(cells)
+    return Group(name, node.op, kinds, tuple(widths), stride, base, cells_base, lists_base,
+                 lo, cell, dims, margin, float(radius), float(kernel), data, cells, lists)
+
+
+def _child_distances(data: np.ndarray, kinds, widths, x: np.ndarray) -> np.ndarray:
+    """Each child's distance at its point x (n, 3), from its packed texels."""
+    from .reference import HELPERS
+
+    q = np.einsum("nij,nj->ni", data[:, :3, :3], x) + data[:, :3, 3]
+    out = np.zeros(len(data))
+    for k, kind in enumerate(kinds):
+        m = np.flatnonzero(data[:, 3, 0] == k)
+        args = [data[m, 4 + j, :w] if w > 1 else data[m, 4 + j, 0]
+                for j, w in enumerate(widths[k])]
+        out[m] = HELPERS[ops.get(kind).glsl](q[m], *args) * data[m, 3, 1]
+    return out
+
+
+def _cell_lists(lo, cell, dims, los, his, centres, at_centre, slack
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Per cell (x fastest), the children that may matter there (see the module
+    docstring), in the children's order; linear in the children for scenes
+    that fill their box."""
+    dims_a = np.array(dims)
+    ncells = int(np.prod(dims_a))
+
+    def flat(ix):
+        return ix[..., 0] + dims[0] * (ix[..., 1] + dims[1] * ix[..., 2])
+
+    # Upper bound U per cell from the children whose centres lie in the cells
+    # around it (more rings where those are empty): a min over fewer children
+    # is still an upper bound.
+    home = np.clip(np.floor((centres - lo) / cell).astype(np.int64), 0, dims_a - 1)
+    upper = np.full(ncells, np.inf)
+    ring = 1
+    while True:
+        rng = np.arange(-ring, ring + 1)
+        for o in np.stack(np.meshgrid(rng, rng, rng, indexing="ij"), -1).reshape(-1, 3):
+            if np.max(np.abs(o)) < ring and ring > 1:
+                continue
+            ix = home + o
+            ok = np.all((ix >= 0) & (ix < dims_a), -1)
+            c_lo = lo + ix[ok] * cell
+            far = np.maximum(np.abs(c_lo + cell - centres[ok]), np.abs(centres[ok] - c_lo))
+            np.minimum.at(upper, flat(ix[ok]), np.sqrt(np.sum(far * far, -1)) + at_centre[ok])
+        if np.all(np.isfinite(upper)) or ring >= max(dims):
+            break
+        ring += 1
+    # A child can only matter in cells within U + slack of its box.
+    reach = float(np.max(upper)) + slack
+    pairs_cell, pairs_child = [], []
+    for i in range(len(centres)):
+        a = np.clip(np.floor((los[i] - reach - lo) / cell).astype(np.int64), 0, dims_a - 1)
+        b = np.clip(np.floor((his[i] + reach - lo) / cell).astype(np.int64), 0, dims_a - 1)
+        ix = np.stack(np.meshgrid(*[np.arange(a[k], b[k] + 1) for k in range(3)],
+                                  indexing="ij"), -1).reshape(-1, 3)
+        c_lo = lo + ix * cell
+        ids = flat(ix)
+        near = _box_gap(c_lo, c_lo + cell, los[i], his[i]) <= upper[ids] + slack
+        pairs_cell.append(ids[near])
+        pairs_child.append(np.full(int(near.sum()), i))
+    cell_of = np.concatenate(pairs_cell)
+    child_of = np.concatenate(pairs_child)
+    order = np.lexsort((child_of, cell_of))
+    counts = np.bincount(cell_of, minlength=ncells)
+    cells = np.zeros((ncells, 4))
+    cells[:, 1] = counts
+    cells[1:, 0] = np.cumsum(counts)[:-1]
+    return cells, child_of[order].astype(np.float64)
+
+
+def table(groups: list[Group]) -> np.ndarray:
+    """All groups' texels, (rows, TEX_WIDTH, 4) float32, for ``sdc_table``."""
+    parts = []
+    for g in groups:
+        parts += [g.data.reshape(-1, 4), g.cells]
+        entries = np.zeros((len(g.lists), 4))
+        entries[:, 0] = g.lists
+        parts.append(entries)
+    flat = np.concatenate(parts) if parts else np.zeros((1, 4))
+    rows = -(-len(flat) // TEX_WIDTH)
+    out = np.zeros((rows * TEX_WIDTH, 4), np.float32)
+    out[:len(flat)] = flat
+    return out.reshape(rows, TEX_WIDTH, 4)
+
+
+def texels(group: Group) -> int:
+    return group.data.shape[0] * group.stride + len(group.cells) + len(group.lists)
+
+
+# ------------------------------------------------------------------ GLSL
+
+def _vec(v) -> str:
+    from .glsl import literal32
+
+    return "vec3(" + ", ".join(literal32(x) for x in v) + ")"
+
+
+def glsl_function(g: Group) -> str:
+    """``vec4 <name>(vec3 p)``: the group's value at p."""
+    from .glsl import literal32
+
+    branches = []
+    for k, (kind, widths) in enumerate(zip(g.kinds, g.widths, strict=True)):
+        args = ", ".join(f"sdc_texel(i + {4 + j}){'.xyzw'[:1 + w] if w < 4 else ''}"
+                         for j, w in enumerate(widths))
+        test = "" if k == len(g.kinds) - 1 else f"if (h.x < {k}.5) "
+        branches.append(f"{'else ' if k else ''}{test}d = {ops.get(kind).glsl}(q, {args});")
+    body = "".join(f"        {b}\n" for b in branches)
+    fold = ("sdc_union(acc, v)" if g.op == "union" else
+            f"sdc_smooth_union(acc, v, {literal32(g.radius)}, {literal32(g.kernel)})")
+    nx, ny, nz = g.dims
+    return f"""// {g.name}: a {g.op} of {g.data.shape[0]} children on a {nx}x{ny}x{nz} grid
+vec4 {g.name}(vec3 p) {{
+    vec3 lo = {_vec(g.lo)};
+    vec3 hi = lo + {literal32(g.cell)} * vec3({nx}.0, {ny}.0, {nz}.0);
+    vec3 gap = max(max(lo - p, p - hi), 0.0);
+    if (dot(gap, gap) > 0.0) {{
+        return sdc_leaf(length(gap) + {literal32(g.margin - g.radius)});
+    }}
+    ivec3 c = clamp(ivec3(floor((p - lo) / {literal32(g.cell)})), ivec3(0),
+                    ivec3({nx - 1}, {ny - 1}, {nz - 1}));
+    vec4 span = sdc_texel({g.cells_base} + c.x + {nx} * (c.y + {ny} * c.z));
+    int first = int(span.x);
+    int count = int(span.y);
+    vec4 acc = vec4(0.0);
+    for (int n = 0; n < count; n++) {{
+        int i = {g.base} + {g.stride} * int(sdc_texel({g.lists_base} + first + n).x);
+        vec3 q = sdc_affine(p, sdc_texel(i), sdc_texel(i + 1), sdc_texel(i + 2));
+        vec4 h = sdc_texel(i + 3);
+        float d;
+{body}        vec4 v = sdc_leaf(d * h.y);
+        acc = n == 0 ? v : {fold};
+    }}
+    return acc;
+}}
+"""
+
+
+TABLE_DECL = f"""uniform sampler2D sdc_table;
+
+vec4 sdc_texel(int i) {{
+    return texelFetch(sdc_table, ivec2(i % {TEX_WIDTH}, i / {TEX_WIDTH}), 0);
+}}
+"""
+
+
+# ------------------------------------------------------------------ numpy twin
+
+def evaluate(g: Group, p: np.ndarray, helpers: dict) -> np.ndarray:
+    """The group's value at points p (N, 3), as the generated function computes it."""
+    dtype = p.dtype
+    f = dtype.type
+    lo = g.lo.astype(dtype)
+    hi = (lo + f(g.cell) * np.array(g.dims, dtype)).astype(dtype)
+    gap = np.maximum(np.maximum(lo - p, p - hi), 0)
+    out = ops.leaf(np.sqrt(np.sum(gap * gap, -1)) + f(g.margin - g.radius)).astype(dtype)
+    inside = np.flatnonzero(np.sum(gap * gap, -1) <= 0)
+    q0 = p[inside]
+    c = np.clip(np.floor((q0 - lo) / f(g.cell)).astype(np.int64), 0, np.array(g.dims) - 1)
+    cell = c[:, 0] + g.dims[0] * (c[:, 1] + g.dims[1] * c[:, 2])
+    first = g.cells[cell, 0].astype(np.int64)
+    count = g.cells[cell, 1].astype(np.int64)
+    data = g.data.astype(dtype)
+    acc = np.zeros((len(inside), 4), dtype)
+    union = helpers["sdc_union"]
+    smooth = helpers["sdc_smooth_union"]
+    for n in range(int(count.max(initial=0))):
+        live = np.flatnonzero(n < count)
+        child = g.lists[first[live] + n].astype(np.int64)
+        rows = data[child]
+        pts = q0[live]
+        q = np.einsum("nij,nj->ni", rows[:, :3, :3], pts) + rows[:, :3, 3]
+        d = np.zeros(len(live), dtype)
+        for k, (kind, widths) in enumerate(zip(g.kinds, g.widths, strict=True)):
+            m = np.flatnonzero(rows[:, 3, 0] == k)
+            if not len(m):
+                continue
+            args = [rows[m, 4 + j, :w] if w > 1 else rows[m, 4 + j, 0]
+                    for j, w in enumerate(widths)]
+            d[m] = helpers[ops.get(kind).glsl](q[m], *args)
+        v = ops.leaf((d * rows[:, 3, 1]).astype(dtype))
+        if n == 0:
+            acc[live] = v
+        elif g.op == "union":
+            acc[live] = union(acc[live], v)
+        else:
+            acc[live] = smooth(acc[live], v, f(g.radius), f(g.kernel))
+    out[inside] = acc
+    return out

@@ -1,0 +1,130 @@
+"""Accelerated unions (sdfc/accel.py): the grid gives the pictures of the full
+evaluation, on the GPU and in numpy, and a wrong cell list is caught."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import sdfc
+from sdfc import accel
+
+OPTS = dict(shadow_steps=0, ao_samples=0)
+
+
+def instances(rng: np.random.Generator, n: int, spread: float = 2.0) -> list:
+    r = 0.6 * spread / n ** (1 / 3)
+    out = []
+    for i in range(n):
+        kind = i % 4
+        node = (sdfc.sphere(radius=r) if kind == 0 else
+                sdfc.box(size=(1.4 * r, r, 1.2 * r)) if kind == 1 else
+                sdfc.capsule(a=(0, 0, 0), b=(r, 0.5 * r, 0), radius=0.4 * r) if kind == 2 else
+                sdfc.torus(major_radius=0.6 * r, minor_radius=0.25 * r))
+        if i % 5 == 0:
+            node = node.rotate(tuple(rng.normal(size=3)), float(rng.uniform(0, 180)))
+        out.append(node.translate(tuple(rng.uniform(-spread, spread, 3))))
+    return out
+
+
+def mixed_scene(seed: int, n: int) -> sdfc.Scene:
+    """Hard and smooth unions of n primitives under transforms, cut by a box
+    and twisted."""
+    rng = np.random.default_rng(seed)
+    kids = instances(rng, n)
+    half = n // 2
+    a = sdfc.union(*kids[:half], color=(0.9, 0.3, 0.2))
+    b = sdfc.smooth_union(*kids[half:], radius=0.05).scale(0.9).translate((0.1, 0, 0))
+    root = sdfc.difference(sdfc.union(a, b), sdfc.box(size=(5, 0.6, 0.6)).translate((0, 1.5, 0)))
+    if seed % 2:
+        root = root.twist(rate=0.2)
+    return sdfc.Scene(root, camera=sdfc.Camera(eye=(0, 2.5, 7.5), fov=45))
+
+
+def same_picture(scene: sdfc.Scene, size=(96, 72)) -> tuple[dict, dict]:
+    grid = scene.render(*size, accel="grid", **OPTS)
+    full = scene.render(*size, accel="inline", **OPTS)
+    return grid, full
+
+
+@pytest.mark.parametrize(("seed", "n"), [(0, 50), (1, 120), (2, 500)])
+def test_grid_matches_full_evaluation(gl_ready, seed, n):
+    scene = mixed_scene(seed, n)
+    grouped = scene.replace(settings=scene.settings.replace(accel="grid"))
+    assert len(grouped.program.groups) == 2
+    grid, full = same_picture(scene)
+    assert full["hit"].mean() > 0.1
+    assert np.mean(grid["hit"] == full["hit"]) >= 0.999
+    both = grid["hit"] & full["hit"]
+    eps = scene.settings.epsilon
+    assert np.mean(np.abs(grid["depth"][both] - full["depth"][both])
+                   <= 2 * eps * full["depth"][both]) >= 0.999
+    # Smooth unions fold a subset of the children: shading may move a little.
+    assert np.mean(np.abs(grid["color"] - full["color"]) < 2 / 255) >= 0.97
+
+
+def test_numpy_reference_uses_the_same_grid(gl_ready):
+    scene = mixed_scene(3, 80).replace()
+    scene = scene.replace(settings=scene.settings.replace(accel="grid"))
+    rng = np.random.default_rng(4)
+    pts = rng.uniform(-3, 3, (20000, 3)).astype(np.float32)
+    gpu = scene.evaluate(pts, backend="gl")
+    ref = scene.evaluate(pts)
+    np.testing.assert_allclose(gpu[:, 0], ref[:, 0], atol=2e-5)
+    g = scene.render(48, 36, **OPTS)
+    r = scene.render(48, 36, backend="numpy", **OPTS)
+    assert np.mean(g["hit"] == r["hit"]) >= 0.995
+    assert np.mean(np.abs(g["evals"] - r["evals"]) <= 1) >= 0.99
+
+
+def test_union_values_are_exact_inside_the_grid():
+    rng = np.random.default_rng(5)
+    kids = instances(rng, 200)
+    grid = sdfc.Scene(sdfc.union(*kids), settings=sdfc.RenderSettings(accel="grid"))
+    full = sdfc.Scene(sdfc.union(*kids), settings=sdfc.RenderSettings(accel="inline"))
+    g = grid.program.groups[0]
+    hi = g.lo + g.cell * np.array(g.dims)
+    pts = rng.uniform(g.lo, hi, (50000, 3))
+    # The same nearest child and colour everywhere; the distance to float
+    # rounding (the table applies a translation as a matrix row).
+    a, b = grid.evaluate(pts), full.evaluate(pts)
+    np.testing.assert_array_equal(a[:, 1:], b[:, 1:])
+    np.testing.assert_allclose(a[:, 0], b[:, 0], atol=1e-6)
+
+
+def test_a_wrong_cell_list_is_caught(monkeypatch):
+    # Prune with a bound that is too tight (U shrunk by a cell): children that
+    # are the nearest somewhere go missing and the values differ.
+    rng = np.random.default_rng(6)
+    kids = instances(rng, 200)
+    real = accel._cell_lists
+
+    def too_tight(lo, cell, dims, los, his, centres, at_centre, slack):
+        return real(lo, cell, dims, los, his, centres, at_centre, slack - 1.5 * cell)
+
+    monkeypatch.setattr(accel, "_cell_lists", too_tight)
+    grid = sdfc.Scene(sdfc.union(*kids), settings=sdfc.RenderSettings(accel="grid"))
+    full = sdfc.Scene(sdfc.union(*kids), settings=sdfc.RenderSettings(accel="inline"))
+    g = grid.program.groups[0]
+    pts = rng.uniform(g.lo, g.lo + g.cell * np.array(g.dims), (50000, 3))
+    assert np.max(np.abs(grid.evaluate(pts)[:, 0] - full.evaluate(pts)[:, 0])) > 1e-3
+
+
+def test_auto_picks_by_size():
+    rng = np.random.default_rng(7)
+    small = sdfc.Scene(sdfc.union(*instances(rng, accel.GROUP_MIN - 1)))
+    large = sdfc.Scene(sdfc.union(*instances(rng, accel.GROUP_MIN)))
+    assert not small.program.groups and len(large.program.groups) == 1
+    assert "sdc_table" in large.compile() and "sdc_table" not in small.compile()
+    # Standalone exports write every child out.
+    assert "sdc_table" not in large.compile("shadertoy")
+    assert "sdc_table" not in large.compile("glsl", inline=True)
+
+
+def test_ten_thousand_primitives(gl_ready):
+    rng = np.random.default_rng(8)
+    scene = sdfc.Scene(sdfc.smooth_union(*instances(rng, 10000), radius=0.05),
+                       camera=sdfc.Camera(eye=(0, 2.5, 7.5), fov=45))
+    img = scene.render(64, 48, **OPTS)
+    assert img["hit"].mean() > 0.3
+    assert len(scene.compile()) < 20000  # code size does not grow with the children
