@@ -51,8 +51,9 @@ class Scene:
     # ------------------------------------------------------------ compiler
     @cached_property
     def program(self) -> Program:
-        """The lowered, linearized scene (cached)."""
-        return linearize(lower(self.root))
+        """The lowered, linearized scene (cached), large unions accelerated as
+        the ``accel`` setting says."""
+        return linearize(lower(self.root), self.settings.accel)
 
     @property
     def lipschitz(self) -> float:
@@ -153,13 +154,14 @@ class Scene:
             if off.shape != (2,) or not np.all(np.isfinite(off)):
                 raise UsageError(f"offset must be two finite numbers (pixels), got {offset!r}")
             offset = (float(off[0]), float(off[1]))
+        scene = self if opts.accel == self.settings.accel else self.replace(settings=opts)
         if backend == "gl":
             from . import gl
 
-            return gl.render(self, opts, curvature=curvature, offset=offset)
+            return gl.render(scene, opts, curvature=curvature, offset=offset)
         from . import reference
 
-        return reference.render(self, opts, curvature=curvature, offset=offset)
+        return reference.render(scene, opts, curvature=curvature, offset=offset)
 
     # ------------------------------------------------------------ JSON
     def to_dict(self) -> dict:

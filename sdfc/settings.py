@@ -173,6 +173,7 @@ class RenderSettings(Record):
     curvature_step: float = 0.01
     curvature_scale: float = 1.0
     samples: int = 1
+    accel: str = "auto"
 
     FIELDS = (
         Param("width", "int", "image width in pixels", 640, minimum=1, maximum=MAX_SIZE),
@@ -216,6 +217,9 @@ class RenderSettings(Record):
         Param("samples", "int", "supersampling: traced sub-pixel positions per pixel, "
               "colour averaged in linear light (1: the pixel centre only)", 1, minimum=1,
               maximum=MAX_SAMPLES),
+        Param("accel", "enum", "large unions: auto (a grid of per-cell child lists for "
+              "unions of 48 or more primitives), grid (for every union of primitives), "
+              "inline (every child written out)", "auto", choices=("auto", "grid", "inline")),
     )
 
     def __post_init__(self) -> None:
