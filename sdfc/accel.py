@@ -229,7 +229,12 @@ def _vec(v) -> str:
     return "vec3(" + ", ".join(literal32(x) for x in v) + ")"
 
 
-def glsl_function(g: Group) -> str:
+def glsl(g: Group | BlendGroup) -> str:
+    """The GLSL of a group (see ``glsl_union`` and ``glsl_blend``)."""
+    return glsl_blend(g) if isinstance(g, BlendGroup) else glsl_union(g)
+
+
+def glsl_union(g: Group) -> str:
     """``vec4 <name>(vec3 p)``: the group's value at p."""
     from .glsl import literal32
 
@@ -280,8 +285,10 @@ vec4 sdc_texel(int i) {{
 
 # ------------------------------------------------------------------ numpy twin
 
-def evaluate(g: Group, p: np.ndarray, helpers: dict) -> np.ndarray:
+def evaluate(g: Group | BlendGroup, p: np.ndarray, helpers: dict) -> np.ndarray:
     """The group's value at points p (N, 3), as the generated function computes it."""
+    if isinstance(g, BlendGroup):
+        return evaluate_blend(g, p, helpers)
     dtype = p.dtype
     f = dtype.type
     lo = g.lo.astype(dtype)
@@ -320,4 +327,273 @@ def evaluate(g: Group, p: np.ndarray, helpers: dict) -> np.ndarray:
         else:
             acc[live] = smooth(acc[live], v, f(g.radius), f(g.kernel))
     out[inside] = acc
+    return out
+
+
+# ------------------------------------------------------------------ blends
+
+DDA_CELLS = 24   # cells a segment's local bound walks before it gives up
+SEGMENT_CELLS = 8  # the segment tracer's longest candidate, in cells of a blend grid
+
+
+@dataclass(frozen=True, eq=False)
+class BlendGroup:
+    """An accelerated blend of point blobs: per cell, the blobs whose support
+    meets it.  Two texels per blob: (centre, radius), (strength, 0, 0, 0)."""
+
+    name: str
+    base: int
+    cells_base: int
+    lists_base: int
+    lo: np.ndarray
+    cell: float
+    dims: tuple[int, int, int]
+    margin: float                # supports are at least this far inside the grid
+    total_slope: float           # the sum of the blobs' slope bounds
+    data: np.ndarray             # (blobs, 2, 4)
+    cells: np.ndarray
+    lists: np.ndarray
+    stride: int = 2
+
+
+def eligible_blend(node: LNode, strategy: str) -> bool:
+    """Whether the fields of blend ``node`` become a group under ``strategy``."""
+    if strategy == "inline" or node.kind != "blend":
+        return False
+    if len(node.children) < (2 if strategy == "grid" else GROUP_MIN):
+        return False
+    return all(c.kind == "field" and c.op == "blob" for c in node.children)
+
+
+def build_blend(node: LNode, name: str, base: int) -> BlendGroup:
+    """The group of an eligible blend's fields, its texels starting at ``base``."""
+    centres = np.array([c.args[0] for c in node.children], dtype=np.float64)
+    radii = np.array([c.args[1] for c in node.children], dtype=np.float64)
+    strengths = np.array([c.args[2] for c in node.children], dtype=np.float64)
+    data = np.zeros((len(centres), 2, 4))
+    data[:, 0, :3] = centres
+    data[:, 0, 3] = radii
+    data[:, 1, 0] = strengths
+    lo = (centres - radii[:, None]).min(0)
+    hi = (centres + radii[:, None]).max(0)
+    cell = max(float(np.median(radii)), float(np.max(hi - lo)) / (MAX_DIM - 2))
+    far = node.args[2] > 0
+    # Outside the grid the supports are at least the margin away.
+    margin = cell if far else 0.01 * float(np.max(hi - lo)) + 1e-6
+    lo, hi = lo - margin, hi + margin
+    dims = tuple(int(max(1, min(MAX_DIM, np.ceil(s / cell)))) for s in hi - lo)
+    dims_a = np.array(dims)
+    # A blob is listed in every cell its support meets, with a little slack so
+    # that rounding in the shader's cell walk never misses one.  With a far
+    # field, also in the cells within one cell of its support: the support
+    # distance from the list is then exact up to one cell's clearance, and the
+    # field does not dip at the cells' walls.
+    clearance = cell if far else 0.0
+    reach = radii * (1 + 1e-4) + 1e-4 * cell + clearance
+    pairs_cell, pairs_blob = [], []
+    for i in range(len(centres)):
+        a = np.clip(np.floor((centres[i] - reach[i] - lo) / cell).astype(np.int64), 0,
+                    dims_a - 1)
+        b = np.clip(np.floor((centres[i] + reach[i] - lo) / cell).astype(np.int64), 0,
+                    dims_a - 1)
+        ix = np.stack(np.meshgrid(*[np.arange(a[k], b[k] + 1) for k in range(3)],
+                                  indexing="ij"), -1).reshape(-1, 3)
+        c_lo = lo + ix * cell
+        gap = np.maximum(0, np.maximum(c_lo - centres[i], centres[i] - c_lo - cell))
+        meet = np.sum(gap * gap, -1) < reach[i] ** 2
+        ids = ix[meet, 0] + dims[0] * (ix[meet, 1] + dims[1] * ix[meet, 2])
+        pairs_cell.append(ids)
+        pairs_blob.append(np.full(len(ids), i))
+    cell_of = np.concatenate(pairs_cell)
+    blob_of = np.concatenate(pairs_blob)
+    order = np.lexsort((blob_of, cell_of))
+    ncells = int(np.prod(dims_a))
+    counts = np.bincount(cell_of, minlength=ncells)
+    cells = np.zeros((ncells, 4))
+    cells[:, 1] = counts
+    cells[1:, 0] = np.cumsum(counts)[:-1]
+    cells[:, 2] = clearance
+    slope = float(sum(c.lipschitz for c in node.children))
+    cells_base = base + 2 * len(centres)
+    return BlendGroup(name, base, cells_base, cells_base + ncells, lo, cell, dims, margin,
+                      slope, data, cells, blob_of[order].astype(np.float64))
+
+
+def glsl_blend(g: BlendGroup) -> str:
+    """``vec2 <name>(vec3 p)``, the summed fields and a support distance bound,
+    and ``vec2 <name>_bound(vec3 a, vec3 d, float len)``, the summed local
+    slopes along the segment (each blob counted in the cell holding the point
+    of the segment nearest its centre) and how far the segment surely stays in
+    a support."""
+    from .glsl import literal32
+
+    nx, ny, nz = g.dims
+    head = f"""    vec3 lo = {_vec(g.lo)};
+    vec3 hi = lo + {literal32(g.cell)} * vec3({nx}.0, {ny}.0, {nz}.0);
+"""
+    cell_of = f"{g.cells_base} + c.x + {nx} * (c.y + {ny} * c.z)"
+    top = f"ivec3({nx - 1}, {ny - 1}, {nz - 1})"
+    return f"""// {g.name}: a blend of {g.data.shape[0]} blobs on a {nx}x{ny}x{nz} grid
+vec2 {g.name}(vec3 p) {{
+{head}    vec3 gap = max(max(lo - p, p - hi), 0.0);
+    if (dot(gap, gap) > 0.0) return vec2(0.0, length(gap) + {literal32(g.margin)});
+    ivec3 c = clamp(ivec3(floor((p - lo) / {literal32(g.cell)})), ivec3(0), {top});
+    vec3 clo = lo + vec3(c) * {literal32(g.cell)};
+    vec3 inner = min(p - clo, clo + {literal32(g.cell)} - p);
+    vec4 span = sdc_texel({cell_of});
+    // Supports not listed lie beyond the cell's walls and its clearance.
+    vec2 acc = vec2(0.0, max(min(inner.x, min(inner.y, inner.z)), span.z));
+    int first = int(span.x);
+    int count = int(span.y);
+    for (int n = 0; n < count; n++) {{
+        int i = {g.base} + 2 * int(sdc_texel({g.lists_base} + first + n).x);
+        vec4 b = sdc_texel(i);
+        acc = sdc_field_add(acc, sdc_blob(p, b.xyz, b.w, sdc_texel(i + 1).x));
+    }}
+    return acc;
+}}
+
+vec2 {g.name}_bound(vec3 a, vec3 d, float len) {{
+{head}    ivec3 top = {top};
+    vec3 ds = vec3(abs(d.x) < 1e-12 ? 1e-12 : d.x, abs(d.y) < 1e-12 ? 1e-12 : d.y,
+                   abs(d.z) < 1e-12 ? 1e-12 : d.z);
+    vec3 inv = 1.0 / ds;
+    vec3 ta = (lo - a) * inv;
+    vec3 tb = (hi - a) * inv;
+    vec3 tn = min(ta, tb);
+    vec3 tf = max(ta, tb);
+    float u0 = max(0.0, max(tn.x, max(tn.y, tn.z)));
+    float u1 = min(len, min(tf.x, min(tf.y, tf.z)));
+    if (u0 > u1) return vec2(0.0);
+    ivec3 c = clamp(ivec3(floor((a + d * u0 - lo) / {literal32(g.cell)})), ivec3(0), top);
+    ivec3 dir = ivec3(ds.x > 0.0 ? 1 : -1, ds.y > 0.0 ? 1 : -1, ds.z > 0.0 ? 1 : -1);
+    vec3 wall = lo + (vec3(c) + vec3(greaterThan(vec3(dir), vec3(0.0)))) * {literal32(g.cell)};
+    vec3 next = (wall - a) * inv;
+    vec3 delta = {literal32(g.cell)} * abs(inv);
+    float dd = max(dot(d, d), 1e-30);
+    float u_in = u0;
+    float sum = 0.0;
+    float cover = 0.0;
+    for (int m = 0; m < {DDA_CELLS}; m++) {{
+        float u_out = min(next.x, min(next.y, next.z));
+        bool last = u_out >= u1;
+        vec4 span = sdc_texel({cell_of});
+        int first = int(span.x);
+        int count = int(span.y);
+        for (int n = 0; n < count; n++) {{
+            int i = {g.base} + 2 * int(sdc_texel({g.lists_base} + first + n).x);
+            vec4 b = sdc_texel(i);
+            float us = clamp(dot(b.xyz - a, d) / dd, 0.0, len);
+            vec2 k = sdc_seg_blob(a, d, len, b.xyz, b.w, sdc_texel(i + 1).x);
+            if ((m == 0 || us >= u_in) && (last || us < u_out)) sum += k.x;
+            if (m == 0) cover = max(cover, k.y);
+        }}
+        if (last) return vec2(sum, cover);
+        int axis = next.x <= next.y && next.x <= next.z ? 0 : (next.y <= next.z ? 1 : 2);
+        c[axis] += dir[axis];
+        if (c[axis] < 0 || c[axis] > top[axis]) return vec2(sum, cover);
+        next[axis] += delta[axis];
+        u_in = u_out;
+    }}
+    // A segment across more cells: every blob may count.
+    return vec2({literal32(g.total_slope)} * length(d), cover);
+}}
+"""
+
+
+def evaluate_blend(g: BlendGroup, p: np.ndarray, helpers: dict) -> np.ndarray:
+    """The numpy twin of ``<name>(p)``: (N, 2) summed fields, support bound."""
+    dtype = p.dtype
+    f = dtype.type
+    lo = g.lo.astype(dtype)
+    cell = f(g.cell)
+    hi = (lo + cell * np.array(g.dims, dtype)).astype(dtype)
+    gap = np.maximum(np.maximum(lo - p, p - hi), 0)
+    g2 = np.sum(gap * gap, -1)
+    out = np.stack([np.zeros(len(p), dtype), np.sqrt(g2) + f(g.margin)], -1)
+    inside = np.flatnonzero(g2 <= 0)
+    q = p[inside]
+    c = np.clip(np.floor((q - lo) / cell).astype(np.int64), 0, np.array(g.dims) - 1)
+    clo = lo + c.astype(dtype) * cell
+    inner = np.minimum(q - clo, clo + cell - q)
+    first, count = _span(g, c)
+    clear = g.cells[c[:, 0] + g.dims[0] * (c[:, 1] + g.dims[1] * c[:, 2]), 2].astype(dtype)
+    acc = np.stack([np.zeros(len(q), dtype), np.maximum(inner.min(-1), clear)], -1)
+    data = g.data.astype(dtype)
+    blob, add = helpers["sdc_blob"], helpers["sdc_field_add"]
+    for n in range(int(count.max(initial=0))):
+        live = np.flatnonzero(n < count)
+        rows = data[g.lists[first[live] + n].astype(np.int64)]
+        acc[live] = add(acc[live], blob(q[live], rows[:, 0, :3], rows[:, 0, 3], rows[:, 1, 0]))
+    out[inside] = acc
+    return out
+
+
+def _span(g, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    cell = c[:, 0] + g.dims[0] * (c[:, 1] + g.dims[1] * c[:, 2])
+    return g.cells[cell, 0].astype(np.int64), g.cells[cell, 1].astype(np.int64)
+
+
+def evaluate_blend_bound(g: BlendGroup, a: np.ndarray, d: np.ndarray, length: np.ndarray,
+                         helpers: dict) -> np.ndarray:
+    """The numpy twin of ``<name>_bound``: the same cell walk for every segment."""
+    dtype = a.dtype
+    f = dtype.type
+    n_seg = len(a)
+    length = np.broadcast_to(np.asarray(length, dtype), (n_seg,))
+    lo = g.lo.astype(dtype)
+    cell = f(g.cell)
+    dims = np.array(g.dims)
+    hi = (lo + cell * dims.astype(dtype)).astype(dtype)
+    ds = np.where(np.abs(d) < f(1e-12), f(1e-12), d).astype(dtype)
+    inv = (f(1) / ds).astype(dtype)
+    ta, tb = (lo - a) * inv, (hi - a) * inv
+    u0 = np.maximum(f(0), np.minimum(ta, tb).max(-1))
+    u1 = np.minimum(length, np.maximum(ta, tb).min(-1))
+    out = np.zeros((n_seg, 2), dtype)
+    act = np.flatnonzero(u0 <= u1)
+    c = np.clip(np.floor((a[act] + d[act] * u0[act, None] - lo) / cell).astype(np.int64), 0,
+                dims - 1)
+    direction = np.where(ds[act] > 0, 1, -1)
+    wall = lo + (c + (direction > 0)).astype(dtype) * cell
+    nxt = ((wall - a[act]) * inv[act]).astype(dtype)
+    delta = (cell * np.abs(inv[act])).astype(dtype)
+    dd = np.maximum(np.sum(d * d, -1), f(1e-30)).astype(dtype)
+    u_in = u0[act].copy()
+    total = np.zeros(len(act), dtype)
+    cover = np.zeros(len(act), dtype)
+    data = g.data.astype(dtype)
+    seg_blob = helpers["sdc_seg_blob"]
+    live = np.arange(len(act))  # positions in act still walking
+    for m in range(DDA_CELLS):
+        if not len(live):
+            break
+        s = act[live]
+        u_out = nxt[live].min(-1)
+        last = u_out >= u1[s]
+        first, count = _span(g, c[live])
+        for n in range(int(count.max(initial=0))):
+            k = np.flatnonzero(n < count)
+            rows = data[g.lists[first[k] + n].astype(np.int64)]
+            seg = s[k]
+            centre = rows[:, 0, :3]
+            us = np.clip(np.sum((centre - a[seg]) * d[seg], -1) / dd[seg], 0, length[seg])
+            v = seg_blob(a[seg], d[seg], length[seg], centre, rows[:, 0, 3], rows[:, 1, 0])
+            take = ((m == 0) | (us >= u_in[live[k]])) & (last[k] | (us < u_out[k]))
+            np.add.at(total, live[k], np.where(take, v[:, 0], 0).astype(dtype))
+            if m == 0:
+                np.maximum.at(cover, live[k], v[:, 1].astype(dtype))
+        done = last.copy()
+        step = live[~done]
+        axis = np.where((nxt[step, 0] <= nxt[step, 1]) & (nxt[step, 0] <= nxt[step, 2]), 0,
+                        np.where(nxt[step, 1] <= nxt[step, 2], 1, 2))
+        c[step, axis] += direction[step, axis]
+        out_of = (c[step, axis] < 0) | (c[step, axis] > dims[axis] - 1)
+        nxt[step, axis] += delta[step, axis]
+        u_in[step] = u_out[~done]
+        live = step[~out_of]
+        if m == DDA_CELLS - 1 and len(live):
+            total[live] = f(g.total_slope) * np.sqrt(np.sum(d[act[live]] ** 2, -1))
+    out[act, 0] = total
+    out[act, 1] = cover
     return out

@@ -76,6 +76,7 @@ uniform float sdc_relaxation;
 uniform float sdc_march_step;
 uniform int sdc_refine_steps;
 uniform float sdc_growth;
+uniform float sdc_max_segment;
 uniform vec3 sdc_box_lo;
 uniform vec3 sdc_box_hi;
 uniform int sdc_shading;
@@ -150,7 +151,7 @@ def _expr(line: Line, inline: bool) -> str:
     if line.op == "translate":
         return f"{a[0]} - {s[0]}"
     if line.op in ("call", "group"):
-        return f"{line.callee}({a[0]})"
+        return f"{line.callee}({', '.join(a)})"
     call = f"{line.helper}({', '.join(a + s)})"
     return f"{line.wrap}({call})" if line.wrap else call
 
@@ -210,9 +211,9 @@ def scene_code(program: Program, inline: bool = False,
     ``notes`` maps a function name to text appended to the comment above it
     (for example where in the scene file the node is)."""
     notes = notes or {}
-    functions = [accel.glsl_function(g) for g in program.groups]
+    functions = [accel.glsl(g) for g in program.groups]
     functions += [_function(fn, inline, notes.get(fn.name, "")) + "\n"
-                  for fn in program.functions + ((program.bound,) if bound else ())]
+                  for fn in program.functions + (program.bound if bound else ())]
     parts = []
     if program.slots and not inline:
         parts.append(f"uniform vec4 sdc_p[{program.slots}];\n")

@@ -63,6 +63,7 @@ def frame_uniforms(scene: Scene, opts: RenderSettings, curvature: bool = False,
         "sdc_march_step": f32(opts.march_step),
         "sdc_refine_steps": int(opts.refine_steps),
         "sdc_growth": f32(opts.growth),
+        "sdc_max_segment": f32(_max_segment(scene, opts)),
         **_box(scene, opts),
         "sdc_shading": SHADINGS.index(opts.shading),
         "sdc_hessian_step": f32(opts.curvature_step if wants_curvature(opts, curvature)
@@ -71,6 +72,15 @@ def frame_uniforms(scene: Scene, opts: RenderSettings, curvature: bool = False,
         "sdc_subpixel": np.asarray(offset, f32).reshape(2),
         "sdc_p": scene.program.values.astype(f32),
     }
+
+
+def _max_segment(scene: Scene, opts: RenderSettings) -> float:
+    """The segment tracer's longest candidate: a few cells of a blend grid,
+    whose local bound walks at most accel.DDA_CELLS cells (else unbounded)."""
+    from .accel import SEGMENT_CELLS, BlendGroup
+
+    cells = [g.cell for g in scene.program.groups if isinstance(g, BlendGroup)]
+    return SEGMENT_CELLS * min(cells) if cells else 4.0 * opts.max_distance
 
 
 def _box(scene: Scene, opts: RenderSettings) -> dict[str, np.ndarray]:

@@ -71,7 +71,7 @@ class Program:
     slots: int
     values: np.ndarray  # (slots, 4) float64
     lowered: Lowered
-    bound: Function
+    bound: tuple[Function, ...]  # sdc_bound last
     groups: tuple = ()  # accel.Group, evaluated from ``table``
     table: np.ndarray | None = None  # (rows, accel.TEX_WIDTH, 4) float32
 
@@ -206,6 +206,19 @@ def linearize(lowered: Lowered, accel: str = "auto") -> Program:
                 if key in memo:
                     results.append(memo[key])
                     continue
+                if accel_mod.eligible_blend(node, accel):
+                    if node.digest not in groups:
+                        g = accel_mod.build_blend(node, f"sdc_group{len(groups)}",
+                                                  group_base[0])
+                        group_base[0] += accel_mod.texels(g)
+                        groups[node.digest] = g
+                    slots = tuple(packer.put(node.digest, k, a) for k, a in enumerate(node.args))
+                    total = emit("field", "group", (point,), callee=groups[node.digest].name)
+                    dst = emit("dist", node.op, (total,), slots, helper=ops.get(node.op).glsl,
+                               wrap="sdc_leaf")
+                    memo[key] = dst
+                    results.append(dst)
+                    continue
                 if accel_mod.eligible(node, accel):
                     if node.digest not in groups:
                         g = accel_mod.build(node, f"sdc_group{len(groups)}", group_base[0])
@@ -259,17 +272,18 @@ def linearize(lowered: Lowered, accel: str = "auto") -> Program:
         name = names[node.digest]
         done[name] = body(node, name)
         order.append(name)
-    functions = [done[n] for n in _callees_first(done, order)] + [main]
-    from .segment import bound_function  # it builds on this module's lines
+    functions = [done[n] for n in callees_first(done, order)] + [main]
+    from .segment import bound_functions  # it builds on this module's lines
 
-    bound = bound_function(lowered, packer.put, set(groups))
+    blends = {k: g for k, g in groups.items() if isinstance(g, accel_mod.BlendGroup)}
+    bound = bound_functions(lowered, packer.put, set(groups) - set(blends), blends)
     values = np.array(packer.data, dtype=np.float64).reshape(-1, 4)
     found = tuple(groups.values())
     return Program(tuple(functions), len(packer.data), values, lowered, bound, found,
                    accel_mod.table(list(found)) if found else None)
 
 
-def _callees_first(done: dict[str, Function], order: list[str]) -> list[str]:
+def callees_first(done: dict[str, Function], order: list[str]) -> list[str]:
     """Function names ordered so that each comes after every function it calls."""
     out: list[str] = []
     placed: set[str] = set()

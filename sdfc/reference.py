@@ -91,7 +91,8 @@ def evaluate(program: Program, points: np.ndarray) -> np.ndarray:
 
 def _callees(program: Program) -> dict:
     """What a line may call by name: functions and accelerated groups."""
-    return {**{f.name: f for f in program.functions}, **{g.name: g for g in program.groups}}
+    return {**{f.name: f for f in program.functions + program.bound},
+            **{g.name: g for g in program.groups}}
 
 
 def local_bound(program: Program, start: np.ndarray, direction: np.ndarray,
@@ -100,7 +101,7 @@ def local_bound(program: Program, start: np.ndarray, direction: np.ndarray,
     0 <= u <= length (``sdc_bound``), in the dtype of ``start``."""
     dtype = start.dtype
     with deep_recursion():
-        return _run({}, program.bound, start, np.asarray(direction, dtype),
+        return _run(_callees(program), program.bound[-1], start, np.asarray(direction, dtype),
                     np.asarray(length, dtype))
 
 
@@ -112,7 +113,9 @@ def _run(fns: dict[str, Function], fn: Function, *inputs: np.ndarray) -> np.ndar
         consts = [np.asarray(s.value, dtype) if s.width > 1 else dtype.type(s.value[0])
                   for s in line.slots]
         if line.op == "call":
-            out = _run(fns, fns[line.callee], args[0])
+            out = _run(fns, fns[line.callee], *args)
+        elif line.op == "group" and line.callee.endswith("_bound"):
+            out = accel.evaluate_blend_bound(fns[line.callee[:-6]], *args, HELPERS)
         elif line.op == "group":
             out = accel.evaluate(fns[line.callee], args[0], HELPERS)
         elif line.op == "translate":
@@ -398,7 +401,7 @@ def _march(field, bound, ro, rd, u):
     active = np.arange(n)
     if tracer == TRACERS.index("segment"):
         t, tend = _clip(ro, rd, u)
-        seg = np.maximum(tend - t, f32(1e-6)).astype(f32)
+        seg = np.clip(tend - t, f32(1e-6), u["sdc_max_segment"]).astype(f32)
         active = np.flatnonzero(t <= tend)
     while len(active):
         a = active
@@ -463,7 +466,7 @@ def _march(field, bound, ro, rd, u):
             with np.errstate(divide="ignore", invalid="ignore"):
                 stride = np.where(kb[go] > fa / seg[m], fa / kb[go], seg[m]).astype(f32)
             t[m] += stride
-            seg[m] = u["sdc_growth"] * stride
+            seg[m] = np.minimum(u["sdc_growth"] * stride, u["sdc_max_segment"])
         else:
             t[a[go]] += rad[go]
         marching = ~found & ~refining[a]

@@ -2,7 +2,7 @@
 
 Segment tracing (Galin et al. 2020) steps by |f| / K, where K bounds the slope
 of f along the candidate segment [t, t + len] of the ray rather than over all
-space.  ``bound_function`` writes that bound as SSA lines, ``float
+space.  ``bound_functions`` writes that bound as SSA lines, ``float
 sdc_bound(vec3 a, vec3 d, float len)``, from the same lowered DAG and the same
 packed numbers as ``sdc_scene``:
 
@@ -26,7 +26,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from . import ops
-from .linearize import Function, Line
+from .linearize import Function, Line, callees_first
 from .lower import LNode, Lowered
 from .sceneio import deep_recursion
 
@@ -35,18 +35,21 @@ START, DIRECTION, LENGTH = 0, 1, 2
 
 def local_digests(root: LNode) -> set[bytes]:
     """Digests of the lowered nodes whose bound depends on the segment."""
-    order: list[LNode] = []
+    order: list[LNode] = []  # children before parents (post-order over the DAG)
     seen = {root.digest}
-    stack = [root]
+    stack: list[tuple[LNode, bool]] = [(root, False)]
     while stack:
-        node = stack.pop()
-        order.append(node)
+        node, expanded = stack.pop()
+        if expanded:
+            order.append(node)
+            continue
+        stack.append((node, True))
         for c in node.children:
             if c.digest not in seen:
                 seen.add(c.digest)
-                stack.append(c)
+                stack.append((c, False))
     local: set[bytes] = set()
-    for node in reversed(order):  # children before parents
+    for node in order:
         if node.kind in ("prim", "field", "blend"):
             rule = ops.get(node.op).local is not None
             if node.kind == "blend":
@@ -55,7 +58,13 @@ def local_digests(root: LNode) -> set[bytes]:
         elif node.kind == "mod":
             rule = node.lipschitz >= node.children[0].lipschitz
             rule = rule and node.children[0].digest in local
-        elif node.kind in ("comb", "translate", "affine", "paint"):
+        elif node.kind == "comb":
+            # A local bound never exceeds the global one, so a child without a
+            # local rule whose global bound is the largest decides the max.
+            fixed = max((c.lipschitz for c in node.children if c.digest not in local),
+                        default=0.0)
+            rule = any(c.digest in local and c.lipschitz > fixed for c in node.children)
+        elif node.kind in ("translate", "affine", "paint"):
             rule = any(c.digest in local for c in node.children)
         else:  # warps bend the segment
             rule = False
@@ -64,72 +73,112 @@ def local_digests(root: LNode) -> set[bytes]:
     return local
 
 
-def bound_function(lowered: Lowered, put: Callable, constant: set[bytes] = frozenset()
-                   ) -> Function:
-    """The SSA lines of ``sdc_bound``; ``put(digest, key, value)`` packs a
-    number (the packer of ``linearize``, so both functions share slots);
-    nodes in ``constant`` (accelerated groups) use their global bound."""
+def bound_functions(lowered: Lowered, put: Callable, constant: set[bytes] = frozenset(),
+                    blend_groups: dict | None = None) -> tuple[Function, ...]:
+    """The SSA functions of the local bound, ``sdc_bound`` last (a local node
+    reached from several places gets a function of its own, as in
+    ``linearize``); ``put(digest, key, value)`` packs a number (the packer of
+    ``linearize``, so the scene and its bound share slots); nodes in
+    ``constant`` (accelerated unions) use their global bound, and blends in
+    ``blend_groups`` (digest -> accel.BlendGroup) walk their grid."""
+    blend_groups = blend_groups or {}
     local = local_digests(lowered.root) - set(constant)
-    lines = [Line(START, "point", "input", ()), Line(DIRECTION, "point", "input", ()),
-             Line(LENGTH, "scalar", "input", ())]
-    memo: dict[tuple, int] = {}
+    uses: dict[bytes, int] = {}
+    seen = {lowered.root.digest}
+    stack = [lowered.root]
+    while stack:
+        node = stack.pop()
+        if node.digest not in local or node.digest in blend_groups:
+            continue
+        for c in node.children:
+            uses[c.digest] = uses.get(c.digest, 0) + 1
+            if c.digest not in seen:
+                seen.add(c.digest)
+                stack.append(c)
+    names: dict[bytes, str] = {}
+    pending: list[LNode] = []
 
-    def emit(type_: str, op: str, args: tuple, slots: tuple = (), helper: str = "") -> int:
-        dst = len(lines)
-        lines.append(Line(dst, type_, op, args, slots, helper=helper))
-        return dst
+    def body(top: LNode, name: str, comment: str) -> Function:
+        lines = [Line(START, "point", "input", ()), Line(DIRECTION, "point", "input", ()),
+                 Line(LENGTH, "scalar", "input", ())]
+        memo: dict[tuple, int] = {}
 
-    def node_slots(node: LNode) -> tuple:
-        return tuple(put(node.digest, k, a) for k, a in enumerate(node.args))
+        def emit(type_: str, op: str, args: tuple, slots: tuple = (), helper: str = "",
+                 callee: str = "") -> int:
+            dst = len(lines)
+            lines.append(Line(dst, type_, op, args, slots, callee, helper))
+            return dst
 
-    def bound(node: LNode, a: int, d: int) -> int:
-        key = (node.digest, a, d)
-        if key not in memo:
-            memo[key] = _bound(node, a, d)
-        return memo[key]
+        def node_slots(node: LNode) -> tuple:
+            return tuple(put(node.digest, k, a) for k, a in enumerate(node.args))
 
-    def _bound(node: LNode, a: int, d: int) -> int:
-        if node.digest not in local:
-            return emit("scalar", "const", (d,), (put(node.digest, "lipschitz",
-                                                      node.lipschitz),), "sdc_seg_const")
-        if node.kind == "prim":
-            return emit("scalar", node.op, (a, d, LENGTH), node_slots(node),
-                        ops.get(node.op).local.glsl)
-        if node.kind == "blend":
-            total = None
-            for c in node.children:
-                k = emit("field", c.op, (a, d, LENGTH), node_slots(c), ops.get(c.op).local.glsl)
-                total = k if total is None else emit("field", "add", (total, k),
-                                                     helper="sdc_seg_field_add")
-            return emit("scalar", node.op, (total, d, LENGTH), node_slots(node),
-                        ops.get(node.op).local.glsl)
-        if node.kind == "comb":
-            out = bound(node.children[0], a, d)
-            for c in node.children[1:]:
-                out = emit("scalar", "max", (out, bound(c, a, d)), helper="max")
-            return out
-        child = node.children[0]
-        if node.kind == "mod":
-            k = bound(child, a, d)
-            extra = node.lipschitz - child.lipschitz
-            if extra <= 0:
+        def bound(node: LNode, a: int, d: int, is_top: bool = False) -> int:
+            key = (node.digest, a, d)
+            if key in memo:
+                return memo[key]
+            if not is_top and node.digest in local and uses.get(node.digest, 0) > 1:
+                if node.digest not in names:
+                    names[node.digest] = f"sdc_bound{len(names)}"
+                    pending.append(node)
+                memo[key] = emit("scalar", "call", (a, d, LENGTH), callee=names[node.digest])
+            else:
+                memo[key] = _bound(node, a, d)
+            return memo[key]
+
+        def _bound(node: LNode, a: int, d: int) -> int:
+            if node.digest not in local:
+                return emit("scalar", "const", (d,), (put(node.digest, "lipschitz",
+                                                          node.lipschitz),), "sdc_seg_const")
+            if node.kind == "prim":
+                return emit("scalar", node.op, (a, d, LENGTH), node_slots(node),
+                            ops.get(node.op).local.glsl)
+            if node.kind == "blend":
+                if node.digest in blend_groups:
+                    total = emit("field", "group", (a, d, LENGTH),
+                                 callee=blend_groups[node.digest].name + "_bound")
+                else:
+                    total = None
+                    for c in node.children:
+                        k = emit("field", c.op, (a, d, LENGTH), node_slots(c),
+                                 ops.get(c.op).local.glsl)
+                        total = k if total is None else emit("field", "add", (total, k),
+                                                             helper="sdc_seg_field_add")
+                return emit("scalar", node.op, (total, d, LENGTH), node_slots(node),
+                            ops.get(node.op).local.glsl)
+            if node.kind == "comb":
+                out = bound(node.children[0], a, d)
+                for c in node.children[1:]:
+                    out = emit("scalar", "max", (out, bound(c, a, d)), helper="max")
+                return out
+            child = node.children[0]
+            if node.kind == "mod":
+                k = bound(child, a, d)
+                extra = node.lipschitz - child.lipschitz
+                if extra <= 0:
+                    return k
+                return emit("scalar", node.op, (k, d), (put(node.digest, "slope", extra),),
+                            "sdc_seg_add")
+            if node.kind == "paint":
+                return bound(child, a, d)
+            if node.kind == "translate":
+                return bound(child, emit("point", "translate", (a,), node_slots(node)), d)
+            rows = node_slots(node)  # affine: the inverse matrix's rows
+            k = bound(child, emit("point", "affine", (a,), rows, "sdc_affine"),
+                      emit("point", "linear", (d,), rows, "sdc_seg_linear"))
+            if node.scale is None:
                 return k
-            return emit("scalar", node.op, (k, d), (put(node.digest, "slope", extra),),
-                        "sdc_seg_add")
-        if node.kind == "paint":
-            return bound(child, a, d)
-        if node.kind == "translate":
-            return bound(child, emit("point", "translate", (a,), node_slots(node)), d)
-        rows = node_slots(node)  # affine: the inverse matrix's rows
-        k = bound(child, emit("point", "affine", (a,), rows, "sdc_affine"),
-                  emit("point", "linear", (d,), rows, "sdc_seg_linear"))
-        if node.scale is None:
-            return k
-        return emit("scalar", "scale", (k,), (put(node.digest, "scale", node.scale),),
-                    "sdc_seg_scale")
+            return emit("scalar", "scale", (k,), (put(node.digest, "scale", node.scale),),
+                        "sdc_seg_scale")
+
+        result = bound(top, START, DIRECTION, is_top=True)
+        return Function(name, tuple(lines), result, comment, top.digest)
 
     with deep_recursion():
-        result = bound(lowered.root, START, DIRECTION)
-    return Function("sdc_bound", tuple(lines), result,
-                    "local Lipschitz bound of sdc_scene along a + u d, 0 <= u <= len",
-                    lowered.root.digest)
+        main = body(lowered.root, "sdc_bound",
+                    "local Lipschitz bound of sdc_scene along a + u d, 0 <= u <= len")
+        done: dict[str, Function] = {}
+        while pending:
+            node = pending.pop(0)
+            done[names[node.digest]] = body(node, names[node.digest],
+                                            f"local bound of {node.op}")
+    return (*[done[n] for n in callees_first(done, list(done))], main)

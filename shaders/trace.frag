@@ -10,7 +10,8 @@
 // sdc_ao_samples, sdc_ambient, sdc_default_color, sdc_bg_top, sdc_bg_bottom,
 // sdc_light_pos[], sdc_light_color[], SDC_LIGHTS, and the tracer's choice and
 // parameters sdc_tracer (0 march, 1 sphere, 2 enhanced, 3 segment),
-// sdc_relaxation, sdc_march_step, sdc_refine_steps, sdc_growth, the scene's
+// sdc_relaxation, sdc_march_step, sdc_refine_steps, sdc_growth, sdc_max_segment
+// (the longest candidate segment), the scene's
 // bounding box sdc_box_lo, sdc_box_hi, the shading mode sdc_shading (0 colour,
 // 1 curvature), the Hessian's tap step sdc_hessian_step (0: no curvature),
 // sdc_curvature_scale and the sub-pixel offset of the rays sdc_subpixel (in
@@ -147,7 +148,7 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
         vec2 span = sdc_clip(ro, rd);
         t = span.x;
         tend = span.y;
-        seg = max(span.y - span.x, 1e-6);
+        seg = clamp(span.y - span.x, 1e-6, sdc_max_segment);
         if (span.x > span.y) phase = SDC_DONE;
     }
 
@@ -228,7 +229,7 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
                 // grown by sdc_growth (Galin et al. 2020).
                 float stride = kb > abs(r.x) / seg ? abs(r.x) / kb : seg;
                 t += stride;
-                seg = sdc_growth * stride;
+                seg = min(sdc_growth * stride, sdc_max_segment);
             } else if (sdc_tracer == SDC_TRACER_ENHANCED) {
                 // Over-relaxed step.  The factor, at most sdc_relaxation, is
                 // the largest that keeps the next unbounding sphere overlapping
