@@ -5,9 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
 import sdfc
-from sdfc import accel
+from sdfc import accel, reference
 
 OPTS = dict(shadow_steps=0, ao_samples=0)
 
@@ -130,3 +131,96 @@ def test_ten_thousand_primitives(gl_ready):
     # Code size grows with the kinds of primitive, not with their number.
     small = sdfc.Scene(sdfc.smooth_union(*instances(rng, 100), radius=0.05))
     assert abs(len(scene.compile()) - len(small.compile())) < 200
+
+
+# ------------------------------------------------------------------ blends
+
+def blob_scene(n: int, far_field: float, seed: int = 9) -> sdfc.Scene:
+    rng = np.random.default_rng(seed)
+    blobs = [sdfc.blob(centre=tuple(rng.uniform(-2, 2, 3)), radius=float(rng.uniform(0.5, 0.9)),
+                       strength=float(rng.uniform(0.7, 1.2))) for _ in range(n)]
+    return sdfc.Scene(sdfc.blend(*blobs, threshold=0.5, far_field=far_field),
+                      camera=sdfc.Camera(eye=(0, 3, 8), fov=45))
+
+
+def with_accel(scene: sdfc.Scene, accel_: str) -> sdfc.Scene:
+    return scene.replace(settings=scene.settings.replace(accel=accel_))
+
+
+@pytest.mark.parametrize("far_field", [0.0, 1.0])
+def test_blend_grid_matches_full_evaluation(gl_ready, far_field):
+    scene = blob_scene(120, far_field)
+    grid, full = with_accel(scene, "grid"), with_accel(scene, "inline")
+    assert isinstance(grid.program.groups[0], accel.BlendGroup)
+    rng = np.random.default_rng(10)
+    pts = rng.uniform(-3, 3, (30000, 3)).astype(np.float32)
+    a, b = grid.evaluate(pts), full.evaluate(pts)
+    # Where any support reaches, the field is the full one; elsewhere both
+    # are bounds of the distance and the grid's is never above the full.
+    near = a[:, 0] < 0.5 * float(grid.program.lowered.root.args[1]) + 1e-7
+    np.testing.assert_allclose(a[near, 0], b[near, 0], atol=1e-6)
+    assert np.all(a[:, 0] <= b[:, 0] + 1e-6)
+    # Sphere tracing crawls through the plain field (far_field 0).
+    for tracer in ("sphere", "segment") if far_field else ("segment",):
+        g = grid.render(80, 60, tracer=tracer, **OPTS)
+        f = full.render(80, 60, tracer=tracer, **OPTS)
+        assert f["hit"].mean() > 0.1
+        assert np.mean(g["hit"] == f["hit"]) >= 0.999
+
+
+def test_blend_grid_local_bound_is_the_full_one():
+    scene = blob_scene(120, 0.0)
+    grid, full = with_accel(scene, "grid"), with_accel(scene, "inline")
+    rng = np.random.default_rng(11)
+    a = rng.uniform(-3, 3, (20000, 3)).astype(np.float32)
+    d = rng.normal(size=a.shape).astype(np.float32)
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    length = np.exp(rng.uniform(-6, 0.5, len(a))).astype(np.float32)
+    kg = reference.local_bound(grid.program, a, d, length)
+    kf = reference.local_bound(full.program, a, d, length)
+    # Each blob the segment meets counted once: the same sum, to rounding.
+    np.testing.assert_allclose(kg, kf, rtol=1e-5, atol=1e-9)
+
+
+def test_blend_grid_gpu_matches_numpy(gl_ready):
+    scene = with_accel(blob_scene(90, 0.0), "grid")
+    g = scene.render(64, 48, tracer="segment", **OPTS)
+    r = scene.render(64, 48, tracer="segment", backend="numpy", **OPTS)
+    assert np.mean(g["hit"] == r["hit"]) >= 0.995
+    assert np.mean(np.abs(g["evals"] - r["evals"]) <= 1) >= 0.99
+
+
+def test_a_blob_missing_from_its_cells_is_caught(monkeypatch):
+    scene = blob_scene(120, 0.0)
+    real = accel.build_blend
+
+    def shrunk(node, name, base):
+        g = real(node, name, base)
+        keep = np.ones(len(g.lists), bool)
+        keep[::7] = False  # drop every seventh entry of the cell lists
+        counts = np.array([keep[int(o):int(o + c)].sum() for o, c in g.cells[:, :2]])
+        cells = g.cells.copy()
+        cells[:, 1] = counts
+        cells[1:, 0] = np.cumsum(counts)[:-1]
+        return accel.BlendGroup(g.name, g.base, g.cells_base, g.lists_base, g.lo, g.cell,
+                                g.dims, g.margin, g.total_slope, g.data, cells, g.lists[keep])
+
+    monkeypatch.setattr(accel, "build_blend", shrunk)
+    grid, full = with_accel(scene, "grid"), with_accel(scene, "inline")
+    pts = np.random.default_rng(12).uniform(-2, 2, (20000, 3)).astype(np.float32)
+    assert np.max(np.abs(grid.evaluate(pts)[:, 0] - full.evaluate(pts)[:, 0])) > 1e-4
+
+
+def test_molecule_hits_what_the_paper_reports(gl_ready):
+    # The Segment Tracing paper's molecule (bench/suite.py): its code's hit
+    # mask has 34,380 of the 250,000 pixels.
+    import sys
+
+    sys.path.insert(0, str(ROOT / "bench"))
+    from suite import molecule
+
+    scene = molecule()
+    assert isinstance(scene.program.groups[0], accel.BlendGroup)
+    img = scene.render(tracer="segment", **OPTS)
+    assert abs(int(img["hit"].sum()) - 34380) <= 0.001 * 250000
+    assert img["evals"].mean() <= 8
