@@ -181,22 +181,34 @@ def _cell_lists(lo, cell, dims, los, his, centres, at_centre, slack
         ring += 1
     # A child can only matter in cells within U + slack of its box.
     reach = float(np.max(upper)) + slack
+
+    def near(i: int, c_lo: np.ndarray, ids: np.ndarray) -> np.ndarray:
+        return _box_gap(c_lo, c_lo + cell, los[i], his[i]) <= upper[ids] + slack
+
+    return _lists(lo, cell, dims, los - reach, his + reach, near)
+
+
+def _lists(lo, cell, dims, box_lo, box_hi, keep) -> tuple[np.ndarray, np.ndarray]:
+    """Cell lists from each child's candidate cells (those its box
+    ``box_lo[i]..box_hi[i]`` meets) filtered by ``keep(i, cell corners, cell
+    ids)``: per cell (list offset, count, 0, 0), and the lists' child indices,
+    each list in the children's order."""
+    dims_a = np.array(dims)
     pairs_cell, pairs_child = [], []
-    for i in range(len(centres)):
-        a = np.clip(np.floor((los[i] - reach - lo) / cell).astype(np.int64), 0, dims_a - 1)
-        b = np.clip(np.floor((his[i] + reach - lo) / cell).astype(np.int64), 0, dims_a - 1)
+    for i in range(len(box_lo)):
+        a = np.clip(np.floor((box_lo[i] - lo) / cell).astype(np.int64), 0, dims_a - 1)
+        b = np.clip(np.floor((box_hi[i] - lo) / cell).astype(np.int64), 0, dims_a - 1)
         ix = np.stack(np.meshgrid(*[np.arange(a[k], b[k] + 1) for k in range(3)],
                                   indexing="ij"), -1).reshape(-1, 3)
-        c_lo = lo + ix * cell
-        ids = flat(ix)
-        near = _box_gap(c_lo, c_lo + cell, los[i], his[i]) <= upper[ids] + slack
-        pairs_cell.append(ids[near])
-        pairs_child.append(np.full(int(near.sum()), i))
+        ids = ix[:, 0] + dims[0] * (ix[:, 1] + dims[1] * ix[:, 2])
+        ids = ids[keep(i, lo + ix * cell, ids)]
+        pairs_cell.append(ids)
+        pairs_child.append(np.full(len(ids), i))
     cell_of = np.concatenate(pairs_cell)
     child_of = np.concatenate(pairs_child)
     order = np.lexsort((child_of, cell_of))
-    counts = np.bincount(cell_of, minlength=ncells)
-    cells = np.zeros((ncells, 4))
+    counts = np.bincount(cell_of, minlength=int(np.prod(dims_a)))
+    cells = np.zeros((len(counts), 4))
     cells[:, 1] = counts
     cells[1:, 0] = np.cumsum(counts)[:-1]
     return cells, child_of[order].astype(np.float64)
@@ -382,7 +394,6 @@ def build_blend(node: LNode, name: str, base: int) -> BlendGroup:
     margin = cell if far else 0.01 * float(np.max(hi - lo)) + 1e-6
     lo, hi = lo - margin, hi + margin
     dims = tuple(int(max(1, min(MAX_DIM, np.ceil(s / cell)))) for s in hi - lo)
-    dims_a = np.array(dims)
     # A blob is listed in every cell its support meets, with a little slack so
     # that rounding in the shader's cell walk never misses one.  With a far
     # field, also in the cells within one cell of its support: the support
@@ -390,33 +401,19 @@ def build_blend(node: LNode, name: str, base: int) -> BlendGroup:
     # field does not dip at the cells' walls.
     clearance = cell if far else 0.0
     reach = radii * (1 + 1e-4) + 1e-4 * cell + clearance
-    pairs_cell, pairs_blob = [], []
-    for i in range(len(centres)):
-        a = np.clip(np.floor((centres[i] - reach[i] - lo) / cell).astype(np.int64), 0,
-                    dims_a - 1)
-        b = np.clip(np.floor((centres[i] + reach[i] - lo) / cell).astype(np.int64), 0,
-                    dims_a - 1)
-        ix = np.stack(np.meshgrid(*[np.arange(a[k], b[k] + 1) for k in range(3)],
-                                  indexing="ij"), -1).reshape(-1, 3)
-        c_lo = lo + ix * cell
+
+    def meets(i: int, c_lo: np.ndarray, ids: np.ndarray) -> np.ndarray:
         gap = np.maximum(0, np.maximum(c_lo - centres[i], centres[i] - c_lo - cell))
-        meet = np.sum(gap * gap, -1) < reach[i] ** 2
-        ids = ix[meet, 0] + dims[0] * (ix[meet, 1] + dims[1] * ix[meet, 2])
-        pairs_cell.append(ids)
-        pairs_blob.append(np.full(len(ids), i))
-    cell_of = np.concatenate(pairs_cell)
-    blob_of = np.concatenate(pairs_blob)
-    order = np.lexsort((blob_of, cell_of))
-    ncells = int(np.prod(dims_a))
-    counts = np.bincount(cell_of, minlength=ncells)
-    cells = np.zeros((ncells, 4))
-    cells[:, 1] = counts
-    cells[1:, 0] = np.cumsum(counts)[:-1]
+        return np.sum(gap * gap, -1) < reach[i] ** 2
+
+    cells, lists = _lists(lo, cell, dims, centres - reach[:, None], centres + reach[:, None],
+                          meets)
+    ncells = len(cells)
     cells[:, 2] = clearance
     slope = float(sum(c.lipschitz for c in node.children))
     cells_base = base + 2 * len(centres)
     return BlendGroup(name, base, cells_base, cells_base + ncells, lo, cell, dims, margin,
-                      slope, data, cells, blob_of[order].astype(np.float64))
+                      slope, data, cells, lists)
 
 
 def glsl_blend(g: BlendGroup) -> str:

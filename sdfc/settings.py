@@ -165,7 +165,7 @@ class RenderSettings(Record):
     ambient: float = 0.25
     default_color: tuple = (0.8, 0.8, 0.8)
     tracer: str = "sphere"
-    relaxation: float = 1.6
+    relaxation: float = 2.0
     march_step: float = 0.02
     refine_steps: int = 16
     growth: float = 2.0
@@ -198,7 +198,7 @@ class RenderSettings(Record):
               "segment of the ray, inside the scene's bounding box)", "sphere",
               choices=TRACERS),
         Param("relaxation", "float", "enhanced tracer: largest over-relaxation factor of "
-              "its steps (1: sphere tracing)", 1.6, minimum=1.0, maximum=2.0),
+              "its steps (1: sphere tracing)", 2.0, minimum=1.0, maximum=2.0),
         Param("march_step", "float", "march tracer: length of each fixed step", 0.02,
               minimum=0.0, exclusive=True),
         Param("refine_steps", "int", "march tracer: most bisection steps refining a sign "
