@@ -287,7 +287,7 @@ vec4 {g.name}(vec3 p) {{
 """
 
 
-TABLE_DECL = f"""uniform sampler2D sdc_table;
+TABLE_DECL = f"""uniform highp sampler2D sdc_table;
 
 vec4 sdc_texel(int i) {{
     return texelFetch(sdc_table, ivec2(i % {TEX_WIDTH}, i / {TEX_WIDTH}), 0);

@@ -377,8 +377,14 @@ def _progress_bar(total: int, quiet: bool):
 @click.option("--vertex", is_flag=True,
               help="Write the matching vertex shader instead (glsl and webgl2).")
 @click.option("--no-validate", is_flag=True, help="Skip the glslangValidator check.")
+@click.option("--accel", type=click.Choice(["auto", "grid", "inline"]),
+              help="Large unions and blends: auto (a grid from 48 children), grid, inline "
+                   "(every child written out). Default: the scene's render.accel.")
+@click.option("--table", type=click.Path(dir_okay=False),
+              help="Write the acceleration table a glsl or webgl2 shader with grids reads "
+                   "as sdc_table: raw little-endian float32 RGBA, 1024 texels a row.")
 def compile_cmd(scene: str, output: str | None, target: str, inline: bool, vertex: bool,
-                no_validate: bool) -> None:
+                no_validate: bool, accel: str | None, table: str | None) -> None:
     """Compile SCENE for a target: a fragment shader (uniform interface: see the
     README), Shadertoy code or a WebGL2 page."""
     if vertex and target not in glsl.TARGETS:
@@ -388,6 +394,15 @@ def compile_cmd(scene: str, output: str | None, target: str, inline: bool, verte
 
     anim = Animation.load(scene)
     sc = anim.scene(0.0)
+    if accel:
+        sc = sc.replace(settings=sc.settings.replace(accel=accel))
+    grids = target in glsl.TARGETS and not inline and not vertex and sc.program.groups
+    if table and not grids:
+        raise UsageError("--table: this shader reads no acceleration table (no grid, or a "
+                         "standalone target)")
+    if grids and not table:
+        click.echo("sdfc: warning: the shader reads its grids from the texture sdc_table; "
+                   "write it with --table FILE, or use --accel inline", err=True)
     if anim.animated and not vertex:
         click.echo(f"sdfc: warning: {scene} is animated; the {target} export shows it at "
                    "t = 0 (exports do not animate yet)", err=True)
@@ -403,6 +418,8 @@ def compile_cmd(scene: str, output: str | None, target: str, inline: bool, verte
         else:
             for stage, text in checks:
                 validate.validate(text, stage)
+    if table:
+        files.write_bytes(table, sc.program.table.astype("<f4").tobytes())
     if output:
         files.write_text(output, source)
     else:

@@ -224,3 +224,33 @@ def test_molecule_hits_what_the_paper_reports(gl_ready):
     img = scene.render(tracer="segment", **OPTS)
     assert abs(int(img["hit"].sum()) - 34380) <= 0.001 * 250000
     assert img["evals"].mean() <= 8
+
+
+def test_grid_shaders_pass_glslang_and_the_cli_writes_the_table(tmp_path):
+    import json
+
+    from conftest import run_cli
+
+    from sdfc import export, validate
+
+    rng = np.random.default_rng(13)
+    scene = sdfc.Scene(sdfc.union(sdfc.smooth_union(*instances(rng, 60), radius=0.05),
+                                  sdfc.blend(*[sdfc.blob(centre=tuple(rng.uniform(-2, 2, 3)),
+                                                         radius=0.6) for _ in range(60)])))
+    assert len(scene.program.groups) == 2
+    for target in ("glsl", "webgl2"):
+        for stage, text in export.shaders(scene, target):
+            validate.validate(text, stage)
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps(scene.to_dict()))
+    res = run_cli("compile", path, "-o", tmp_path / "s.frag", "--table", tmp_path / "t.bin")
+    assert res.returncode == 0, res.stderr
+    data = np.fromfile(tmp_path / "t.bin", dtype="<f4").reshape(-1, accel.TEX_WIDTH, 4)
+    np.testing.assert_array_equal(data, scene.program.table)
+    res = run_cli("compile", path, "--target", "shadertoy", "--table", tmp_path / "u.bin")
+    assert res.returncode == 2 and "--table" in res.stderr
+    assert not (tmp_path / "u.bin").exists()
+    res = run_cli("compile", path, "-o", tmp_path / "s2.frag")
+    assert res.returncode == 0 and "sdc_table" in res.stderr
+    res = run_cli("compile", path, "-o", tmp_path / "s3.frag", "--accel", "inline")
+    assert res.returncode == 0 and "sdc_table" not in (tmp_path / "s3.frag").read_text()
