@@ -2,6 +2,7 @@
 
     python scripts/gallery.py            # docs/showcase.png, docs/gallery/*.png
     python scripts/gallery.py curvature  # only docs/gallery/curvature.png
+    python scripts/gallery.py scale      # only docs/gallery/molecule.png, spheres.png
 
 The showcase at 800x600, the modelling showcases at 480x360, the showcase in
 curvature shading at 480x360 with 4 samples per pixel and a labelled contact
@@ -39,16 +40,44 @@ def curvature(gallery: Path) -> None:
          scene.render(480, 360, shading="curvature", samples=4)["color"])
 
 
+def scale(gallery: Path) -> None:
+    """Large scenes on their acceleration grids: the Segment Tracing paper's
+    molecule (1,001 blobs, its camera, segment tracing) and 10,000 primitives
+    in a smooth union (bench/bench_scale.py's family)."""
+    sys.path.insert(0, str(ROOT / "bench"))
+    from bench_scale import family
+    from suite import molecule
+
+    from sdfc.nodes import make
+
+    mol = molecule()
+    root = make(mol.root.op, mol.root.param_dict(), mol.root.children, color=(0.95, 0.6, 0.3))
+    # Lit from the camera's side (the scene is +z up, seen along +y); no soft
+    # shadows: the plain blend field is no distance to measure a penumbra by.
+    lights = (sdfc.Light(direction=(0.4, -1.0, 0.7)), sdfc.Light(direction=(-0.6, -0.5, -0.3),
+                                                                 intensity=0.4))
+    _png(gallery / "molecule.png",
+         mol.replace(root=root, lights=lights).render(500, 500, tracer="segment", samples=4,
+                                                      shadow_steps=0)["color"])
+    _png(gallery / "spheres.png", family(10000).render(480, 360, samples=4)["color"])
+
+
+PARTS = {"curvature": curvature, "scale": scale}
+
+
 def main() -> None:
     docs = ROOT / "docs"
     gallery = docs / "gallery"
     gallery.mkdir(parents=True, exist_ok=True)
-    if sys.argv[1:] == ["curvature"]:
-        curvature(gallery)
-        print("wrote docs/gallery/curvature.png")
-        return
     if sys.argv[1:]:
-        sys.exit(f"usage: python scripts/gallery.py [curvature], got {' '.join(sys.argv[1:])}")
+        unknown = [a for a in sys.argv[1:] if a not in PARTS]
+        if unknown:
+            sys.exit(f"usage: python scripts/gallery.py [{'|'.join(PARTS)}]..., got "
+                     f"{' '.join(unknown)}")
+        for name in sys.argv[1:]:
+            PARTS[name](gallery)
+            print(f"wrote the {name} pictures in docs/gallery")
+        return
     _png(docs / "showcase.png",
          sdfc.load(ROOT / "scenes" / "showcase.json").render(800, 600)["color"])
     for name in tqdm(SHOWCASES, desc="showcases"):
