@@ -214,6 +214,15 @@ def _lists(lo, cell, dims, box_lo, box_hi, keep) -> tuple[np.ndarray, np.ndarray
     return cells, child_of[order].astype(np.float64)
 
 
+def describe(g: Group | BlendGroup) -> str:
+    """One line on a group for ``sdfc info``."""
+    what = (f"blend of {g.data.shape[0]} blobs" if isinstance(g, BlendGroup)
+            else f"{g.op} of {g.data.shape[0]} primitives")
+    nx, ny, nz = g.dims
+    return (f"{g.name}: {what} on {nx}x{ny}x{nz} cells of {g.cell:.4g}, "
+            f"{len(g.lists) / len(g.cells):.1f} children per cell")
+
+
 def table(groups: list[Group]) -> np.ndarray:
     """All groups' texels, (rows, TEX_WIDTH, 4) float32, for ``sdc_table``."""
     parts = []

@@ -18,7 +18,7 @@ from pathlib import Path
 import click
 import numpy as np
 
-from . import compare, export, files, glsl, optable, sceneio, validate
+from . import accel, compare, export, files, glsl, optable, sceneio, validate
 from .errors import BatchError, GLContextError, SdfcError, UsageError
 from .outputs import AOV_DOC, AOV_GROUPS, expand_aovs
 from .settings import MAX_SAMPLES, MAX_SIZE, SHADINGS, TRACERS
@@ -486,6 +486,8 @@ def info(scene: str | None, as_json: bool) -> None:
         if isinstance(value, dict):
             for k, v in value.items():
                 click.echo(f"{key} {k}: {v}")
+        elif isinstance(value, list):
+            click.echo(f"{key}: {', '.join(map(str, value)) or 'none'}")
         else:
             click.echo(f"{key}: {value}")
 
@@ -502,6 +504,7 @@ def _scene_info(sc) -> dict:
         "inexact_ops": list(low.inexact),
         "functions": len(sc.program.functions),
         "uniform_vec4s": sc.program.slots,
+        "grids": [accel.describe(g) for g in sc.program.groups],
     }
 
 

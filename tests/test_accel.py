@@ -254,3 +254,5 @@ def test_grid_shaders_pass_glslang_and_the_cli_writes_the_table(tmp_path):
     assert res.returncode == 0 and "sdc_table" in res.stderr
     res = run_cli("compile", path, "-o", tmp_path / "s3.frag", "--accel", "inline")
     assert res.returncode == 0 and "sdc_table" not in (tmp_path / "s3.frag").read_text()
+    grids = json.loads(run_cli("info", path, "--json").stdout)["grids"]
+    assert len(grids) == 2 and "blend of 60 blobs" in " ".join(grids)
