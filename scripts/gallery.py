@@ -53,7 +53,8 @@ def scale(gallery: Path) -> None:
     mol = molecule()
     root = make(mol.root.op, mol.root.param_dict(), mol.root.children, color=(0.95, 0.6, 0.3))
     # Lit from the camera's side (the scene is +z up, seen along +y); no soft
-    # shadows: the plain blend field is no distance to measure a penumbra by.
+    # shadows: the blend's local bounds, loose next to its surface, darken
+    # the penumbra estimate there.
     lights = (sdfc.Light(direction=(0.4, -1.0, 0.7)), sdfc.Light(direction=(-0.6, -0.5, -0.3),
                                                                  intensity=0.4))
     _png(gallery / "molecule.png",

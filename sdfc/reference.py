@@ -27,6 +27,7 @@ if TYPE_CHECKING:
     from .scene import Scene
 
 SHADOW_K = 8.0
+SHADOW_REACH = np.float32(0.5)
 
 
 # ------------------------------------------------------------ lowered forms
@@ -275,7 +276,7 @@ def _trace(scene: Scene, opts: RenderSettings, curvature: bool,
     spos = pos + nrm * (f32(2.0) * hstep[:, None])
     for k in range(n_lights):
         if shadow_steps > 0:
-            shade, used = _shadow(field, spos, k, u, eps, tmax, inv_l)
+            shade, used = _shadow(field, bound, spos, k, u, eps, tmax, inv_l)
             evals[hits] += used
         else:
             shade = np.ones(len(hits), f32)
@@ -475,7 +476,7 @@ def _march(field, bound, ro, rd, u):
     return t, steps, hit, surf
 
 
-def _shadow(field, spos, k, u, eps, tmax, inv_l):
+def _shadow(field, bound, spos, k, u, eps, tmax, inv_l):
     """Soft-shadow factor towards light k and the evaluations it used."""
     f32 = np.float32
     lp = u["sdc_light_pos"][k]
@@ -491,9 +492,16 @@ def _shadow(field, spos, k, u, eps, tmax, inv_l):
         q = spos[active] + ldir[active] * st[active, None]
         r = field(q)[:, 0]
         used[active] += 1
-        shade[active] = np.minimum(shade[active], f32(SHADOW_K) * r / st[active])
-        st[active] += np.clip(np.abs(r) * inv_l, f32(0.01), f32(0.5))
-        blocked = r < eps * st[active]
+        est, stride = r, np.abs(r) * inv_l
+        if u["sdc_tracer"] == TRACERS.index("segment"):
+            kb = bound(q, ldir[active], np.full(len(active), SHADOW_REACH, f32))
+            with np.errstate(divide="ignore", invalid="ignore"):
+                est = np.where(kb * SHADOW_REACH > np.abs(r), r / kb,
+                               SHADOW_REACH * np.sign(r)).astype(f32)
+            stride = np.abs(est)
+        shade[active] = np.minimum(shade[active], f32(SHADOW_K) * est / st[active])
+        st[active] += np.clip(stride, f32(0.01), SHADOW_REACH)
+        blocked = est < eps * st[active]
         end = blocked | (st[active] > ldist[active]) | (used[active] >= u["sdc_shadow_steps"])
         shade[active[blocked]] = 0.0
         active = active[~end]

@@ -32,6 +32,7 @@ const int SDC_TRACER_SPHERE = 1;
 const int SDC_TRACER_ENHANCED = 2;
 const int SDC_TRACER_SEGMENT = 3;
 const float SDC_SHADOW_K = 8.0;
+const float SDC_SHADOW_REACH = 0.5;  // the longest step of a shadow ray
 
 vec3 sdc_light_dir(int k, vec3 pos) {
     vec4 l = sdc_light_pos[k];
@@ -166,6 +167,13 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
 
         vec4 r = sdc_scene(q);
         evals++;
+        // Segment tracing: the local bound along the ray's candidate segment,
+        // or along the shadow ray's next SDC_SHADOW_REACH (one call site).
+        float kb = 1.0;
+        if (sdc_tracer == SDC_TRACER_SEGMENT && (phase == SDC_MARCH || phase == SDC_SHADOW)) {
+            bool shadow = phase == SDC_SHADOW;
+            kb = sdc_bound(q, shadow ? ldir : rd, shadow ? SDC_SHADOW_REACH : seg);
+        }
         bool shading = false;  // the geometry of the hit is complete: shade it
 
         if (phase == SDC_MARCH || phase == SDC_REFINE) {
@@ -175,8 +183,6 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
             // after sdc_max_steps steps.
             steps++;
             float rad = abs(r.x) * sdc_inv_lipschitz;
-            float kb = 1.0;
-            if (sdc_tracer == SDC_TRACER_SEGMENT) kb = sdc_bound(q, rd, seg);
             bool found = abs(r.x) < sdc_epsilon * t * min(kb, 1.0);
             bool overshot = false;
             if (phase == SDC_REFINE) {
@@ -292,10 +298,19 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
             }
         } else if (phase == SDC_SHADOW) {
             sstep++;
-            shade = min(shade, SDC_SHADOW_K * r.x / st);
-            st += clamp(abs(r.x) * sdc_inv_lipschitz, 0.01, 0.5);
-            if (r.x < sdc_epsilon * st || st > ldist || sstep >= sdc_shadow_steps) {
-                if (r.x < sdc_epsilon * st) shade = 0.0;
+            // Penumbra and blocking read f, the step f over the global bound;
+            // segment tracing reads f over the local bound along the shadow
+            // ray for both (no surface within the reach when K is 0).
+            float est = r.x;
+            float stride = abs(r.x) * sdc_inv_lipschitz;
+            if (sdc_tracer == SDC_TRACER_SEGMENT) {
+                est = kb * SDC_SHADOW_REACH > abs(r.x) ? r.x / kb : SDC_SHADOW_REACH * sign(r.x);
+                stride = abs(est);
+            }
+            shade = min(shade, SDC_SHADOW_K * est / st);
+            st += clamp(stride, 0.01, SDC_SHADOW_REACH);
+            if (est < sdc_epsilon * st || st > ldist || sstep >= sdc_shadow_steps) {
+                if (est < sdc_epsilon * st) shade = 0.0;
                 lit += sdc_light_term(k, pos, nrm, rd, base, clamp(shade, 0.0, 1.0));
                 k++;
                 if (k < SDC_LIGHTS) {
