@@ -20,6 +20,7 @@ validate or to run them.
 
 from __future__ import annotations
 
+import base64
 import html as html_text
 import json
 import math
@@ -154,8 +155,11 @@ def html(scene: Scene, inline: bool = False, name: str | None = None,
     """One self-contained HTML page drawing ``scene`` with WebGL2.
 
     ``fragment`` replaces the page's fragment shader (default: the scene's
-    ``webgl2`` shader); the page shows the compiler's log if it fails."""
-    scene = standalone(scene)
+    ``webgl2`` shader); the page shows the compiler's log if it fails.  A
+    scene with acceleration grids carries their table in the page (base64
+    float32), unless ``inline`` writes every child out."""
+    if inline:
+        scene = standalone(scene)
     fragment = compile(scene, "webgl2", inline) if fragment is None else fragment
     vertex = glsl.vertex("webgl2")
     u = frame_uniforms(scene, scene.settings)
@@ -175,6 +179,10 @@ def html(scene: Scene, inline: bool = False, name: str | None = None,
         },
         "animated": False,
     }
+    if scene.program.table is not None:
+        rows, width, _ = scene.program.table.shape
+        config["table"] = {"width": width, "rows": rows, "data": base64.b64encode(
+            scene.program.table.astype("<f4").tobytes()).decode("ascii")}
     for label, text in (("vertex", vertex), ("fragment", fragment)):
         if "</" in text:
             raise UsageError(f"the {label} shader cannot go in a page: it contains '</'")

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import ROOT
+from test_export import SIZE, chromium, close_fraction, write_page  # noqa: F401 (fixture)
 
 import sdfc
 from sdfc import accel, reference
@@ -256,3 +257,17 @@ def test_grid_shaders_pass_glslang_and_the_cli_writes_the_table(tmp_path):
     assert res.returncode == 0 and "sdc_table" not in (tmp_path / "s3.frag").read_text()
     grids = json.loads(run_cli("info", path, "--json").stdout)["grids"]
     assert len(grids) == 2 and "blend of 60 blobs" in " ".join(grids)
+
+
+def test_html_page_carries_the_grids(chromium, tmp_path):  # noqa: F811 (the fixture)
+
+    rng = np.random.default_rng(14)
+    scene = sdfc.Scene(sdfc.smooth_union(*instances(rng, 80), radius=0.05),
+                       camera=sdfc.Camera(eye=(0, 2.5, 7.5), fov=45))
+    page = sdfc.compile(scene, target="html")
+    assert "sampler2D sdc_table" in page and '"table":' in page
+    chromium.open(write_page(tmp_path, "grid.html", page), SIZE)
+    assert chromium.error_text() is None
+    assert close_fraction(chromium.screenshot(), scene.render(*SIZE)["color"], 3 / 255) >= 0.98
+    standalone = sdfc.compile(scene, target="html", inline=True)
+    assert "sampler2D sdc_table" not in standalone and '"table":' not in standalone
