@@ -1,5 +1,5 @@
-"""Acceleration of large unions: a grid of per-cell instance lists, evaluated
-by a loop over a packed table instead of one line of code per child.
+"""Acceleration of large unions and blends: a grid of per-cell child lists,
+evaluated by a loop over a packed table instead of one line of code per child.
 
 A ``union`` or ``smooth_union`` whose children are many exact primitives
 (each alone or under one translation or similarity) becomes a *group*: its
@@ -9,17 +9,22 @@ can be the nearest in that cell (or within the smooth radius of it), the
 interval-pruning idea: with U the smallest upper bound of any child's distance
 over the cell (|p - x| + d(x) at the farthest p of the cell, x the centre of the
 child's box), a child whose box is farther than U + radius from the whole cell
-cannot change the result there.  The generated
-function finds the point's cell and folds only its list, in the children's
-order, with the same helper as the full fold: for ``union`` the result is the
-same value and colour; for ``smooth_union`` the same within the blend's
-rounding.  Outside the grid (the group's box grown by a margin m) it returns
-the distance to the grid plus m minus the blend radius, a lower bound of the
-distance to the group.
+cannot change the result there.  The generated function finds the point's
+cell and folds only its list, in the children's order, with the same helper as
+the full fold: for ``union`` the result is the same value and colour; for
+``smooth_union`` the same within the blend's rounding.  Outside the grid (the
+group's box grown by a margin m) it returns the distance to the grid plus m
+minus the blend radius, a lower bound of the distance to the group.
+
+A ``blend`` of many point blobs becomes a ``BlendGroup``: each cell lists the
+blobs whose support meets it, so the summed field is the full one, and the
+local bound of segment tracing walks the cells along the segment (see
+``glsl_blend``).
 
 Code size then grows with the number of distinct primitive kinds in the group,
 not with its children, and each evaluation costs the length of one cell list.
-Shadertoy has no textures: exports compile without groups.
+Shadertoy has no textures: that export and ``--inline`` shaders are written
+without groups (the html page carries the table).
 """
 
 from __future__ import annotations
