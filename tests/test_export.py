@@ -183,6 +183,18 @@ def test_shadertoy_code_renders_like_sdfc(gl_ready, path):
     assert close_fraction(got, own["color"], 2 / 255) >= 0.99
 
 
+@pytest.mark.parametrize("tracer", ["march", "enhanced", "segment"])
+@pytest.mark.parametrize("name", ["blend", "plane", "twist"])
+def test_shadertoy_code_keeps_the_tracer(gl_ready, name, tracer):
+    # The tracer and its parameters are constants of the export.
+    scene = sdfc.load(ROOT / "scenes" / f"{name}.json")
+    opts = {"tracer": tracer, "max_steps": 1200} if tracer == "march" else {"tracer": tracer}
+    scene = scene.replace(settings=scene.settings.replace(**opts))
+    own = scene.render(*SIZE)
+    got = render_shadertoy(sdfc.compile(scene, target="shadertoy"), SIZE)
+    assert close_fraction(got, own["color"], 2 / 255) >= 0.99
+
+
 def test_shadertoy_mouse_orbits_the_camera(gl_ready):
     scene = sdfc.load(SHOWCASE)
     code = sdfc.compile(scene, target="shadertoy")
