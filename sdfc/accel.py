@@ -2,7 +2,8 @@
 evaluated by a loop over a packed table instead of one line of code per child.
 
 A ``union`` or ``smooth_union`` whose children are many exact primitives
-(each alone or under one translation or similarity) becomes a *group*: its
+(each alone or under one translation or similarity, painted or not) becomes a
+*group*: its
 children's numbers go into a float texture (``sdc_table``), a uniform grid over
 the group's box is built at compile time, and each cell lists the children that
 can be the nearest in that cell (or within the smooth radius of it), the
@@ -41,6 +42,7 @@ GROUP_MIN = 48  # children from which "auto" builds a grid
 KINDS = ("sphere", "box", "rounded_box", "capsule", "torus", "cylinder")
 TEX_WIDTH = 1024
 MAX_DIM = 48
+ARGS = 5  # texel of a union child's first argument
 
 
 @dataclass(frozen=True, eq=False)
@@ -66,23 +68,28 @@ class Group:
     lists: np.ndarray            # (entries,) child indices
 
 
-def _instance(child: LNode) -> tuple[LNode, tuple, float] | None:
-    """(primitive, inverse rows, distance factor) of an eligible child."""
-    if child.kind == "prim":
-        prim, rows, factor = child, tuple(tuple(r) for r in np.eye(3, 4)), 1.0
-    elif child.kind in ("translate", "affine") and child.children[0].kind == "prim":
-        prim = child.children[0]
-        if child.kind == "translate":
-            off = child.args[0]
+def _instance(child: LNode) -> tuple[LNode, tuple, float, tuple | None] | None:
+    """(primitive, inverse rows, distance factor, colour or None) of an eligible
+    child: a primitive, painted or not, under at most one transform."""
+    node, color = child, None
+    if node.kind == "paint":
+        node, color = node.children[0], node.args[0]
+    rows, factor = tuple(tuple(r) for r in np.eye(3, 4)), 1.0
+    if node.kind in ("translate", "affine"):
+        if node.kind == "translate":
+            off = node.args[0]
             rows = tuple((*np.eye(3)[i], -off[i]) for i in range(3))
         else:
-            rows = child.args
-        factor = 1.0 if child.scale is None else child.scale
-    else:
+            rows = node.args
+        factor = 1.0 if node.scale is None else node.scale
+        node = node.children[0]
+        if node.kind == "paint":  # the inner colour is the one that shows
+            node, color = node.children[0], node.args[0]
+    if node.kind != "prim" or node.op not in KINDS or not child.exact:
         return None
-    if prim.op not in KINDS or not child.exact or not ops.core.bounded(child.bounds):
+    if not ops.core.bounded(child.bounds):
         return None
-    return prim, rows, factor
+    return node, rows, factor, color
 
 
 def eligible(node: LNode, strategy: str) -> bool:
@@ -103,19 +110,23 @@ def _box_gap(lo_a, hi_a, lo_b, hi_b) -> np.ndarray:
 def build(node: LNode, name: str, base: int) -> Group:
     """The group of an eligible union node, its texels starting at ``base``."""
     inst = [_instance(c) for c in node.children]
-    kinds = tuple(sorted({p.op for p, _, _ in inst}, key=KINDS.index))
+    kinds = tuple(sorted({p.op for p, _, _, _ in inst}, key=KINDS.index))
     widths = []
     for k in kinds:
-        prim = next(p for p, _, _ in inst if p.op == k)
+        prim = next(p for p, _, _, _ in inst if p.op == k)
         widths.append(tuple(len(a) if isinstance(a, tuple) else 1 for a in prim.args))
-    stride = 4 + max(len(w) for w in widths)
+    # Texels per child: 3 inverse matrix rows, (kind, distance factor),
+    # (colour, painted), then the primitive's arguments.
+    stride = ARGS + max(len(w) for w in widths)
     data = np.zeros((len(inst), stride, 4))
-    for i, (prim, rows, factor) in enumerate(inst):
+    for i, (prim, rows, factor, color) in enumerate(inst):
         data[i, :3] = rows
         data[i, 3, :2] = (kinds.index(prim.op), factor)
+        if color is not None:
+            data[i, 4] = (*color, 1.0)
         for j, a in enumerate(prim.args):
             vals = a if isinstance(a, tuple) else (a,)
-            data[i, 4 + j, :len(vals)] = vals
+            data[i, ARGS + j, :len(vals)] = vals
     radius, kernel = (node.args[0], node.args[1]) if node.op == "smooth_union" else (0.0, 0.0)
 
     los = np.array([c.bounds[0] for c in node.children])
@@ -148,7 +159,7 @@ def _child_distances(data: np.ndarray, kinds, widths, x: np.ndarray) -> np.ndarr
     out = np.zeros(len(data))
     for k, kind in enumerate(kinds):
         m = np.flatnonzero(data[:, 3, 0] == k)
-        args = [data[m, 4 + j, :w] if w > 1 else data[m, 4 + j, 0]
+        args = [data[m, ARGS + j, :w] if w > 1 else data[m, ARGS + j, 0]
                 for j, w in enumerate(widths[k])]
         out[m] = HELPERS[ops.get(kind).glsl](q[m], *args) * data[m, 3, 1]
     return out
@@ -266,7 +277,7 @@ def glsl_union(g: Group) -> str:
 
     branches = []
     for k, (kind, widths) in enumerate(zip(g.kinds, g.widths, strict=True)):
-        args = ", ".join(f"sdc_texel(i + {4 + j}){'.xyzw'[:1 + w] if w < 4 else ''}"
+        args = ", ".join(f"sdc_texel(i + {ARGS + j}){'.xyzw'[:1 + w] if w < 4 else ''}"
                          for j, w in enumerate(widths))
         test = "" if k == len(g.kinds) - 1 else f"if (h.x < {k}.5) "
         branches.append(f"{'else ' if k else ''}{test}d = {ops.get(kind).glsl}(q, {args});")
@@ -293,7 +304,8 @@ vec4 {g.name}(vec3 p) {{
         vec3 q = sdc_affine(p, sdc_texel(i), sdc_texel(i + 1), sdc_texel(i + 2));
         vec4 h = sdc_texel(i + 3);
         float d;
-{body}        vec4 v = sdc_leaf(d * h.y);
+{body}        vec4 c = sdc_texel(i + 4);
+        vec4 v = c.w > 0.5 ? vec4(d * h.y, c.xyz) : sdc_leaf(d * h.y);
         acc = n == 0 ? v : {fold};
     }}
     return acc;
@@ -342,10 +354,12 @@ def evaluate(g: Group | BlendGroup, p: np.ndarray, helpers: dict) -> np.ndarray:
             m = np.flatnonzero(rows[:, 3, 0] == k)
             if not len(m):
                 continue
-            args = [rows[m, 4 + j, :w] if w > 1 else rows[m, 4 + j, 0]
+            args = [rows[m, ARGS + j, :w] if w > 1 else rows[m, ARGS + j, 0]
                     for j, w in enumerate(widths)]
             d[m] = helpers[ops.get(kind).glsl](q[m], *args)
         v = ops.leaf((d * rows[:, 3, 1]).astype(dtype))
+        painted = rows[:, 4, 3] > 0.5
+        v[painted, 1:] = rows[painted, 4, :3]
         if n == 0:
             acc[live] = v
         elif g.op == "union":

@@ -271,3 +271,25 @@ def test_html_page_carries_the_grids(chromium, tmp_path):  # noqa: F811 (the fix
     assert close_fraction(chromium.screenshot(), scene.render(*SIZE)["color"], 3 / 255) >= 0.98
     standalone = sdfc.compile(scene, target="html", inline=True)
     assert "sampler2D sdc_table" not in standalone and '"table":' not in standalone
+
+
+def test_painted_children_keep_their_colour(gl_ready):
+    rng = np.random.default_rng(15)
+    kids = []
+    for i, node in enumerate(instances(rng, 120)):
+        rgb = tuple(float(x) for x in rng.uniform(0, 1, 3))
+        # Colours on the primitive (under the transform) or on the transform.
+        kids.append(node.colored(rgb) if i % 3 else node)
+    grid = sdfc.Scene(sdfc.union(*kids), camera=sdfc.Camera(eye=(0, 2.5, 7.5), fov=45),
+                      settings=sdfc.RenderSettings(accel="grid"))
+    full = grid.replace(settings=grid.settings.replace(accel="inline"))
+    g = grid.program.groups[0]
+    assert np.any(g.data[:, 4, 3] > 0.5) and np.any(g.data[:, 4, 3] < 0.5)
+    pts = rng.uniform(g.lo, g.lo + g.cell * np.array(g.dims), (30000, 3))
+    a, b = grid.evaluate(pts), full.evaluate(pts)
+    np.testing.assert_array_equal(a[:, 1:], b[:, 1:])
+    gpu = grid.evaluate(pts.astype(np.float32), backend="gl")
+    ref = grid.evaluate(pts.astype(np.float32))
+    np.testing.assert_allclose(gpu, ref, atol=2e-5)
+    img_g, img_f = grid.render(80, 60, **OPTS), full.render(80, 60, **OPTS)
+    assert np.mean(np.abs(img_g["color"] - img_f["color"]).max(-1) < 2 / 255) >= 0.99

@@ -1,4 +1,4 @@
-"""Tracers: march, sphere and enhanced trace the same pictures on the GPU and
+"""Tracers: march, sphere, enhanced and segment trace the same pictures on the GPU and
 in numpy, count the same field evaluations, and never step through a surface."""
 
 from __future__ import annotations
