@@ -92,13 +92,31 @@ def _instance(child: LNode) -> tuple[LNode, tuple, float, tuple | None] | None:
     return node, rows, factor, color
 
 
+def members(node: LNode) -> list[LNode]:
+    """The children a union group folds: a hard union's nested hard unions are
+    flattened (min is associative, and the last of equal children still wins);
+    a smooth union's children as they are."""
+    if node.op != "union":
+        return list(node.children)
+    out: list[LNode] = []
+    stack = [node]
+    while stack:
+        n = stack.pop()
+        if n.kind == "comb" and n.op == "union":
+            stack.extend(reversed(n.children))
+        else:
+            out.append(n)
+    return out
+
+
 def eligible(node: LNode, strategy: str) -> bool:
     """Whether ``node`` becomes a group under ``strategy``."""
     if strategy == "inline" or node.kind != "comb" or node.op not in ("union", "smooth_union"):
         return False
-    if len(node.children) < (2 if strategy == "grid" else GROUP_MIN):
+    kids = members(node)
+    if len(kids) < (2 if strategy == "grid" else GROUP_MIN):
         return False
-    return all(_instance(c) is not None for c in node.children)
+    return all(_instance(c) is not None for c in kids)
 
 
 def _box_gap(lo_a, hi_a, lo_b, hi_b) -> np.ndarray:
@@ -109,7 +127,8 @@ def _box_gap(lo_a, hi_a, lo_b, hi_b) -> np.ndarray:
 
 def build(node: LNode, name: str, base: int) -> Group:
     """The group of an eligible union node, its texels starting at ``base``."""
-    inst = [_instance(c) for c in node.children]
+    kids = members(node)
+    inst = [_instance(c) for c in kids]
     kinds = tuple(sorted({p.op for p, _, _, _ in inst}, key=KINDS.index))
     widths = []
     for k in kinds:
@@ -129,8 +148,8 @@ def build(node: LNode, name: str, base: int) -> Group:
             data[i, ARGS + j, :len(vals)] = vals
     radius, kernel = (node.args[0], node.args[1]) if node.op == "smooth_union" else (0.0, 0.0)
 
-    los = np.array([c.bounds[0] for c in node.children])
-    his = np.array([c.bounds[1] for c in node.children])
+    los = np.array([c.bounds[0] for c in kids])
+    his = np.array([c.bounds[1] for c in kids])
     lo, hi = los.min(0), his.max(0)
     extent = float(np.max(hi - lo))
     margin = max(2.0 * radius, 0.02 * extent, 1e-6)

@@ -293,3 +293,18 @@ def test_painted_children_keep_their_colour(gl_ready):
     np.testing.assert_allclose(gpu, ref, atol=2e-5)
     img_g, img_f = grid.render(80, 60, **OPTS), full.render(80, 60, **OPTS)
     assert np.mean(np.abs(img_g["color"] - img_f["color"]).max(-1) < 2 / 255) >= 0.99
+
+
+def test_nested_unions_become_one_group():
+    rng = np.random.default_rng(16)
+    kids = [node.colored(tuple(float(x) for x in rng.uniform(0, 1, 3)))
+            for node in instances(rng, 120)]
+    root = sdfc.union(*[sdfc.union(*kids[i:i + 30]) for i in range(0, 120, 30)])
+    grid = sdfc.Scene(root)
+    full = grid.replace(settings=grid.settings.replace(accel="inline"))
+    (g,) = grid.program.groups
+    assert g.data.shape[0] == 120
+    pts = rng.uniform(g.lo, g.lo + g.cell * np.array(g.dims), (30000, 3))
+    a, b = grid.evaluate(pts), full.evaluate(pts)
+    np.testing.assert_array_equal(a[:, 1:], b[:, 1:])
+    np.testing.assert_allclose(a[:, 0], b[:, 0], atol=1e-6)
