@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import ROOT, run_cli
+from conftest import SCENES as ALL_SCENES
 
 import sdfc
 from sdfc.errors import SceneError
@@ -36,6 +37,25 @@ def test_gpu_matches_numpy(gl_ready, path, tracer):
     assert np.mean(gpu["hit"] == ref["hit"]) >= 0.995
     assert np.mean(np.abs(gpu["evals"] - ref["evals"]) <= 1) >= 0.99
     assert np.mean(np.abs(gpu["steps"] - ref["steps"]) <= 1) >= 0.99
+
+
+# Every scene with every tracer, tracing only (no shadows or occlusion), small.
+# March takes steps of 0.05: llvmpipe caps the loop iterations of a pixel
+# (about 65,000), and a Bezier evaluation runs about 60 of them, so 1,200
+# steps of a curve scene would be cut short on llvmpipe (not on a GPU).
+ALL = [pytest.param(p, tr, id=f"{p.stem}-{tr}") for p in ALL_SCENES for tr in TRACERS]
+ALL_SETTINGS = {"march": {"max_steps": 400, "march_step": 0.05}}
+
+
+@pytest.mark.parametrize(("path", "tracer"), ALL)
+def test_every_scene_every_tracer(gl_ready, path, tracer):
+    scene = sdfc.load(path)
+    opts = dict(tracer=tracer, shadow_steps=0, ao_samples=0, **ALL_SETTINGS.get(tracer, {}))
+    gpu = scene.render(32, 24, backend="gl", **opts)
+    ref = scene.render(32, 24, backend="numpy", **opts)
+    assert ref["hit"].any(), "the scene shows nothing"
+    assert np.mean(gpu["hit"] == ref["hit"]) >= 0.995
+    assert np.mean(np.abs(gpu["evals"] - ref["evals"]) <= 1) >= 0.99
 
 
 @pytest.mark.parametrize(("path", "tracer"), [c for c in CASES if c.values[0].stem in
