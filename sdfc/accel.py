@@ -119,6 +119,11 @@ def eligible(node: LNode, strategy: str) -> bool:
     return all(_instance(c) is not None for c in kids)
 
 
+def _cell_id(ix: np.ndarray, dims) -> np.ndarray:
+    """Flat index of grid cells ix (..., 3), x fastest (as in the shaders)."""
+    return ix[..., 0] + dims[0] * (ix[..., 1] + dims[1] * ix[..., 2])
+
+
 def _box_gap(lo_a, hi_a, lo_b, hi_b) -> np.ndarray:
     """Smallest distance between boxes a (..., 3) and b (..., 3)."""
     gap = np.maximum(0, np.maximum(lo_a - hi_b, lo_b - hi_a))
@@ -161,7 +166,9 @@ def build(node: LNode, name: str, base: int) -> Group:
     # Each child's distance at its box centre x bounds it above everywhere:
     # d(p) <= |p - x| + d(x) (an exact distance is 1-Lipschitz).
     centres = 0.5 * (los + his)
-    at_centre = _child_distances(data, kinds, widths, centres)
+    from .reference import HELPERS
+
+    at_centre = _child_distances(data, kinds, widths, centres, HELPERS)
     cells, lists = _cell_lists(lo, cell, dims, los, his, centres, at_centre,
                                radius + 1e-6 * extent)
     cells_base = base + len(inst) * stride
@@ -170,18 +177,19 @@ def build(node: LNode, name: str, base: int) -> Group:
                  lo, cell, dims, margin, float(radius), float(kernel), data, cells, lists)
 
 
-def _child_distances(data: np.ndarray, kinds, widths, x: np.ndarray) -> np.ndarray:
-    """Each child's distance at its point x (n, 3), from its packed texels."""
-    from .reference import HELPERS
-
-    q = np.einsum("nij,nj->ni", data[:, :3, :3], x) + data[:, :3, 3]
-    out = np.zeros(len(data))
-    for k, kind in enumerate(kinds):
-        m = np.flatnonzero(data[:, 3, 0] == k)
-        args = [data[m, ARGS + j, :w] if w > 1 else data[m, ARGS + j, 0]
-                for j, w in enumerate(widths[k])]
-        out[m] = HELPERS[ops.get(kind).glsl](q[m], *args) * data[m, 3, 1]
-    return out
+def _child_distances(rows: np.ndarray, kinds, widths, x: np.ndarray, helpers: dict
+                     ) -> np.ndarray:
+    """Each child's distance (times its factor) at its point x (n, 3), from its
+    packed texels ``rows`` (n, stride, 4), in the rows' dtype."""
+    q = np.einsum("nij,nj->ni", rows[:, :3, :3], x) + rows[:, :3, 3]
+    out = np.zeros(len(rows), rows.dtype)
+    for k, (kind, w_k) in enumerate(zip(kinds, widths, strict=True)):
+        m = np.flatnonzero(rows[:, 3, 0] == k)
+        if len(m):
+            args = [rows[m, ARGS + j, :w] if w > 1 else rows[m, ARGS + j, 0]
+                    for j, w in enumerate(w_k)]
+            out[m] = helpers[ops.get(kind).glsl](q[m], *args)
+    return (out * rows[:, 3, 1]).astype(rows.dtype)
 
 
 def _cell_lists(lo, cell, dims, los, his, centres, at_centre, slack
@@ -191,9 +199,6 @@ def _cell_lists(lo, cell, dims, los, his, centres, at_centre, slack
     that fill their box."""
     dims_a = np.array(dims)
     ncells = int(np.prod(dims_a))
-
-    def flat(ix):
-        return ix[..., 0] + dims[0] * (ix[..., 1] + dims[1] * ix[..., 2])
 
     # Upper bound U per cell from the children whose centres lie in the cells
     # around it (more rings where those are empty): a min over fewer children
@@ -210,7 +215,8 @@ def _cell_lists(lo, cell, dims, los, his, centres, at_centre, slack
             ok = np.all((ix >= 0) & (ix < dims_a), -1)
             c_lo = lo + ix[ok] * cell
             far = np.maximum(np.abs(c_lo + cell - centres[ok]), np.abs(centres[ok] - c_lo))
-            np.minimum.at(upper, flat(ix[ok]), np.sqrt(np.sum(far * far, -1)) + at_centre[ok])
+            np.minimum.at(upper, _cell_id(ix[ok], dims),
+                          np.sqrt(np.sum(far * far, -1)) + at_centre[ok])
         if np.all(np.isfinite(upper)) or ring >= max(dims):
             break
         ring += 1
@@ -235,7 +241,7 @@ def _lists(lo, cell, dims, box_lo, box_hi, keep) -> tuple[np.ndarray, np.ndarray
         b = np.clip(np.floor((box_hi[i] - lo) / cell).astype(np.int64), 0, dims_a - 1)
         ix = np.stack(np.meshgrid(*[np.arange(a[k], b[k] + 1) for k in range(3)],
                                   indexing="ij"), -1).reshape(-1, 3)
-        ids = ix[:, 0] + dims[0] * (ix[:, 1] + dims[1] * ix[:, 2])
+        ids = _cell_id(ix, dims)
         ids = ids[keep(i, lo + ix * cell, ids)]
         pairs_cell.append(ids)
         pairs_child.append(np.full(len(ids), i))
@@ -256,6 +262,17 @@ def describe(g: Group | BlendGroup) -> str:
     nx, ny, nz = g.dims
     return (f"{g.name}: {what} on {nx}x{ny}x{nz} cells of {g.cell:.4g}, "
             f"{len(g.lists) / len(g.cells):.1f} children per cell")
+
+
+def group_of(node: LNode, strategy: str):
+    """The builder (``build`` or ``build_blend``, called with the node, a name
+    and its first texel) of the group ``node`` becomes under ``strategy``, or
+    None when it stays written out."""
+    if eligible_blend(node, strategy):
+        return build_blend
+    if eligible(node, strategy):
+        return build
+    return None
 
 
 def table(groups: list[Group]) -> np.ndarray:
@@ -348,16 +365,10 @@ def evaluate(g: Group | BlendGroup, p: np.ndarray, helpers: dict) -> np.ndarray:
         return evaluate_blend(g, p, helpers)
     dtype = p.dtype
     f = dtype.type
-    lo = g.lo.astype(dtype)
-    hi = (lo + f(g.cell) * np.array(g.dims, dtype)).astype(dtype)
-    gap = np.maximum(np.maximum(lo - p, p - hi), 0)
-    out = ops.leaf(np.sqrt(np.sum(gap * gap, -1)) + f(g.margin - g.radius)).astype(dtype)
-    inside = np.flatnonzero(np.sum(gap * gap, -1) <= 0)
+    outside, inside, c = _locate(g, p)
+    out = ops.leaf(outside + f(g.margin - g.radius)).astype(dtype)
     q0 = p[inside]
-    c = np.clip(np.floor((q0 - lo) / f(g.cell)).astype(np.int64), 0, np.array(g.dims) - 1)
-    cell = c[:, 0] + g.dims[0] * (c[:, 1] + g.dims[1] * c[:, 2])
-    first = g.cells[cell, 0].astype(np.int64)
-    count = g.cells[cell, 1].astype(np.int64)
+    first, count, _ = _span(g, c)
     data = g.data.astype(dtype)
     acc = np.zeros((len(inside), 4), dtype)
     union = helpers["sdc_union"]
@@ -366,17 +377,7 @@ def evaluate(g: Group | BlendGroup, p: np.ndarray, helpers: dict) -> np.ndarray:
         live = np.flatnonzero(n < count)
         child = g.lists[first[live] + n].astype(np.int64)
         rows = data[child]
-        pts = q0[live]
-        q = np.einsum("nij,nj->ni", rows[:, :3, :3], pts) + rows[:, :3, 3]
-        d = np.zeros(len(live), dtype)
-        for k, (kind, widths) in enumerate(zip(g.kinds, g.widths, strict=True)):
-            m = np.flatnonzero(rows[:, 3, 0] == k)
-            if not len(m):
-                continue
-            args = [rows[m, ARGS + j, :w] if w > 1 else rows[m, ARGS + j, 0]
-                    for j, w in enumerate(widths)]
-            d[m] = helpers[ops.get(kind).glsl](q[m], *args)
-        v = ops.leaf((d * rows[:, 3, 1]).astype(dtype))
+        v = ops.leaf(_child_distances(rows, g.kinds, g.widths, q0[live], helpers))
         painted = rows[:, 4, 3] > 0.5
         v[painted, 1:] = rows[painted, 4, :3]
         if n == 0:
@@ -458,7 +459,7 @@ def build_blend(node: LNode, name: str, base: int) -> BlendGroup:
     ncells = len(cells)
     cells[:, 2] = clearance
     slope = float(sum(c.lipschitz for c in node.children))
-    cells_base = base + 2 * len(centres)
+    cells_base = base + BlendGroup.stride * len(centres)
     return BlendGroup(name, base, cells_base, cells_base + ncells, lo, cell, dims, margin,
                       slope, data, cells, lists)
 
@@ -490,7 +491,7 @@ vec2 {g.name}(vec3 p) {{
     int first = int(span.x);
     int count = int(span.y);
     for (int n = 0; n < count; n++) {{
-        int i = {g.base} + 2 * int(sdc_texel({g.lists_base} + first + n).x);
+        int i = {g.base} + {g.stride} * int(sdc_texel({g.lists_base} + first + n).x);
         vec4 b = sdc_texel(i);
         acc = sdc_field_add(acc, sdc_blob(p, b.xyz, b.w, sdc_texel(i + 1).x));
     }}
@@ -499,16 +500,12 @@ vec2 {g.name}(vec3 p) {{
 
 vec2 {g.name}_bound(vec3 a, vec3 d, float len) {{
 {head}    ivec3 top = {top};
-    vec3 ds = vec3(abs(d.x) < 1e-12 ? 1e-12 : d.x, abs(d.y) < 1e-12 ? 1e-12 : d.y,
-                   abs(d.z) < 1e-12 ? 1e-12 : d.z);
-    vec3 inv = 1.0 / ds;
-    vec3 ta = (lo - a) * inv;
-    vec3 tb = (hi - a) * inv;
-    vec3 tn = min(ta, tb);
-    vec3 tf = max(ta, tb);
-    float u0 = max(0.0, max(tn.x, max(tn.y, tn.z)));
-    float u1 = min(len, min(tf.x, min(tf.y, tf.z)));
+    vec2 span = sdc_box_span(a, d, len, lo, hi);
+    float u0 = span.x;
+    float u1 = span.y;
     if (u0 > u1) return vec2(0.0);
+    vec3 ds = sdc_nonzero(d);
+    vec3 inv = 1.0 / ds;
     ivec3 c = clamp(ivec3(floor((a + d * u0 - lo) / {literal32(g.cell)})), ivec3(0), top);
     ivec3 dir = ivec3(ds.x > 0.0 ? 1 : -1, ds.y > 0.0 ? 1 : -1, ds.z > 0.0 ? 1 : -1);
     vec3 wall = lo + (vec3(c) + vec3(greaterThan(vec3(dir), vec3(0.0)))) * {literal32(g.cell)};
@@ -525,7 +522,7 @@ vec2 {g.name}_bound(vec3 a, vec3 d, float len) {{
         int first = int(span.x);
         int count = int(span.y);
         for (int n = 0; n < count; n++) {{
-            int i = {g.base} + 2 * int(sdc_texel({g.lists_base} + first + n).x);
+            int i = {g.base} + {g.stride} * int(sdc_texel({g.lists_base} + first + n).x);
             vec4 b = sdc_texel(i);
             float us = clamp(dot(b.xyz - a, d) / dd, 0.0, len);
             vec2 k = sdc_seg_blob(a, d, len, b.xyz, b.w, sdc_texel(i + 1).x);
@@ -549,20 +546,15 @@ def evaluate_blend(g: BlendGroup, p: np.ndarray, helpers: dict) -> np.ndarray:
     """The numpy twin of ``<name>(p)``: (N, 2) summed fields, support bound."""
     dtype = p.dtype
     f = dtype.type
-    lo = g.lo.astype(dtype)
-    cell = f(g.cell)
-    hi = (lo + cell * np.array(g.dims, dtype)).astype(dtype)
-    gap = np.maximum(np.maximum(lo - p, p - hi), 0)
-    g2 = np.sum(gap * gap, -1)
-    out = np.stack([np.zeros(len(p), dtype), np.sqrt(g2) + f(g.margin)], -1)
-    inside = np.flatnonzero(g2 <= 0)
+    outside, inside, c = _locate(g, p)
+    out = np.stack([np.zeros(len(p), dtype), outside + f(g.margin)], -1)
     q = p[inside]
-    c = np.clip(np.floor((q - lo) / cell).astype(np.int64), 0, np.array(g.dims) - 1)
-    clo = lo + c.astype(dtype) * cell
+    cell = f(g.cell)
+    clo = g.lo.astype(dtype) + c.astype(dtype) * cell
     inner = np.minimum(q - clo, clo + cell - q)
-    first, count = _span(g, c)
-    clear = g.cells[c[:, 0] + g.dims[0] * (c[:, 1] + g.dims[1] * c[:, 2]), 2].astype(dtype)
-    acc = np.stack([np.zeros(len(q), dtype), np.maximum(inner.min(-1), clear)], -1)
+    first, count, clear = _span(g, c)
+    acc = np.stack([np.zeros(len(q), dtype), np.maximum(inner.min(-1), clear.astype(dtype))],
+                   -1)
     data = g.data.astype(dtype)
     blob, add = helpers["sdc_blob"], helpers["sdc_field_add"]
     for n in range(int(count.max(initial=0))):
@@ -573,9 +565,24 @@ def evaluate_blend(g: BlendGroup, p: np.ndarray, helpers: dict) -> np.ndarray:
     return out
 
 
-def _span(g, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    cell = c[:, 0] + g.dims[0] * (c[:, 1] + g.dims[1] * c[:, 2])
-    return g.cells[cell, 0].astype(np.int64), g.cells[cell, 1].astype(np.int64)
+def _locate(g: Group | BlendGroup, p: np.ndarray):
+    """For points p: the distance to the grid (0 inside), the indices of the
+    points inside it and their cells (as the generated functions find them)."""
+    f = p.dtype.type
+    lo = g.lo.astype(p.dtype)
+    hi = (lo + f(g.cell) * np.array(g.dims, p.dtype)).astype(p.dtype)
+    gap = np.maximum(np.maximum(lo - p, p - hi), 0)
+    g2 = np.sum(gap * gap, -1)
+    inside = np.flatnonzero(g2 <= 0)
+    c = np.clip(np.floor((p[inside] - lo) / f(g.cell)).astype(np.int64), 0,
+                np.array(g.dims) - 1)
+    return np.sqrt(g2), inside, c
+
+
+def _span(g: Group | BlendGroup, c: np.ndarray):
+    """The list offset, list length and clearance of cells c."""
+    row = g.cells[_cell_id(c, g.dims)]
+    return row[:, 0].astype(np.int64), row[:, 1].astype(np.int64), row[:, 2]
 
 
 def evaluate_blend_bound(g: BlendGroup, a: np.ndarray, d: np.ndarray, length: np.ndarray,
@@ -589,11 +596,9 @@ def evaluate_blend_bound(g: BlendGroup, a: np.ndarray, d: np.ndarray, length: np
     cell = f(g.cell)
     dims = np.array(g.dims)
     hi = (lo + cell * dims.astype(dtype)).astype(dtype)
-    ds = np.where(np.abs(d) < f(1e-12), f(1e-12), d).astype(dtype)
+    u0, u1 = helpers["sdc_box_span"](a, d, length, lo, hi)
+    ds = helpers["sdc_nonzero"](d)
     inv = (f(1) / ds).astype(dtype)
-    ta, tb = (lo - a) * inv, (hi - a) * inv
-    u0 = np.maximum(f(0), np.minimum(ta, tb).max(-1))
-    u1 = np.minimum(length, np.maximum(ta, tb).min(-1))
     out = np.zeros((n_seg, 2), dtype)
     act = np.flatnonzero(u0 <= u1)
     c = np.clip(np.floor((a[act] + d[act] * u0[act, None] - lo) / cell).astype(np.int64), 0,
@@ -615,7 +620,7 @@ def evaluate_blend_bound(g: BlendGroup, a: np.ndarray, d: np.ndarray, length: np
         s = act[live]
         u_out = nxt[live].min(-1)
         last = u_out >= u1[s]
-        first, count = _span(g, c[live])
+        first, count, _ = _span(g, c[live])
         for n in range(int(count.max(initial=0))):
             k = np.flatnonzero(n < count)
             rows = data[g.lists[first[k] + n].astype(np.int64)]
@@ -627,14 +632,13 @@ def evaluate_blend_bound(g: BlendGroup, a: np.ndarray, d: np.ndarray, length: np
             np.add.at(total, live[k], np.where(take, v[:, 0], 0).astype(dtype))
             if m == 0:
                 np.maximum.at(cover, live[k], v[:, 1].astype(dtype))
-        done = last.copy()
-        step = live[~done]
+        step = live[~last]
         axis = np.where((nxt[step, 0] <= nxt[step, 1]) & (nxt[step, 0] <= nxt[step, 2]), 0,
                         np.where(nxt[step, 1] <= nxt[step, 2], 1, 2))
         c[step, axis] += direction[step, axis]
         out_of = (c[step, axis] < 0) | (c[step, axis] > dims[axis] - 1)
         nxt[step, axis] += delta[step, axis]
-        u_in[step] = u_out[~done]
+        u_in[step] = u_out[~last]
         live = step[~out_of]
         if m == DDA_CELLS - 1 and len(live):
             total[live] = f(g.total_slope) * np.sqrt(np.sum(d[act[live]] ** 2, -1))

@@ -152,6 +152,8 @@ def _expr(line: Line, inline: bool) -> str:
         return f"{a[0]} - {s[0]}"
     if line.op in ("call", "group"):
         return f"{line.callee}({', '.join(a)})"
+    if line.op == "group_bound":  # accel.glsl_blend writes it beside the group
+        return f"{line.callee}_bound({', '.join(a)})"
     call = f"{line.helper}({', '.join(a + s)})"
     return f"{line.wrap}({call})" if line.wrap else call
 
@@ -219,7 +221,10 @@ def scene_code(program: Program, inline: bool = False,
         parts.append(f"uniform vec4 sdc_p[{program.slots}];\n")
     if program.groups:
         parts.append(accel.TABLE_DECL)
-    parts.extend(helpers(set(_IDENT_RE.findall("".join(functions)))))
+    used = set(_IDENT_RE.findall("".join(functions)))
+    if bound:  # the tracer that follows clips its rays with it
+        used.add("sdc_box_span")
+    parts.extend(helpers(used))
     parts.extend(functions)
     return "\n".join(parts)
 

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from . import accel
 from .settings import SHADINGS, TRACERS, RenderSettings
 
 if TYPE_CHECKING:
@@ -77,10 +78,8 @@ def frame_uniforms(scene: Scene, opts: RenderSettings, curvature: bool = False,
 def _max_segment(scene: Scene, opts: RenderSettings) -> float:
     """The segment tracer's longest candidate: a few cells of a blend grid,
     whose local bound walks at most accel.DDA_CELLS cells (else unbounded)."""
-    from .accel import SEGMENT_CELLS, BlendGroup
-
-    cells = [g.cell for g in scene.program.groups if isinstance(g, BlendGroup)]
-    return SEGMENT_CELLS * min(cells) if cells else 4.0 * opts.max_distance
+    cells = [g.cell for g in scene.program.groups if isinstance(g, accel.BlendGroup)]
+    return accel.SEGMENT_CELLS * min(cells) if cells else 4.0 * opts.max_distance
 
 
 def _box(scene: Scene, opts: RenderSettings) -> dict[str, np.ndarray]:

@@ -39,8 +39,9 @@ class Line:
     ``field`` (vec2: a blob's field and support distance) or ``scalar``
     (float); ``op`` names the table row or lowered form it comes from;
     ``helper`` is the GLSL function (numpy twin in the reference), except for
-    the forms written inline: ``input``, ``translate`` (p - offset) and ``call``
-    (of ``callee``).
+    the forms written inline: ``input``, ``translate`` (p - offset), ``call``
+    (of ``callee``), ``group`` (an acceleration group ``callee``, see
+    sdfc/accel.py) and ``group_bound`` (that group's local bound).
     """
 
     dst: int
@@ -206,25 +207,20 @@ def linearize(lowered: Lowered, accel: str = "auto") -> Program:
                 if key in memo:
                     results.append(memo[key])
                     continue
-                if accel_mod.eligible_blend(node, accel):
+                builder = accel_mod.group_of(node, accel)
+                if builder is not None:
                     if node.digest not in groups:
-                        g = accel_mod.build_blend(node, f"sdc_group{len(groups)}",
-                                                  group_base[0])
+                        g = builder(node, f"sdc_group{len(groups)}", group_base[0])
                         group_base[0] += accel_mod.texels(g)
                         groups[node.digest] = g
-                    slots = tuple(packer.put(node.digest, k, a) for k, a in enumerate(node.args))
-                    total = emit("field", "group", (point,), callee=groups[node.digest].name)
-                    dst = emit("dist", node.op, (total,), slots, helper=ops.get(node.op).glsl,
-                               wrap="sdc_leaf")
-                    memo[key] = dst
-                    results.append(dst)
-                    continue
-                if accel_mod.eligible(node, accel):
-                    if node.digest not in groups:
-                        g = accel_mod.build(node, f"sdc_group{len(groups)}", group_base[0])
-                        group_base[0] += accel_mod.texels(g)
-                        groups[node.digest] = g
-                    dst = emit("dist", "group", (point,), callee=groups[node.digest].name)
+                    g = groups[node.digest]
+                    if isinstance(g, accel_mod.BlendGroup):  # the group sums the fields
+                        slots = tuple(packer.put(node.digest, k, a)
+                                      for k, a in enumerate(node.args))
+                        total = emit("field", "group", (point,), callee=g.name)
+                        dst = _finish(node, point, slots, [total], emit, packer)
+                    else:
+                        dst = emit("dist", "group", (point,), callee=g.name)
                     memo[key] = dst
                     results.append(dst)
                     continue

@@ -69,6 +69,22 @@ def np_seg_scale(k, factor):
     return k * factor
 
 
+def np_nonzero(d):
+    f = d.dtype.type
+    return np.where(np.abs(d) < f(1e-12), f(1e-12), d).astype(d.dtype)
+
+
+def np_box_span(a, d, length, lo, hi):
+    """sdc_box_span: (near, far) of each segment a + u d, 0 <= u <= length, in
+    the box [lo, hi]."""
+    f = d.dtype.type
+    inv = (f(1) / np_nonzero(d)).astype(d.dtype)
+    ta, tb = (lo - a) * inv, (hi - a) * inv
+    near = np.maximum(f(0), np.minimum(ta, tb).max(-1))
+    far = np.minimum(length, np.maximum(ta, tb).min(-1))
+    return near.astype(d.dtype), far.astype(d.dtype)
+
+
 def np_seg_linear(d, r0, r1, r2):
     rows = np.stack([r0, r1, r2]).astype(d.dtype)
     return d @ rows[:, :3].T
@@ -79,6 +95,7 @@ HELPERS = {**ops.numpy_helpers(), "sdc_affine": np_affine, "sdc_scale_dist": np_
            "sdc_leaf": ops.leaf, "sdc_field_add": np_field_add, "sdc_seg_const": np_seg_const,
            "sdc_seg_add": np_seg_add, "sdc_seg_scale": np_seg_scale,
            "sdc_seg_linear": np_seg_linear, "sdc_seg_field_add": np_seg_field_add,
+           "sdc_nonzero": np_nonzero, "sdc_box_span": np_box_span,
            "max": np.maximum}
 
 
@@ -115,8 +132,8 @@ def _run(fns: dict[str, Function], fn: Function, *inputs: np.ndarray) -> np.ndar
                   for s in line.slots]
         if line.op == "call":
             out = _run(fns, fns[line.callee], *args)
-        elif line.op == "group" and line.callee.endswith("_bound"):
-            out = accel.evaluate_blend_bound(fns[line.callee[:-6]], *args, HELPERS)
+        elif line.op == "group_bound":
+            out = accel.evaluate_blend_bound(fns[line.callee], *args, HELPERS)
         elif line.op == "group":
             out = accel.evaluate(fns[line.callee], args[0], HELPERS)
         elif line.op == "translate":
@@ -363,18 +380,6 @@ def _curvature_color(hmean: np.ndarray, scale: np.float32) -> np.ndarray:
     return np.where(v >= 0, convex, concave).astype(f32)
 
 
-def _clip(ro, rd, u):
-    """sdc_clip: the span [near, far] of each ray inside the scene's box."""
-    f32 = np.float32
-    safe = np.where(np.abs(rd) < f32(1e-12), f32(1e-12), rd)
-    inv = (f32(1.0) / safe).astype(f32)
-    ta = (u["sdc_box_lo"] - ro) * inv
-    tb = (u["sdc_box_hi"] - ro) * inv
-    near = np.maximum(f32(0.0), np.max(np.minimum(ta, tb), -1))
-    far = np.minimum(u["sdc_max_distance"], np.min(np.maximum(ta, tb), -1))
-    return near.astype(f32), far.astype(f32)
-
-
 def _march(field, bound, ro, rd, u):
     """The march phase of shaders/trace.frag for every pixel at once: the
     tracer ``u["sdc_tracer"]`` (march with bisection, sphere, enhanced,
@@ -401,7 +406,7 @@ def _march(field, bound, ro, rd, u):
     seg = np.zeros(n, f32)
     active = np.arange(n)
     if tracer == TRACERS.index("segment"):
-        t, tend = _clip(ro, rd, u)
+        t, tend = np_box_span(ro, rd, tmax, u["sdc_box_lo"], u["sdc_box_hi"])
         seg = np.clip(tend - t, f32(1e-6), u["sdc_max_segment"]).astype(f32)
         active = np.flatnonzero(t <= tend)
     while len(active):

@@ -134,8 +134,8 @@ def bound_functions(lowered: Lowered, put: Callable, constant: set[bytes] = froz
                             ops.get(node.op).local.glsl)
             if node.kind == "blend":
                 if node.digest in blend_groups:
-                    total = emit("field", "group", (a, d, LENGTH),
-                                 callee=blend_groups[node.digest].name + "_bound")
+                    total = emit("field", "group_bound", (a, d, LENGTH),
+                                 callee=blend_groups[node.digest].name)
                 else:
                     total = None
                     for c in node.children:

@@ -3,6 +3,24 @@
 // is the ray direction carried through the scene's transforms (so not always
 // of unit length).  sdfc/segment.py composes them into sdc_bound().
 
+// d with components too small to divide by replaced by 1e-12 (their sign lost:
+// a segment that parallel to a slab is treated as crossing it far away).
+vec3 sdc_nonzero(vec3 d) {
+    return vec3(abs(d.x) < 1e-12 ? 1e-12 : d.x, abs(d.y) < 1e-12 ? 1e-12 : d.y,
+                abs(d.z) < 1e-12 ? 1e-12 : d.z);
+}
+
+// The part [near, far] of a + u d, 0 <= u <= len, inside the box [lo, hi]
+// (near > far when it misses the box).
+vec2 sdc_box_span(vec3 a, vec3 d, float len, vec3 lo, vec3 hi) {
+    vec3 inv = 1.0 / sdc_nonzero(d);
+    vec3 ta = (lo - a) * inv;
+    vec3 tb = (hi - a) * inv;
+    vec3 tn = min(ta, tb);
+    vec3 tf = max(ta, tb);
+    return vec2(max(0.0, max(tn.x, max(tn.y, tn.z))), min(len, min(tf.x, min(tf.y, tf.z))));
+}
+
 // A subtree with no local rule: its global bound L times |d|.
 float sdc_seg_const(vec3 d, float lipschitz) { return lipschitz * length(d); }
 

@@ -52,19 +52,6 @@ vec3 sdc_light_term(int k, vec3 pos, vec3 nrm, vec3 rd, vec3 base, float shade) 
     return (base * diffuse + spec) * sdc_light_color[k] * shade;
 }
 
-// The part [near, far] of the ray inside the scene's bounding box (near > far
-// when the ray misses it).
-vec2 sdc_clip(vec3 ro, vec3 rd) {
-    vec2 span = vec2(0.0, sdc_max_distance);
-    for (int i = 0; i < 3; i++) {
-        float inv = 1.0 / (abs(rd[i]) < 1e-12 ? 1e-12 : rd[i]);
-        float ta = (sdc_box_lo[i] - ro[i]) * inv;
-        float tb = (sdc_box_hi[i] - ro[i]) * inv;
-        span = vec2(max(span.x, min(ta, tb)), min(span.y, max(ta, tb)));
-    }
-    return span;
-}
-
 vec3 sdc_tap(int k) {
     float s = (k % 2 == 0) ? 1.0 : -1.0;
     int axis = k / 2;
@@ -146,7 +133,7 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
     float seg = 0.0;
     float tend = sdc_max_distance;
     if (sdc_tracer == SDC_TRACER_SEGMENT) {
-        vec2 span = sdc_clip(ro, rd);
+        vec2 span = sdc_box_span(ro, rd, sdc_max_distance, sdc_box_lo, sdc_box_hi);
         t = span.x;
         tend = span.y;
         seg = clamp(span.y - span.x, 1e-6, sdc_max_segment);
