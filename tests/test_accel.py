@@ -158,7 +158,8 @@ def test_blend_grid_matches_full_evaluation(gl_ready, far_field):
     a, b = grid.evaluate(pts), full.evaluate(pts)
     # Where any support reaches, the field is the full one; elsewhere both
     # are bounds of the distance and the grid's is never above the full.
-    near = a[:, 0] < 0.5 * float(grid.program.lowered.root.args[1]) + 1e-7
+    threshold, inv_lipschitz, _ = grid.program.lowered.root.args
+    near = a[:, 0] < threshold * inv_lipschitz + 1e-7
     np.testing.assert_allclose(a[near, 0], b[near, 0], atol=1e-6)
     assert np.all(a[:, 0] <= b[:, 0] + 1e-6)
     # Sphere tracing crawls through the plain field (far_field 0).

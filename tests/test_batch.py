@@ -360,13 +360,19 @@ def test_killed_batch_resumed_equals_an_uninterrupted_run(tmp_path, gl_ready):
     assert contents(out) == resumed and len(resumed) == 120
 
 
-def test_sigterm_stops_workers_cleanly_and_resume_completes(tmp_path, gl_ready):
+def start_two_workers(tmp_path, size: str, written: int):
+    """A 60-frame turntable batch on 2 workers, run until ``written`` frames
+    exist: (scene file, manifest, output folder, process, frames written)."""
     spin = turntable(tmp_path)
     m = write(tmp_path / "m.json", {"scenes": [str(spin)], "frames": "0:60",
-                                    "sizes": ["40x30"], "output": "out/{frame:04d}.png"})
+                                    "sizes": [size], "output": "out/{frame:04d}.png"})
     out = tmp_path / "out"
     proc = sdfc_process("batch", m, "--jobs", "2")
-    done = wait_for_files(out, "*.png", 6, proc)
+    return spin, m, out, proc, wait_for_files(out, "*.png", written, proc)
+
+
+def test_sigterm_stops_workers_cleanly_and_resume_completes(tmp_path, gl_ready):
+    spin, m, out, proc, done = start_two_workers(tmp_path, "40x30", 6)
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 128 + signal.SIGTERM, err
@@ -388,12 +394,7 @@ def test_sigterm_stops_workers_cleanly_and_resume_completes(tmp_path, gl_ready):
 
 
 def test_a_killed_worker_loses_nothing(tmp_path, gl_ready):
-    spin = turntable(tmp_path)
-    m = write(tmp_path / "m.json", {"scenes": [str(spin)], "frames": "0:60",
-                                    "sizes": ["48x36"], "output": "out/{frame:04d}.png"})
-    out = tmp_path / "out"
-    proc = sdfc_process("batch", m, "--jobs", "2")
-    wait_for_files(out, "*.png", 4, proc)
+    _, _, out, proc, _ = start_two_workers(tmp_path, "48x36", 4)
     workers = worker_processes(proc.pid)
     assert workers, proc.communicate()[1]
     os.kill(workers[0], signal.SIGKILL)
