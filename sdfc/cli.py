@@ -516,9 +516,11 @@ def run() -> None:
     """Entry point of the ``sdfc`` script."""
     import warnings
 
+    from .errors import TracerWarning
     from .sceneio import SceneWarning
 
     np.seterr(all="ignore")
     warnings.simplefilter("once", SceneWarning)
+    warnings.simplefilter("once", TracerWarning)
     warnings.showwarning = _show_warning
     main()

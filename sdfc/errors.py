@@ -82,3 +82,11 @@ def _short(value: object, limit: int = 60) -> str:
 def escape(key: str) -> str:
     """``key`` as one JSON pointer segment (RFC 6901)."""
     return key.replace("~", "~0").replace("/", "~1")
+
+
+class TracerWarning(UserWarning):
+    """The driver ended some pixels' tracing loop before the tracer decided
+    them (a hit or a miss): those pixels may differ from the numpy reference.
+    Mesa's llvmpipe caps a shader's loop iterations (about 65,535 in all,
+    inner loops of the scene included); lower max_steps or use a tracer
+    that takes fewer steps."""

@@ -31,7 +31,7 @@ import numpy as np
 
 from . import glsl
 from .errors import UsageError
-from .interface import frame_uniforms
+from .interface import frame_modes, frame_uniforms
 from .lower import lower
 from .nodes import Node
 from .settings import Camera
@@ -97,8 +97,8 @@ def compile(scene: Scene, target: str = "glsl", inline: bool = False,  # noqa: A
     if target in glsl.TARGETS:
         if inline:  # a shader with its numbers baked in stands alone
             scene = standalone(scene)
-        return glsl.fragment(scene.program, len(scene.lights), target, inline,
-                             function_notes(scene))
+        return glsl.fragment(scene.program, len(scene.lights), frame_modes(scene.settings),
+                             target, inline, function_notes(scene))
     if target == "shadertoy":
         return shadertoy(scene, name)
     if target == "html":

@@ -21,7 +21,14 @@ import numpy as np
 
 from . import glsl
 from .errors import GLContextError, ShaderError
-from .interface import frame_uniforms, images, subpixel_offsets, supersample, wants_curvature
+from .interface import (
+    frame_modes,
+    frame_uniforms,
+    images,
+    subpixel_offsets,
+    supersample,
+    wants_curvature,
+)
 from .linearize import Program
 from .settings import RenderSettings
 
@@ -156,15 +163,19 @@ def _scratch_framebuffer(ctx: moderngl.Context) -> moderngl.Framebuffer:
 
 def render(scene: Scene, opts: RenderSettings,
            progress: Callable[[int, int], None] | None = None, curvature: bool = False,
-           offset: tuple[float, float] | None = None) -> dict[str, np.ndarray]:
+           offset: tuple[float, float] | None = None,
+           structure: str | None = None) -> dict[str, np.ndarray]:
     """Trace ``scene`` on the GPU; see ``Scene.render`` for the result.
 
     ``opts.samples`` passes of one program, each with its sub-pixel offset
     uniform (see ``interface.supersample``), or with ``offset`` the one pass
     with the rays moved by that many pixels; ``curvature`` adds the mean and
     Gaussian curvature at the hits.  ``progress(rows done, rows)`` counts the
-    rows of every pass."""
-    prog = program(glsl.vertex(), scene.compile("glsl"))
+    rows of every pass.  ``structure`` forces the tracer's structure
+    (``glsl.STRUCTURES``; default: chosen by the scene function's size)."""
+    prog = program(glsl.vertex(), glsl.fragment(scene.program, len(scene.lights),
+                                                frame_modes(opts, curvature),
+                                                structure=structure))
     if offset is not None:
         return _trace(prog, scene, opts, curvature, offset, progress, 0, opts.height)
     passes = 1 + (len(subpixel_offsets(opts.samples)) if opts.samples > 1 else 0)

@@ -3,10 +3,12 @@
 Targets: ``glsl`` (desktop ``#version 330 core``) and ``webgl2`` (GLSL ES
 3.00), whose tracer inputs are the uniforms of ``TRACE_UNIFORMS``, and
 ``shadertoy`` (the body of a Shadertoy Image tab: no ``#version``, every input
-a constant, a ``mainImage`` entry point).  All three share the tracer of
-``shaders/trace.frag``: only the declarations of its inputs and the small
-entry point differ.  Numbers are read from the packed uniform array ``sdc_p``
-unless ``inline=True`` bakes them in as constants.  Every literal goes through
+a constant, a ``mainImage`` entry point).  All three share the tracer
+(``tracer_source``: ``shaders/trace.frag``, a loop per phase, or for very long
+scene functions ``shaders/trace_compact.frag``, one call site of the scene):
+only the declarations of its inputs and the small entry point differ.
+Numbers are read from the packed uniform array ``sdc_p`` unless
+``inline=True`` bakes them in as constants.  Every literal goes through
 ``literal`` so that each has a decimal point and NaN/inf never reach GLSL.
 """
 
@@ -14,6 +16,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Mapping
 from functools import cache
 from pathlib import Path
 
@@ -71,7 +74,6 @@ uniform vec3 sdc_bg_top;
 uniform vec3 sdc_bg_bottom;
 uniform vec4 sdc_light_pos[SDC_LIGHT_SLOTS];
 uniform vec3 sdc_light_color[SDC_LIGHT_SLOTS];
-uniform int sdc_tracer;
 uniform float sdc_relaxation;
 uniform float sdc_march_step;
 uniform int sdc_refine_steps;
@@ -79,7 +81,6 @@ uniform float sdc_growth;
 uniform float sdc_max_segment;
 uniform vec3 sdc_box_lo;
 uniform vec3 sdc_box_hi;
-uniform int sdc_shading;
 uniform float sdc_hessian_step;
 uniform float sdc_curvature_scale;
 uniform vec2 sdc_subpixel;
@@ -95,6 +96,14 @@ void main() {
     sdc_trace(gl_FragCoord.xy, sdc_out_color, sdc_out_geom, sdc_out_stats);
 }
 """
+
+# Tracer inputs that choose which code runs: constants in every target, so
+# that the driver compiles the path taken alone (llvmpipe runs both sides of a
+# branch on a uniform: the showcase drew 2x slower with these as uniforms).
+# sdc_tracer: 0 march, 1 sphere, 2 enhanced, 3 segment (settings.TRACERS);
+# sdc_shading: 0 colour, 1 curvature (settings.SHADINGS); sdc_curvature:
+# whether the Hessian's taps are taken (curvature shading or AOVs).
+MODE_INPUTS = (("int", "sdc_tracer"), ("int", "sdc_shading"), ("bool", "sdc_curvature"))
 
 # Tracer inputs that change from frame to frame in a Shadertoy export (set by
 # sdc_setup() in shaders/shadertoy.frag); every other input is a constant.
@@ -181,6 +190,8 @@ def value(type_: str, x: object) -> str:
         return f"{inner}[{len(items)}](" + ", ".join(value(inner, v) for v in items) + ")"
     if type_ == "int":
         return str(int(x))  # type: ignore[call-overload]
+    if type_ == "bool":
+        return "true" if x else "false"
     if type_ == "float":
         return literal32(float(x))  # type: ignore[arg-type]
     if type_ in ("vec2", "vec3", "vec4"):
@@ -300,24 +311,79 @@ def helpers(used: set[str]) -> list[str]:
     return out
 
 
+# Tracer structures: "loops" (shaders/trace.frag) inlines the scene at each
+# phase's call site (march, normal taps, Hessian taps, shadow rays, occlusion,
+# the colour at the hit) and draws like a hand-written shader; "compact"
+# (shaders/trace_compact.frag) inlines it once, in one loop whose iterations
+# are the phases, and draws 4-5x slower.  Mesa compiles every inlined copy,
+# so a scene function of more than COMPACT_LINES lines (its own and those of
+# the functions it calls, a loop over a grid's cells counting as its body)
+# gets the compact one; bench/bench_structure.py measured the rule.
+STRUCTURES = ("loops", "compact")
+COMPACT_LINES = 300
+TRACER_FILES = {"loops": "trace.frag", "compact": "trace_compact.frag"}
+
+
+def scene_lines(program: Program) -> int:
+    """The number of lines of GLSL in the scene's functions (every function
+    of the program, an acceleration group as the lines of its children's
+    evaluation): what inlining the scene at one more call site costs."""
+    return (sum(len(fn.lines) for fn in program.functions)
+            + sum(accel.glsl(g).count("\n") for g in program.groups))
+
+
+def structure_for(program: Program, structure: str | None = None) -> str:
+    """The tracer structure for ``program``: ``structure`` if given, else
+    "compact" for a scene function of more than COMPACT_LINES lines, else
+    "loops"."""
+    if structure is not None:
+        if structure not in STRUCTURES:
+            raise ValueError(f"unknown tracer structure {structure!r}; expected one of "
+                             f"{', '.join(STRUCTURES)}")
+        return structure
+    return "compact" if scene_lines(program) > COMPACT_LINES else "loops"
+
+
+def tracer_source(program: Program, structure: str | None = None) -> str:
+    """The shading rules and the tracer for ``program`` (see ``structure_for``)."""
+    return shader_file("shade.glsl") + "\n" + shader_file(
+        TRACER_FILES[structure_for(program, structure)])
+
+
 def _light_defs(lights: int) -> str:
     return (f"const int SDC_LIGHTS = {lights};\n"
             f"#define SDC_LIGHT_SLOTS {max(lights, 1)}\n")
 
 
-def fragment(program: Program, lights: int, target: str = "glsl", inline: bool = False,
-             notes: dict[str, str] | None = None) -> str:
+def mode_code(modes: Mapping[str, object]) -> str:
+    """The declarations of ``MODE_INPUTS`` with their values in ``modes``
+    (``interface.frame_modes``)."""
+    missing = [name for _, name in MODE_INPUTS if name not in modes]
+    if missing:
+        raise ValueError(f"no value for the tracer mode {', '.join(missing)}")
+    return "".join(f"const {type_} {name} = {value(type_, modes[name])};\n"
+                   for type_, name in MODE_INPUTS)
+
+
+def fragment(program: Program, lights: int, modes: Mapping[str, object],
+             target: str = "glsl", inline: bool = False,
+             notes: dict[str, str] | None = None, structure: str | None = None) -> str:
     """The tracing fragment shader for ``target`` (``glsl`` or ``webgl2``):
-    the uniforms of ``TRACE_UNIFORMS`` in, three colour outputs out."""
+    the uniforms of ``TRACE_UNIFORMS`` in, three colour outputs out; the
+    tracer, shading and curvature ``modes`` are constants of it
+    (``MODE_INPUTS``); ``structure`` picks the tracer's (default:
+    ``structure_for``)."""
     _check_target(target)
     return "\n".join([HEADERS[target] + "// Generated by sdfc: sphere tracing of a signed "
-                      "distance field.\n", _light_defs(lights), TRACE_UNIFORMS, OUTPUTS,
-                      scene_code(program, inline, notes), shader_file("trace.frag"),
+                      "distance field.\n", _light_defs(lights), mode_code(modes),
+                      TRACE_UNIFORMS, OUTPUTS,
+                      scene_code(program, inline, notes), tracer_source(program, structure),
                       TRACE_MAIN])
 
 
 def shadertoy(program: Program, lights: int, constants: dict[str, object],
-              notes: dict[str, str] | None = None, preamble: str = "") -> str:
+              notes: dict[str, str] | None = None, preamble: str = "",
+              structure: str | None = None) -> str:
     """The text of a Shadertoy Image tab tracing ``program``.
 
     ``constants`` holds the value of every tracer input that is not in
@@ -325,8 +391,10 @@ def shadertoy(program: Program, lights: int, constants: dict[str, object],
     the scene's camera for ``shaders/shadertoy.frag`` (``sdc_home_eye``,
     ``sdc_home_target``, ``sdc_home_up``, ``sdc_home_right``,
     ``sdc_home_cam_up``, ``sdc_home_forward``: vec3; ``sdc_tan_half_fov``:
-    float).  ``preamble`` is a comment put first."""
-    decls = ["// Render settings, background and lights of the scene, baked in."]
+    float).  ``preamble`` is a comment put first; ``structure`` as for
+    ``fragment``."""
+    decls = ["// Render settings, background and lights of the scene, baked in.",
+             mode_code(constants)]
     variables = ["// Set for each frame by sdc_setup() (see the end of the file)."]
     for type_, name, is_array in trace_inputs():
         if name in SHADERTOY_VARIABLES:
@@ -348,7 +416,7 @@ def shadertoy(program: Program, lights: int, constants: dict[str, object],
                  f"{value('float', constants['sdc_tan_half_fov'])};")
     return "\n".join([preamble, _light_defs(lights), "\n".join(decls) + "\n",
                       "\n".join(variables) + "\n", scene_code(program, True, notes),
-                      shader_file("trace.frag"), shader_file("shadertoy.frag")])
+                      tracer_source(program, structure), shader_file("shadertoy.frag")])
 
 
 def vertex(target: str = "glsl") -> str:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import warnings
 from collections.abc import Callable, Sequence
 from functools import cache
 from typing import TYPE_CHECKING
@@ -17,6 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from . import accel
+from .errors import TracerWarning
 from .settings import SHADINGS, TRACERS, RenderSettings
 
 if TYPE_CHECKING:
@@ -42,6 +44,7 @@ def frame_uniforms(scene: Scene, opts: RenderSettings, curvature: bool = False,
         col[i] = np.asarray(light.color) * light.intensity
     f32 = np.float32
     return {
+        **frame_modes(opts, curvature),
         "sdc_resolution": np.array([opts.width, opts.height], f32),
         "sdc_cam_pos": np.asarray(scene.camera.eye, f32),
         "sdc_cam_right": right.astype(f32),
@@ -59,20 +62,26 @@ def frame_uniforms(scene: Scene, opts: RenderSettings, curvature: bool = False,
         "sdc_bg_bottom": np.asarray(scene.background.bottom, f32),
         "sdc_light_pos": pos,
         "sdc_light_color": col,
-        "sdc_tracer": TRACERS.index(opts.tracer),
         "sdc_relaxation": f32(opts.relaxation),
         "sdc_march_step": f32(opts.march_step),
         "sdc_refine_steps": int(opts.refine_steps),
         "sdc_growth": f32(opts.growth),
         "sdc_max_segment": f32(_max_segment(scene, opts)),
         **_box(scene, opts),
-        "sdc_shading": SHADINGS.index(opts.shading),
         "sdc_hessian_step": f32(opts.curvature_step if wants_curvature(opts, curvature)
                                 else 0.0),
         "sdc_curvature_scale": f32(opts.curvature_scale),
         "sdc_subpixel": np.asarray(offset, f32).reshape(2),
         "sdc_p": scene.program.values.astype(f32),
     }
+
+
+def frame_modes(opts: RenderSettings, curvature: bool = False) -> dict[str, object]:
+    """The tracer inputs that choose code paths (``glsl.MODE_INPUTS``):
+    constants of the compiled shader, so a change of them compiles another."""
+    return {"sdc_tracer": TRACERS.index(opts.tracer),
+            "sdc_shading": SHADINGS.index(opts.shading),
+            "sdc_curvature": wants_curvature(opts, curvature)}
 
 
 def _max_segment(scene: Scene, opts: RenderSettings) -> float:
@@ -109,10 +118,17 @@ def images(color: np.ndarray, geom: np.ndarray, stats: np.ndarray,
     on misses)."""
     hit = color[..., 3] > 0.5
     t = geom[..., 3].astype(np.float32)
+    evals = stats[..., 1]
+    cut = int(np.count_nonzero(evals < 0))  # the tracer negates them (see trace.frag)
+    if cut:
+        warnings.warn(TracerWarning(
+            f"the GL driver stopped the tracing loop early on {cut} of {evals.size} pixels; "
+            f"they may be wrong (lower max_steps, or use the sphere or segment tracer)"),
+            stacklevel=3)
     depth = np.where(hit, t, np.inf).astype(np.float32)
     normal = np.where(hit[..., None], geom[..., :3], 0.0).astype(np.float32)
     out = {"color": np.clip(color[..., :3], 0, 1), "depth": depth, "normal": normal,
-           "steps": stats[..., 0].astype(np.int32), "evals": stats[..., 1].astype(np.int32),
+           "steps": stats[..., 0].astype(np.int32), "evals": np.abs(evals).astype(np.int32),
            "hit": hit, "t": t}
     if curvature:
         out["mean_curvature"] = np.where(hit, stats[..., 2], np.nan).astype(np.float32)

@@ -273,7 +273,7 @@ def _trace(scene: Scene, opts: RenderSettings, curvature: bool,
     nrm = np.where(glen[:, None] > 0, _normalize(grad), -rd[hits])
     hmean = np.zeros(n, f32)
     kgauss = np.zeros(n, f32)
-    if u["sdc_hessian_step"] > 0:
+    if u["sdc_curvature"]:
         mixed = np.zeros((len(hits), 3), f32)
         for k in range(12):
             r = field(pos + _mixed_tap(k) * hs[:, None])

@@ -1,126 +1,49 @@
-// sdfc sphere tracer.  Every evaluation of the scene goes through the single
-// call of sdc_scene() in the loop below: marching, the six normal taps, the
-// twelve mixed taps of the Hessian (when curvature is wanted), the soft-shadow
-// rays and the ambient-occlusion samples are phases of one state machine, so
-// drivers that inline every call site (Mesa) inline the scene once.
+// sdfc tracer, one loop per phase: the march, the normal taps, the Hessian's
+// mixed taps (curvature), a shadow ray per light and the occlusion samples
+// each have a loop of their own with its own call of the scene, the way a
+// shader author writes a tracer by hand.  Every phase but the colour lookup
+// at the hit calls sdc_dist(), the distance alone.  Scene functions too long
+// to be inlined at each of these call sites use trace_compact.frag instead
+// (see sdfc/glsl.py, COMPACT_LINES).
 //
-// Inputs: the target declares, before this file, sdc_resolution, the camera
-// (sdc_cam_pos, sdc_cam_right, sdc_cam_up, sdc_cam_forward), sdc_inv_lipschitz,
-// sdc_epsilon, sdc_max_distance, sdc_max_steps, sdc_shadow_steps,
-// sdc_ao_samples, sdc_ambient, sdc_default_color, sdc_bg_top, sdc_bg_bottom,
-// sdc_light_pos[], sdc_light_color[], SDC_LIGHTS, and the tracer's choice and
-// parameters sdc_tracer (0 march, 1 sphere, 2 enhanced, 3 segment),
-// sdc_relaxation, sdc_march_step, sdc_refine_steps, sdc_growth, sdc_max_segment
-// (the longest candidate segment), the scene's
-// bounding box sdc_box_lo, sdc_box_hi, the shading mode sdc_shading (0 colour,
-// 1 curvature), the Hessian's tap step sdc_hessian_step (0: no curvature),
-// sdc_curvature_scale and the sub-pixel offset of the rays sdc_subpixel (in
-// pixels, from the pixel centre): uniforms in the glsl and
-// webgl2 targets, constants (and camera variables) in the Shadertoy one.
-// Each target's own main() (or mainImage()) calls sdc_trace() once.
+// Inputs: the uniforms (or, in the Shadertoy export, constants) of
+// sdfc/glsl.py's TRACE_UNIFORMS, declared by the target before this file;
+// shade.glsl before it holds the shading rules.  The target's main() (or
+// mainImage()) calls sdc_trace() once.
 
-const int SDC_MARCH = 0;
-const int SDC_NORMAL = 1;
-const int SDC_SHADOW = 2;
-const int SDC_AO = 3;
-const int SDC_DONE = 4;
-const int SDC_REFINE = 5;
-const int SDC_HESSIAN = 6;
-const int SDC_SHADING_CURVATURE = 1;
-const int SDC_TRACER_MARCH = 0;
-const int SDC_TRACER_SPHERE = 1;
-const int SDC_TRACER_ENHANCED = 2;
-const int SDC_TRACER_SEGMENT = 3;
-const float SDC_SHADOW_K = 8.0;
-const float SDC_SHADOW_REACH = 0.5;  // the longest step of a shadow ray
+// Where tracing stopped: the ray distance and the tracing steps; the field
+// there (valid on a hit); whether the loop ran out of iterations without
+// deciding (a driver that cut the loop short: reported, never silent).
+struct sdc_march_result {
+    bool hit;
+    bool cut;
+    float t;
+    int steps;
+    float f;
+};
 
-vec3 sdc_light_dir(int k, vec3 pos) {
-    vec4 l = sdc_light_pos[k];
-    return l.w > 0.5 ? normalize(l.xyz - pos) : normalize(l.xyz);
-}
-
-float sdc_light_dist(int k, vec3 pos) {
-    vec4 l = sdc_light_pos[k];
-    return l.w > 0.5 ? length(l.xyz - pos) : sdc_max_distance;
-}
-
-vec3 sdc_light_term(int k, vec3 pos, vec3 nrm, vec3 rd, vec3 base, float shade) {
-    vec3 l = sdc_light_dir(k, pos);
-    float diffuse = max(dot(nrm, l), 0.0);
-    vec3 hv = normalize(l - rd);
-    float spec = 0.3 * pow(max(dot(nrm, hv), 0.0), 32.0);
-    return (base * diffuse + spec) * sdc_light_color[k] * shade;
-}
-
-vec3 sdc_tap(int k) {
-    float s = (k % 2 == 0) ? 1.0 : -1.0;
-    int axis = k / 2;
-    return s * vec3(axis == 0 ? 1.0 : 0.0, axis == 1 ? 1.0 : 0.0, axis == 2 ? 1.0 : 0.0);
-}
-
-// Mixed tap k (0..11) of the Hessian: the pair of axes k / 4 (xy, xz, yz) and
-// the signs k % 4 (++, +-, -+, --) of the offsets along them.
-vec3 sdc_mixed_tap(int k) {
-    int m = k / 4;
-    int c = k % 4;
-    vec3 a = m == 2 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0);
-    vec3 b = m == 0 ? vec3(0.0, 1.0, 0.0) : vec3(0.0, 0.0, 1.0);
-    return (c < 2 ? a : -a) + (c % 2 == 0 ? b : -b);
-}
-
-// Curvature shading: the mean curvature H squashed to u = Hs / (1 + |Hs|) in
-// (-1, 1) (s: sdc_curvature_scale) on a ramp from blue (concave) through a
-// light grey (flat) to red (convex).
-vec3 sdc_curvature_color(float hm) {
-    float u = hm * sdc_curvature_scale;
-    u = u / (1.0 + abs(u));
-    vec3 flat_color = vec3(0.9, 0.9, 0.86);
-    return u >= 0.0 ? mix(flat_color, vec3(0.86, 0.16, 0.1), u)
-                    : mix(flat_color, vec3(0.1, 0.3, 0.9), -u);
-}
-
-// Traces the ray through pixel centre `frag` (window coordinates, origin at
-// the bottom left) moved by sdc_subpixel.  out_color: rgb, a = 1 on a hit;
-// out_geom: normal and the ray distance where tracing stopped (hit or not);
-// out_stats: tracing steps, field evaluations, mean and Gaussian curvature
-// (0 without a hit or with sdc_hessian_step 0).
-void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_stats) {
-    vec2 uv = (2.0 * (frag + sdc_subpixel) - sdc_resolution) / sdc_resolution.y;
-    vec3 ro = sdc_cam_pos;
-    vec3 rd = normalize(sdc_cam_forward + uv.x * sdc_cam_right + uv.y * sdc_cam_up);
-
-    int phase = SDC_MARCH;
-    int steps = 0;
-    int evals = 0;
-    int k = 0;
-    float t = 0.0;
-    vec3 pos = ro;
-    vec4 surf = vec4(0.0);
-    vec3 grad = vec3(0.0);
-    // Curvature: the tap step hs (h, or sdc_hessian_step if larger), the sums
-    // f(p + hs e_i) + f(p - hs e_i), the mixed sums (xy, xz, yz) and H, K.
-    float hs = 0.0;
-    vec3 fsum = vec3(0.0);
-    vec3 mixed = vec3(0.0);
-    float hmean = 0.0;
-    float kgauss = 0.0;
-    vec3 nrm = vec3(0.0);
-    vec3 base = vec3(0.0);
-    vec3 lit = vec3(0.0);
-    float h = 0.0;
-    float st = 0.0;
-    float shade = 1.0;
-    int sstep = 0;
-    vec3 spos = vec3(0.0);
-    vec3 ldir = vec3(0.0);
-    float ldist = 0.0;
-    float occ = 0.0;
-    float ao = 1.0;
-    bool hit = false;
-    // Tracer state: the previous march point and what was found there (the
-    // field value for march, the unbounding radius for enhanced), the
-    // over-relaxation factor of the step that led to t, and the bracket
-    // [lo, hi] of a sign change.
+// The march phase: the tracer sdc_tracer (march with bisection of a sign
+// change, sphere, enhanced, segment) under the shared termination rule: a hit
+// where |f| < epsilon * t (and, for segment tracing, its own distance estimate
+// |f| / K too: its local bound K may be far below 1); a miss beyond
+// sdc_max_distance (the scene's box for segment tracing) or after
+// sdc_max_steps steps.
+sdc_march_result sdc_march(vec3 ro, vec3 rd) {
+    sdc_march_result res = sdc_march_result(false, false, 0.0, 0, 0.0);
+    float tend = sdc_max_distance;
+    // Segment tracing: the candidate segment's length; the ray runs through
+    // the scene's box only.
+    float seg = 0.0;
+    if (sdc_tracer == SDC_TRACER_SEGMENT) {
+        vec2 span = sdc_box_span(ro, rd, sdc_max_distance, sdc_box_lo, sdc_box_hi);
+        res.t = span.x;
+        tend = span.y;
+        seg = clamp(span.y - span.x, 1e-6, sdc_max_segment);
+        if (span.x > span.y) return res;
+    }
+    // The previous march point and what was found there (the field value for
+    // march, the unbounding radius for enhanced), the over-relaxation factor
+    // of the step that led to t, and the bracket [lo, hi] of a sign change.
     float tprev = 0.0;
     float fprev = 0.0;
     float relax = 1.0;
@@ -128,224 +51,181 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
     float hi = 0.0;
     float flo = 0.0;
     int refined = 0;
-    // Segment tracing: the candidate segment's length and where the ray
-    // leaves the scene's box (it starts where the ray enters it).
-    float seg = 0.0;
-    float tend = sdc_max_distance;
-    if (sdc_tracer == SDC_TRACER_SEGMENT) {
-        vec2 span = sdc_box_span(ro, rd, sdc_max_distance, sdc_box_lo, sdc_box_hi);
-        t = span.x;
-        tend = span.y;
-        seg = clamp(span.y - span.x, 1e-6, sdc_max_segment);
-        if (span.x > span.y) phase = SDC_DONE;
-    }
-
-    // Enough iterations for every phase; a constant expression where the
-    // settings are constants (Shadertoy), as some ES compilers prefer.
-    for (int i = 0; i < sdc_max_steps + 18 + SDC_LIGHTS * sdc_shadow_steps + sdc_ao_samples;
-         i++) {
-        if (phase == SDC_DONE) break;
-        vec3 q;
-        if (phase == SDC_MARCH || phase == SDC_REFINE) q = ro + rd * t;
-        else if (phase == SDC_NORMAL) q = pos + sdc_tap(k) * hs;
-        else if (phase == SDC_HESSIAN) q = pos + sdc_mixed_tap(k) * hs;
-        else if (phase == SDC_SHADOW) q = spos + ldir * st;
-        else q = pos + nrm * (0.01 + 0.12 * float(k) / float(max(sdc_ao_samples - 1, 1)));
-
-        vec4 r = sdc_scene(q);
-        evals++;
-        // Segment tracing: the local bound along the ray's candidate segment,
-        // or along the shadow ray's next SDC_SHADOW_REACH (one call site).
+    bool refining = false;
+    float t = res.t;
+    int steps = 0;
+    for (int i = 0; i < sdc_max_steps; i++) {
+        vec3 q = ro + rd * t;
+        float f = sdc_dist(q);
+        steps++;
         float kb = 1.0;
-        if (sdc_tracer == SDC_TRACER_SEGMENT && (phase == SDC_MARCH || phase == SDC_SHADOW)) {
-            bool shadow = phase == SDC_SHADOW;
-            kb = sdc_bound(q, shadow ? ldir : rd, shadow ? SDC_SHADOW_REACH : seg);
+        if (sdc_tracer == SDC_TRACER_SEGMENT) kb = sdc_bound(q, rd, seg);
+        float rad = abs(f) * sdc_inv_lipschitz;
+        bool found = abs(f) < sdc_epsilon * t * min(kb, 1.0);
+        bool overshot = false;
+        if (refining) {
+            // Bisection of the bracket; it ends on the surface.
+            found = found || hi - lo < sdc_epsilon * t || refined >= sdc_refine_steps
+                    || steps >= sdc_max_steps;
+        } else if (sdc_tracer == SDC_TRACER_ENHANCED) {
+            // The relaxed step went past where the two unbounding spheres
+            // overlap, or through the surface (f changed sign): go back to
+            // the safe step from the previous point.
+            if (steps == 1) flo = f;
+            overshot = relax > 1.0 && (rad + fprev < t - tprev || (f < 0.0) != (flo < 0.0));
+            found = found && !overshot;
         }
-        bool shading = false;  // the geometry of the hit is complete: shade it
-
-        if (phase == SDC_MARCH || phase == SDC_REFINE) {
-            // Shared termination rule: a hit where |f| < epsilon * t (and, for
-            // segment tracing, its own distance estimate |f| / K too: its local
-            // bound K may be far below 1); a miss beyond sdc_max_distance or
-            // after sdc_max_steps steps.
-            steps++;
-            float rad = abs(r.x) * sdc_inv_lipschitz;
-            bool found = abs(r.x) < sdc_epsilon * t * min(kb, 1.0);
-            bool overshot = false;
-            if (phase == SDC_REFINE) {
-                // Bisection of the bracket; it ends on the surface.
-                found = found || hi - lo < sdc_epsilon * t || refined >= sdc_refine_steps
-                        || steps >= sdc_max_steps;
-            } else if (sdc_tracer == SDC_TRACER_ENHANCED) {
-                // The relaxed step went past where the two unbounding spheres
-                // overlap, or through the surface (f changed sign): go back to
-                // the safe step from the previous point.
-                if (steps == 1) flo = r.x;
-                overshot = relax > 1.0 && (rad + fprev < t - tprev || (r.x < 0.0) != (flo < 0.0));
-                found = found && !overshot;
+        if (found) return sdc_march_result(true, false, t, steps, f);
+        if (refining) {
+            if ((f < 0.0) == (flo < 0.0)) {
+                lo = t;
+                flo = f;
+            } else {
+                hi = t;
             }
-            if (found) {
-                hit = true;
-                pos = q;
-                surf = r;
-                h = max(sdc_epsilon * t, 1e-4);
-                hs = max(h, sdc_hessian_step);
-                phase = SDC_NORMAL;
-                k = 0;
-            } else if (phase == SDC_REFINE) {
-                if ((r.x < 0.0) == (flo < 0.0)) {
-                    lo = t;
-                    flo = r.x;
-                } else {
-                    hi = t;
-                }
+            t = 0.5 * (lo + hi);
+            refined++;
+        } else if (sdc_tracer == SDC_TRACER_MARCH) {
+            if (steps > 1 && (f < 0.0) != (fprev < 0.0)) {
+                refining = true;
+                lo = tprev;
+                flo = fprev;
+                hi = t;
                 t = 0.5 * (lo + hi);
-                refined++;
-            } else if (sdc_tracer == SDC_TRACER_MARCH) {
-                if (steps > 1 && (r.x < 0.0) != (fprev < 0.0)) {
-                    phase = SDC_REFINE;
-                    lo = tprev;
-                    flo = fprev;
-                    hi = t;
-                    t = 0.5 * (lo + hi);
-                } else {
-                    tprev = t;
-                    fprev = r.x;
-                    t += sdc_march_step;
-                }
-            } else if (overshot) {
-                relax = 1.0;
-                t = tprev + fprev;
-            } else if (sdc_tracer == SDC_TRACER_SEGMENT) {
-                // Step by |f| over the bound of the slope along the candidate
-                // segment, at most the segment; the next candidate is the step
-                // grown by sdc_growth (Galin et al. 2020).
-                float stride = kb > abs(r.x) / seg ? abs(r.x) / kb : seg;
-                t += stride;
-                seg = min(sdc_growth * stride, sdc_max_segment);
-            } else if (sdc_tracer == SDC_TRACER_ENHANCED) {
-                // Over-relaxed step.  The factor, at most sdc_relaxation, is
-                // the largest that keeps the next unbounding sphere overlapping
-                // this one if f falls along the ray at the rate c measured over
-                // the last step: 2 / (1 + c), rounded down to a sixteenth so that
-                // rounding differences between devices rarely change it.  No
-                // relaxation before a rate is known.
-                relax = 1.0;
-                if (t > tprev) {
-                    float c = clamp((fprev - rad) / (t - tprev), 0.0, 1.0);
-                    relax = min(sdc_relaxation, floor(32.0 / (1.0 + c)) * 0.0625);
-                }
+            } else {
                 tprev = t;
-                fprev = rad;
-                t += relax * rad;
-            } else {
-                t += rad;
+                fprev = f;
+                t += sdc_march_step;
             }
-            if (phase == SDC_MARCH && (t > tend || steps >= sdc_max_steps)) {
-                phase = SDC_DONE;
+        } else if (overshot) {
+            relax = 1.0;
+            t = tprev + fprev;
+        } else if (sdc_tracer == SDC_TRACER_SEGMENT) {
+            // Step by |f| over the bound of the slope along the candidate
+            // segment, at most the segment; the next candidate is the step
+            // grown by sdc_growth (Galin et al. 2020).
+            float stride = kb > abs(f) / seg ? abs(f) / kb : seg;
+            t += stride;
+            seg = min(sdc_growth * stride, sdc_max_segment);
+        } else if (sdc_tracer == SDC_TRACER_ENHANCED) {
+            // Over-relaxed step.  The factor, at most sdc_relaxation, is the
+            // largest that keeps the next unbounding sphere overlapping this
+            // one if f falls along the ray at the rate c measured over the
+            // last step: 2 / (1 + c), rounded down to a sixteenth so that
+            // rounding differences between devices rarely change it.  No
+            // relaxation before a rate is known.
+            relax = 1.0;
+            if (t > tprev) {
+                float c = clamp((fprev - rad) / (t - tprev), 0.0, 1.0);
+                relax = min(sdc_relaxation, floor(32.0 / (1.0 + c)) * 0.0625);
             }
-        } else if (phase == SDC_NORMAL) {
-            grad[k / 2] += (k % 2 == 0 ? r.x : -r.x);
-            fsum[k / 2] += r.x;
-            k++;
-            if (k == 6) {
-                nrm = dot(grad, grad) > 0.0 ? normalize(grad) : -rd;
-                k = 0;
-                if (sdc_hessian_step > 0.0) phase = SDC_HESSIAN;
-                else shading = true;
-            }
-        } else if (phase == SDC_HESSIAN) {
-            int c = k % 4;
-            mixed[k / 4] += (c == 0 || c == 3) ? r.x : -r.x;
-            k++;
-            if (k == 12) {
-                // Gradient and Hessian by central differences; then the
-                // course's K = g^T adj(Hf) g / |g|^4 and
-                // H = (|g|^2 tr(Hf) - g^T Hf g) / (2 |g|^3).
-                k = 0;
-                shading = true;
-                vec3 g = grad / (2.0 * hs);
-                vec3 d = (fsum - 2.0 * surf.x) / (hs * hs);
-                vec3 m = mixed / (4.0 * hs * hs);
-                float n2 = g.x * g.x + g.y * g.y + g.z * g.z;
-                float ghg = g.x * g.x * d.x + g.y * g.y * d.y + g.z * g.z * d.z
-                            + 2.0 * (g.x * g.y * m.x + g.x * g.z * m.y + g.y * g.z * m.z);
-                float axx = d.y * d.z - m.z * m.z;
-                float ayy = d.x * d.z - m.y * m.y;
-                float azz = d.x * d.y - m.x * m.x;
-                float axy = m.y * m.z - m.x * d.z;
-                float axz = m.x * m.z - m.y * d.y;
-                float ayz = m.x * m.y - d.x * m.z;
-                float gag = g.x * g.x * axx + g.y * g.y * ayy + g.z * g.z * azz
-                            + 2.0 * (g.x * g.y * axy + g.x * g.z * axz + g.y * g.z * ayz);
-                if (n2 > 0.0) {
-                    kgauss = gag / (n2 * n2);
-                    hmean = (n2 * (d.x + d.y + d.z) - ghg) / (2.0 * n2 * sqrt(n2));
-                }
-            }
-        } else if (phase == SDC_SHADOW) {
-            sstep++;
-            // Penumbra and blocking read f, the step f over the global bound;
-            // segment tracing reads f over the local bound along the shadow
-            // ray for both (no surface within the reach when K is 0).
-            float est = r.x;
-            float stride = abs(r.x) * sdc_inv_lipschitz;
-            if (sdc_tracer == SDC_TRACER_SEGMENT) {
-                est = kb * SDC_SHADOW_REACH > abs(r.x) ? r.x / kb : SDC_SHADOW_REACH * sign(r.x);
-                stride = abs(est);
-            }
-            shade = min(shade, SDC_SHADOW_K * est / st);
-            st += clamp(stride, 0.01, SDC_SHADOW_REACH);
-            if (est < sdc_epsilon * st || st > ldist || sstep >= sdc_shadow_steps) {
-                if (est < sdc_epsilon * st) shade = 0.0;
-                lit += sdc_light_term(k, pos, nrm, rd, base, clamp(shade, 0.0, 1.0));
-                k++;
-                if (k < SDC_LIGHTS) {
-                    ldir = sdc_light_dir(k, spos);
-                    ldist = sdc_light_dist(k, spos);
-                    st = 0.02;
-                    shade = 1.0;
-                    sstep = 0;
-                } else {
-                    k = 0;
-                    phase = sdc_ao_samples > 0 ? SDC_AO : SDC_DONE;
-                }
-            }
+            tprev = t;
+            fprev = rad;
+            t += relax * rad;
         } else {
-            float hk = 0.01 + 0.12 * float(k) / float(max(sdc_ao_samples - 1, 1));
-            occ += (hk - r.x) * pow(0.75, float(k));
-            k++;
-            if (k >= sdc_ao_samples) {
-                ao = clamp(1.0 - 3.0 * occ, 0.0, 1.0);
-                phase = SDC_DONE;
-            }
+            t += rad;
         }
-        if (shading) {
-            if (sdc_shading == SDC_SHADING_CURVATURE) base = sdc_curvature_color(hmean);
-            else base = surf.y < 0.0 ? sdc_default_color : surf.yzw;
-            if (sdc_shadow_steps > 0 && SDC_LIGHTS > 0) {
-                phase = SDC_SHADOW;
-                spos = pos + nrm * (2.0 * h);
-                ldir = sdc_light_dir(0, spos);
-                ldist = sdc_light_dist(0, spos);
-                st = 0.02;
-                shade = 1.0;
-                sstep = 0;
-            } else {
-                for (int j = 0; j < SDC_LIGHTS; j++) lit += sdc_light_term(j, pos, nrm, rd, base, 1.0);
-                phase = sdc_ao_samples > 0 ? SDC_AO : SDC_DONE;
-            }
+        if (!refining && (t > tend || steps >= sdc_max_steps)) {
+            return sdc_march_result(false, false, t, steps, f);
         }
     }
+    // Every path above returns within sdc_max_steps iterations: here the
+    // driver ended the loop first.
+    return sdc_march_result(false, true, t, steps, 0.0);
+}
 
-    vec3 color;
-    if (hit) {
-        vec3 c = base * sdc_ambient * ao + lit;
-        color = pow(clamp(c, 0.0, 1.0), vec3(1.0 / 2.2));
-    } else {
-        color = mix(sdc_bg_bottom, sdc_bg_top, 0.5 + 0.5 * rd.y);
+// The soft-shadow factor of the ray from spos along ldir, ldist long, and the
+// evaluations it used.  Penumbra and blocking read f, the step f over the
+// global bound; segment tracing reads f over the local bound along the
+// shadow ray's next SDC_SHADOW_REACH for both (no surface within the reach
+// when K is 0).
+float sdc_shadow(vec3 spos, vec3 ldir, float ldist, inout int evals) {
+    float st = SDC_SHADOW_START;
+    float shade = 1.0;
+    for (int i = 0; i < sdc_shadow_steps; i++) {
+        vec3 q = spos + ldir * st;
+        float f = sdc_dist(q);
+        evals++;
+        float est = f;
+        float stride = abs(f) * sdc_inv_lipschitz;
+        if (sdc_tracer == SDC_TRACER_SEGMENT) {
+            float kb = sdc_bound(q, ldir, SDC_SHADOW_REACH);
+            est = kb * SDC_SHADOW_REACH > abs(f) ? f / kb : SDC_SHADOW_REACH * sign(f);
+            stride = abs(est);
+        }
+        shade = min(shade, SDC_SHADOW_K * est / st);
+        st += clamp(stride, 0.01, SDC_SHADOW_REACH);
+        if (est < sdc_epsilon * st) return 0.0;
+        if (st > ldist) break;
     }
-    out_color = vec4(color, hit ? 1.0 : 0.0);
-    out_geom = vec4(nrm, t);
-    out_stats = vec4(float(steps), float(evals), hmean, kgauss);
+    return clamp(shade, 0.0, 1.0);
+}
+
+// Traces the ray through pixel centre `frag` (window coordinates, origin at
+// the bottom left) moved by sdc_subpixel.  out_color: rgb, a = 1 on a hit;
+// out_geom: normal and the ray distance where tracing stopped (hit or not);
+// out_stats: tracing steps, field evaluations (negated where the march ran
+// out of iterations undecided), mean and Gaussian curvature (0 without a hit
+// or without sdc_curvature).
+void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_stats) {
+    vec3 ro = sdc_cam_pos;
+    vec3 rd = sdc_ray(frag);
+    sdc_march_result m = sdc_march(ro, rd);
+    int evals = m.steps;
+    vec3 nrm = vec3(0.0);
+    vec2 curv = vec2(0.0);
+    vec3 base = vec3(0.0);
+    vec3 lit = vec3(0.0);
+    float ao = 1.0;
+    if (m.hit) {
+        vec3 pos = ro + rd * m.t;
+        // Normal: central differences h = max(epsilon t, 1e-4) apart, or
+        // sdc_hessian_step apart if that is larger (curvature).
+        float h = max(sdc_epsilon * m.t, 1e-4);
+        float hs = max(h, sdc_hessian_step);
+        vec3 grad = vec3(0.0);
+        vec3 fsum = vec3(0.0);
+        for (int k = 0; k < 6; k++) {
+            float f = sdc_dist(pos + sdc_tap(k) * hs);
+            grad = sdc_add_at(grad, k >> 1, (k & 1) == 0 ? f : -f);
+            fsum = sdc_add_at(fsum, k >> 1, f);
+        }
+        evals += 6;
+        nrm = dot(grad, grad) > 0.0 ? normalize(grad) : -rd;
+        if (sdc_curvature) {
+            vec3 mixed = vec3(0.0);
+            for (int k = 0; k < 12; k++) {
+                float f = sdc_dist(pos + sdc_mixed_tap(k) * hs);
+                int c = k & 3;
+                mixed = sdc_add_at(mixed, k >> 2, (c == 0 || c == 3) ? f : -f);
+            }
+            evals += 12;
+            curv = sdc_curvatures(grad, fsum, mixed, m.f, hs);
+        }
+        if (sdc_shading == SDC_SHADING_CURVATURE) {
+            base = sdc_curvature_color(curv.x);
+        } else {
+            vec4 surf = sdc_scene(pos);
+            base = surf.y < 0.0 ? sdc_default_color : surf.yzw;
+        }
+        // Lights, each with a soft-shadow ray from just off the surface.
+        vec3 spos = pos + nrm * (2.0 * h);
+        for (int k = 0; k < SDC_LIGHTS; k++) {
+            float shade = sdc_shadow(spos, sdc_light_dir(k, spos), sdc_light_dist(k, spos),
+                                     evals);
+            lit += sdc_light_term(k, pos, nrm, rd, base, shade);
+        }
+        if (sdc_ao_samples > 0) {
+            float occ = 0.0;
+            for (int k = 0; k < sdc_ao_samples; k++) {
+                float hk = 0.01 + 0.12 * float(k) / float(max(sdc_ao_samples - 1, 1));
+                occ += (hk - sdc_dist(pos + nrm * hk)) * pow(0.75, float(k));
+            }
+            evals += sdc_ao_samples;
+            ao = clamp(1.0 - 3.0 * occ, 0.0, 1.0);
+        }
+    }
+    out_color = vec4(sdc_pixel(m.hit, rd, base, ao, lit), m.hit ? 1.0 : 0.0);
+    out_geom = vec4(nrm, m.t);
+    out_stats = vec4(float(m.steps), float(m.cut ? -evals : evals), curv);
 }

@@ -1,0 +1,111 @@
+"""Benchmark: the tracer's two structures by the size of the scene function.
+
+    python bench/bench_structure.py [--counts 10,30,100,300,1000] [--size 160]
+                                    [--loops-max 300]
+
+sdfc writes the tracer as a loop per phase (``loops``, shaders/trace.frag:
+the scene inlined at each phase's call site) or as one loop with a single
+call site (``compact``, shaders/trace_compact.frag), and picks by the number
+of lines of the scene's functions (``sdfc.glsl.COMPACT_LINES``).  For the
+showcase and for smooth unions of N primitives written out line by line
+(``accel: inline``, the family of bench_scale.py), this prints the lines of
+the scene function, then per structure the compile time (GLSL text, GL compile
+and link and the first 1x1 draw, Mesa's shader cache off) and the frame time at
+SIZE x SIZE (median of 3 after a warm-up), and which structure the rule picks.
+With ``--all-scenes`` a second table gives the compile time of every scene in
+scenes/ under both structures (the loop-per-phase one must not compile slower
+on them).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+
+os.environ.setdefault("MESA_SHADER_CACHE_DISABLE", "true")
+
+from bench_scale import family  # noqa: E402
+from suite import ROOT  # noqa: E402
+
+import sdfc  # noqa: E402
+from sdfc import gl, glsl  # noqa: E402
+from sdfc.interface import frame_modes  # noqa: E402
+
+
+def measure(scene: sdfc.Scene, structure: str, size: int) -> tuple[float, float]:
+    """(compile seconds, frame seconds) of ``scene`` with the tracer ``structure``."""
+    opts = scene.settings.replace(width=size, height=size)
+    t0 = time.perf_counter()
+    source = glsl.fragment(scene.program, len(scene.lights), frame_modes(opts),
+                           structure=structure)
+    prog = gl.program(glsl.vertex(), source)
+    one = opts.replace(width=1, height=1)
+    gl._trace(prog, scene, one, False, (0.0, 0.0), None, 0, 1)
+    compile_s = time.perf_counter() - t0
+    times = []
+    for _ in range(4):
+        t0 = time.perf_counter()
+        gl._trace(prog, scene, opts, False, (0.0, 0.0), None, 0, size)
+        times.append(time.perf_counter() - t0)
+    return compile_s, statistics.median(times[1:])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--counts", default="10,30,100,300,1000")
+    ap.add_argument("--size", type=int, default=160)
+    ap.add_argument("--loops-max", type=int, default=300,
+                    help="largest N compiled with the loop-per-phase structure")
+    ap.add_argument("--all-scenes", action="store_true",
+                    help="also compile every scene in scenes/ with both structures")
+    args = ap.parse_args()
+    if args.all_scenes:
+        compile_table(args.size)
+    cases = [("showcase", sdfc.load(ROOT / "scenes" / "showcase.json"), 0)]
+    for n in (int(x) for x in args.counts.split(",")):
+        base = family(n)
+        cases.append((f"smooth union of {n}, inline",
+                      base.replace(settings=base.settings.replace(accel="inline")), n))
+    print(f"| scene | lines | loops compile s | loops frame ms | compact compile s "
+          f"| compact frame ms | rule picks (COMPACT_LINES {glsl.COMPACT_LINES}) |")
+    print("| --- | ---: | ---: | ---: | ---: | ---: | --- |")
+    for name, scene, n in cases:
+        lines = glsl.scene_lines(scene.program)
+        cells = []
+        for structure in glsl.STRUCTURES:
+            if structure == "loops" and n > args.loops_max:
+                cells += ["-", "-"]
+                continue
+            c, f = measure(scene, structure, args.size)
+            cells += [f"{c:.2f}", f"{1000 * f:.0f}"]
+        print(f"| {name} | {lines} | {' | '.join(cells)} | "
+              f"{glsl.structure_for(scene.program)} |", flush=True)
+
+
+def compile_table(size: int) -> None:
+    """Compile times of every scene in scenes/ under both structures."""
+    print("| scene | lines | loops compile s | compact compile s | loops / compact |")
+    print("| --- | ---: | ---: | ---: | ---: |")
+    totals = {s: 0.0 for s in glsl.STRUCTURES}
+    for path in sorted((ROOT / "scenes").glob("*.json")):
+        scene = sdfc.load(path)
+        times = {}
+        for structure in glsl.STRUCTURES:
+            opts = scene.settings.replace(width=1, height=1)
+            t0 = time.perf_counter()
+            source = glsl.fragment(scene.program, len(scene.lights), frame_modes(opts),
+                                   structure=structure)
+            prog = gl.program(glsl.vertex(), source)
+            gl._trace(prog, scene, opts, False, (0.0, 0.0), None, 0, 1)
+            times[structure] = time.perf_counter() - t0
+            totals[structure] += times[structure]
+        print(f"| {path.stem} | {glsl.scene_lines(scene.program)} | {times['loops']:.2f} | "
+              f"{times['compact']:.2f} | {times['loops'] / times['compact']:.2f} |", flush=True)
+    print(f"| all | | {totals['loops']:.1f} | {totals['compact']:.1f} | "
+          f"{totals['loops'] / totals['compact']:.2f} |\n")
+
+
+if __name__ == "__main__":
+    main()
