@@ -9,6 +9,8 @@ agreeing is what tests ``lower`` and ``linearize``.
 
 from __future__ import annotations
 
+import weakref
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -103,8 +105,7 @@ HELPERS = {**ops.numpy_helpers(), "sdc_affine": np_affine, "sdc_scale_dist": np_
 
 def evaluate(program: Program, points: np.ndarray) -> np.ndarray:
     """(N, 4) distance and colour at ``points``, in the points' dtype."""
-    with deep_recursion():
-        return _run(_callees(program), program.functions[-1], points)
+    return _blocks(_plan(program, points.dtype).scene, points)
 
 
 def _callees(program: Program) -> dict:
@@ -118,12 +119,114 @@ def local_bound(program: Program, start: np.ndarray, direction: np.ndarray,
     """(N,) local Lipschitz bound of the field along start + u direction,
     0 <= u <= length (``sdc_bound``), in the dtype of ``start``."""
     dtype = start.dtype
+    return _blocks(_plan(program, dtype).bound, start, np.asarray(direction, dtype),
+                   np.asarray(length, dtype))
+
+
+# Every line is elementwise over the points, so a large input is evaluated in
+# blocks of BLOCK rows: each block's temporaries stay in the CPU caches, and the
+# (N, 3) @ (3, 3) products of the affine lines stay under OpenBLAS's threading
+# threshold (its threads, spinning on a busy machine, made one such product
+# cost 100x its single-threaded time).  A block never has one row: numpy
+# computes a one-row product by another BLAS routine, with other roundings.
+BLOCK = 16384
+
+
+def _blocks(run, *inputs: np.ndarray) -> np.ndarray:
+    """``run(*inputs)`` block by block; the inputs with a row per point are cut,
+    the others (a shared direction, a scalar) passed whole."""
+    n = len(inputs[0])
+    if n <= BLOCK:
+        with deep_recursion():  # calls nest as deep as the scene's functions
+            return run(*inputs)
+    cuts = np.linspace(0, n, -(-n // BLOCK) + 1).astype(np.int64)  # blocks of >= BLOCK / 2
+    per_point = [x.ndim > 0 and len(x) == n for x in inputs]
+    out = None
     with deep_recursion():
-        return _run(_callees(program), program.bound[-1], start, np.asarray(direction, dtype),
-                    np.asarray(length, dtype))
+        for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+            r = run(*(x[a:b] if cut else x for x, cut in zip(inputs, per_point, strict=True)))
+            if out is None:
+                out = np.empty((n,) + r.shape[1:], r.dtype)
+            out[a:b] = r
+    return out
+
+
+class _Plan:
+    """A program made ready to run in one dtype: per line, the callable and its
+    numbers already converted, so a call re-plans nothing (see ``_plan``)."""
+
+    def __init__(self, program: Program, dtype: np.dtype) -> None:
+        self.dtype = dtype
+        self.callees = _callees(program)
+        self.bodies: dict[str, Callable[..., np.ndarray]] = {}
+        self.scene = self._function(program.functions[-1])
+        self.bound = self._function(program.bound[-1])
+
+    def _function(self, fn: Function) -> Callable[..., np.ndarray]:
+        if fn.name in self.bodies:
+            return self.bodies[fn.name]
+        dtype = self.dtype
+        steps = tuple(self._line(line) for line in fn.lines if line.op != "input")
+        n_inputs = len(fn.lines) - len(steps)
+        result = fn.result
+
+        def run(*inputs: np.ndarray) -> np.ndarray:
+            vals: dict[int, np.ndarray] = dict(enumerate(inputs[:n_inputs]))
+            for dst, call, args, consts, wrap in steps:
+                out = call(*[vals[i] for i in args], *consts)
+                if wrap is not None:
+                    out = wrap(np.asarray(out, dtype))
+                vals[dst] = np.asarray(out, dtype)
+            return vals[result]
+
+        self.bodies[fn.name] = run
+        return run
+
+    def _line(self, line) -> tuple:
+        dtype = self.dtype
+        consts = tuple(np.asarray(s.value, dtype) if s.width > 1 else dtype.type(s.value[0])
+                       for s in line.slots)
+        wrap = HELPERS[line.wrap] if line.wrap else None
+        if line.op == "call":
+            call = self._function(self.callees[line.callee])
+        elif line.op == "group_bound":
+            group = self.callees[line.callee]
+
+            def call(*args, group=group):
+                return accel.evaluate_blend_bound(group, *args, HELPERS)
+        elif line.op == "group":
+            group = self.callees[line.callee]
+
+            def call(p, group=group):
+                return accel.evaluate(group, p, HELPERS)
+        elif line.op == "translate":
+            call, wrap = np.subtract, None
+        else:
+            call = HELPERS[line.helper]
+        return line.dst, call, line.args, consts, wrap
+
+
+_plans: dict[tuple[int, str], tuple[weakref.ref, _Plan]] = {}
+
+
+def _plan(program: Program, dtype: np.dtype) -> _Plan:
+    """The program's plan for ``dtype``, made once per program (a Program holds
+    arrays, so it is not hashable: the cache goes by id, checked by a weak
+    reference, and an entry leaves with its program)."""
+    dtype = np.dtype(dtype)
+    key = (id(program), dtype.str)
+    hit = _plans.get(key)
+    if hit is not None and hit[0]() is program:
+        return hit[1]
+    with deep_recursion():
+        plan = _Plan(program, dtype)
+    _plans[key] = (weakref.ref(program, lambda _, key=key: _plans.pop(key, None)), plan)
+    return plan
 
 
 def _run(fns: dict[str, Function], fn: Function, *inputs: np.ndarray) -> np.ndarray:
+    """One function of the program, line by line, re-planned at each call: the
+    plain interpreter the planned, blockwise ``evaluate`` must equal."""
     dtype = inputs[0].dtype
     vals: dict[int, np.ndarray] = dict(enumerate(inputs))
     for line in fn.lines[len(inputs):]:
@@ -144,6 +247,12 @@ def _run(fns: dict[str, Function], fn: Function, *inputs: np.ndarray) -> np.ndar
                 out = HELPERS[line.wrap](np.asarray(out, dtype))
         vals[line.dst] = np.asarray(out, dtype)
     return vals[fn.result]
+
+
+def evaluate_plain(program: Program, points: np.ndarray) -> np.ndarray:
+    """``evaluate`` by the plain interpreter, all points at once (for tests)."""
+    with deep_recursion():
+        return _run(_callees(program), program.functions[-1], points)
 
 
 def eval_tree(root: Node, points: np.ndarray) -> np.ndarray:
@@ -230,12 +339,10 @@ def _trace(scene: Scene, opts: RenderSettings, curvature: bool,
     u = frame_uniforms(scene, opts, curvature, offset)
     f32 = np.float32
     w, h = opts.width, opts.height
-    fns = _callees(scene.program)
-    scene_fn = scene.program.functions[-1]
+    scene_fn = _plan(scene.program, np.dtype(f32)).scene
 
     def field(q: np.ndarray) -> np.ndarray:
-        with deep_recursion():
-            return _run(fns, scene_fn, q.astype(f32))
+        return _blocks(scene_fn, q.astype(f32))
 
     def bound(q: np.ndarray, d: np.ndarray, length: np.ndarray) -> np.ndarray:
         return local_bound(scene.program, q.astype(f32), d, length)
