@@ -163,8 +163,38 @@ class Op:
 
 # ---------------------------------------------------------------- shared helpers
 
+# np.sum over a short last axis costs an inner-loop call per row (10-20x the
+# arithmetic).  ``sum_last`` adds the columns instead, in the order np.sum does
+# for fewer than 8 of them (its identity +0 first, then each column left to
+# right), so every result is bit for bit np.sum's.
+
+
+def sum_last(v: np.ndarray) -> np.ndarray:
+    """np.sum(v, axis=-1), bit for bit."""
+    k = v.shape[-1] if v.ndim else 0
+    if not 2 <= k <= 4 or v.dtype.kind != "f":
+        return np.sum(v, axis=-1)
+    s = v[..., 0] + v[..., 1]  # = (+0 + v0) + v1: only the sign of 0 + -0 differs ...
+    for i in range(2, k):
+        s += v[..., i]
+    s += 0  # ... and this makes an all-zero sum +0, as np.sum's
+    return s
+
+
+def max_last(v: np.ndarray) -> np.ndarray:
+    """np.max(v, axis=-1) by columns; equal to it (NaN included) but for the
+    sign of a zero, which callers using it must not depend on."""
+    k = v.shape[-1] if v.ndim else 0
+    if not 2 <= k <= 4 or v.dtype.kind != "f":
+        return np.max(v, axis=-1)
+    s = np.maximum(v[..., 0], v[..., 1])
+    for i in range(2, k):
+        np.maximum(s, v[..., i], out=s)
+    return s
+
+
 def length(v: np.ndarray) -> np.ndarray:
-    return np.sqrt(np.sum(v * v, axis=-1))
+    return np.sqrt(sum_last(v * v))  # squares are >= +0: sum_last's zero rule is moot
 
 
 def arr(x):
@@ -174,7 +204,7 @@ def arr(x):
 
 
 def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.sum(a * b, axis=-1)
+    return sum_last(a * b)
 
 
 def clamp(x, lo, hi):
@@ -226,6 +256,14 @@ def leaf(d: np.ndarray) -> np.ndarray:
 
 
 def pick(cond: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row a where cond, else row b.  Rows of contiguous (N, k) arrays are
+    chosen as whole k-float records (np.where broadcasting cond over the
+    columns is ~3x slower); a byte copy, so the same bits either way."""
+    if (a.ndim == 2 and a.shape == b.shape and a.dtype == b.dtype and cond.shape == a.shape[:1]
+            and a.flags.c_contiguous and b.flags.c_contiguous):
+        row = np.dtype((np.void, a.shape[1] * a.itemsize))
+        return np.where(cond, a.view(row)[:, 0], b.view(row)[:, 0]).view(a.dtype).reshape(
+            a.shape)
     return np.where(cond[..., None], a, b)
 
 

@@ -15,6 +15,7 @@ from .core import (
     clamp,
     dot,
     length,
+    max_last,
     unit,
 )
 
@@ -27,12 +28,12 @@ def np_sphere(p, radius):
 
 def np_box(p, half):
     q = np.abs(p) - arr(half)
-    return np.minimum(np.max(q, axis=-1), 0) + length(np.maximum(q, 0))
+    return np.minimum(max_last(q), 0) + length(np.maximum(q, 0))
 
 
 def np_rounded_box(p, half, radius):
     q = np.abs(p) - arr(half) + radius
-    return np.minimum(np.max(q, axis=-1), 0) + length(np.maximum(q, 0)) - radius
+    return np.minimum(max_last(q), 0) + length(np.maximum(q, 0)) - radius
 
 
 def np_torus(p, major, minor):
@@ -138,7 +139,7 @@ def np_hex_prism(p, apothem, half_height):
                                np.full(xy.shape[:-1], apothem, p.dtype)], -1))
     dx = dx * np.sign(xy[..., 1] - apothem)
     d = np.stack([dx, q[..., 2] - half_height], -1)
-    return np.minimum(np.max(d, axis=-1), 0) + length(np.maximum(d, 0))
+    return np.minimum(max_last(d), 0) + length(np.maximum(d, 0))
 
 
 def _dot2(v):
