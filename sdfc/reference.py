@@ -200,10 +200,50 @@ class _Plan:
             def call(p, group=group):
                 return accel.evaluate(group, p, HELPERS)
         elif line.op == "translate":
-            call, wrap = np.subtract, None
+            call, consts, wrap = _RowVector(consts[0]).subtract_from, (), None
+        elif line.helper == "sdc_affine" and not wrap:
+            # np_affine with its matrix stacked once: the same product (the same
+            # transposed view reaches BLAS), then the offset added by _RowVector.
+            rows = np.stack(consts).astype(dtype)
+            call, consts = _Affine(rows[:, :3].T, _RowVector(rows[:, 3])), ()
         else:
             call = HELPERS[line.helper]
         return line.dst, call, line.args, consts, wrap
+
+
+class _RowVector:
+    """(N, k) points +- one k-vector.  numpy broadcasts a (k,) operand with an
+    inner loop of k elements per row, ~6x slower than a flat loop: the vector
+    is tiled once (grown on demand) and the rows handled as one flat array.
+    Each element is the same single operation, so the same bits."""
+
+    def __init__(self, v: np.ndarray) -> None:
+        self.v = v
+        self.tiled = np.tile(v, 1024)
+
+    def _flat(self, p: np.ndarray) -> np.ndarray | None:
+        k = len(self.v)
+        if p.ndim != 2 or p.shape[1] != k or p.dtype != self.v.dtype or not p.flags.c_contiguous:
+            return None
+        if len(self.tiled) < p.size:
+            self.tiled = np.tile(self.v, len(p))
+        return self.tiled[:p.size]
+
+    def subtract_from(self, p: np.ndarray) -> np.ndarray:
+        t = self._flat(p)
+        return p - self.v if t is None else (p.reshape(-1) - t).reshape(p.shape)
+
+    def add_to(self, p: np.ndarray) -> np.ndarray:
+        t = self._flat(p)
+        return p + self.v if t is None else (p.reshape(-1) + t).reshape(p.shape)
+
+
+class _Affine:
+    def __init__(self, matrix: np.ndarray, offset: _RowVector) -> None:
+        self.matrix, self.offset = matrix, offset
+
+    def __call__(self, p: np.ndarray) -> np.ndarray:
+        return self.offset.add_to(p @ self.matrix)
 
 
 _plans: dict[tuple[int, str], tuple[weakref.ref, _Plan]] = {}

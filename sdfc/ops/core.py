@@ -193,6 +193,19 @@ def max_last(v: np.ndarray) -> np.ndarray:
     return s
 
 
+def minus_row(p: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """p - v for (N, k) p and a (k,) v, column by column: numpy broadcasts v
+    with an inner loop of k elements per row, 2-3x slower.  The same single
+    subtraction per element, so the same bits."""
+    v = np.asarray(v)
+    if p.ndim != 2 or v.shape != p.shape[1:] or np.result_type(p, v) != p.dtype:
+        return p - v
+    out = np.empty_like(p)
+    for i in range(len(v)):
+        np.subtract(p[:, i], v[i], out=out[:, i])
+    return out
+
+
 def length(v: np.ndarray) -> np.ndarray:
     return np.sqrt(sum_last(v * v))  # squares are >= +0: sum_last's zero rule is moot
 

@@ -16,6 +16,7 @@ from .core import (
     dot,
     length,
     max_last,
+    minus_row,
     unit,
 )
 
@@ -27,7 +28,7 @@ def np_sphere(p, radius):
 
 
 def np_box(p, half):
-    q = np.abs(p) - arr(half)
+    q = minus_row(np.abs(p), arr(half))
     return np.minimum(max_last(q), 0) + length(np.maximum(q, 0))
 
 
@@ -50,7 +51,7 @@ def np_capsule(p, a, b, radius):
 
 def np_cylinder(p, radius, half_height):
     d = np.abs(np.stack([length(p[..., [0, 2]]), p[..., 1]], axis=-1))
-    d = d - np.asarray([radius, half_height], dtype=p.dtype)
+    d = minus_row(d, np.asarray([radius, half_height], dtype=p.dtype))
     return np.minimum(np.maximum(d[..., 0], d[..., 1]), 0) + length(np.maximum(d, 0))
 
 
