@@ -9,8 +9,10 @@ agreeing is what tests ``lower`` and ``linearize``.
 
 from __future__ import annotations
 
+import os
 import weakref
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -141,14 +143,37 @@ def _blocks(run, *inputs: np.ndarray) -> np.ndarray:
             return run(*inputs)
     cuts = np.linspace(0, n, -(-n // BLOCK) + 1).astype(np.int64)  # blocks of >= BLOCK / 2
     per_point = [x.ndim > 0 and len(x) == n for x in inputs]
-    out = None
+    spans = list(zip(cuts[:-1].tolist(), cuts[1:].tolist(), strict=True))
+
+    def block(span: tuple[int, int]) -> np.ndarray:
+        a, b = span
+        return run(*(x[a:b] if cut else x for x, cut in zip(inputs, per_point, strict=True)))
+
     with deep_recursion():
-        for a, b in zip(cuts[:-1], cuts[1:], strict=True):
-            r = run(*(x[a:b] if cut else x for x, cut in zip(inputs, per_point, strict=True)))
-            if out is None:
-                out = np.empty((n,) + r.shape[1:], r.dtype)
+        first = block(spans[0])
+        out = np.empty((n,) + first.shape[1:], first.dtype)
+        out[:spans[0][1]] = first
+        pool = _pool()
+        parts = pool.map(block, spans[1:]) if pool else map(block, spans[1:])
+        for (a, b), r in zip(spans[1:], parts, strict=True):
             out[a:b] = r
     return out
+
+
+_workers: dict[int, ThreadPoolExecutor | None] = {}
+
+
+def _pool() -> ThreadPoolExecutor | None:
+    """Threads over the blocks (numpy releases the GIL in its loops):
+    $SDFC_NUMPY_THREADS of them, default the CPU count; None for one.  One
+    pool per process id: a forked child has none of its parent's threads."""
+    pid = os.getpid()
+    if pid not in _workers:
+        raw = os.environ.get("SDFC_NUMPY_THREADS", "").strip()
+        count = int(raw) if raw.isdigit() and int(raw) > 0 else (os.cpu_count() or 1)
+        _workers.clear()
+        _workers[pid] = ThreadPoolExecutor(count, "sdfc-numpy") if count > 1 else None
+    return _workers[pid]
 
 
 class _Plan:
