@@ -132,12 +132,15 @@ def evaluate(prog_ir: Program, points: np.ndarray) -> np.ndarray:
     # A surfaceless context has no default framebuffer, and without a complete
     # one bound some drivers (Mesa) skip the draw, transform feedback included.
     _scratch_framebuffer(ctx).use()
-    src = ctx.buffer(pts.tobytes())
+    # The points go up and the values come back without intermediate bytes
+    # objects (two copies of the data fewer).
+    src = ctx.buffer(pts)
     dst = ctx.buffer(reserve=max(len(pts), 1) * 16)
     vao = ctx.vertex_array(prog, [(src, "3f", "sdc_point")])
     try:
         vao.transform(dst, mode=moderngl.POINTS, vertices=len(pts))
-        out = np.frombuffer(dst.read(), dtype=np.float32).reshape(-1, 4)[: len(pts)].copy()
+        out = np.empty((len(pts), 4), np.float32)
+        dst.read_into(out, size=out.nbytes)
     finally:
         vao.release()
         src.release()
