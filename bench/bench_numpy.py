@@ -21,8 +21,11 @@ default: what fogleman/sdf's mesher feeds it; sdfc converts to float32).  The
 runs are interleaved (one of each per round, after a warm-up round that also
 compiles the GL program) and the table shows the median (or best) round in
 millions of points per second.  Without sdf-fork the fogleman columns say
-"n/a".  The extra ``--scenes`` (files in scenes/) are timed for sdfc only, at
-the points of their own bounding box.
+"n/a".  fogleman/sdf's ``orient`` is a float64 matrix product, which OpenBLAS
+spreads over threads that spin on a busy machine: for a fair comparison there,
+run with ``OPENBLAS_NUM_THREADS=1`` (sdfc's numpy path keeps its products under
+OpenBLAS's threading threshold either way).  The extra ``--scenes`` (files in
+scenes/) are timed for sdfc only, at the points of their own bounding box.
 """
 
 from __future__ import annotations
