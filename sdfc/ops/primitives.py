@@ -15,6 +15,8 @@ from .core import (
     clamp,
     dot,
     length,
+    max_last,
+    minus_row,
     unit,
 )
 
@@ -26,13 +28,13 @@ def np_sphere(p, radius):
 
 
 def np_box(p, half):
-    q = np.abs(p) - arr(half)
-    return np.minimum(np.max(q, axis=-1), 0) + length(np.maximum(q, 0))
+    q = minus_row(np.abs(p), arr(half))
+    return np.minimum(max_last(q), 0) + length(np.maximum(q, 0))
 
 
 def np_rounded_box(p, half, radius):
     q = np.abs(p) - arr(half) + radius
-    return np.minimum(np.max(q, axis=-1), 0) + length(np.maximum(q, 0)) - radius
+    return np.minimum(max_last(q), 0) + length(np.maximum(q, 0)) - radius
 
 
 def np_torus(p, major, minor):
@@ -49,7 +51,7 @@ def np_capsule(p, a, b, radius):
 
 def np_cylinder(p, radius, half_height):
     d = np.abs(np.stack([length(p[..., [0, 2]]), p[..., 1]], axis=-1))
-    d = d - np.asarray([radius, half_height], dtype=p.dtype)
+    d = minus_row(d, np.asarray([radius, half_height], dtype=p.dtype))
     return np.minimum(np.maximum(d[..., 0], d[..., 1]), 0) + length(np.maximum(d, 0))
 
 
@@ -138,7 +140,7 @@ def np_hex_prism(p, apothem, half_height):
                                np.full(xy.shape[:-1], apothem, p.dtype)], -1))
     dx = dx * np.sign(xy[..., 1] - apothem)
     d = np.stack([dx, q[..., 2] - half_height], -1)
-    return np.minimum(np.max(d, axis=-1), 0) + length(np.maximum(d, 0))
+    return np.minimum(max_last(d), 0) + length(np.maximum(d, 0))
 
 
 def _dot2(v):
