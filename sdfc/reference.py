@@ -146,10 +146,13 @@ def _run(fns: dict[str, Function], fn: Function, *inputs: np.ndarray) -> np.ndar
     return vals[fn.result]
 
 
-def eval_tree(root: Node, points: np.ndarray) -> np.ndarray:
+def eval_tree(root: Node, points: np.ndarray, posts: bool = True) -> np.ndarray:
     """(N, 4) field of the tree as written, float64, straight from the table: no
     fusion, no deduplication, each node's own row (the numbers a row derives
-    from its children's bounds come from the compiler's annotations)."""
+    from its children's bounds come from the compiler's annotations).  With
+    ``posts`` False the warps' second helpers are left out: each warp's value is
+    its child's at the warped point, whose sign is an inside test independent
+    of the bounding rules."""
     info = lowered_nodes(root)
     work: list[tuple[Node, np.ndarray, bool]] = [(root, np.asarray(points, np.float64), False)]
     results: list[np.ndarray] = []
@@ -160,7 +163,7 @@ def eval_tree(root: Node, points: np.ndarray) -> np.ndarray:
         args = () if spec.category == "transform" or spec.expand else \
             spec.shader_args(params, kids_info)
         if spec.expand is not None:
-            d = eval_tree(spec.expand(params, node.children), p)
+            d = eval_tree(spec.expand(params, node.children), p, posts)
         elif spec.category == "primitive":
             d = ops.leaf(spec.numpy(p, *args))
         elif spec.category == "field":
@@ -179,14 +182,15 @@ def eval_tree(root: Node, points: np.ndarray) -> np.ndarray:
             n = len(node.children)
             kids = results[len(results) - n:]
             del results[len(results) - n:]
-            d = _combine(spec, params, p, args, kids)
+            d = _combine(spec, params, p, args, kids, posts)
         if node.color is not None:
             d = np_paint(d, node.color)
         results.append(d)
     return results[0]
 
 
-def _combine(spec: ops.Op, params: dict, p: np.ndarray, args: tuple, kids: list) -> np.ndarray:
+def _combine(spec: ops.Op, params: dict, p: np.ndarray, args: tuple, kids: list,
+             posts: bool = True) -> np.ndarray:
     """A node's value from its children's, in the tree walk."""
     if spec.category == "combinator":
         d = kids[0]
@@ -201,7 +205,7 @@ def _combine(spec: ops.Op, params: dict, p: np.ndarray, args: tuple, kids: list)
             total = np_field_add(total, k)
         return ops.leaf(spec.numpy(total, *args))
     if spec.category == "warp":
-        if spec.post is None:
+        if spec.post is None or not posts:
             return kids[0]
         bound = spec.post.numpy(p, *args)
         return (np_max_dist if spec.post.mode == "max" else np_min_dist)(kids[0], bound)

@@ -236,7 +236,7 @@ float sdc_circular_bound(vec3 p, float count, float margin) {
 vec3 sdc_elongate(vec3 p, vec3 half_size) { return p - clamp(p, -half_size, half_size); }
 
 // Deformations: the point projected onto a region that holds the shape, then
-// deformed; the *_outside helpers give the distance to that region.
+// deformed; the *_outside helpers give the signed distance to that region.
 vec3 sdc_radial_clamp3(vec3 v, float r) {
     float n = length(v);
     return n > r ? v * (r / max(n, 1e-30)) : v;
@@ -261,10 +261,11 @@ float sdc_twist_outside(vec3 p, vec3 axis, float rate, float radius) {
     return length(p - h * axis) - radius;
 }
 
+// Signed distance to the capped cylinder that holds a bent or tapered shape
+// (negative inside it, so the max with the child keeps the child's inside).
 float sdc_cylinder_outside(vec2 across, float along, float radius, float lo, float hi) {
-    float dr = max(length(across) - radius, 0.0);
-    float dh = max(max(lo - along, along - hi), 0.0);
-    return sqrt(dr * dr + dh * dh);
+    vec2 d = vec2(length(across) - radius, max(lo - along, along - hi));
+    return min(max(d.x, d.y), 0.0) + length(max(d, 0.0));
 }
 
 vec3 sdc_bend(vec3 p, float rate, float radius, float lo, float hi) {

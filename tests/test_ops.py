@@ -88,7 +88,10 @@ def surface_samples(scene, n=12000, seed=4, steps=12):
         g = taps @ TETRA / (4 * h)
         pts = pts - (f / np.maximum(np.sum(g * g, 1), 1e-12))[:, None] * g
     f = reference.evaluate(prog, pts)[:, 0]
-    return pts[np.abs(f) < 1e-9 * size], size
+    taps = np.stack([reference.evaluate(prog, pts + e * h)[:, 0] for e in TETRA], 1)
+    g = taps @ TETRA / (4 * h)
+    # A field that is flat 0 over a region is not on its surface there.
+    return pts[(np.abs(f) < 1e-9 * size) & (np.sum(g * g, 1) > 1e-6)], size
 
 
 @pytest.mark.parametrize("name", ROWS)
@@ -170,3 +173,58 @@ def test_rounded_box_overall_size():
     lo, hi = scene.bounds
     np.testing.assert_allclose(hi, [1, 1, 1])
     assert abs(scene.distance(np.array([[1.0, 0, 0]]))[0]) < 1e-6
+
+
+def inside_points(scene, n=40000, seed=7):
+    """Points inside the shape by an inside test that does not use the bounding
+    rules (each warp's child at the warped point, sdfc.reference.eval_tree
+    without posts), drawn in the scene's box and around it, with that test's
+    values; also the points surely outside and the scene's size."""
+    pts, size = compare.sample_points(scene, n, seed=seed)
+    lo, hi = scene.bounds
+    if np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)):
+        rng = np.random.default_rng(seed + 1)
+        pts = np.concatenate([pts, rng.uniform(lo, hi, (n, 3))])
+    oracle = reference.eval_tree(scene.root, pts, posts=False)[:, 0]
+    tol = 1e-3 * size
+    return pts[oracle < -tol], pts[oracle > tol], size
+
+
+@pytest.mark.parametrize("name", ROWS)
+def test_field_inside_the_shape(gl_ready, name):
+    """Inside the shape the field is negative, the GPU agrees with numpy, the
+    slopes stay under the declared bound and |f| / L under the distance to the
+    surface."""
+    scene = op_scene(name)
+    inside, outside, size = inside_points(scene)
+    assert len(inside) >= 200, len(inside)
+    f = reference.evaluate(scene.program, inside)[:, 0]
+    assert np.all(f < 0), (np.mean(f >= 0), f.max())
+    assert np.all(reference.evaluate(scene.program, outside)[:, 0] > 0)
+    p32 = inside[:5000].astype(np.float32)
+    gpu = scene.evaluate(p32, backend="gl")[:, 0]
+    ref = scene.evaluate(p32, backend="numpy")[:, 0]
+    assert compare.compare_fields(gpu, ref, size).ok, np.max(np.abs(gpu - ref)) / size
+    rng = np.random.default_rng(8)
+    d = rng.normal(size=inside.shape)
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    step = 1e-4 * size
+    b = reference.evaluate(scene.program, inside + d * step)[:, 0]
+    slopes = np.abs(b - f) / step
+    assert slopes.max() <= scene.lipschitz * (1 + 1e-6), (slopes.max(), scene.lipschitz)
+    surface, _ = surface_samples(scene)
+    probes = inside[:: max(1, len(inside) // 300)]
+    fp = np.abs(reference.evaluate(scene.program, probes)[:, 0]) / scene.lipschitz
+    brute = np.array([np.min(np.linalg.norm(surface - p, axis=1)) for p in probes])
+    assert np.all(fp <= brute + 1e-9 * size), np.max(fp - brute) / size
+
+
+@pytest.mark.parametrize("deform", ["bend", "taper", "twist"])
+def test_a_deformed_tool_carves_and_a_deformed_shell_is_hollow(gl_ready, deform):
+    tool = getattr(sdfc.box(size=(1.6, 0.3, 0.4)), deform)(rate=0.3)
+    carved = sdfc.Scene(sdfc.difference(sdfc.box(size=(1.0, 1.0, 1.0)), tool))
+    shell = sdfc.Scene(sdfc.shell(tool, thickness=0.02))
+    centre = np.zeros((1, 3), np.float32)
+    for scene in (carved, shell):
+        for backend in ("numpy", "gl"):
+            assert scene.evaluate(centre, backend=backend)[0, 0] > 0.05, (backend, scene.root.op)

@@ -3,7 +3,8 @@ Lipschitz bound the tracer can trust.
 
 Twist, bend and taper evaluate the child at the point projected onto a convex
 region that holds the deformed shape (a cylinder around the axis), and take the
-max with the distance to that region.  Projection onto a convex set never
+max with the signed distance to that region (negative inside it, so the
+child's inside stays negative).  Projection onto a convex set never
 increases distances, so the Jacobian bound needs to hold on the region only,
 and the far field still grows with distance.
 """
@@ -56,11 +57,14 @@ def _cyl_clamp(p, radius, lo, hi, axis):
 
 
 def _cyl_distance(p, radius, lo, hi, axis):
+    """Signed distance to the capped cylinder (negative inside): the max with the
+    child's distance must keep the child's inside negative."""
     other = [i for i in range(3) if i != axis]
     rho = np.sqrt(np.sum(p[..., other] ** 2, -1))
-    dr = np.maximum(rho - radius, 0)
-    dh = np.maximum(np.maximum(lo - p[..., axis], p[..., axis] - hi), 0)
-    return np.sqrt(dr * dr + dh * dh)
+    dr = rho - radius
+    dh = np.maximum(lo - p[..., axis], p[..., axis] - hi)
+    out_r, out_h = np.maximum(dr, 0), np.maximum(dh, 0)
+    return np.minimum(np.maximum(dr, dh), 0) + np.sqrt(out_r * out_r + out_h * out_h)
 
 
 def np_bend(p, rate, radius, lo, hi):
