@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+from collections import OrderedDict
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
@@ -104,20 +105,41 @@ def _set_uniforms(prog: moderngl.Program, values: dict[str, object]) -> None:
             prog[name].value = value
 
 
-_tables: dict[tuple[int, int], moderngl.Texture] = {}
+# Acceleration tables on the GPU, by context and content (shape and a hash of
+# the bytes): two scenes with the same numbers share a texture, and a table
+# never stands for another one that happened to live at the same address.
+# The least recently used textures beyond TABLE_CACHE are released.
+TABLE_CACHE = 8
+_tables: OrderedDict[tuple[int, tuple[int, ...], bytes], moderngl.Texture] = OrderedDict()
+
+
+def _table_texture(ctx: moderngl.Context, table: np.ndarray) -> moderngl.Texture:
+    data = np.ascontiguousarray(table, dtype=np.float32)
+    key = (id(ctx), data.shape, hashlib.sha256(data.tobytes()).digest())
+    if key in _tables:
+        _tables.move_to_end(key)
+        return _tables[key]
+    rows, width, _ = data.shape
+    tex = ctx.texture((width, rows), 4, data.tobytes(), dtype="f4")
+    tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+    _tables[key] = tex
+    while len(_tables) > TABLE_CACHE:
+        _, old = _tables.popitem(last=False)
+        old.release()
+    return tex
+
+
+def table_textures() -> int:
+    """Acceleration-table textures this process holds on the GPU now."""
+    return len(_tables)
 
 
 def _bind_table(ctx: moderngl.Context, prog: moderngl.Program, prog_ir: Program) -> None:
-    """Upload the program's acceleration table (once) and bind it to unit 0."""
+    """Upload the program's acceleration table (once per content) and bind it to
+    unit 0."""
     if prog_ir.table is None or "sdc_table" not in prog:
         return
-    key = (id(ctx), id(prog_ir.table))
-    if key not in _tables:
-        rows, width, _ = prog_ir.table.shape
-        tex = ctx.texture((width, rows), 4, prog_ir.table.tobytes(), dtype="f4")
-        tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
-        _tables[key] = tex
-    _tables[key].use(0)
+    _table_texture(ctx, prog_ir.table).use(0)
     prog["sdc_table"].value = 0
 
 

@@ -309,3 +309,46 @@ def test_nested_unions_become_one_group():
     a, b = grid.evaluate(pts), full.evaluate(pts)
     np.testing.assert_array_equal(a[:, 1:], b[:, 1:])
     np.testing.assert_allclose(a[:, 0], b[:, 0], atol=1e-6)
+
+
+# ------------------------------------------------------------------ table textures
+
+def sphere_cloud(seed: int, n: int = 60) -> sdfc.Scene:
+    rng = np.random.default_rng(seed)
+    kids = [sdfc.sphere(radius=float(rng.uniform(0.1, 0.3))).translate(
+        tuple(rng.uniform(-2, 2, 3))) for _ in range(n)]
+    return sdfc.Scene(sdfc.union(*kids), camera=sdfc.Camera(eye=(0, 2.5, 7.5), fov=45),
+                      settings=sdfc.RenderSettings(accel="grid"))
+
+
+def test_a_table_at_a_freed_tables_address_gets_its_own_texture(gl_ready):
+    import dataclasses
+    import gc
+
+    from sdfc import gl
+
+    pts = np.random.default_rng(17).uniform(-2.5, 2.5, (4000, 3)).astype(np.float32)
+    first, second = sphere_cloud(18), sphere_cloud(19)
+    first.evaluate(pts, backend="gl")
+    # The second scene's table in the first one's array: the same object, so
+    # the same id(), with other numbers.
+    table = first.program.table
+    assert table.shape == second.program.table.shape
+    table[...] = second.program.table
+    moved = dataclasses.replace(second.program, table=table)
+    np.testing.assert_allclose(gl.evaluate(moved, pts)[:, 0],
+                               reference.evaluate(second.program, pts)[:, 0], atol=2e-5)
+    # Scenes made and dropped one after another: each draws its own grid, and
+    # the textures of old ones are released.
+    for seed in range(20, 32):
+        scene = sphere_cloud(seed)
+        np.testing.assert_allclose(scene.evaluate(pts, backend="gl")[:, 0],
+                                   scene.evaluate(pts)[:, 0], atol=2e-5)
+        del scene
+        gc.collect()
+        assert gl.table_textures() <= gl.TABLE_CACHE
+    last = sphere_cloud(40)
+    g = last.render(40, 30, **OPTS)
+    r = last.render(40, 30, backend="numpy", **OPTS)
+    assert g["hit"].mean() > 0.05
+    assert np.mean(g["hit"] == r["hit"]) >= 0.995
