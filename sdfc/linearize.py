@@ -182,7 +182,10 @@ def linearize(lowered: Lowered, accel: str = "auto") -> Program:
     pending: list[LNode] = []
 
     def is_function(node: LNode) -> bool:
-        return uses[node.digest] > 1 and node.kind != "prim"
+        # A primitive or a blob's field is one helper line: written again where
+        # it is used (a field's vec2 also has no place among the functions,
+        # which return distance values).
+        return uses[node.digest] > 1 and node.kind not in ("prim", "field")
 
     def body(top: LNode, name: str) -> Function:
         lines: list[Line] = [Line(0, "point", "input", ())]

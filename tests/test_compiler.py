@@ -114,3 +114,32 @@ def test_deep_nesting_compiles_without_recursion():
 def test_union_with_one_child_is_refused():
     with pytest.raises(sdfc.SceneError, match="2 or more children"):
         sdfc.union(sdfc.sphere(radius=1))
+
+
+@pytest.mark.parametrize("accel", ["inline", "grid"])
+def test_one_blob_twice_in_a_blend_compiles_and_renders(gl_ready, accel):
+    """Identical fields in a blend merge into one lowered node used twice; each
+    use is the field's own line."""
+    from sdfc import export
+
+    blob = sdfc.blob(centre=(0.0, 0.0, 0.0), radius=1.0)
+    seg = sdfc.blob_segment(a=(0.4, -0.5, 0.0), b=(0.6, 0.6, 0.2), radius=0.6)
+    twice = sdfc.Scene(sdfc.blend(blob, blob, seg, seg, far_field=1.0),
+                       camera=sdfc.Camera(eye=(0, 1, 4), fov=45),
+                       settings=sdfc.RenderSettings(accel=accel))
+    once = twice.replace(root=sdfc.blend(sdfc.blob(centre=(0.0, 0.0, 0.0), radius=1.0,
+                                                   strength=2.0),
+                                         sdfc.blob_segment(a=(0.4, -0.5, 0.0), b=(0.6, 0.6, 0.2),
+                                                           radius=0.6, strength=2.0),
+                                         far_field=1.0))
+    for target in ("glsl", "webgl2", "shadertoy"):
+        for stage, text in export.shaders(twice, target):
+            validate.validate(text, stage)
+    pts, size = compare.sample_points(twice, 4000, seed=9)
+    pts = pts.astype(np.float32)
+    ref = twice.evaluate(pts, backend="numpy")
+    assert compare.compare_fields(twice.evaluate(pts, backend="gl")[:, 0], ref[:, 0], size).ok
+    np.testing.assert_allclose(ref[:, 0], once.evaluate(pts)[:, 0], atol=1e-5)
+    checks = compare.compare_images(twice.render(48, 36, backend="gl"),
+                                    twice.render(48, 36, backend="numpy"))
+    assert all(c.ok for c in checks), [c.text for c in checks if not c.ok]
