@@ -13,9 +13,30 @@ child's box), a child whose box is farther than U + radius from the whole cell
 cannot change the result there.  The generated function finds the point's
 cell and folds only its list, in the children's order, with the same helper as
 the full fold: for ``union`` the result is the same value and colour; for
-``smooth_union`` the same within the blend's rounding.  Outside the grid (the
-group's box grown by a margin m) it returns the distance to the grid plus m
-minus the blend radius, a lower bound of the distance to the group.
+``smooth_union`` the same within the blend's rounding.
+
+The grid is the group's box grown by a margin m, and the value is stitched to
+the outside so that it stays continuous and 1-Lipschitz (times the group's
+bound) across the grid's walls.  With e(p) the signed distance to the grid box
+and c = m - r (r the blend radius, 0 for ``union``):
+
+    outside (e > 0):  c + e
+    inside (e <= 0):  min(v(p), c - e)      v the fold over p's cell list
+
+Lower bound: every child lies in its box, at least m inside the grid's walls,
+so from a point outside the distance to any child is at least e + m; a
+polynomial smooth fold of values that are all >= x is >= x - r (each step
+subtracts r h^k / 6 or / 4 with h = 1 - |a - b| / r, and x_{k+1} = x_k +
+(1 - x_k)^3 / 6 never passes 1), hence c + e is below the group's value.
+Inside, min(v, .) <= v.
+Continuity: on a wall (e = 0) the listed children are all at least m away,
+so v >= m - r = c, and both sides give c.  Slope: c + e and c - e are
+1-Lipschitz, v has the group's bound, a min keeps the larger bound, and two
+pieces that agree on the wall keep it along any segment that crosses it.
+Exactness: within w of the surface, v <= w (union) while c - e >= c + m - w,
+so the value is v wherever w <= m - r / 2.  The margin is at least
+``SHADE_BAND`` + r: the grid's value is the full fold wherever soft shadows,
+ambient occlusion and normals read it near the surface.
 
 A ``blend`` of many point blobs becomes a ``BlendGroup``: each cell lists the
 blobs whose support meets it, so the summed field is the full one, and the
@@ -43,6 +64,10 @@ KINDS = ("sphere", "box", "rounded_box", "capsule", "torus", "cylinder")
 TEX_WIDTH = 1024
 MAX_DIM = 48
 ARGS = 5  # texel of a union child's first argument
+# Distance from the surface (in the group's units) within which a union
+# group's value is its full fold: ambient occlusion reads up to 0.13 along the
+# normal and soft shadows step at most 0.5.
+SHADE_BAND = 0.3
 
 
 @dataclass(frozen=True, eq=False)
@@ -157,7 +182,9 @@ def build(node: LNode, name: str, base: int) -> Group:
     his = np.array([c.bounds[1] for c in kids])
     lo, hi = los.min(0), his.max(0)
     extent = float(np.max(hi - lo))
-    margin = max(2.0 * radius, 0.02 * extent, 1e-6)
+    # The value is exact within margin - radius / 2 of the surface (see the
+    # module docstring).
+    margin = max(2.0 * radius, 0.02 * extent, SHADE_BAND + radius)
     lo, hi = lo - margin, hi + margin
     size = hi - lo
     cell = 0.5 * float(np.cbrt(np.prod(size) / len(inst)))
@@ -220,11 +247,13 @@ def _cell_lists(lo, cell, dims, los, his, centres, at_centre, slack
         if np.all(np.isfinite(upper)) or ring >= max(dims):
             break
         ring += 1
-    # A child can only matter in cells within U + slack of its box.
-    reach = float(np.max(upper)) + slack
+    # A child can only matter in cells within U + slack of its box; where U +
+    # slack < 0 (a cell deep inside a child) every child whose box meets the
+    # cell may, and the one that gave U is among them.
+    reach = max(float(np.max(upper)) + slack, 0.0)
 
     def near(i: int, c_lo: np.ndarray, ids: np.ndarray) -> np.ndarray:
-        return _box_gap(c_lo, c_lo + cell, los[i], his[i]) <= upper[ids] + slack
+        return _box_gap(c_lo, c_lo + cell, los[i], his[i]) <= np.maximum(upper[ids] + slack, 0)
 
     return _lists(lo, cell, dims, los - reach, his + reach, near)
 
@@ -325,10 +354,10 @@ def glsl_union(g: Group) -> str:
 vec4 {g.name}(vec3 p) {{
     vec3 lo = {_vec(g.lo)};
     vec3 hi = lo + {literal32(g.cell)} * vec3({nx}.0, {ny}.0, {nz}.0);
-    vec3 gap = max(max(lo - p, p - hi), 0.0);
-    if (dot(gap, gap) > 0.0) {{
-        return sdc_leaf(length(gap) + {literal32(g.margin - g.radius)});
-    }}
+    // e: signed distance to the grid; c + e outside, min(fold, c - e) inside
+    // (continuous on the walls, see sdfc/accel.py).
+    float e = sdc_box(p - 0.5 * (lo + hi), 0.5 * (hi - lo));
+    if (e > 0.0) return sdc_leaf(e + {literal32(g.margin - g.radius)});
     ivec3 c = clamp(ivec3(floor((p - lo) / {literal32(g.cell)})), ivec3(0),
                     ivec3({nx - 1}, {ny - 1}, {nz - 1}));
     vec4 span = sdc_texel({g.cells_base} + c.x + {nx} * (c.y + {ny} * c.z));
@@ -344,7 +373,7 @@ vec4 {g.name}(vec3 p) {{
         vec4 v = c.w > 0.5 ? vec4(d * h.y, c.xyz) : sdc_leaf(d * h.y);
         acc = n == 0 ? v : {fold};
     }}
-    return acc;
+    return vec4(min(acc.x, {literal32(g.margin - g.radius)} - e), acc.yzw);
 }}
 """
 
@@ -365,8 +394,14 @@ def evaluate(g: Group | BlendGroup, p: np.ndarray, helpers: dict) -> np.ndarray:
         return evaluate_blend(g, p, helpers)
     dtype = p.dtype
     f = dtype.type
-    outside, inside, c = _locate(g, p)
-    out = ops.leaf(outside + f(g.margin - g.radius)).astype(dtype)
+    lo = g.lo.astype(dtype)
+    hi = (lo + f(g.cell) * np.array(g.dims, dtype)).astype(dtype)
+    e = np.asarray(helpers["sdc_box"](p - f(0.5) * (lo + hi), f(0.5) * (hi - lo)), dtype)
+    edge = f(g.margin - g.radius)
+    out = ops.leaf((e + edge).astype(dtype)).astype(dtype)
+    inside = np.flatnonzero(e <= 0)
+    c = np.clip(np.floor((p[inside] - lo) / f(g.cell)).astype(np.int64), 0,
+                np.array(g.dims) - 1)
     q0 = p[inside]
     first, count, _ = _span(g, c)
     data = g.data.astype(dtype)
@@ -386,6 +421,7 @@ def evaluate(g: Group | BlendGroup, p: np.ndarray, helpers: dict) -> np.ndarray:
             acc[live] = union(acc[live], v)
         else:
             acc[live] = smooth(acc[live], v, f(g.radius), f(g.kernel))
+    acc[:, 0] = np.minimum(acc[:, 0], edge - e[inside])
     out[inside] = acc
     return out
 

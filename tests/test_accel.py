@@ -88,10 +88,14 @@ def test_union_values_are_exact_inside_the_grid():
     hi = g.lo + g.cell * np.array(g.dims)
     pts = rng.uniform(g.lo, hi, (50000, 3))
     # The same nearest child and colour everywhere; the distance to float
-    # rounding (the table applies a translation as a matrix row).
+    # rounding (the table applies a translation as a matrix row) within the
+    # shading band of the surface, and below the full one farther out.
     a, b = grid.evaluate(pts), full.evaluate(pts)
     np.testing.assert_array_equal(a[:, 1:], b[:, 1:])
-    np.testing.assert_allclose(a[:, 0], b[:, 0], atol=1e-6)
+    band = b[:, 0] < accel.SHADE_BAND
+    assert band.mean() > 0.3
+    np.testing.assert_allclose(a[band, 0], b[band, 0], atol=1e-6)
+    assert np.all(a[:, 0] <= b[:, 0] + 1e-6)
 
 
 def test_a_wrong_cell_list_is_caught(monkeypatch):
@@ -308,7 +312,8 @@ def test_nested_unions_become_one_group():
     pts = rng.uniform(g.lo, g.lo + g.cell * np.array(g.dims), (30000, 3))
     a, b = grid.evaluate(pts), full.evaluate(pts)
     np.testing.assert_array_equal(a[:, 1:], b[:, 1:])
-    np.testing.assert_allclose(a[:, 0], b[:, 0], atol=1e-6)
+    band = b[:, 0] < accel.SHADE_BAND
+    np.testing.assert_allclose(a[band, 0], b[band, 0], atol=1e-6)
 
 
 # ------------------------------------------------------------------ table textures
@@ -352,3 +357,122 @@ def test_a_table_at_a_freed_tables_address_gets_its_own_texture(gl_ready):
     r = last.render(40, 30, backend="numpy", **OPTS)
     assert g["hit"].mean() > 0.05
     assert np.mean(g["hit"] == r["hit"]) >= 0.995
+
+
+# ------------------------------------------------------------------ every kind in a group
+
+def kind_group(kind: str, n: int, seed: int) -> list:
+    """n primitives of one groupable kind with their own random numbers, moved,
+    some rotated."""
+    from conftest import random_node
+
+    from sdfc import ops
+
+    rng = np.random.default_rng(seed)
+    out = []
+    for i in range(n):
+        node = random_node(ops.get(kind), rng)
+        if i % 3 == 1:
+            node = node.rotate(tuple(rng.normal(size=3)), float(rng.uniform(0, 180)))
+        out.append(node.translate(tuple(rng.uniform(-3, 3, 3))))
+    return out
+
+
+@pytest.mark.parametrize("kind", accel.KINDS)
+def test_packed_twins_take_numbers_per_point(kind):
+    """A group evaluates each kind's twin once for many children: per-point
+    numbers give each point its own child's value."""
+    from conftest import random_node
+
+    from sdfc import ops
+
+    rng = np.random.default_rng(20)
+    spec = ops.get(kind)
+    nodes = [random_node(spec, rng) for _ in range(5)]
+    args = [spec.shader_args(n.param_dict()) for n in nodes]
+    p = rng.uniform(-1.5, 1.5, (5, 3))
+    one_by_one = [float(spec.numpy(p[i:i + 1], *args[i])[0]) for i in range(5)]
+    packed = [np.array([a[j] for a in args]) for j in range(len(args[0]))]
+    np.testing.assert_allclose(spec.numpy(p, *packed), one_by_one, atol=1e-12)
+
+
+@pytest.mark.parametrize("n", [3, 60])
+@pytest.mark.parametrize("kind", accel.KINDS)
+def test_every_groupable_kind_matches_the_full_union(gl_ready, kind, n):
+    kids = kind_group(kind, n, seed=21 + n)
+    grid = sdfc.Scene(sdfc.union(*kids), settings=sdfc.RenderSettings(accel="grid"))
+    full = grid.replace(settings=grid.settings.replace(accel="inline"))
+    (g,) = grid.program.groups
+    assert g.kinds == (kind,) and g.data.shape[0] == n
+    rng = np.random.default_rng(22)
+    # Points in and around every child, and across the whole grid.
+    lo, hi = grid.bounds
+    near = np.concatenate([rng.uniform(c.bounds[0] - 0.1, c.bounds[1] + 0.1, (400, 3))
+                           for c in accel.members(full.program.lowered.root)])
+    pts = np.concatenate([near, rng.uniform(lo - 1, hi + 1, (4000, 3))])
+    a, b = grid.evaluate(pts)[:, 0], full.evaluate(pts)[:, 0]
+    assert np.mean(b < 0) > 0.02 and np.mean(b > 0) > 0.3
+    # Exact near the surface, a lower bound everywhere.
+    band = b < accel.SHADE_BAND
+    np.testing.assert_allclose(a[band], b[band], atol=1e-6)
+    assert np.all(a <= b + 1e-6)
+    p32 = pts.astype(np.float32)
+    np.testing.assert_allclose(grid.evaluate(p32, backend="gl"), grid.evaluate(p32), atol=2e-5)
+
+
+# ------------------------------------------------------------------ the grid's walls
+
+def border_crossings(g, rng: np.random.Generator, n: int, samples: int = 49):
+    """n segments through random points of the grid box's faces, in random
+    directions, each sampled at ``samples`` points: (n, samples, 3) in the
+    group's coordinates and the spacing of the samples."""
+    lo, hi = g.lo, g.lo + g.cell * np.array(g.dims)
+    b = rng.uniform(lo, hi, (n, 3))
+    axis, side = rng.integers(3, size=n), rng.integers(2, size=n)
+    b[np.arange(n), axis] = np.where(side == 1, hi[axis], lo[axis])
+    d = rng.normal(size=(n, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    half = 0.2 * g.cell
+    s = np.linspace(-half, half, samples)
+    return b[:, None, :] + d[:, None, :] * s[None, :, None], s[1] - s[0]
+
+
+def grouped_tree(kind: str, seed: int):
+    """A random tree around one accelerated union: (scene, the group's forward
+    matrix to world space)."""
+    from sdfc.ops.core import rotation
+
+    rng = np.random.default_rng(seed)
+    if kind == "spheres":
+        kids = [sdfc.sphere(radius=float(rng.uniform(0.1, 0.4))).translate(
+            tuple(rng.uniform(-2, 2, 3))) for _ in range(60)]
+    elif kind == "boxes":
+        kids = [sdfc.box(size=tuple(rng.uniform(0.2, 0.8, 3))).translate(
+            tuple(rng.uniform(-2, 2, 3))) for _ in range(60)]
+    else:
+        kids = instances(rng, 80)
+    group = (sdfc.union(*kids) if seed % 2 == 0 else
+             sdfc.smooth_union(*kids, radius=float(rng.uniform(0.02, 0.2))))
+    axis, angle, scale = tuple(rng.normal(size=3)), float(rng.uniform(0, 180)), 0.7
+    offset = tuple(rng.uniform(-1, 1, 3))
+    placed = group.rotate(axis, angle).scale(scale).translate(offset)
+    forward = np.eye(4)
+    forward[:3, 3] = offset
+    forward = forward @ np.diag([scale, scale, scale, 1.0]) @ rotation(axis, angle)
+    other = sdfc.capsule(a=(-3, 0, 0), b=(3, 1, 0), radius=0.3)
+    root = [sdfc.union(placed, other), sdfc.difference(placed, other),
+            sdfc.smooth_union(placed, other, radius=0.3)][seed % 3]
+    return sdfc.Scene(root, settings=sdfc.RenderSettings(accel="auto")), forward
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("kind", ["spheres", "boxes", "mixed"])
+def test_field_is_lipschitz_across_the_grids_walls(kind, seed):
+    scene, forward = grouped_tree(kind, seed)
+    (g,) = scene.program.groups
+    rng = np.random.default_rng(seed + 30)
+    local, step = border_crossings(g, rng, 3000)
+    world = local @ forward[:3, :3].T + forward[:3, 3]
+    f = reference.evaluate(scene.program, world.reshape(-1, 3))[:, 0].reshape(world.shape[:2])
+    slopes = np.abs(np.diff(f, axis=1)) / (step * 0.7)
+    assert slopes.max() <= scene.lipschitz * (1 + 1e-6), (slopes.max(), scene.lipschitz)

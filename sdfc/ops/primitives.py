@@ -1,6 +1,8 @@
 """Primitives: exact distances (or a bound, for the ellipsoid) to shapes at the
 origin.  Each numpy function mirrors the GLSL helper of the same name in
-shaders/sdf.glsl."""
+shaders/sdf.glsl.  The twins of the kinds an acceleration group packs
+(sdfc/accel.py ``KINDS``) also take one set of numbers per point: floats as
+(N,) arrays, vectors as (N, w), against points (N, 3)."""
 
 from __future__ import annotations
 
@@ -30,8 +32,14 @@ def np_box(p, half):
     return np.minimum(np.max(q, axis=-1), 0) + length(np.maximum(q, 0))
 
 
+def per_point(x):
+    """A float argument against 3-vectors: a per-point array (an acceleration
+    group's children, one number each) gets a trailing axis, a scalar stays."""
+    return x[..., None] if isinstance(x, np.ndarray) and x.ndim else x
+
+
 def np_rounded_box(p, half, radius):
-    q = np.abs(p) - arr(half) + radius
+    q = np.abs(p) - arr(half) + per_point(radius)
     return np.minimum(np.max(q, axis=-1), 0) + length(np.maximum(q, 0)) - radius
 
 
@@ -48,8 +56,7 @@ def np_capsule(p, a, b, radius):
 
 
 def np_cylinder(p, radius, half_height):
-    d = np.abs(np.stack([length(p[..., [0, 2]]), p[..., 1]], axis=-1))
-    d = d - np.asarray([radius, half_height], dtype=p.dtype)
+    d = np.stack([length(p[..., [0, 2]]) - radius, np.abs(p[..., 1]) - half_height], axis=-1)
     return np.minimum(np.maximum(d[..., 0], d[..., 1]), 0) + length(np.maximum(d, 0))
 
 
