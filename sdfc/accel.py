@@ -15,28 +15,30 @@ cell and folds only its list, in the children's order, with the same helper as
 the full fold: for ``union`` the result is the same value and colour; for
 ``smooth_union`` the same within the blend's rounding.
 
-The grid is the group's box grown by a margin m, and the value is stitched to
-the outside so that it stays continuous and 1-Lipschitz (times the group's
-bound) across the grid's walls.  With e(p) the signed distance to the grid box
-and c = m - r (r the blend radius, 0 for ``union``):
+The grid is the group's box H (the hull of the children's boxes) grown by a
+margin m, and the value is stitched to the outside so that it stays
+continuous and 1-Lipschitz (times the group's bound) across the grid's walls.
+With r the blend radius (0 for ``union``), h(p) = |p - H| - r (the distance to
+the hull), e(p) the signed distance to the grid box and c = m - r:
 
-    outside (e > 0):  c + e
-    inside (e <= 0):  min(v(p), c - e)      v the fold over p's cell list
+    outside the grid (e > 0):  h(p)
+    inside (e <= 0):           min(v(p), max(h(p), c - e(p)))   v: the fold over
+                                                              p's cell list
 
-Lower bound: every child lies in its box, at least m inside the grid's walls,
-so from a point outside the distance to any child is at least e + m; a
-polynomial smooth fold of values that are all >= x is >= x - r (each step
-subtracts r h^k / 6 or / 4 with h = 1 - |a - b| / r, and x_{k+1} = x_k +
-(1 - x_k)^3 / 6 never passes 1), hence c + e is below the group's value.
-Inside, min(v, .) <= v.
-Continuity: on a wall (e = 0) the listed children are all at least m away,
-so v >= m - r = c, and both sides give c.  Slope: c + e and c - e are
-1-Lipschitz, v has the group's bound, a min keeps the larger bound, and two
-pieces that agree on the wall keep it along any segment that crosses it.
+Lower bound: every child lies in its box, inside H, so its distance from p is
+at least |p - H|; a polynomial smooth fold of values that are all >= x is
+>= x - r (each step subtracts r t^k / 6 or / 4 with t = 1 - |a - b| / r, and
+the total x_{k+1} = x_k + (1 - x_k)^3 / 6, in units of r, never passes 1),
+hence h is below the group's value outside, and inside min(v, .) <= v.
+Continuity: on a wall (e = 0) the point is at least m from H, so h >= m - r =
+c - e and the inner max is h; the listed children are all at least |p - H|
+away, so v >= h and both sides give h.  Slope: h and c - e are 1-Lipschitz, v
+has the group's bound, min and max keep the larger bound, and two pieces that
+agree on the wall keep it along any segment that crosses it.
 Exactness: within w of the surface, v <= w (union) while c - e >= c + m - w,
 so the value is v wherever w <= m - r / 2.  The margin is at least
-``SHADE_BAND`` + r: the grid's value is the full fold wherever soft shadows,
-ambient occlusion and normals read it near the surface.
+``SHADE_BAND`` + r: the grid's value is the full fold wherever normals,
+ambient occlusion and soft shadows read it near the surface.
 
 A ``blend`` of many point blobs becomes a ``BlendGroup``: each cell lists the
 blobs whose support meets it, so the summed field is the full one, and the
@@ -66,8 +68,9 @@ MAX_DIM = 48
 ARGS = 5  # texel of a union child's first argument
 # Distance from the surface (in the group's units) within which a union
 # group's value is its full fold: ambient occlusion reads up to 0.13 along the
-# normal and soft shadows step at most 0.5.
-SHADE_BAND = 0.3
+# normal, a soft shadow's penumbra 8 f / t reads f < t / 8, and shadow rays
+# leaving the grid read the hull's distance beyond it.
+SHADE_BAND = 0.5
 
 
 @dataclass(frozen=True, eq=False)
@@ -88,6 +91,8 @@ class Group:
     margin: float
     radius: float
     kernel: float
+    hull_lo: np.ndarray          # the hull of the children's boxes
+    hull_hi: np.ndarray
     data: np.ndarray             # (children, stride, 4)
     cells: np.ndarray            # (cells, 4): list offset, count
     lists: np.ndarray            # (entries,) child indices
@@ -185,6 +190,7 @@ def build(node: LNode, name: str, base: int) -> Group:
     # The value is exact within margin - radius / 2 of the surface (see the
     # module docstring).
     margin = max(2.0 * radius, 0.02 * extent, SHADE_BAND + radius)
+    hull_lo, hull_hi = lo, hi
     lo, hi = lo - margin, hi + margin
     size = hi - lo
     cell = 0.5 * float(np.cbrt(np.prod(size) / len(inst)))
@@ -201,7 +207,8 @@ def build(node: LNode, name: str, base: int) -> Group:
     cells_base = base + len(inst) * stride
     lists_base = cells_base + len(cells)
     return Group(name, node.op, kinds, tuple(widths), stride, base, cells_base, lists_base,
-                 lo, cell, dims, margin, float(radius), float(kernel), data, cells, lists)
+                 lo, cell, dims, margin, float(radius), float(kernel), hull_lo, hull_hi, data,
+                 cells, lists)
 
 
 def _child_distances(rows: np.ndarray, kinds, widths, x: np.ndarray, helpers: dict
@@ -354,10 +361,14 @@ def glsl_union(g: Group) -> str:
 vec4 {g.name}(vec3 p) {{
     vec3 lo = {_vec(g.lo)};
     vec3 hi = lo + {literal32(g.cell)} * vec3({nx}.0, {ny}.0, {nz}.0);
-    // e: signed distance to the grid; c + e outside, min(fold, c - e) inside
-    // (continuous on the walls, see sdfc/accel.py).
+    // h: distance to the children's hull less the radius, e: signed distance
+    // to the grid; h outside, min(fold, max(h, c - e)) inside (continuous on
+    // the walls, see sdfc/accel.py).
+    vec3 hull_lo = {_vec(g.hull_lo)};
+    vec3 hull_hi = {_vec(g.hull_hi)};
+    float h0 = length(max(max(hull_lo - p, p - hull_hi), 0.0)) - {literal32(g.radius)};
     float e = sdc_box(p - 0.5 * (lo + hi), 0.5 * (hi - lo));
-    if (e > 0.0) return sdc_leaf(e + {literal32(g.margin - g.radius)});
+    if (e > 0.0) return sdc_leaf(h0);
     ivec3 c = clamp(ivec3(floor((p - lo) / {literal32(g.cell)})), ivec3(0),
                     ivec3({nx - 1}, {ny - 1}, {nz - 1}));
     vec4 span = sdc_texel({g.cells_base} + c.x + {nx} * (c.y + {ny} * c.z));
@@ -373,7 +384,7 @@ vec4 {g.name}(vec3 p) {{
         vec4 v = c.w > 0.5 ? vec4(d * h.y, c.xyz) : sdc_leaf(d * h.y);
         acc = n == 0 ? v : {fold};
     }}
-    return vec4(min(acc.x, {literal32(g.margin - g.radius)} - e), acc.yzw);
+    return vec4(min(acc.x, max(h0, {literal32(g.margin - g.radius)} - e)), acc.yzw);
 }}
 """
 
@@ -397,8 +408,10 @@ def evaluate(g: Group | BlendGroup, p: np.ndarray, helpers: dict) -> np.ndarray:
     lo = g.lo.astype(dtype)
     hi = (lo + f(g.cell) * np.array(g.dims, dtype)).astype(dtype)
     e = np.asarray(helpers["sdc_box"](p - f(0.5) * (lo + hi), f(0.5) * (hi - lo)), dtype)
+    gap = np.maximum(np.maximum(g.hull_lo.astype(dtype) - p, p - g.hull_hi.astype(dtype)), 0)
+    h0 = (np.sqrt(np.sum(gap * gap, -1)) - f(g.radius)).astype(dtype)
     edge = f(g.margin - g.radius)
-    out = ops.leaf((e + edge).astype(dtype)).astype(dtype)
+    out = ops.leaf(h0).astype(dtype)
     inside = np.flatnonzero(e <= 0)
     c = np.clip(np.floor((p[inside] - lo) / f(g.cell)).astype(np.int64), 0,
                 np.array(g.dims) - 1)
@@ -421,7 +434,7 @@ def evaluate(g: Group | BlendGroup, p: np.ndarray, helpers: dict) -> np.ndarray:
             acc[live] = union(acc[live], v)
         else:
             acc[live] = smooth(acc[live], v, f(g.radius), f(g.kernel))
-    acc[:, 0] = np.minimum(acc[:, 0], edge - e[inside])
+    acc[:, 0] = np.minimum(acc[:, 0], np.maximum(h0[inside], edge - e[inside]))
     out[inside] = acc
     return out
 

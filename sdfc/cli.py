@@ -433,7 +433,8 @@ def compile_cmd(scene: str, output: str | None, target: str, inline: bool, verte
 @click.option("--tracer", type=click.Choice(list(TRACERS)),
               help="Tracer of both renders (default: the scene's render block, else sphere).")
 def check(scene: str, size: str, points: int, tracer: str | None) -> None:
-    """Compare the GPU with the numpy reference on SCENE; exit 1 on differences."""
+    """Compare the GPU with the numpy reference on SCENE, and a render with
+    acceleration grids with one without; exit 1 on differences."""
     w, h = _size(size)
     sc = sceneio.load(scene)
     if tracer:
@@ -441,8 +442,11 @@ def check(scene: str, size: str, points: int, tracer: str | None) -> None:
     pts, extent = compare.sample_points(sc, points)
     results = [compare.compare_fields(sc.distance(pts, "gl"), sc.distance(pts, "numpy"),
                                       extent)]
-    results += compare.compare_images(sc.render(w, h, backend="gl"),
-                                      sc.render(w, h, backend="numpy"))
+    image = sc.render(w, h, backend="gl")
+    results += compare.compare_images(image, sc.render(w, h, backend="numpy"))
+    if sc.program.groups:
+        full = sc.replace(settings=sc.settings.replace(accel="inline"))
+        results.append(compare.compare_grid(image, full.render(w, h, backend="gl")))
     for r in results:
         click.echo(f"{'ok  ' if r.ok else 'FAIL'} {r.name:<9} {r.text}")
     if not all(r.ok for r in results):

@@ -2,7 +2,9 @@
 
 The thresholds are the product's promise (README, "Correctness"): hit masks
 agree on 99.5% of pixels, depth on common hits within 1e-3 relative, normals
-within 1 degree, field values within 1e-5 of the scene size.
+within 1 degree, field values within 1e-5 of the scene size.  A scene drawn
+with acceleration grids gives the picture of its written-out evaluation: 99%
+of the pixels within 8/255 in every channel.
 """
 
 from __future__ import annotations
@@ -18,6 +20,8 @@ FIELD_REL = 1e-5
 # Pixels allowed outside the depth/normal tolerance among common hits: grazing
 # and silhouette pixels may stop one step apart in float32.
 OUTLIER_FRACTION = 0.005
+GRID_COLOR = 8 / 255
+GRID_COLOR_FRACTION = 0.99
 
 
 @dataclass(frozen=True)
@@ -54,6 +58,17 @@ def compare_images(gpu: dict, ref: dict) -> list[Check]:
         out.append(Check("color", bad_color, 0.01, bad_color <= 0.01,
                          f"{bad_color * 100:.2f}% of common hits differ by > 2/255"))
     return out
+
+
+def compare_grid(grid: dict, full: dict) -> Check:
+    """The colours of a render with acceleration grids against the same scene
+    with every child written out (both from one backend)."""
+    dc = np.max(np.abs(grid["color"] - full["color"]), -1)
+    close = float(np.mean(dc <= GRID_COLOR))
+    return Check("grid", close, GRID_COLOR_FRACTION, close >= GRID_COLOR_FRACTION,
+                 f"{close * 100:.2f}% of pixels within {GRID_COLOR * 255:g}/255 of the "
+                 f"render without grids (need >= {GRID_COLOR_FRACTION * 100:g}%, "
+                 f"max {dc.max() * 255:.0f}/255)")
 
 
 def compare_fields(gpu: np.ndarray, ref: np.ndarray, size: float) -> Check:

@@ -476,3 +476,41 @@ def test_field_is_lipschitz_across_the_grids_walls(kind, seed):
     f = reference.evaluate(scene.program, world.reshape(-1, 3))[:, 0].reshape(world.shape[:2])
     slopes = np.abs(np.diff(f, axis=1)) / (step * 0.7)
     assert slopes.max() <= scene.lipschitz * (1 + 1e-6), (slopes.max(), scene.lipschitz)
+
+
+# ------------------------------------------------------------------ shading reads the grid
+
+def plate_and_spheres(seed: int, smooth: bool = True) -> sdfc.Scene:
+    rng = np.random.default_rng(seed)
+    kids = [sdfc.sphere(radius=float(rng.uniform(0.15, 0.35))).translate(
+        tuple(rng.uniform(-1.5, 1.5, 3) * (1, 0.4, 1) + (0, 0.5, 0))) for _ in range(48)]
+    group = sdfc.smooth_union(*kids, radius=0.15) if smooth else sdfc.union(*kids)
+    plate = sdfc.box(size=(5, 0.1, 5)).translate((0, -0.2, 0))
+    return sdfc.Scene(sdfc.union(plate, group), camera=sdfc.Camera(eye=(0, 3, 6), fov=45))
+
+
+@pytest.mark.parametrize("scene", [plate_and_spheres(23), plate_and_spheres(24, smooth=False),
+                                   mixed_scene(25, 120)], ids=["smooth", "hard", "mixed"])
+def test_shadows_and_occlusion_see_the_full_field(gl_ready, scene):
+    """Soft shadows, ambient occlusion and normals read the field near the
+    surface: with grids the colours are those without."""
+    from sdfc import compare
+
+    assert scene.program.groups
+    grid = scene.render(128, 96)
+    full = scene.render(128, 96, accel="inline")
+    assert full["hit"].mean() > 0.1
+    check = compare.compare_grid(grid, full)
+    assert check.ok, check.text
+
+
+def test_check_compares_the_grid_with_the_written_out_scene(gl_ready, tmp_path):
+    import json
+
+    from conftest import run_cli
+
+    path = tmp_path / "plate.json"
+    path.write_text(json.dumps(plate_and_spheres(23).to_dict()))
+    res = run_cli("check", path, "--size", "48x36", "--points", "1000")
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "ok   grid" in res.stdout, res.stdout

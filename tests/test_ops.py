@@ -228,3 +228,33 @@ def test_a_deformed_tool_carves_and_a_deformed_shell_is_hollow(gl_ready, deform)
     for scene in (carved, shell):
         for backend in ("numpy", "gl"):
             assert scene.evaluate(centre, backend=backend)[0, 0] > 0.05, (backend, scene.root.op)
+
+
+STITCHED = [op.name for op in ops.OPS if op.post is not None]
+
+
+@pytest.mark.parametrize("name", STITCHED)
+def test_field_is_continuous_where_a_bounding_rule_takes_over(name):
+    """Rows whose value is stitched from the child's and a bound (max with the
+    distance to a region, min with a bound on other cells): dense samples along
+    short segments, many of them across the region's boundary or the cells'
+    walls, never slope more than the declared bound."""
+    scene = op_scene(name)
+    spec = ops.get(name)
+    root = scene.program.lowered.root
+    while root.op != name:  # the row's node under the scene's transforms
+        root = root.children[0]
+    pts, size = compare.sample_points(scene, 200_000, seed=9)
+    if spec.post.mode == "max":  # near the region's boundary
+        s = spec.post.numpy(pts, *root.args)
+        pts = pts[np.abs(s) < 0.02 * size]
+    pts = pts[:3000]
+    assert len(pts) > 500
+    rng = np.random.default_rng(10)
+    d = rng.normal(size=pts.shape)
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    u = np.linspace(-0.02, 0.02, 41) * size
+    seg = pts[:, None, :] + d[:, None, :] * u[None, :, None]
+    f = reference.evaluate(scene.program, seg.reshape(-1, 3))[:, 0].reshape(seg.shape[:2])
+    slopes = np.abs(np.diff(f, axis=1)) / (u[1] - u[0])
+    assert slopes.max() <= scene.lipschitz * (1 + 1e-6), (slopes.max(), scene.lipschitz)
