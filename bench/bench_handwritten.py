@@ -1,0 +1,691 @@
+"""Benchmark: sdfc's generated shader against hand-written twins of the same scenes.
+
+    python bench/bench_handwritten.py [--scenes showcase,blend12,...] [--size 640x480]
+                                      [--repeats 5] [--targets egl,chromium]
+
+For each scene, two fragment shaders draw the same picture: the one sdfc writes
+(``sdfc.compile(scene, "shadertoy")``, the code of a Shadertoy Image tab) and
+one written by hand in bench/handwritten/ the way a Shadertoy author would:
+``float map(vec3)`` with the scene's numbers baked in, the colour looked up
+once at the hit, and plain loops, one per phase (a sphere-tracing march
+stopping where |f| < eps t, six central-difference taps h = max(eps t, 1e-4)
+for the normal, one soft-shadow loop per light, an ambient-occlusion loop,
+Blinn-Phong, gamma), with the constants of sdfc's tracer (shaders/trace.frag,
+sdfc/reference.py).  Both run inside the same stand-in for Shadertoy's wrapper
+(``SHADERTOY_PROLOGUE`` and a main() calling mainImage), drawn by one
+full-screen triangle in one draw call into an RGBA8 framebuffer.
+
+Scenes: ``showcase`` (scenes/showcase.json: CSG of primitives on a plane),
+``blend12`` (bench/data/blend12.json: a smooth union of twelve primitives),
+``twisted_column`` (a twist deformation), ``noisy_rock`` (4-octave gradient
+noise displacement) and ``grid1000`` (a union of 1,000 spheres and boxes over
+a ground plane).  For ``grid1000`` the generated side is sdfc's ``webgl2``
+shader with its acceleration grid (the Shadertoy export has no textures and
+writes the 1,000 children out, which is a different program): its uniforms
+are ``sdfc.interface.frame_uniforms`` and its table ``scene.program.table``
+on texture unit 0.  The hand-written twin walks a uniform grid of its own
+(20^3 cells built here in numpy, ``grid_channel``) read from iChannel0 as a
+float texture, as a Shadertoy Buffer tab would hand it over: per cell one
+texel (where its list starts, its length), per list entry two texels (centre
+and kind, size and colour index), the data of each child copied into every
+list that holds it so that the loop reads consecutive texels of one row.
+
+Targets:
+
+- ``egl``: sdfc's own context (``sdfc.gl.context()``: moderngl on EGL, Mesa
+  llvmpipe on a plain machine) with Mesa's shader cache off.
+- ``chromium``: a WebGL2 page in headless Chromium on SwiftShader; the page
+  compiles, draws and times both shaders (``performance.now()`` around a draw
+  and a one-pixel ``readPixels`` that waits for it) and writes the numbers and
+  both pictures into the DOM, which ``--dump-dom`` prints.
+
+Columns: frame time (median over --repeats frames after one warm-up frame,
+the two shaders alternated frame by frame), the ratio generated / hand-written,
+compile time (compile, link and a first 1x1 draw, where drivers finish the
+machine code) and the share of pixels whose channels agree within 8/255
+between the two pictures of the same target.
+"""
+
+from __future__ import annotations
+
+import argparse
+import base64
+import html
+import json
+import math
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+os.environ["MESA_SHADER_CACHE_DISABLE"] = "true"  # before any context: real compiles
+
+import numpy as np  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+if (ROOT / "sdfc").is_dir():
+    sys.path.insert(0, str(ROOT))
+
+import sdfc  # noqa: E402
+
+HANDWRITTEN = Path(__file__).resolve().parent / "handwritten"
+DATA = Path(__file__).resolve().parent / "data"
+TARGETS = ("egl", "chromium")
+TOLERANCE = 8  # of 255, per channel
+
+# What Shadertoy wraps around an Image tab, as far as the code can tell: GLSL
+# ES 3.00, its inputs as uniforms, one output and a main() calling mainImage().
+SHADERTOY_PROLOGUE = """#version 300 es
+precision highp float;
+precision highp int;
+precision highp sampler2D;
+uniform vec3 iResolution;
+uniform float iTime;
+uniform float iTimeDelta;
+uniform float iFrameRate;
+uniform int iFrame;
+uniform float iChannelTime[4];
+uniform vec3 iChannelResolution[4];
+uniform vec4 iMouse;
+uniform vec4 iDate;
+uniform float iSampleRate;
+uniform sampler2D iChannel0;
+uniform sampler2D iChannel1;
+uniform sampler2D iChannel2;
+uniform sampler2D iChannel3;
+out vec4 bench_fragment;
+"""
+
+SHADERTOY_MAIN = """
+void main() {
+    vec4 color = vec4(0.0, 0.0, 0.0, 1.0);
+    mainImage(color, gl_FragCoord.xy);
+    bench_fragment = vec4(color.rgb, 1.0);
+}
+"""
+
+# One triangle that covers the viewport, no vertex buffer.
+VERTEX = """#version 300 es
+void main() {
+    vec2 p = vec2(float((gl_VertexID & 1) * 4), float((gl_VertexID & 2) * 2)) - 1.0;
+    gl_Position = vec4(p, 0.0, 1.0);
+}
+"""
+
+
+def shadertoy(code: str) -> str:
+    """Image-tab ``code`` inside the stand-in for Shadertoy's wrapper."""
+    return SHADERTOY_PROLOGUE + "\n" + code + "\n" + SHADERTOY_MAIN
+
+
+# ------------------------------------------------------------ the programs
+
+
+@dataclass
+class Program:
+    """A complete fragment shader and what a frame of it needs."""
+
+    label: str
+    fragment: str
+    uniforms: dict[str, object] = field(default_factory=dict)
+    resolution: str = "iResolution"  # set to (w, h, 1) or, for sdc_resolution, (w, h)
+    texture: np.ndarray | None = None  # (rows, width, 4) float32 on unit 0
+    sampler: str = "iChannel0"
+
+    def frame_uniforms(self, size: tuple[int, int]) -> dict[str, object]:
+        w, h = size
+        res = (float(w), float(h), 1.0) if self.resolution == "iResolution" else (float(w),
+                                                                                   float(h))
+        return {**self.uniforms, self.resolution: res}
+
+
+SHADERTOY_INPUTS = {"iTime": 0.0, "iTimeDelta": 0.0, "iFrameRate": 60.0, "iFrame": 0,
+                    "iMouse": (0.0, 0.0, 0.0, 0.0), "iDate": (0.0, 0.0, 0.0, 0.0)}
+
+
+def generated(scene: sdfc.Scene) -> Program:
+    """sdfc's shader for ``scene``: its Shadertoy export, or, for a scene with
+    acceleration grids (which that export writes out child by child), its
+    ``webgl2`` shader with the grid's table."""
+    prog = scene.program
+    if prog.table is None:
+        return Program("generated", shadertoy(sdfc.compile(scene, target="shadertoy")),
+                       dict(SHADERTOY_INPUTS))
+    from sdfc.interface import frame_uniforms
+
+    values = frame_uniforms(scene, scene.settings)
+    values.pop("sdc_resolution")
+    return Program("generated", sdfc.compile(scene, target="webgl2"), values,
+                   resolution="sdc_resolution",
+                   texture=np.ascontiguousarray(prog.table, np.float32), sampler="sdc_table")
+
+
+def handwritten(case: Case) -> Program:
+    code = (HANDWRITTEN / f"{case.name}.glsl").read_text()
+    channel = case.channel() if case.channel else None
+    return Program("hand-written", shadertoy(code), dict(SHADERTOY_INPUTS), texture=channel)
+
+
+# ------------------------------------------------------------ scenes
+
+
+GRID_SEED = 7
+GRID_COUNT = 1000
+PALETTE = ((0.9, 0.35, 0.3), (0.95, 0.75, 0.25), (0.35, 0.6, 0.9), (0.4, 0.8, 0.45),
+           (0.8, 0.5, 0.85))
+GROUND = (0.5, 0.5, 0.48)
+LIGHTS = (sdfc.Light(direction=(0.6, 0.9, 0.4), color=(1.0, 0.95, 0.85), intensity=1.0),
+          sdfc.Light(position=(-3.0, 2.5, 2.0), color=(0.45, 0.55, 0.9), intensity=0.5))
+
+
+def grid_primitives() -> list[tuple[str, tuple[float, float, float], tuple[float, ...], int]]:
+    """(kind, centre, size, palette index) of the 1,000 children: spheres
+    (size: radius) and boxes (size: half extents) alternating, in [-2, 2]^3."""
+    rng = np.random.default_rng(GRID_SEED)
+    out = []
+    for i in range(GRID_COUNT):
+        centre = tuple(float(x) for x in rng.uniform(-2.0, 2.0, 3))
+        s = float(rng.uniform(0.08, 0.16))
+        if i % 2 == 0:
+            out.append(("sphere", centre, (s,), i % len(PALETTE)))
+        else:
+            out.append(("box", centre, (0.8 * s, 0.6 * s, 0.7 * s), i % len(PALETTE)))
+    return out
+
+
+def grid_scene() -> sdfc.Scene:
+    """A ground plane and a union of the 1,000 children of ``grid_primitives``
+    (one acceleration group in sdfc)."""
+    kids = []
+    for kind, centre, size, color in grid_primitives():
+        node = (sdfc.sphere(radius=size[0], color=PALETTE[color]) if kind == "sphere" else
+                sdfc.box(size=tuple(2 * x for x in size), color=PALETTE[color]))
+        kids.append(node.translate(centre))
+    root = sdfc.union(sdfc.plane(normal=(0, 1, 0), offset=-2.3, color=GROUND), sdfc.union(*kids))
+    return sdfc.Scene(root, camera=sdfc.Camera(eye=(0.0, 2.5, 7.5), target=(0, 0, 0), fov=45),
+                      lights=LIGHTS)
+
+
+# The hand-written grid: these numbers are constants of bench/handwritten/grid1000.glsl.
+GRID_LO = -2.4
+GRID_CELL = 0.24
+GRID_DIM = 20
+GRID_MARGIN = 0.2  # the children's boxes stay this far inside the grid
+GRID_WIDTH = 1024  # texels a row
+KIND_CODE = {"sphere": 0.0, "box": 1.0}
+
+
+def grid_channel() -> np.ndarray:
+    """iChannel0 of the hand-written grid1000 shader, (rows, 1024, 4) float32.
+
+    Rows 0..19: the cell (x, y, z) at texel (x + 20 y, z) holds (first texel
+    x, first texel row, entries, 0).  From row 20 on, the lists: two texels an
+    entry, (centre, kind) and (size, palette index), a child in every cell it
+    may be the nearest of, in the children's order; a list never crosses a row.
+    A child may be the nearest in a cell if the gap between its box and the
+    cell is at most the smallest upper bound over the cell of any child's
+    distance, |p - c| + f(c) at the cell corner farthest from its centre c."""
+    prims = grid_primitives()
+    centre = np.array([p[1] for p in prims])
+    half = np.array([(p[2][0],) * 3 if p[0] == "sphere" else p[2] for p in prims])
+    inner = np.array([p[2][0] if p[0] == "sphere" else min(p[2]) for p in prims])
+    lo_box, hi_box = centre - half, centre + half
+    limit = GRID_LO + GRID_CELL * GRID_DIM
+    if lo_box.min() < GRID_LO + GRID_MARGIN or hi_box.max() > limit - GRID_MARGIN:
+        raise ValueError("the children leave the hand-written grid's box")
+    idx = np.stack(np.meshgrid(*[np.arange(GRID_DIM)] * 3, indexing="ij"), -1).reshape(-1, 3)
+    cell_lo = GRID_LO + GRID_CELL * idx
+    cell_hi = cell_lo + GRID_CELL
+    far = np.maximum(np.abs(cell_lo[:, None] - centre), np.abs(cell_hi[:, None] - centre))
+    upper = np.sqrt(np.sum(far * far, -1)) - inner  # (cells, children)
+    gap = np.maximum(0.0, np.maximum(lo_box - cell_hi[:, None], cell_lo[:, None] - hi_box))
+    lower = np.sqrt(np.sum(gap * gap, -1))
+    near = lower <= upper.min(1, keepdims=True)
+
+    cells = np.zeros((GRID_DIM, GRID_DIM * GRID_DIM, 4), np.float32)
+    rows: list[np.ndarray] = []
+    row = np.zeros((GRID_WIDTH, 4), np.float32)
+    used = 0
+    for c, (x, y, z) in enumerate(idx):
+        members = np.flatnonzero(near[c])
+        need = 2 * len(members)
+        if need > GRID_WIDTH:
+            raise ValueError("a cell list longer than a row")
+        if used + need > GRID_WIDTH:
+            rows.append(row)
+            row = np.zeros((GRID_WIDTH, 4), np.float32)
+            used = 0
+        cells[z, x + GRID_DIM * y] = (used, GRID_DIM + len(rows), len(members), 0)
+        for k, m in enumerate(members):
+            kind, _, size, color = prims[m]
+            row[used + 2 * k] = (*centre[m], KIND_CODE[kind])
+            dims = (size[0], 0.0, 0.0) if kind == "sphere" else size
+            row[used + 2 * k + 1] = (*dims, float(color))
+        used += need
+    rows.append(row)
+    table = np.zeros((GRID_DIM + len(rows), GRID_WIDTH, 4), np.float32)
+    table[:GRID_DIM, :GRID_DIM * GRID_DIM] = cells
+    table[GRID_DIM:] = np.stack(rows)
+    return table
+
+
+@dataclass(frozen=True)
+class Case:
+    name: str
+    scene: Callable[[], sdfc.Scene]
+    channel: Callable[[], np.ndarray] | None = None
+
+
+def _file(path: Path) -> Callable[[], sdfc.Scene]:
+    return lambda: sdfc.load(path)
+
+
+CASES = {c.name: c for c in (
+    Case("showcase", _file(ROOT / "scenes" / "showcase.json")),
+    Case("blend12", _file(DATA / "blend12.json")),
+    Case("twisted_column", _file(ROOT / "scenes" / "twisted_column.json")),
+    Case("noisy_rock", _file(ROOT / "scenes" / "noisy_rock.json")),
+    Case("grid1000", grid_scene, grid_channel),
+)}
+
+
+# ------------------------------------------------------------ EGL
+
+
+@dataclass
+class Measured:
+    compile_s: float
+    frames_ms: list[float]
+    image: np.ndarray  # (H, W, 3) uint8, rows top to bottom
+
+
+def _set(prog, values: dict[str, object]) -> None:
+    for name, value in values.items():
+        if name not in prog:  # optimised away
+            continue
+        uniform = prog[name]
+        if isinstance(value, np.ndarray) and (value.ndim > 1 or uniform.array_length > 1):
+            data = np.ascontiguousarray(value, np.float32).reshape(-1, *value.shape[1:])
+            uniform.write(data[:uniform.array_length].tobytes())
+        elif isinstance(value, np.ndarray):
+            uniform.value = tuple(float(x) for x in value) if value.ndim else float(value)
+        else:
+            uniform.value = value
+
+
+class EGLRunner:
+    """Both programs of a case on sdfc's EGL context, frames into an RGBA8 target."""
+
+    def __init__(self, size: tuple[int, int]) -> None:
+        import moderngl
+
+        from sdfc import gl
+
+        self.moderngl = moderngl
+        self.ctx = gl.context()
+        self.size = size
+        w, h = size
+        self.color = self.ctx.texture((w, h), 4, dtype="f1")
+        self.fbo = self.ctx.framebuffer(color_attachments=[self.color])
+        self.tiny_color = self.ctx.texture((1, 1), 4, dtype="f1")
+        self.tiny = self.ctx.framebuffer(color_attachments=[self.tiny_color])
+
+    def renderer(self) -> str:
+        return str(self.ctx.info.get("GL_RENDERER", "?"))
+
+    def build(self, program: Program) -> tuple[object, float]:
+        """(state for ``draw``, compile + link + first 1x1 draw in seconds)."""
+        ctx = self.ctx
+        t0 = time.perf_counter()
+        prog = ctx.program(vertex_shader=VERTEX, fragment_shader=program.fragment)
+        _set(prog, program.frame_uniforms(self.size))
+        tex = None
+        if program.texture is not None:
+            rows, width, _ = program.texture.shape
+            tex = ctx.texture((width, rows), 4, program.texture.tobytes(), dtype="f4")
+            tex.filter = (self.moderngl.NEAREST, self.moderngl.NEAREST)
+            if program.sampler in prog:
+                prog[program.sampler].value = 0
+        vao = ctx.vertex_array(prog, [])
+        state = (prog, vao, tex)
+        self.draw(state, self.tiny, (1, 1))
+        return state, time.perf_counter() - t0
+
+    def draw(self, state, fbo=None, size: tuple[int, int] | None = None) -> float:
+        """Milliseconds of one frame: one draw call, then ctx.finish()."""
+        _, vao, tex = state
+        fbo = fbo or self.fbo
+        w, h = size or self.size
+        fbo.use()
+        self.ctx.viewport = (0, 0, w, h)
+        if tex is not None:
+            tex.use(0)
+        t0 = time.perf_counter()
+        vao.render(self.moderngl.TRIANGLES, vertices=3)
+        self.ctx.finish()
+        return (time.perf_counter() - t0) * 1e3
+
+    def image(self) -> np.ndarray:
+        w, h = self.size
+        data = np.frombuffer(self.fbo.read(components=3, dtype="f1"), np.uint8)
+        return data.reshape(h, w, 3)[::-1].copy()
+
+    def release(self, state) -> None:
+        prog, vao, tex = state
+        vao.release()
+        prog.release()
+        if tex is not None:
+            tex.release()
+
+    def run(self, programs: list[Program], repeats: int) -> list[Measured]:
+        built = [self.build(p) for p in programs]
+        out = []
+        for state, _ in built:  # warm-up
+            self.draw(state)
+        frames: list[list[float]] = [[] for _ in programs]
+        for _ in range(repeats):
+            for k, (state, _) in enumerate(built):
+                frames[k].append(self.draw(state))
+        for k, (state, compile_s) in enumerate(built):
+            self.draw(state)
+            out.append(Measured(compile_s, frames[k], self.image()))
+            self.release(state)
+        return out
+
+
+def render_egl(program: Program, size: tuple[int, int]) -> np.ndarray:
+    """(H, W, 3) uint8 picture of one frame of ``program`` on the EGL context."""
+    runner = EGLRunner(size)
+    state, _ = runner.build(program)
+    runner.draw(state)
+    image = runner.image()
+    runner.release(state)
+    return image
+
+
+# ------------------------------------------------------------ Chromium
+
+
+CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--use-angle=swiftshader",
+                  "--enable-unsafe-swiftshader", "--disable-gpu-sandbox", "--no-first-run",
+                  "--disable-background-networking", "--disable-component-update",
+                  "--disable-sync", "--disable-quic", "--disable-default-apps",
+                  "--disable-extensions", "--disable-gpu-watchdog",
+                  "--disable-gpu-shader-disk-cache", "--disable-gpu-program-cache",
+                  "--mute-audio", "--hide-scrollbars"]
+
+PAGE = """<!DOCTYPE html>
+<html><head><meta charset="utf-8"><title>bench_handwritten</title></head>
+<body><pre id="result">pending</pre>
+<script type="application/json" id="config">@CONFIG@</script>
+<script>
+"use strict";
+(function () {
+  const out = document.getElementById("result");
+  const cfg = JSON.parse(document.getElementById("config").textContent);
+  const W = cfg.width, H = cfg.height;
+  const canvas = document.createElement("canvas");
+  canvas.width = 1;
+  canvas.height = 1;
+  const gl = canvas.getContext("webgl2", {antialias: false, depth: false, stencil: false});
+  if (!gl) { out.textContent = JSON.stringify({error: "no WebGL2"}); return; }
+  const info = gl.getExtension("WEBGL_debug_renderer_info");
+  const renderer = info ? gl.getParameter(info.UNMASKED_RENDERER_WEBGL)
+                        : gl.getParameter(gl.RENDERER);
+  const pixel = new Uint8Array(4);
+
+  function target(w, h) {
+    const tex = gl.createTexture();
+    gl.bindTexture(gl.TEXTURE_2D, tex);
+    gl.texStorage2D(gl.TEXTURE_2D, 1, gl.RGBA8, w, h);
+    const fbo = gl.createFramebuffer();
+    gl.bindFramebuffer(gl.FRAMEBUFFER, fbo);
+    gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, tex, 0);
+    return {fbo: fbo, w: w, h: h};
+  }
+  const full = target(W, H);
+  const tiny = target(1, 1);
+
+  function shader(type, text) {
+    const s = gl.createShader(type);
+    gl.shaderSource(s, text);
+    gl.compileShader(s);
+    if (!gl.getShaderParameter(s, gl.COMPILE_STATUS)) throw new Error(gl.getShaderInfoLog(s));
+    return s;
+  }
+
+  function setUniforms(prog, values) {
+    const n = gl.getProgramParameter(prog, gl.ACTIVE_UNIFORMS);
+    for (let i = 0; i < n; i++) {
+      const u = gl.getActiveUniform(prog, i);
+      const name = u.name.replace(/\\[0\\]$/, "");
+      if (!(name in values)) continue;
+      const loc = gl.getUniformLocation(prog, u.name);
+      const v = [].concat(values[name]).flat();
+      const f = new Float32Array(v), k = new Int32Array(v);
+      switch (u.type) {
+        case gl.FLOAT: gl.uniform1fv(loc, f); break;
+        case gl.FLOAT_VEC2: gl.uniform2fv(loc, f); break;
+        case gl.FLOAT_VEC3: gl.uniform3fv(loc, f); break;
+        case gl.FLOAT_VEC4: gl.uniform4fv(loc, f); break;
+        case gl.INT: case gl.BOOL: case gl.SAMPLER_2D: gl.uniform1iv(loc, k); break;
+        default: throw new Error("uniform " + u.name + " of an unexpected type");
+      }
+    }
+  }
+
+  function build(p) {
+    const t0 = performance.now();
+    const prog = gl.createProgram();
+    gl.attachShader(prog, shader(gl.VERTEX_SHADER, cfg.vertex));
+    gl.attachShader(prog, shader(gl.FRAGMENT_SHADER, p.fragment));
+    gl.linkProgram(prog);
+    if (!gl.getProgramParameter(prog, gl.LINK_STATUS)) throw new Error(gl.getProgramInfoLog(prog));
+    gl.useProgram(prog);
+    const values = Object.assign({}, p.uniforms);
+    values[p.resolution] = p.resolution === "iResolution" ? [W, H, 1] : [W, H];
+    let tex = null;
+    if (p.texture) {
+      const bytes = Uint8Array.from(atob(p.texture.data), (c) => c.charCodeAt(0));
+      tex = gl.createTexture();
+      gl.activeTexture(gl.TEXTURE0);
+      gl.bindTexture(gl.TEXTURE_2D, tex);
+      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
+      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
+      gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGBA32F, p.texture.width, p.texture.rows, 0, gl.RGBA,
+                    gl.FLOAT, new Float32Array(bytes.buffer));
+      values[p.sampler] = 0;
+    }
+    setUniforms(prog, values);
+    const state = {prog: prog, tex: tex};
+    draw(state, tiny);
+    return {state: state, compile_s: (performance.now() - t0) / 1000};
+  }
+
+  // One frame: one draw call, then a one-pixel read that waits for it.
+  function draw(state, t) {
+    gl.bindFramebuffer(gl.FRAMEBUFFER, t.fbo);
+    gl.viewport(0, 0, t.w, t.h);
+    gl.useProgram(state.prog);
+    gl.activeTexture(gl.TEXTURE0);
+    gl.bindTexture(gl.TEXTURE_2D, state.tex);
+    const t0 = performance.now();
+    gl.drawArrays(gl.TRIANGLES, 0, 3);
+    gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, pixel);
+    return performance.now() - t0;
+  }
+
+  function image() {
+    const rgba = new Uint8Array(W * H * 4);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, full.fbo);
+    gl.readPixels(0, 0, W, H, gl.RGBA, gl.UNSIGNED_BYTE, rgba);
+    let s = "";
+    for (let i = 0; i < rgba.length; i += 0x8000) {
+      s += String.fromCharCode.apply(null, rgba.subarray(i, i + 0x8000));
+    }
+    return btoa(s);
+  }
+
+  try {
+    const built = cfg.programs.map(build);
+    built.forEach((b) => draw(b.state, full));  // warm-up
+    const frames = built.map(() => []);
+    for (let r = 0; r < cfg.repeats; r++) {
+      built.forEach((b, k) => frames[k].push(draw(b.state, full)));
+    }
+    const results = built.map((b, k) => {
+      draw(b.state, full);
+      return {compile_s: b.compile_s, frames_ms: frames[k], image: image()};
+    });
+    out.textContent = JSON.stringify({renderer: renderer, results: results});
+  } catch (err) {
+    out.textContent = JSON.stringify({error: String(err.message || err)});
+  }
+})();
+</script></body></html>
+"""
+
+
+def _json_value(value: object) -> object:
+    if isinstance(value, np.ndarray):
+        return value.astype(np.float64).tolist() if value.dtype.kind == "f" else value.tolist()
+    if isinstance(value, np.floating):
+        return float(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
+
+
+def chromium_page(programs: list[Program], size: tuple[int, int], repeats: int) -> str:
+    """The benchmark page of ``programs``: it writes its results into #result."""
+    def entry(p: Program) -> dict:
+        out = {"fragment": p.fragment, "resolution": p.resolution, "sampler": p.sampler,
+               "uniforms": {k: _json_value(v) for k, v in p.uniforms.items()}, "texture": None}
+        if p.texture is not None:
+            rows, width, _ = p.texture.shape
+            out["texture"] = {"rows": rows, "width": width, "data": base64.b64encode(
+                p.texture.astype("<f4").tobytes()).decode("ascii")}
+        return out
+
+    config = {"width": size[0], "height": size[1], "repeats": repeats, "vertex": VERTEX,
+              "programs": [entry(p) for p in programs]}
+    text = json.dumps(config, separators=(",", ":")).replace("</", "<\\/")
+    return PAGE.replace("@CONFIG@", text)
+
+
+def chromium_exe() -> str | None:
+    return shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+def run_chromium(programs: list[Program], size: tuple[int, int], repeats: int,
+                 timeout: float = 1800) -> tuple[str, list[Measured]]:
+    """(renderer, results) of the page in headless Chromium (--dump-dom)."""
+    exe = chromium_exe()
+    if exe is None:
+        raise RuntimeError("chromium is not installed (Debian/Ubuntu: apt-get install chromium)")
+    with tempfile.TemporaryDirectory(prefix="bench-handwritten-") as tmp:
+        page = Path(tmp) / "bench.html"
+        page.write_text(chromium_page(programs, size, repeats))
+        proc = subprocess.run(
+            [exe, *CHROMIUM_FLAGS, f"--user-data-dir={Path(tmp) / 'profile'}", "--dump-dom",
+             page.as_uri()], capture_output=True, text=True, timeout=timeout,
+            stdin=subprocess.DEVNULL, check=False)
+    dom = proc.stdout
+    start = dom.find('<pre id="result">')
+    end = dom.find("</pre>", start)
+    if start < 0 or end < 0:
+        tail = proc.stderr.strip().splitlines()[-3:]
+        raise RuntimeError(f"chromium printed no result (exit {proc.returncode}): {tail}")
+    result = json.loads(html.unescape(dom[start + len('<pre id="result">'):end]))
+    if "error" in result:
+        raise RuntimeError(f"the page failed: {result['error']}")
+    w, h = size
+    out = []
+    for r in result["results"]:
+        rgba = np.frombuffer(base64.b64decode(r["image"]), np.uint8).reshape(h, w, 4)
+        out.append(Measured(r["compile_s"], r["frames_ms"], rgba[::-1, :, :3].copy()))
+    return result["renderer"], out
+
+
+# ------------------------------------------------------------ report
+
+
+def agreement(a: np.ndarray, b: np.ndarray, tol: int = TOLERANCE) -> float:
+    """Share of pixels whose channels all differ by at most ``tol`` (of 255)."""
+    diff = np.abs(a.astype(np.int16) - b.astype(np.int16)).max(-1)
+    return float(np.mean(diff <= tol))
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(x) for x in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WxH, got {text!r}") from None
+    if w < 1 or h < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive size, got {text!r}")
+    return w, h
+
+
+def _names(text: str, allowed: tuple[str, ...] | list[str], what: str) -> list[str]:
+    names = [x.strip() for x in text.split(",") if x.strip()]
+    bad = [x for x in names if x not in allowed]
+    if bad or not names:
+        raise SystemExit(f"bench_handwritten: unknown {what} {', '.join(bad) or '(none)'}; "
+                         f"expected some of {', '.join(allowed)}")
+    return names
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenes", default=",".join(CASES),
+                    help=f"comma-separated, of {', '.join(CASES)} (default: all)")
+    ap.add_argument("--size", type=parse_size, default=(640, 480), help="WxH (default 640x480)")
+    ap.add_argument("--repeats", type=int, default=5, help="frames of each shader (default 5)")
+    ap.add_argument("--targets", default=",".join(TARGETS),
+                    help="comma-separated, of egl, chromium (default: both)")
+    args = ap.parse_args(argv)
+    names = _names(args.scenes, list(CASES), "scene")
+    targets = _names(args.targets, TARGETS, "target")
+    size, repeats = args.size, max(1, args.repeats)
+
+    rows = []
+    renderers: dict[str, str] = {}
+    egl = EGLRunner(size) if "egl" in targets else None
+    if egl:
+        renderers["egl"] = egl.renderer()
+    for name in names:
+        case = CASES[name]
+        scene = case.scene()
+        programs = [generated(scene), handwritten(case)]
+        for target in targets:
+            t0 = time.perf_counter()
+            if target == "egl":
+                results = egl.run(programs, repeats)
+            else:
+                renderers["chromium"], results = run_chromium(programs, size, repeats)
+            gen, hand = results
+            g, hw = statistics.median(gen.frames_ms), statistics.median(hand.frames_ms)
+            rows.append((name, target, g, hw, g / hw if hw > 0 else math.inf, gen.compile_s,
+                         hand.compile_s, agreement(gen.image, hand.image)))
+            print(f"  {name} on {target}: {g:.1f} ms / {hw:.1f} ms "
+                  f"({time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)
+
+    where = "; ".join(f"{t}: {r}" for t, r in renderers.items())
+    print(f"\nsdfc {sdfc.__version__}, {size[0]}x{size[1]}, median of {repeats} frames "
+          f"({where}; {os.cpu_count()} CPUs)\n")
+    print("| scene | target | generated ms | hand-written ms | ratio (gen/hand) "
+          "| compile generated s | compile hand-written s | pixels within 8/255 |")
+    print("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |")
+    for name, target, g, hw, ratio, cg, ch, agree in rows:
+        print(f"| {name} | {target} | {g:.1f} | {hw:.1f} | {ratio:.2f} | {cg:.2f} | {ch:.2f} "
+              f"| {100 * agree:.2f}% |")
+
+
+if __name__ == "__main__":
+    main()
