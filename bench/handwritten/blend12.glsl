@@ -1,0 +1,173 @@
+// blend12, by hand: a smooth union of twelve primitives on a ground plane.
+// Scene: bench/data/blend12.json.  Tracing and shading: sdfc's rules.
+
+const float EPS = 0.001;
+const float TMAX = 100.0;
+const int STEPS = 256;
+const int SHADOW_STEPS = 48;
+const float INV_L = 1.0;  // 1 / Lipschitz bound of map()
+const float AMBIENT = 0.25;
+
+const vec3 EYE = vec3(2.6, 1.6, 3.4);
+const vec3 TARGET = vec3(0.0, 0.0, 0.0);
+const float TAN_HALF_FOV = 0.41421356;  // 45 degrees
+
+const vec3 SUN_DIR = normalize(vec3(0.6, 0.9, 0.4));
+const vec3 SUN_COL = vec3(1.0, 0.95, 0.85);
+const vec3 LAMP_POS = vec3(-3.0, 2.5, 2.0);
+const vec3 LAMP_COL = vec3(0.225, 0.275, 0.45);
+
+const float BLEND = 0.25;  // smooth-union radius
+
+float sdBox(vec3 p, vec3 b) {
+    vec3 q = abs(p) - b;
+    return min(max(q.x, max(q.y, q.z)), 0.0) + length(max(q, 0.0));
+}
+
+float sdRoundBox(vec3 p, vec3 b, float r) {
+    vec3 q = abs(p) - b + r;
+    return min(max(q.x, max(q.y, q.z)), 0.0) + length(max(q, 0.0)) - r;
+}
+
+float sdCapsule(vec3 p, vec3 a, vec3 b, float r) {
+    vec3 pa = p - a, ba = b - a;
+    float h = clamp(dot(pa, ba) / dot(ba, ba), 0.0, 1.0);
+    return length(pa - ba * h) - r;
+}
+
+float sdCylinder(vec3 p, float r, float hh) {
+    vec2 d = abs(vec2(length(p.xz), p.y)) - vec2(r, hh);
+    return min(max(d.x, d.y), 0.0) + length(max(d, 0.0));
+}
+
+float sdTorus(vec3 p, float R, float r) { return length(vec2(length(p.xz) - R, p.y)) - r; }
+
+// Polynomial smooth minimum, correction r h^3 / 6.
+float smin(float a, float b, float r) {
+    float h = max(r - abs(a - b), 0.0) / r;
+    return min(a, b) - r * h * h * h / 6.0;
+}
+
+// The twelve parts, in the scene's order.
+float d0(vec3 p) { return length(p) - 0.55; }
+float d1(vec3 p) { return length(p - vec3(0.75, 0.25, 0.1)) - 0.4; }
+float d2(vec3 p) { return length(p - vec3(-0.7, 0.3, 0.2)) - 0.35; }
+float d3(vec3 p) { return sdBox(p - vec3(0.0, 0.75, -0.2), vec3(0.3)); }
+float d4(vec3 p) { return sdCapsule(p, vec3(-0.9, -0.5, 0.3), vec3(-0.3, -0.7, 0.7), 0.18); }
+float d5(vec3 p) { return sdTorus(p - vec3(0.6, -0.55, 0.4), 0.45, 0.12); }
+float d6(vec3 p) { return length(p - vec3(0.2, -0.3, 0.8)) - 0.3; }
+float d7(vec3 p) { return sdRoundBox(p - vec3(-0.4, -0.6, -0.5), vec3(0.25, 0.15, 0.25), 0.08); }
+float d8(vec3 p) { return sdCylinder(p - vec3(0.9, -0.4, -0.4), 0.18, 0.45); }
+float d9(vec3 p) { return length(p - vec3(-0.2, 1.1, 0.3)) - 0.28; }
+float d10(vec3 p) { return sdCapsule(p, vec3(0.4, 0.6, 0.5), vec3(1.0, 0.9, 0.0), 0.13); }
+float d11(vec3 p) { return (length((p - vec3(-1.05, 0.0, -0.3)) / vec3(0.35, 0.2, 0.3)) - 1.0) * 0.2; }
+
+float map(vec3 p) {
+    float d = smin(d0(p), d1(p), BLEND);
+    d = smin(d, d2(p), BLEND);
+    d = smin(d, d3(p), BLEND);
+    d = smin(d, d4(p), BLEND);
+    d = smin(d, d5(p), BLEND);
+    d = smin(d, d6(p), BLEND);
+    d = smin(d, d7(p), BLEND);
+    d = smin(d, d8(p), BLEND);
+    d = smin(d, d9(p), BLEND);
+    d = smin(d, d10(p), BLEND);
+    d = smin(d, d11(p), BLEND);
+    return min(p.y + 1.0, d);
+}
+
+// Blend colour c in with weight 1 - w, w from how much nearer the blend so far is.
+void blendIn(inout float d, inout vec3 col, float e, vec3 c) {
+    float w = clamp(0.5 + 0.5 * (e - d) / BLEND, 0.0, 1.0);
+    col = c * (1.0 - w) + col * w;
+    d = smin(d, e, BLEND);
+}
+
+// Colour at p, once per pixel: the blend's colours mixed along the fold, or the ground's.
+vec3 material(vec3 p) {
+    float d = d0(p);
+    vec3 col = vec3(0.9, 0.35, 0.3);
+    blendIn(d, col, d1(p), vec3(0.95, 0.7, 0.25));
+    blendIn(d, col, d2(p), vec3(0.35, 0.6, 0.9));
+    blendIn(d, col, d3(p), vec3(0.4, 0.8, 0.45));
+    blendIn(d, col, d4(p), vec3(0.8, 0.5, 0.85));
+    blendIn(d, col, d5(p), vec3(0.9, 0.85, 0.4));
+    blendIn(d, col, d6(p), vec3(0.3, 0.75, 0.75));
+    blendIn(d, col, d7(p), vec3(0.75, 0.75, 0.8));
+    blendIn(d, col, d8(p), vec3(0.6, 0.4, 0.3));
+    blendIn(d, col, d9(p), vec3(0.95, 0.5, 0.6));
+    blendIn(d, col, d10(p), vec3(0.5, 0.9, 0.3));
+    blendIn(d, col, d11(p), vec3(0.3, 0.45, 0.8));
+    return p.y + 1.0 < d ? vec3(0.5, 0.5, 0.48) : col;
+}
+
+vec3 calcNormal(vec3 p, float h) {
+    vec3 g = vec3(map(p + vec3(h, 0.0, 0.0)) - map(p - vec3(h, 0.0, 0.0)),
+                  map(p + vec3(0.0, h, 0.0)) - map(p - vec3(0.0, h, 0.0)),
+                  map(p + vec3(0.0, 0.0, h)) - map(p - vec3(0.0, 0.0, h)));
+    return normalize(g);
+}
+
+float softShadow(vec3 ro, vec3 rd, float tmax) {
+    float res = 1.0;
+    float t = 0.02;
+    for (int i = 0; i < SHADOW_STEPS; i++) {
+        float h = map(ro + rd * t);
+        res = min(res, 8.0 * h / t);
+        t += clamp(abs(h) * INV_L, 0.01, 0.5);
+        if (h < EPS * t) return 0.0;
+        if (t > tmax) break;
+    }
+    return clamp(res, 0.0, 1.0);
+}
+
+float ambientOcclusion(vec3 p, vec3 n) {
+    float occ = 0.0;
+    float w = 1.0;
+    for (int k = 0; k < 5; k++) {
+        float h = 0.01 + 0.03 * float(k);
+        occ += (h - map(p + n * h)) * w;
+        w *= 0.75;
+    }
+    return clamp(1.0 - 3.0 * occ, 0.0, 1.0);
+}
+
+vec3 light(vec3 l, vec3 col, float shade, vec3 n, vec3 rd, vec3 base) {
+    float dif = max(dot(n, l), 0.0);
+    float spe = 0.3 * pow(max(dot(n, normalize(l - rd)), 0.0), 32.0);
+    return (base * dif + spe) * col * shade;
+}
+
+void mainImage(out vec4 fragColor, in vec2 fragCoord) {
+    vec2 uv = (2.0 * fragCoord - iResolution.xy) / iResolution.y;
+    vec3 fw = normalize(TARGET - EYE);
+    vec3 rt = normalize(cross(fw, vec3(0.0, 1.0, 0.0)));
+    vec3 up = cross(rt, fw);
+    vec3 rd = normalize(fw + TAN_HALF_FOV * (uv.x * rt + uv.y * up));
+
+    float t = 0.0;
+    bool hit = false;
+    for (int i = 0; i < STEPS; i++) {
+        float d = map(EYE + rd * t);
+        if (abs(d) < EPS * t) { hit = true; break; }
+        t += abs(d) * INV_L;
+        if (t > TMAX) break;
+    }
+
+    vec3 col = mix(vec3(0.9, 0.92, 0.95), vec3(0.55, 0.7, 0.9), 0.5 + 0.5 * rd.y);
+    if (hit) {
+        vec3 p = EYE + rd * t;
+        float h = max(EPS * t, 1e-4);
+        vec3 n = calcNormal(p, h);
+        vec3 base = material(p);
+        vec3 sp = p + n * (2.0 * h);
+        vec3 lamp = LAMP_POS - sp;
+        vec3 c = light(SUN_DIR, SUN_COL, softShadow(sp, SUN_DIR, TMAX), n, rd, base);
+        c += light(normalize(LAMP_POS - p), LAMP_COL,
+                   softShadow(sp, normalize(lamp), length(lamp)), n, rd, base);
+        c += base * AMBIENT * ambientOcclusion(p, n);
+        col = pow(clamp(c, 0.0, 1.0), vec3(1.0 / 2.2));
+    }
+    fragColor = vec4(col, 1.0);
+}
