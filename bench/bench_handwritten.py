@@ -213,11 +213,16 @@ def grid_scene() -> sdfc.Scene:
 
 
 # The hand-written grid: these numbers are constants of bench/handwritten/grid1000.glsl.
-GRID_LO = -2.4
-GRID_CELL = 0.24
+GRID_LO = -2.45
+GRID_CELL = 0.245
 GRID_DIM = 20
-GRID_MARGIN = 0.2  # the children's boxes stay this far inside the grid
 GRID_WIDTH = 1024  # texels a row
+# Where sdfc's field for grid_scene()'s union turns from exact to a lower bound
+# (distance to the box plus the margin): the box of its acceleration grid.
+# Soft shadows read the bound, so the hand-written field has the same one.
+BOUND_LO = (-2.2295127, -2.2244916, -2.230601)
+BOUND_HI = (2.4397273, 2.2224035, 2.2162943)
+BOUND_MARGIN = 0.08569864
 KIND_CODE = {"sphere": 0.0, "box": 1.0}
 
 
@@ -237,7 +242,8 @@ def grid_channel() -> np.ndarray:
     inner = np.array([p[2][0] if p[0] == "sphere" else min(p[2]) for p in prims])
     lo_box, hi_box = centre - half, centre + half
     limit = GRID_LO + GRID_CELL * GRID_DIM
-    if lo_box.min() < GRID_LO + GRID_MARGIN or hi_box.max() > limit - GRID_MARGIN:
+    if min(BOUND_LO) < GRID_LO or max(BOUND_HI) > limit or np.any(lo_box < BOUND_LO) or \
+            np.any(hi_box > BOUND_HI):
         raise ValueError("the children leave the hand-written grid's box")
     idx = np.stack(np.meshgrid(*[np.arange(GRID_DIM)] * 3, indexing="ij"), -1).reshape(-1, 3)
     cell_lo = GRID_LO + GRID_CELL * idx
