@@ -28,7 +28,11 @@ on texture unit 0.  The hand-written twin walks a uniform grid of its own
 float texture, as a Shadertoy Buffer tab would hand it over: per cell one
 texel (where its list starts, its length), per list entry two texels (centre
 and kind, size and colour index), the data of each child copied into every
-list that holds it so that the loop reads consecutive texels of one row.
+list that holds it so that the loop reads consecutive texels of one row.  Its
+field is sdfc's: the exact union inside the box of sdfc's grid, the distance
+to that box plus sdfc's margin outside it (soft shadows read that lower
+bound, so a different box would change the penumbrae); the bench warns when
+sdfc's box is no longer the one baked into grid1000.glsl.
 
 Targets:
 
@@ -38,6 +42,10 @@ Targets:
   compiles, draws and times both shaders (``performance.now()`` around a draw
   and a one-pixel ``readPixels`` that waits for it) and writes the numbers and
   both pictures into the DOM, which ``--dump-dom`` prints.
+
+Each twin is checked against sdfc's numpy render by
+tests/test_bench_handwritten.py.  Chromium is slow on big frames (SwiftShader
+draws on the CPU): ``--targets chromium --size 320x240`` keeps a run short.
 
 Columns: frame time (median over --repeats frames after one warm-up frame,
 the two shaders alternated frame by frame), the ratio generated / hand-written,
@@ -54,6 +62,7 @@ import html
 import json
 import math
 import os
+import re
 import shutil
 import statistics
 import subprocess
@@ -212,17 +221,60 @@ def grid_scene() -> sdfc.Scene:
                       lights=LIGHTS)
 
 
-# The hand-written grid: these numbers are constants of bench/handwritten/grid1000.glsl.
-GRID_LO = -2.45
-GRID_CELL = 0.245
-GRID_DIM = 20
-GRID_WIDTH = 1024  # texels a row
-# Where sdfc's field for grid_scene()'s union turns from exact to a lower bound
-# (distance to the box plus the margin): the box of its acceleration grid.
+GRID_WIDTH = 1024  # texels a row of the hand-written grid's table
+
+
+def shader_constants(path: Path) -> dict[str, tuple[float, ...]]:
+    """``const float|int|vec3 NAME = ...;`` of a hand-written shader, as numbers."""
+    out = {}
+    for m in re.finditer(r"^const\s+(?:float|int|vec3)\s+(\w+)\s*=\s*([^;]+);", path.read_text(),
+                         re.M):
+        nums = re.findall(r"(?<![\w.])-?\d+\.?\d*(?:[eE][-+]?\d+)?", m.group(2))
+        out[m.group(1)] = tuple(float(x) for x in nums)
+    return out
+
+
+# The hand-written grid's own numbers (20^3 cells) and the box where sdfc's
+# field for grid_scene()'s union turns from exact to a lower bound (the
+# distance to the box plus a margin): the box of sdfc's acceleration grid.
 # Soft shadows read the bound, so the hand-written field has the same one.
-BOUND_LO = (-2.2295127, -2.2244916, -2.230601)
-BOUND_HI = (2.4397273, 2.2224035, 2.2162943)
-BOUND_MARGIN = 0.08569864
+_GRID = shader_constants(HANDWRITTEN / "grid1000.glsl")
+GRID_LO = _GRID["GRID_LO"][0]
+GRID_CELL = _GRID["CELL"][0]
+GRID_DIM = int(_GRID["DIM"][0])
+BOUND_LO = _GRID["BOUND_LO"]
+BOUND_HI = _GRID["BOUND_HI"]
+BOUND_MARGIN = _GRID["BOUND_MARGIN"][0]
+
+
+def sdfc_grid_bound(scene: sdfc.Scene) -> tuple[np.ndarray, np.ndarray, float] | None:
+    """(lo, hi, margin) of the box outside which sdfc's field of the scene's one
+    acceleration group is a lower bound, where sdfc exposes it."""
+    groups = getattr(scene.program, "groups", None) or []
+    if len(groups) != 1:
+        return None
+    g = groups[0]
+    try:
+        lo = np.asarray(g.lo, np.float64)
+        return lo, lo + g.cell * np.asarray(g.dims), float(g.margin - g.radius)
+    except (AttributeError, TypeError):
+        return None
+
+
+def check_grid_bound(scene: sdfc.Scene) -> str | None:
+    """A warning if sdfc's bound box of grid_scene() is not grid1000.glsl's."""
+    bound = sdfc_grid_bound(scene)
+    if bound is None:
+        return None
+    lo, hi, margin = bound
+    if np.allclose(lo, BOUND_LO, atol=1e-5) and np.allclose(hi, BOUND_HI, atol=1e-5) and \
+            abs(margin - BOUND_MARGIN) < 1e-5:
+        return None
+    return (f"sdfc's grid for grid1000 now spans {lo.round(7).tolist()} .. "
+            f"{hi.round(7).tolist()} with margin {margin:.8g}: soft shadows outside it will "
+            f"differ; update BOUND_* in bench/handwritten/grid1000.glsl")
+
+
 KIND_CODE = {"sphere": 0.0, "box": 1.0}
 
 
@@ -395,12 +447,14 @@ class EGLRunner:
         for state, _ in built:  # warm-up
             self.draw(state)
         frames: list[list[float]] = [[] for _ in programs]
-        for _ in range(repeats):
+        images: list[np.ndarray] = [np.zeros(0, np.uint8) for _ in programs]
+        for r in range(repeats):
             for k, (state, _) in enumerate(built):
                 frames[k].append(self.draw(state))
+                if r == repeats - 1:
+                    images[k] = self.image()
         for k, (state, compile_s) in enumerate(built):
-            self.draw(state)
-            out.append(Measured(compile_s, frames[k], self.image()))
+            out.append(Measured(compile_s, frames[k], images[k]))
             self.release(state)
         return out
 
@@ -542,13 +596,15 @@ PAGE = """<!DOCTYPE html>
     const built = cfg.programs.map(build);
     built.forEach((b) => draw(b.state, full));  // warm-up
     const frames = built.map(() => []);
+    const images = built.map(() => null);
     for (let r = 0; r < cfg.repeats; r++) {
-      built.forEach((b, k) => frames[k].push(draw(b.state, full)));
+      built.forEach((b, k) => {
+        frames[k].push(draw(b.state, full));
+        if (r === cfg.repeats - 1) images[k] = image();
+      });
     }
-    const results = built.map((b, k) => {
-      draw(b.state, full);
-      return {compile_s: b.compile_s, frames_ms: frames[k], image: image()};
-    });
+    const results = built.map((b, k) => (
+      {compile_s: b.compile_s, frames_ms: frames[k], image: images[k]}));
     out.textContent = JSON.stringify({renderer: renderer, results: results});
   } catch (err) {
     out.textContent = JSON.stringify({error: String(err.message || err)});
@@ -668,6 +724,9 @@ def main(argv: list[str] | None = None) -> None:
     for name in names:
         case = CASES[name]
         scene = case.scene()
+        note = check_grid_bound(scene) if case.channel else None
+        if note:
+            print(f"bench_handwritten: warning: {note}", file=sys.stderr)
         programs = [generated(scene), handwritten(case)]
         for target in targets:
             t0 = time.perf_counter()
