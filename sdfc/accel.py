@@ -63,7 +63,7 @@ from .lower import LNode
 STRATEGIES = ("auto", "inline", "grid")
 GROUP_MIN = 48  # children from which "auto" builds a grid
 KINDS = ("sphere", "box", "rounded_box", "capsule", "torus", "cylinder")
-TEX_WIDTH = 1024
+TEX_WIDTH = 1024  # a power of two: the shader splits a texel index by mask and shift
 MAX_DIM = 48
 ARGS = 5  # texel of a union child's first argument
 # Distance from the surface (in the group's units) within which a union
@@ -392,7 +392,7 @@ vec4 {g.name}(vec3 p) {{
 TABLE_DECL = f"""uniform highp sampler2D sdc_table;
 
 vec4 sdc_texel(int i) {{
-    return texelFetch(sdc_table, ivec2(i % {TEX_WIDTH}, i / {TEX_WIDTH}), 0);
+    return texelFetch(sdc_table, ivec2(i & {TEX_WIDTH - 1}, i >> {TEX_WIDTH.bit_length() - 1}), 0);
 }}
 """
 

@@ -480,10 +480,12 @@ def _trace(scene: Scene, opts: RenderSettings, curvature: bool,
     samples = u["sdc_ao_samples"]
     if samples > 0:
         occ = np.zeros(len(hits), f32)
+        weight = f32(1.0)  # 0.75^k, a running product as in the shader
         for k in range(samples):
             hk = f32(0.01) + f32(0.12) * f32(k) / f32(max(samples - 1, 1))
             r = field(pos + nrm * hk)
-            occ += (hk - r[:, 0]) * f32(0.75) ** f32(k)
+            occ += (hk - r[:, 0]) * weight
+            weight = f32(weight * f32(0.75))
         evals[hits] += samples
         ao = np.clip(f32(1.0) - f32(3.0) * occ, 0, 1)
 

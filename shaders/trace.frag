@@ -75,7 +75,11 @@ sdc_march_result sdc_march(vec3 ro, vec3 rd) {
             overshot = relax > 1.0 && (rad + fprev < t - tprev || (f < 0.0) != (flo < 0.0));
             found = found && !overshot;
         }
-        if (found) return sdc_march_result(true, false, t, steps, f);
+        if (found) {
+            res.hit = true;
+            res.f = f;
+            break;
+        }
         if (refining) {
             if ((f < 0.0) == (flo < 0.0)) {
                 lo = t;
@@ -126,12 +130,16 @@ sdc_march_result sdc_march(vec3 ro, vec3 rd) {
             t += rad;
         }
         if (!refining && (t > tend || steps >= sdc_max_steps)) {
-            return sdc_march_result(false, false, t, steps, f);
+            res.f = f;
+            break;
         }
     }
-    // Every path above returns within sdc_max_steps iterations: here the
+    res.t = t;
+    res.steps = steps;
+    // Every path above decides within sdc_max_steps iterations: otherwise the
     // driver ended the loop first.
-    return sdc_march_result(false, true, t, steps, 0.0);
+    res.cut = !res.hit && !(t > tend || steps >= sdc_max_steps);
+    return res;
 }
 
 // The soft-shadow factor of the ray from spos along ldir, ldist long, and the
@@ -217,9 +225,11 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
         }
         if (sdc_ao_samples > 0) {
             float occ = 0.0;
+            float weight = 1.0;  // 0.75^k, a running product as in the reference
             for (int k = 0; k < sdc_ao_samples; k++) {
                 float hk = 0.01 + 0.12 * float(k) / float(max(sdc_ao_samples - 1, 1));
-                occ += (hk - sdc_dist(pos + nrm * hk)) * pow(0.75, float(k));
+                occ += (hk - sdc_dist(pos + nrm * hk)) * weight;
+                weight *= 0.75;
             }
             evals += sdc_ao_samples;
             ao = clamp(1.0 - 3.0 * occ, 0.0, 1.0);

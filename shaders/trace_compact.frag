@@ -65,6 +65,7 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
     vec3 ldir = vec3(0.0);
     float ldist = 0.0;
     float occ = 0.0;
+    float aow = 1.0;  // the weight 0.75^k of occlusion sample k
     float ao = 1.0;
     bool hit = false;
     // Tracer state: the previous march point and what was found there (the
@@ -245,7 +246,8 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
             }
         } else {
             float hk = 0.01 + 0.12 * float(k) / float(max(sdc_ao_samples - 1, 1));
-            occ += (hk - r.x) * pow(0.75, float(k));
+            occ += (hk - r.x) * aow;
+            aow *= 0.75;
             k++;
             if (k >= sdc_ao_samples) {
                 ao = clamp(1.0 - 3.0 * occ, 0.0, 1.0);
