@@ -4,7 +4,7 @@ Targets: ``glsl`` (desktop ``#version 330 core``) and ``webgl2`` (GLSL ES
 3.00), whose tracer inputs are the uniforms of ``TRACE_UNIFORMS``, and
 ``shadertoy`` (the body of a Shadertoy Image tab: no ``#version``, every input
 a constant, a ``mainImage`` entry point).  All three share the tracer
-(``tracer_source``: ``shaders/trace.frag``, a loop per phase, or for very long
+(``tracer_code``: ``shaders/trace.frag``, a loop per phase, or for very long
 scene functions ``shaders/trace_compact.frag``, one call site of the scene):
 only the declarations of its inputs and the small entry point differ.
 Numbers are read from the packed uniform array ``sdc_p`` unless
@@ -154,20 +154,34 @@ def _slot(slot: Slot, inline: bool) -> str:
     return f"vec{slot.width}(" + ", ".join(literal32(v) for v in slot.value) + ")"
 
 
-def _expr(line: Line, inline: bool) -> str:
+def dist_name(name: str) -> str:
+    """The name of the distance-only variant of the scene function ``name``."""
+    return "sdc_dist" if name == "sdc_scene" else f"{name}_dist"
+
+
+def _expr(line: Line, inline: bool, dist: bool = False) -> str:
     a = [f"sdc_v{i}" for i in line.args]
     s = [_slot(x, inline) for x in line.slots]
     if line.op == "translate":
         return f"{a[0]} - {s[0]}"
-    if line.op in ("call", "group"):
-        return f"{line.callee}({', '.join(a)})"
+    if line.op == "call":
+        return f"{dist_name(line.callee) if dist else line.callee}({', '.join(a)})"
+    if line.op == "group":
+        call = f"{line.callee}({', '.join(a)})"
+        return f"{call}.x" if dist and line.type == "dist" else call
     if line.op == "group_bound":  # accel.glsl_blend writes it beside the group
         return f"{line.callee}_bound({', '.join(a)})"
     call = f"{line.helper}({', '.join(a + s)})"
-    return f"{line.wrap}({call})" if line.wrap else call
+    # The distance-only variant leaves a primitive's distance bare (sdc_leaf
+    # adds the "no colour" of a distance value).
+    return f"{line.wrap}({call})" if line.wrap and not (dist and line.wrap == "sdc_leaf") \
+        else call
 
 
 GLSL_TYPES = {"point": "vec3", "dist": "vec4", "field": "vec2", "scalar": "float"}
+# The distance-only variant: distance values are floats (the float overloads
+# of the helpers in shaders/sdf.glsl).
+DIST_TYPES = {**GLSL_TYPES, "dist": "float"}
 
 # Helper files every scene function may use, in dependency order.
 HELPER_FILES = ("noise.glsl", "sdf.glsl", "curves.glsl", "segment.glsl")
@@ -202,24 +216,31 @@ def value(type_: str, x: object) -> str:
     raise ValueError(f"no GLSL constant of type {type_!r}")
 
 
-def _function(fn: Function, inline: bool, note: str = "") -> str:
-    types = {line.dst: GLSL_TYPES[line.type] for line in fn.lines}
+def _function(fn: Function, inline: bool, note: str = "", dist: bool = False) -> str:
+    """The GLSL of ``fn``; with ``dist`` its distance-only variant
+    (``dist_name``), which returns the distance alone."""
+    glsl_types = DIST_TYPES if dist else GLSL_TYPES
+    types = {line.dst: glsl_types[line.type] for line in fn.lines}
     inputs = ", ".join(f"{types[line.dst]} sdc_v{line.dst}" for line in fn.lines
                        if line.op == "input")
-    out = [f"// {fn.name}: {fn.comment}{note}", f"{types[fn.result]} {fn.name}({inputs}) {{"]
+    name = dist_name(fn.name) if dist else fn.name
+    comment = f"{fn.comment}{note}" + (", the distance alone" if dist else "")
+    out = [f"// {name}: {comment}", f"{types[fn.result]} {name}({inputs}) {{"]
     for line in fn.lines:
         if line.op == "input":
             continue
-        out.append(f"    {GLSL_TYPES[line.type]} sdc_v{line.dst} = {_expr(line, inline)};")
+        out.append(f"    {types[line.dst]} sdc_v{line.dst} = {_expr(line, inline, dist)};")
     out.append(f"    return sdc_v{fn.result};")
     out.append("}")
     return "\n".join(out)
 
 
 def scene_code(program: Program, inline: bool = False,
-               notes: dict[str, str] | None = None, bound: bool = True) -> str:
-    """Declarations and functions that define ``vec4 sdc_scene(vec3 p)`` and,
-    with ``bound``, ``float sdc_bound(vec3 a, vec3 d, float len)``.
+               notes: dict[str, str] | None = None, bound: bool = True,
+               dist: bool = False) -> str:
+    """Declarations and functions that define ``vec4 sdc_scene(vec3 p)``,
+    with ``bound`` ``float sdc_bound(vec3 a, vec3 d, float len)``, and with
+    ``dist`` the distance-only ``float sdc_dist(vec3 p)``.
 
     ``notes`` maps a function name to text appended to the comment above it
     (for example where in the scene file the node is)."""
@@ -227,6 +248,9 @@ def scene_code(program: Program, inline: bool = False,
     functions = [accel.glsl(g) for g in program.groups]
     functions += [_function(fn, inline, notes.get(fn.name, "")) + "\n"
                   for fn in program.functions + (program.bound if bound else ())]
+    if dist:
+        functions += [_function(fn, inline, notes.get(fn.name, ""), dist=True) + "\n"
+                      for fn in program.functions]
     parts = []
     if program.slots and not inline:
         parts.append(f"uniform vec4 sdc_p[{program.slots}];\n")
@@ -344,10 +368,14 @@ def structure_for(program: Program, structure: str | None = None) -> str:
     return "compact" if scene_lines(program) > COMPACT_LINES else "loops"
 
 
-def tracer_source(program: Program, structure: str | None = None) -> str:
-    """The shading rules and the tracer for ``program`` (see ``structure_for``)."""
-    return shader_file("shade.glsl") + "\n" + shader_file(
-        TRACER_FILES[structure_for(program, structure)])
+def tracer_code(program: Program, inline: bool = False,
+                notes: dict[str, str] | None = None, structure: str | None = None) -> str:
+    """The scene's code (``scene_code``; with the distance-only variant for the
+    loop-per-phase structure), the shading rules and the tracer for
+    ``program`` (see ``structure_for``)."""
+    chosen = structure_for(program, structure)
+    return "\n".join([scene_code(program, inline, notes, dist=chosen == "loops"),
+                      shader_file("shade.glsl"), shader_file(TRACER_FILES[chosen])])
 
 
 def _light_defs(lights: int) -> str:
@@ -376,8 +404,7 @@ def fragment(program: Program, lights: int, modes: Mapping[str, object],
     _check_target(target)
     return "\n".join([HEADERS[target] + "// Generated by sdfc: sphere tracing of a signed "
                       "distance field.\n", _light_defs(lights), mode_code(modes),
-                      TRACE_UNIFORMS, OUTPUTS,
-                      scene_code(program, inline, notes), tracer_source(program, structure),
+                      TRACE_UNIFORMS, OUTPUTS, tracer_code(program, inline, notes, structure),
                       TRACE_MAIN])
 
 
@@ -415,8 +442,8 @@ def shadertoy(program: Program, lights: int, constants: dict[str, object],
     decls.append(f"const float sdc_tan_half_fov = "
                  f"{value('float', constants['sdc_tan_half_fov'])};")
     return "\n".join([preamble, _light_defs(lights), "\n".join(decls) + "\n",
-                      "\n".join(variables) + "\n", scene_code(program, True, notes),
-                      tracer_source(program, structure), shader_file("shadertoy.frag")])
+                      "\n".join(variables) + "\n", tracer_code(program, True, notes, structure),
+                      shader_file("shadertoy.frag")])
 
 
 def vertex(target: str = "glsl") -> str:

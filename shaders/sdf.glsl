@@ -128,9 +128,20 @@ float sdc_quad(vec3 p, vec3 a, vec3 b, vec3 c, vec3 d, float half_thickness) {
     return sqrt(d2) - half_thickness;
 }
 
+// Distance values are vec4 (distance, colour; colour -1 where no node
+// paints); each operation on them also has a float overload on the distance
+// alone, which the distance-only variant of the scene (sdc_dist) calls.  The
+// vec4 form computes its distance by the float one, so the two agree.
+
+float sdc_union(float a, float b) { return a < b ? a : b; }
+
 vec4 sdc_union(vec4 a, vec4 b) { return a.x < b.x ? a : b; }
 
+float sdc_intersection(float a, float b) { return a > b ? a : b; }
+
 vec4 sdc_intersection(vec4 a, vec4 b) { return a.x > b.x ? a : b; }
+
+float sdc_difference(float a, float b) { return -b > a ? -b : a; }
 
 vec4 sdc_difference(vec4 a, vec4 b) {
     vec4 nb = vec4(-b.x, b.yzw);
@@ -149,40 +160,64 @@ vec3 sdc_blend_color(vec4 a, vec4 b, float w) {
     return w >= 0.5 ? a.yzw : b.yzw;
 }
 
+float sdc_smooth_union(float a, float b, float radius, float kernel) {
+    return min(a, b) - sdc_correction(a, b, radius, kernel);
+}
+
 vec4 sdc_smooth_union(vec4 a, vec4 b, float radius, float kernel) {
-    float d = min(a.x, b.x) - sdc_correction(a.x, b.x, radius, kernel);
+    float d = sdc_smooth_union(a.x, b.x, radius, kernel);
     float w = clamp(0.5 + 0.5 * (b.x - a.x) / radius, 0.0, 1.0);
     return vec4(d, sdc_blend_color(a, b, w));
 }
 
+float sdc_smooth_intersection(float a, float b, float radius, float kernel) {
+    return max(a, b) + sdc_correction(a, b, radius, kernel);
+}
+
 vec4 sdc_smooth_intersection(vec4 a, vec4 b, float radius, float kernel) {
-    float d = max(a.x, b.x) + sdc_correction(a.x, b.x, radius, kernel);
+    float d = sdc_smooth_intersection(a.x, b.x, radius, kernel);
     float w = clamp(0.5 + 0.5 * (a.x - b.x) / radius, 0.0, 1.0);
     return vec4(d, sdc_blend_color(a, b, w));
+}
+
+float sdc_smooth_difference(float a, float b, float radius, float kernel) {
+    return sdc_smooth_intersection(a, -b, radius, kernel);
 }
 
 vec4 sdc_smooth_difference(vec4 a, vec4 b, float radius, float kernel) {
     return sdc_smooth_intersection(a, vec4(-b.x, b.yzw), radius, kernel);
 }
 
+float sdc_morph(float a, float b, float t) { return a * (1.0 - t) + b * t; }
+
 vec4 sdc_morph(vec4 a, vec4 b, float t) {
-    float d = a.x * (1.0 - t) + b.x * t;
-    return vec4(d, sdc_blend_color(a, b, 1.0 - t));
+    return vec4(sdc_morph(a.x, b.x, t), sdc_blend_color(a, b, 1.0 - t));
 }
 
 // Modifiers: one child's distance reshaped (d, the point p, numbers).
-vec4 sdc_offset(vec4 d, vec3 p, float radius) { return vec4(d.x - radius, d.yzw); }
+float sdc_offset(float d, vec3 p, float radius) { return d - radius; }
+
+vec4 sdc_offset(vec4 d, vec3 p, float radius) { return vec4(sdc_offset(d.x, p, radius), d.yzw); }
+
+float sdc_shell(float d, vec3 p, float half_thickness) { return abs(d) - half_thickness; }
 
 vec4 sdc_shell(vec4 d, vec3 p, float half_thickness) {
-    return vec4(abs(d.x) - half_thickness, d.yzw);
+    return vec4(sdc_shell(d.x, p, half_thickness), d.yzw);
+}
+
+float sdc_displace(float d, vec3 p, float amplitude, float frequency, float octaves,
+                   float lacunarity, float gain, float seed, vec3 centre, float radius,
+                   vec3 size, float falloff, float shape) {
+    float n = sdc_fbm(p * frequency, octaves, lacunarity, gain, seed);
+    float m = sdc_region(p, centre, radius, size, falloff, shape);
+    return d + amplitude * m * n;
 }
 
 vec4 sdc_displace(vec4 d, vec3 p, float amplitude, float frequency, float octaves,
                   float lacunarity, float gain, float seed, vec3 centre, float radius,
                   vec3 size, float falloff, float shape) {
-    float n = sdc_fbm(p * frequency, octaves, lacunarity, gain, seed);
-    float m = sdc_region(p, centre, radius, size, falloff, shape);
-    return vec4(d.x + amplitude * m * n, d.yzw);
+    return vec4(sdc_displace(d.x, p, amplitude, frequency, octaves, lacunarity, gain, seed,
+                             centre, radius, size, falloff, shape), d.yzw);
 }
 
 // Warps: the point handed to the child.
@@ -336,10 +371,18 @@ vec3 sdc_affine(vec3 p, vec4 r0, vec4 r1, vec4 r2) {
     return vec3(dot(r0, h), dot(r1, h), dot(r2, h));
 }
 
-vec4 sdc_scale_dist(vec4 d, float factor) { return vec4(d.x * factor, d.yzw); }
+float sdc_scale_dist(float d, float factor) { return d * factor; }
+
+vec4 sdc_scale_dist(vec4 d, float factor) { return vec4(sdc_scale_dist(d.x, factor), d.yzw); }
+
+float sdc_paint(float d, vec3 color) { return d; }
 
 vec4 sdc_paint(vec4 d, vec3 color) { return d.y < 0.0 ? vec4(d.x, color) : d; }
 
-vec4 sdc_max_dist(vec4 d, float x) { return vec4(max(d.x, x), d.yzw); }
+float sdc_max_dist(float d, float x) { return max(d, x); }
 
-vec4 sdc_min_dist(vec4 d, float x) { return vec4(min(d.x, x), d.yzw); }
+vec4 sdc_max_dist(vec4 d, float x) { return vec4(sdc_max_dist(d.x, x), d.yzw); }
+
+float sdc_min_dist(float d, float x) { return min(d, x); }
+
+vec4 sdc_min_dist(vec4 d, float x) { return vec4(sdc_min_dist(d.x, x), d.yzw); }

@@ -101,10 +101,3 @@ vec3 sdc_pixel(bool hit, vec3 rd, vec3 base, float ao, vec3 lit) {
     if (!hit) return mix(sdc_bg_bottom, sdc_bg_top, 0.5 + 0.5 * rd.y);
     return pow(clamp(base * sdc_ambient * ao + lit, 0.0, 1.0), vec3(1.0 / 2.2));
 }
-
-// The distance at p alone: marching, the taps and the shadow and occlusion
-// rays read only it, so the driver drops the colour of every evaluation but
-// the one at the hit.
-float sdc_dist(vec3 p) {
-    return sdc_scene(p).x;
-}

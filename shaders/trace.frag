@@ -2,7 +2,8 @@
 // mixed taps (curvature), a shadow ray per light and the occlusion samples
 // each have a loop of their own with its own call of the scene, the way a
 // shader author writes a tracer by hand.  Every phase but the colour lookup
-// at the hit calls sdc_dist(), the distance alone.  Scene functions too long
+// at the hit calls sdc_dist(), the distance-only variant of the scene that
+// the compiler writes beside sdc_scene().  Scene functions too long
 // to be inlined at each of these call sites use trace_compact.frag instead
 // (see sdfc/glsl.py, COMPACT_LINES).
 //

@@ -90,11 +90,13 @@ def test_shadertoy_code_is_self_contained(path):
 
 @pytest.mark.parametrize("target", export.TARGETS)
 def test_call_sites_of_the_scene_function(target):
-    """Every export carries the tracer sdfc runs: the scene's definition, the
-    call in sdc_dist() and the colour lookup at the hit (a loop per phase)."""
+    """Every export carries the tracer sdfc runs: the scene's definition and
+    the colour lookup at the hit, the distance-only variant's definition and
+    its call in each phase (a loop per phase)."""
     for path in SCENES:
         text = strip_comments(sdfc.compile(sdfc.load(path), target=target))
-        assert text.count("sdc_scene(") == 3, (target, path.stem)
+        assert text.count("sdc_scene(") == 2, (target, path.stem)
+        assert text.count("sdc_dist(") == 6, (target, path.stem)
 
 
 # ------------------------------------------------------------ ES pitfalls
