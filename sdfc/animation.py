@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Any
 
 from .errors import SceneError, UsageError
 from .errors import escape as _escape
-from .params import Param
+from .params import Param, finite_number
 
 if TYPE_CHECKING:
     from .scene import Scene
@@ -193,10 +193,10 @@ class Animation:
         """The validated ``Scene`` at ``time``; errors name the file and the time."""
         from . import sceneio
 
+        where = self.source if not self.animated else f"{self.source} at t={time:g} s"
         try:
-            return sceneio.load(self.at(time))
+            return sceneio.load(self.at(time)).replace(source=where)
         except SceneError as exc:
-            where = self.source if not self.animated else f"{self.source} at t={time:g} s"
             path = exc.path
             if self.path is not None and self.path.type == "turntable":
                 # Name the node as the file has it, not under the turntable's wrapper.
@@ -557,10 +557,7 @@ def _check_fields(data: Any, path: str, params: tuple[Param, ...]) -> dict:
 
 
 def _number(value: Any) -> float | None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        return None
-    number = float(value)
-    return number if math.isfinite(number) else None
+    return finite_number(value)
 
 
 def _pointer(where: tuple) -> str:

@@ -19,7 +19,7 @@ import click
 import numpy as np
 
 from . import accel, compare, export, files, glsl, optable, sceneio, validate
-from .errors import BatchError, GLContextError, SdfcError, UsageError
+from .errors import BatchError, GLContextError, SdfcError, ShaderError, UsageError, one_line
 from .outputs import AOV_DOC, AOV_GROUPS, expand_aovs
 from .settings import MAX_SAMPLES, MAX_SIZE, SHADINGS, TRACERS
 
@@ -27,10 +27,13 @@ SIZE_RE = re.compile(r"^(\d+)x(\d+)$")
 
 
 def _fail(exc: SdfcError) -> None:
-    first = str(exc).splitlines() or [type(exc).__name__]
-    click.echo(f"sdfc: error: {first[0]}", err=True)
+    if not isinstance(exc, ShaderError):  # one line, whatever the input held
+        click.echo(f"sdfc: error: {one_line(str(exc) or type(exc).__name__)}", err=True)
+        sys.exit(exc.exit_code)
+    first = str(exc).splitlines() or [type(exc).__name__]  # a compiler's log follows
+    click.echo(f"sdfc: error: {one_line(first[0])}", err=True)
     for line in first[1:]:
-        click.echo(f"    {line}", err=True)
+        click.echo(f"    {one_line(line)}", err=True)
     sys.exit(exc.exit_code)
 
 
@@ -230,10 +233,11 @@ def _render_one(scene: str, output: str | None, wh: tuple[int, int] | None, back
                 quiet: bool, settings: dict | None = None) -> None:
     from .animation import Animation
 
+    out = Path(output) if output else Path(scene).with_suffix(".png")
+    files.check_output(out)  # before the work: a path that cannot be written fails now
     sc = Animation.load(scene).scene(0.0)
     if settings:
         sc = sc.replace(settings=sc.settings.replace(**settings))
-    out = Path(output) if output else Path(scene).with_suffix(".png")
     w, h = wh or (sc.settings.width, sc.settings.height)
     start = time.perf_counter()
     if backend == "gl":
@@ -367,8 +371,9 @@ def _progress_bar(total: int, quiet: bool):
 
 @main.command(name="compile")
 @click.argument("scene", type=click.Path(dir_okay=False))
-@click.option("-o", "--output", type=click.Path(dir_okay=False),
-              help="File to write (default: standard output).")
+@click.option("-o", "--output",
+              help="File to write (default: standard output); a new name or a regular file "
+              "(a folder, a symbolic link, a FIFO or a device is refused).")
 @click.option("--target", type=click.Choice(list(export.TARGETS)), default="glsl",
               show_default=True,
               help="; ".join(f"{k}: {v}" for k, v in export.TARGET_HELP.items()) + ".")
@@ -380,7 +385,7 @@ def _progress_bar(total: int, quiet: bool):
 @click.option("--accel", type=click.Choice(["auto", "grid", "inline"]),
               help="Large unions and blends: auto (a grid from 48 children), grid, inline "
                    "(every child written out). Default: the scene's render.accel.")
-@click.option("--table", type=click.Path(dir_okay=False),
+@click.option("--table",
               help="Write the acceleration table a glsl or webgl2 shader with grids reads "
                    "as sdc_table: raw little-endian float32 RGBA, 1024 texels a row.")
 def compile_cmd(scene: str, output: str | None, target: str, inline: bool, vertex: bool,
@@ -392,6 +397,9 @@ def compile_cmd(scene: str, output: str | None, target: str, inline: bool, verte
                          f"(it applies to {' and '.join(glsl.TARGETS)})")
     from .animation import Animation
 
+    for path in (output, table):  # before the work, and none written if one cannot be
+        if path:
+            files.check_output(path)
     anim = Animation.load(scene)
     sc = anim.scene(0.0)
     if accel:
@@ -509,7 +517,7 @@ def _scene_info(sc) -> dict:
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
-    click.echo(f"sdfc: warning: {message}", err=True)
+    click.echo(f"sdfc: warning: {one_line(message)}", err=True)
 
 
 def run() -> None:

@@ -6,6 +6,8 @@ raises decides what the user sees, in one place.
 
 from __future__ import annotations
 
+import re
+
 
 class SdfcError(Exception):
     """Base class of every error sdfc raises on purpose."""
@@ -31,9 +33,9 @@ class SceneError(SdfcError, ValueError):
         super().__init__(self._format())
 
     def _format(self) -> str:
-        where = f"{self.source}: " if self.source else ""
-        tail = f", got {_short(self.got)}" if self.show_got else ""
-        return f"{where}{self.path}: {self.expected}{tail}"
+        where = f"{one_line(self.source)}: " if self.source else ""
+        tail = f", got {describe(self.got)}" if self.show_got else ""
+        return one_line(f"{where}{_clip(self.path)}: {self.expected}{tail}")
 
     def with_source(self, source: str) -> SceneError:
         """The same error, naming the file it came from."""
@@ -72,11 +74,69 @@ class GLContextError(SdfcError):
     exit_code = 3
 
 
-def _short(value: object, limit: int = 60) -> str:
-    text = repr(value)
-    if isinstance(value, float) and value != value:
-        text = "NaN"
+# Control characters (C0, DEL, C1) and the Unicode line and paragraph separators:
+# what could break a message into several lines or move the terminal's cursor.
+_CONTROL = re.compile("[\x00-\x1f\x7f-\x9f\u2028\u2029]")
+
+
+def one_line(text: object) -> str:
+    """``text`` with every control character written as an escape (``\\n``,
+    ``\\x1b``...): one line, whatever a file name or a key holds."""
+    return _CONTROL.sub(lambda m: _ESCAPES.get(m.group(), f"\\x{ord(m.group()):02x}")
+                        if ord(m.group()) < 0x100 else f"\\u{ord(m.group()):04x}", str(text))
+
+
+_ESCAPES = {"\n": "\\n", "\r": "\\r", "\t": "\\t"}
+
+
+def _clip(text: str, limit: int = 200) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def describe(value: object) -> str:
+    """What ``value`` is, for an error message: numbers, booleans and null as they
+    are, any other value by its type and size only.  The content of a string,
+    array or object never reaches a message (or a batch report): a file that is
+    not a scene may hold a secret."""
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, BigNumber):
+        return f"a number of {value.digits} digits"
+    if isinstance(value, int):
+        if abs(value) < 10 ** 24:
+            return str(value)
+        return f"an integer of about {int(value.bit_length() * 0.30103) + 1} digits"
+    if isinstance(value, float):
+        return "NaN" if value != value else repr(float(value))
+    if isinstance(value, str):
+        return f"a string of {len(value)} characters" if value else "an empty string"
+    if isinstance(value, (list, tuple)):
+        n = len(value)
+        if 0 < n <= 4 and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                              and not isinstance(v, BigNumber) and abs(v) < 10 ** 24
+                              for v in value):
+            return "[" + ", ".join(describe(v) for v in value) + "]"
+        return f"an array of {n} item{'s' if n != 1 else ''}"
+    if isinstance(value, dict):
+        n = len(value)
+        return f"an object of {n} field{'s' if n != 1 else ''}"
+    name = getattr(value, "op", None)
+    kind = type(value).__name__
+    return f"a {kind} ({name})" if isinstance(name, str) else f"a value of type {kind}"
+
+
+class BigNumber(float):
+    """A JSON number with too many digits to be read as one (it stands in, as
+    infinity, for the number; ``digits`` counts them)."""
+
+    digits: int
+
+    def __new__(cls, digits: int) -> BigNumber:
+        self = super().__new__(cls, float("inf"))
+        self.digits = digits
+        return self
 
 
 def escape(key: str) -> str:

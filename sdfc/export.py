@@ -24,6 +24,7 @@ import base64
 import html as html_text
 import json
 import math
+import re
 from functools import lru_cache
 from typing import TYPE_CHECKING
 
@@ -81,6 +82,19 @@ void main() {
 }
 """
 
+_UNSAFE_IN_COMMENT = re.compile(r"[^ -\[\]-~]")  # printable ASCII but the backslash
+
+
+def comment_text(text: object, limit: int = 120) -> str:
+    """``text`` reduced to what can go in a ``//`` comment of generated code (or
+    a page's title): printable ASCII only, one line, no backslash (which would
+    continue the comment on the next line), at most ``limit`` characters; every
+    other character becomes ``?``.  Every string of the user's that reaches an
+    export goes through it."""
+    out = _UNSAFE_IN_COMMENT.sub("?", str(text))
+    return out if len(out) <= limit else out[: limit - 3] + "..."
+
+
 # Most shared subtrees lowered again to find where in the scene file each
 # function's node is (comments only): keeps exports of huge scenes fast.
 _PATH_BUDGET = 20000
@@ -132,7 +146,7 @@ def shadertoy(scene: Scene, name: str | None = None) -> str:
     for key, val in constants.items():  # through float32, as the uniforms would be
         if isinstance(val, np.ndarray | np.floating):
             constants[key] = np.asarray(val, np.float32).astype(np.float64)
-    title = f"{name}: " if name else ""
+    title = f"{comment_text(name)}: " if name else ""
     preamble = (
         f"// {title}a signed distance field traced by sdfc, for Shadertoy's Image tab.\n"
         "// Paste all of it over the Image tab's code.  The mouse position orbits the\n"
@@ -186,7 +200,7 @@ def html(scene: Scene, inline: bool = False, name: str | None = None,
     for label, text in (("vertex", vertex), ("fragment", fragment)):
         if "</" in text:
             raise UsageError(f"the {label} shader cannot go in a page: it contains '</'")
-    title = f"{name} (sdfc)" if name else "sdfc scene"
+    title = f"{comment_text(name)} (sdfc)" if name else "sdfc scene"
     page = glsl.shader_file("page.html")
     for key, text in (("@SDC_TITLE@", html_text.escape(title)), ("@SDC_VERTEX@", vertex.strip()),
                       ("@SDC_FRAGMENT@", fragment.strip()),
@@ -240,7 +254,8 @@ def function_notes(scene: Scene) -> dict[str, str]:
     out = {"sdc_scene": " at /scene"}
     for fn in scene.program.functions[:-1]:
         if fn.digest in paths:
-            out[fn.name] = f" at {paths[fn.digest]} (a subtree used in several places)"
+            out[fn.name] = (f" at {comment_text(paths[fn.digest])} (a subtree used in several "
+                            "places)")
     return out
 
 

@@ -8,16 +8,18 @@ is removed and an existing target is left as it was.
 from __future__ import annotations
 
 import io
+import json
 import os
 import re
 import socket
+import stat
 import tempfile
 from pathlib import Path
 
 import numpy as np
 from PIL import Image
 
-from .errors import UsageError
+from .errors import BigNumber, UsageError, one_line
 
 # Temporary names carry the writer's host and process id, so that a later run can
 # tell the leftovers of a killed writer (SIGKILL leaves no chance to clean up)
@@ -26,12 +28,44 @@ _HOST = re.sub(r"[^A-Za-z0-9-]", "-", socket.gethostname())[:40] or "host"
 _TEMP_RE = re.compile(r"^\.(?P<name>.+)\.sdfc-(?P<pid>\d+)@(?P<host>[A-Za-z0-9-]+)\.[^.]+\.tmp$")
 
 
+def check_output(path: str | os.PathLike) -> None:
+    """Refuse, with a UsageError naming it, an output path that sdfc cannot or must
+    not write: one that exists and is not a regular file (a folder, a symbolic
+    link, a FIFO, a device: replacing it would destroy the node), or whose folder
+    is missing, is not a folder or cannot be written in."""
+    name = one_line(path)
+    target = Path(path)
+    try:
+        info = os.lstat(target)
+    except FileNotFoundError:
+        info = None
+    except OSError as exc:
+        raise UsageError(f"{name}: cannot write: {exc.strerror or exc}") from None
+    if info is not None and not stat.S_ISREG(info.st_mode):
+        raise UsageError(f"{name}: {_kind(info.st_mode)}, not a regular file: expected a new "
+                         "file name or a regular file to replace")
+    folder = target.parent if str(target.parent) else Path(".")
+    if not folder.exists():
+        raise UsageError(f"{name}: no such folder {one_line(folder)} (create it first)")
+    if not folder.is_dir():
+        raise UsageError(f"{name}: {one_line(folder)} is not a folder")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise UsageError(f"{name}: cannot write in the folder {one_line(folder)} "
+                         "(permission denied)")
+
+
 def write_bytes(path: str | os.PathLike, data: bytes) -> None:
-    """Atomically write ``data`` to ``path``."""
+    """Atomically write ``data`` to ``path`` (see ``check_output`` for what is
+    refused); a failure to write (a full disk, a read-only folder) is a
+    UsageError naming the file, and leaves no file behind."""
+    check_output(path)
     target = Path(path)
     folder = target.parent if str(target.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.sdfc-{os.getpid()}@{_HOST}.",
-                               suffix=".tmp", dir=folder)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.sdfc-{os.getpid()}@{_HOST}.",
+                                   suffix=".tmp", dir=folder)
+    except OSError as exc:
+        raise UsageError(f"{one_line(path)}: cannot write: {exc.strerror or exc}") from None
     try:
         os.fchmod(fd, 0o666 & ~_UMASK)  # mkstemp makes 0600; outputs get the usual mode
         with os.fdopen(fd, "wb") as fh:
@@ -39,11 +73,13 @@ def write_bytes(path: str | os.PathLike, data: bytes) -> None:
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, target)
-    except BaseException:
+    except BaseException as exc:
         try:
             os.unlink(tmp)
         except FileNotFoundError:
             pass
+        if isinstance(exc, OSError):
+            raise UsageError(f"{one_line(path)}: cannot write: {exc.strerror or exc}") from None
         raise
 
 
@@ -104,12 +140,68 @@ def _read_umask() -> int:
 _UMASK = _read_umask()
 
 
-def read_text(path: str | os.PathLike) -> str:
-    """The UTF-8 text of an input file; UsageError naming it when it cannot be read."""
-    name = str(path)
+# Largest input file (scene file or manifest) read, in bytes (documented cap).
+MAX_INPUT_BYTES = 16 * 1024 * 1024
+
+
+def read_text(path: str | os.PathLike, limit: int = MAX_INPUT_BYTES) -> str:
+    """The UTF-8 text of an input file; UsageError naming it when it cannot be
+    read, is not a regular file (a FIFO, a device such as /dev/zero, a folder)
+    or is larger than ``limit`` bytes (at most ``limit + 1`` bytes are read)."""
+    name = one_line(path)
     try:
-        return Path(path).read_text(encoding="utf-8")
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0))
     except FileNotFoundError:
         raise UsageError(f"{name}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise UsageError(f"{name}: cannot read: {exc}") from None
+    except OSError as exc:
+        raise UsageError(f"{name}: cannot read: {exc.strerror or exc}") from None
+    try:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            raise UsageError(f"{name}: not a regular file ({_kind(info.st_mode)}); expected "
+                             "a JSON file")
+        chunks, size = [], 0
+        while size <= limit:
+            chunk = os.read(fd, min(1 << 20, limit + 1 - size))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+    except OSError as exc:
+        raise UsageError(f"{name}: cannot read: {exc.strerror or exc}") from None
+    finally:
+        os.close(fd)
+    if size > limit:
+        raise UsageError(f"{name}: larger than the {limit // (1024 * 1024)} MiB an input "
+                         "file may have")
+    try:
+        return b"".join(chunks).decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise UsageError(f"{name}: not UTF-8 text (byte {exc.start}); expected a JSON "
+                         "file") from None
+
+
+def _kind(mode: int) -> str:
+    for test, word in ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO"),
+                       (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+                       (stat.S_ISSOCK, "a socket"), (stat.S_ISLNK, "a symbolic link")):
+        if test(mode):
+            return word
+    return "not a plain file"
+
+
+# Integers of more digits than this are not converted (Python refuses beyond 4,300
+# and no scene needs a tenth of it); they stand in as BigNumber (infinite).
+_MAX_DIGITS = 64
+
+
+def _parse_int(text: str) -> int | float:
+    digits = len(text.lstrip("-"))
+    return BigNumber(digits) if digits > _MAX_DIGITS else int(text)
+
+
+def json_loads(text: str):
+    """``json.loads`` for input files: an integer of thousands of digits becomes a
+    ``BigNumber`` (refused, with its place, by the checks of numbers) rather than
+    an exception of the parser."""
+    return json.loads(text, parse_int=_parse_int)

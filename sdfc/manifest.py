@@ -112,7 +112,7 @@ def load(path: str | os.PathLike) -> Plan:
     name = str(path)
     text = files.read_text(path)
     try:
-        data = json.loads(text)
+        data = files.json_loads(text)
     except json.JSONDecodeError as exc:
         raise ManifestError("/", f"valid JSON (line {exc.lineno}, column {exc.colno}: "
                             f"{exc.msg})", source=name, show_got=False) from None

@@ -137,7 +137,7 @@ def make(op: str, params: dict, children: Sequence[Node] = (), color=None,
     n = len(children)
     if n < spec.min_children or (spec.max_children is not None and n > spec.max_children):
         raise SceneError(f"{where}/children", f"{spec.arity_text()} children for {op}",
-                         f"{n}", show_got=True)
+                         n, show_got=True)
     for i, c in enumerate(children):
         if not isinstance(c, Node):
             raise SceneError(f"{where}/children", "sdfc nodes", c)

@@ -16,6 +16,18 @@ from .errors import SceneError
 
 REQUIRED: Any = object()  # marker: the parameter has no default
 
+# Every number of a scene is used as a 32-bit float by the shader, often squared
+# or summed with others (lengths, norms, products of a radius and a rate): so a
+# number's magnitude is at most MAX_MAGNITUDE and, unless it is 0, at least
+# MIN_MAGNITUDE, which keeps it, its square and the norm of a vector of three of
+# them finite and normal in float32 (whose range is about 1.2e-38 to 3.4e38).
+MAX_MAGNITUDE = 1e18
+MIN_MAGNITUDE = 1e-18
+MAGNITUDE_TEXT = "(each number of magnitude at most 1e18 and, unless 0, at least 1e-18: " \
+    "32-bit floats with room for squares)"
+# Integers go to the shader as 32-bit ints.
+MAX_INT = 2 ** 31 - 1
+
 KINDS = ("float", "vec3", "int", "enum", "color", "floats", "vec3s")
 
 
@@ -87,6 +99,9 @@ class Param:
             if isinstance(value, bool) or not isinstance(value, int):
                 if not (isinstance(value, float) and value.is_integer()):
                     raise SceneError(path, self.expected(), value)
+            if not -MAX_INT <= value <= MAX_INT:
+                raise SceneError(path, f"{self.expected()} of magnitude at most {MAX_INT}",
+                                 value)
             value = int(value)
             self._check_range((value,), path, value)
             return value
@@ -95,6 +110,7 @@ class Param:
             if number is None:
                 raise SceneError(path, self.expected(), value)
             self._check_range((number,), path, value)
+            self._check_magnitude((number,), path, value)
             return number
         if self.kind in ("floats", "vec3s"):
             return self._check_list(value, path)
@@ -107,6 +123,7 @@ class Param:
         self._check_range(numbers, path, value)
         if self.nonzero and not any(numbers):
             raise SceneError(path, self.expected(), value)
+        self._check_magnitude(numbers, path, value)
         return numbers
 
     def _check_list(self, value: Any, path: str) -> tuple:
@@ -118,6 +135,7 @@ class Param:
             if any(x is None for x in numbers):
                 raise SceneError(path, self.expected(), value)
             self._check_range(numbers, path, value)
+            self._check_magnitude(numbers, path, value)
             return numbers
         item = Param(self.name, "vec3", self.doc)
         return tuple(item.check(v, f"{path}/{i}") for i, v in enumerate(value))
@@ -129,6 +147,11 @@ class Param:
                 raise SceneError(path, self.expected(), raw)
             if hi is not None and n > hi:
                 raise SceneError(path, self.expected(), raw)
+
+    def _check_magnitude(self, numbers: tuple, path: str, raw: Any) -> None:
+        for n in numbers:
+            if abs(n) > MAX_MAGNITUDE or (n != 0 and abs(n) < MIN_MAGNITUDE):
+                raise SceneError(path, f"{self.expected()} {MAGNITUDE_TEXT}", raw)
 
     def to_json(self, value: Any) -> Any:
         if self.kind == "vec3s":
@@ -170,10 +193,25 @@ class Param:
 
 
 def _finite(value: Any) -> float | None:
+    """``value`` as a finite float, or None (not a number, infinite, NaN, or an
+    integer too large for a float)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         return None
-    number = float(value)
+    try:
+        number = float(value)
+    except OverflowError:
+        return None
     return number if math.isfinite(number) else None
+
+
+def finite_number(value: Any) -> float | None:
+    """``value`` as a finite float within the magnitudes a scene accepts (see
+    ``MAX_MAGNITUDE``), or None."""
+    number = _finite(value)
+    if number is None or abs(number) > MAX_MAGNITUDE or (
+            number != 0 and abs(number) < MIN_MAGNITUDE):
+        return None
+    return number
 
 
 def _num(x: float) -> str:

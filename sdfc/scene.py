@@ -34,6 +34,8 @@ class Scene:
     lights: tuple[Light, ...] = DEFAULT_LIGHTS
     background: Background = field(default_factory=Background)
     settings: RenderSettings = field(default_factory=RenderSettings)
+    # The file the scene came from (errors of rules checked while compiling name it).
+    source: str | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.root, Node):
@@ -42,18 +44,23 @@ class Scene:
             raise SceneError("/scene/op", "a shape (a blob field goes under blend)",
                              self.root.op)
         if self.root.depth > MAX_DEPTH:
-            raise SceneError("/scene", f"nesting at most {MAX_DEPTH} nodes deep",
-                             f"{self.root.depth} levels")
+            raise SceneError("/scene", f"nesting at most {MAX_DEPTH} nodes deep (this tree "
+                             f"is {self.root.depth} deep)", show_got=False)
         object.__setattr__(self, "lights", tuple(self.lights))
         if len(self.lights) > MAX_LIGHTS:
-            raise SceneError("/lights", f"at most {MAX_LIGHTS} lights", f"{len(self.lights)}")
+            raise SceneError("/lights", f"at most {MAX_LIGHTS} lights", len(self.lights))
 
     # ------------------------------------------------------------ compiler
     @cached_property
     def program(self) -> Program:
         """The lowered, linearized scene (cached), large unions accelerated as
         the ``accel`` setting says."""
-        return linearize(lower(self.root), self.settings.accel)
+        try:
+            return linearize(lower(self.root), self.settings.accel)
+        except SceneError as exc:
+            if self.source and not exc.source:
+                raise exc.with_source(self.source) from None
+            raise
 
     @property
     def lipschitz(self) -> float:
@@ -181,7 +188,7 @@ class Scene:
     def replace(self, **changes: Any) -> Scene:
         """A copy with some of root, camera, lights, background, settings changed."""
         values = {k: getattr(self, k) for k in ("root", "camera", "lights", "background",
-                                                 "settings")}
+                                                 "settings", "source")}
         values.update(changes)
         return Scene(**values)
 

@@ -23,7 +23,7 @@ from .nodes import MAX_DEPTH, Node, make
 from .settings import Background, Camera, Light, RenderSettings
 
 TOP_LEVEL = ("scene", "defs", "camera", "lights", "background", "render", "animation")
-DEF_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_.-]{0,63}$")
+DEF_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]{0,63}")  # the whole name: fullmatch
 NODE_KEYS = ("op", "color", "children")
 # JSON nesting allowed: the top object, then two levels per node (its object and
 # its children array), then one for a vector parameter of the deepest node.
@@ -54,7 +54,7 @@ def parse(text: str, source: str = "<string>") -> Any:
         raise exc.with_source(source) from None
     try:
         with deep_recursion():
-            return json.loads(text)
+            return files.json_loads(text)
     except json.JSONDecodeError as exc:
         raise SceneError("/", f"valid JSON (line {exc.lineno}, column {exc.colno}: "
                          f"{exc.msg})", source=source, show_got=False) from None
@@ -100,7 +100,7 @@ def _from_dict(data: Any, source: str, scene_cls) -> Scene:  # noqa: F821
         render = RenderSettings.from_json(data.get("render", {}), "/render")
         kwargs = {} if lights_t is None else {"lights": lights_t}
         return scene_cls(root, camera=camera, background=background, settings=render,
-                         **kwargs)
+                         source=None if source == "<dict>" else source, **kwargs)
     except SceneError as exc:
         raise exc.with_source(source) from None
 
@@ -135,7 +135,7 @@ def _build_defs(data: Any) -> dict[str, _Def]:
     if not isinstance(data, dict):
         raise SceneError("/defs", "an object of named nodes", data)
     for name in data:
-        if not DEF_NAME.match(name):
+        if not isinstance(name, str) or not DEF_NAME.fullmatch(name):
             raise SceneError(f"/defs/{_escape(name)}", "a name of letters, digits, _ . - "
                              "(starting with a letter or _, at most 64)", name)
     deps = {name: _refs_in(node) for name, node in data.items()}

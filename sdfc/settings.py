@@ -93,9 +93,12 @@ class Camera(Record):
 
     def __post_init__(self) -> None:
         self._checked()
-        forward = np.subtract(self.target, self.eye)
+        # As the shader holds them (32-bit floats): an eye and a target that differ
+        # only beyond float32's precision give a zero view direction, NaN rays.
+        forward = np.subtract(np.float32(self.target), np.float32(self.eye), dtype=np.float64)
         if not np.linalg.norm(forward) > 0:
-            raise SceneError("Camera.target", "a point other than the eye", self.target)
+            raise SceneError("Camera.target", "a point other than the eye (as 32-bit floats)",
+                             self.target)
         if np.linalg.norm(np.cross(forward, self.up)) < 1e-9 * np.linalg.norm(forward):
             raise SceneError("Camera.up", "a direction not parallel to the view", self.up)
 

@@ -101,7 +101,7 @@ BAD = [
     ("extra parameter", '{"scene": {"op": "sphere", "radius": 1, "size": 2}}',
      "/scene/size: no such parameter of sphere"),
     ("wrong type", '{"scene": {"op": "sphere", "radius": "big"}}',
-     "/scene/radius: a finite number > 0, got 'big'"),
+     "/scene/radius: a finite number > 0, got a string of 3 characters"),
     ("NaN", '{"scene": {"op": "sphere", "radius": NaN}}', "/scene/radius: a finite number"),
     ("infinity", '{"scene": {"op": "sphere", "radius": 1e999}}',
      "/scene/radius: a finite number > 0, got inf"),
@@ -111,7 +111,7 @@ BAD = [
     ("zero scale", '{"scene": {"op": "scale", "factor": 0, "children": [{"op": "sphere", '
      '"radius": 1}]}}', "/scene/factor: a finite number > 0, got 0"),
     ("children count", '{"scene": {"op": "translate", "offset": [0,0,0], "children": []}}',
-     "/scene/children: 1 children for translate, got '0'"),
+     "/scene/children: 1 children for translate, got 0"),
     ("vector length", '{"scene": {"op": "box", "size": [1, 2]}}',
      "/scene/size: an array of 3 finite numbers > 0"),
     ("image too big", '{"scene": {"op": "sphere", "radius": 1}, "render": {"width": 100000}}',

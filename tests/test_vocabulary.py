@@ -151,7 +151,7 @@ def test_definitions_become_one_function(tmp_path):
     ({"loop": {"op": "translate", "offset": [0, 0, 0], "children": [{"ref": "loop"}]}},
      {"ref": "loop"}, "/defs/loop: a definition that does not refer to itself"),
     ({"wheel": WHEEL}, {"ref": "wheels"}, "/scene/ref: the name of a definition (wheel), "
-     "got 'wheels'"),
+     "got a string of 6 characters"),
     ({"bad name": WHEEL}, WHEEL, "/defs/bad name: a name of letters"),
     ({"wheel": WHEEL}, {"ref": "wheel", "radius": 2}, "/scene/radius: only ref and color"),
 ])
