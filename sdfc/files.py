@@ -37,7 +37,7 @@ def check_output(path: str | os.PathLike) -> None:
     target = Path(path)
     try:
         info = os.lstat(target)
-    except FileNotFoundError:
+    except (FileNotFoundError, NotADirectoryError):  # the folder is checked below
         info = None
     except OSError as exc:
         raise UsageError(f"{name}: cannot write: {exc.strerror or exc}") from None

@@ -28,6 +28,9 @@ NODE_KEYS = ("op", "color", "children")
 # JSON nesting allowed: the top object, then two levels per node (its object and
 # its children array), then one for a vector parameter of the deepest node.
 _JSON_DEPTH = 2 * MAX_DEPTH + 1
+# Most node objects a scene file may hold (documented cap): 100,000 nodes (50,000
+# translated spheres, a 7 MB file) load and compile in about 20 s and 0.5 GB.
+MAX_NODES = 100_000
 
 
 def load(source: str | os.PathLike | dict) -> Scene:  # noqa: F821
@@ -74,6 +77,7 @@ def _from_dict(data: Any, source: str, scene_cls) -> Scene:  # noqa: F821
             from .animation import check_block
 
             check_block(data["animation"], "/animation")
+        _check_count(data)
         defs = _build_defs(data.get("defs", {}))
         used: set[str] = set()
         root = node_from_json(data["scene"], "/scene", defs, used)
@@ -103,6 +107,28 @@ def _from_dict(data: Any, source: str, scene_cls) -> Scene:  # noqa: F821
                          source=None if source == "<dict>" else source, **kwargs)
     except SceneError as exc:
         raise exc.with_source(source) from None
+
+
+def _check_count(data: dict) -> None:
+    """Refuse a scene file of more than ``MAX_NODES`` node objects (the scene and
+    its definitions; a reference counts as one), before building any."""
+    roots = [("/scene", data["scene"])]
+    if isinstance(data.get("defs"), dict):
+        roots += [(f"/defs/{_escape(str(k))}", v) for k, v in data["defs"].items()]
+    count = 0
+    for where, root in roots:
+        stack = [root]
+        while stack:
+            obj = stack.pop()
+            if not isinstance(obj, dict):
+                continue
+            count += 1
+            if count > MAX_NODES:
+                raise SceneError(where, f"a scene of at most {MAX_NODES:,} nodes (scene and "
+                                 "definitions together)", show_got=False)
+            children = obj.get("children")
+            if isinstance(children, list):
+                stack.extend(children)
 
 
 class SceneWarning(UserWarning):
@@ -268,8 +294,30 @@ def deep_recursion() -> Iterator[None]:
         sys.setrecursionlimit(old)
 
 
+_STRING = re.compile(r'"[^"\\]*(?:\\.[^"\\]*)*"')
+
+
 def _check_nesting(text: str) -> None:
     """Refuse JSON nested deeper than the cap, naming the path where it is crossed."""
+    if _max_depth(text) <= _JSON_DEPTH:
+        return
+    _locate_nesting(text)
+
+
+def _max_depth(text: str) -> int:
+    """Deepest nesting of objects and arrays in JSON text (strings skipped); fast,
+    in C: a regular expression and numpy."""
+    import numpy as np
+
+    codes = np.frombuffer(_STRING.sub("", text).encode("utf-8", "replace"), np.uint8)
+    steps = (((codes == 123) | (codes == 91)).astype(np.int32)
+             - ((codes == 125) | (codes == 93)).astype(np.int32))
+    return int(np.cumsum(steps).max(initial=0))
+
+
+def _locate_nesting(text: str) -> None:
+    """The slow scan of ``_check_nesting``: raise naming the path where the cap is
+    crossed."""
     frames: list[list] = []  # [kind, key or index]
     i, n = 0, len(text)
     key: str | None = None

@@ -1,0 +1,332 @@
+"""Hostile and broken input: every case is refused with exit 2 and one located line,
+no traceback, and no file written."""
+
+from __future__ import annotations
+
+import errno
+import json
+import os
+import resource
+import subprocess
+import sys
+import warnings
+
+import pytest
+from click.testing import CliRunner
+from conftest import ROOT, run_cli
+
+import sdfc
+from sdfc import cli, files, sceneio
+from sdfc.errors import SceneError, UsageError
+
+SPHERE = ROOT / "scenes" / "sphere.json"
+
+
+def invoke(*args):
+    """The CLI in this process (click's runner): exit code, stdout, stderr."""
+    res = CliRunner().invoke(cli.main, [str(a) for a in args])
+    if res.exception and not isinstance(res.exception, SystemExit):
+        raise res.exception
+    return res.exit_code, res.stdout, res.stderr
+
+
+def one_error_line(stderr: str) -> str:
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1, stderr
+    assert lines[0].startswith("sdfc: error: "), stderr
+    assert "Traceback" not in stderr
+    return lines[0]
+
+
+def write_scene(tmp_path, text: str, name: str = "s.json"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def sphere(radius) -> str:
+    return '{"scene": {"op": "sphere", "radius": ' + radius + "}}"
+
+
+# ------------------------------------------------------------------ numbers
+NUMBERS = [
+    ("20-digit radius", sphere("1" + "0" * 19), "/scene/radius"),
+    ("5,000-digit radius", sphere("9" * 5000), "/scene/radius"),
+    ("400-digit radius", sphere("9" * 400), "/scene/radius"),
+    ("1e308 radius", sphere("1e308"), "/scene/radius"),
+    ("4e38 radius", sphere("4e38"), "/scene/radius"),
+    ("1e-38 radius", sphere("1e-38"), "/scene/radius"),
+    ("tiny axis", '{"scene": {"op": "rotate", "axis": [1e-200, 0, 0], "angle": 30, '
+     '"children": [{"op": "box", "size": [1, 1, 1]}]}}', "/scene/axis"),
+    ("huge fps", '{"scene": {"op": "sphere", "radius": 1}, "animation": {"fps": '
+     + "1" * 30 + "}}", "/animation/fps"),
+    ("5,000-digit fps", '{"scene": {"op": "sphere", "radius": 1}, "animation": {"fps": '
+     + "1" * 5000 + "}}", "/animation/fps"),
+    ("huge integer", '{"scene": {"op": "circular", "count": ' + "9" * 30 + ', "children": '
+     '[{"op": "sphere", "radius": 0.1}]}}', "/scene/count"),
+    ("huge seed", '{"scene": {"op": "displace", "amplitude": 0.1, "seed": 99999999999, '
+     '"children": [{"op": "sphere", "radius": 1}]}}', "/scene/seed"),
+    ("huge offset", '{"scene": {"op": "translate", "offset": [1e30, 0, 0], "children": '
+     '[{"op": "sphere", "radius": 1}]}}', "/scene/offset"),
+    ("huge key value", '{"scene": {"op": "sphere", "radius": [[0, 1], [1, 1e300]]}}',
+     "/scene/radius/1/1"),
+    ("huge key time", '{"scene": {"op": "sphere", "radius": [[0, 1], [1e300, 2]]}}',
+     "/scene/radius/1/0"),
+    ("huge camera", '{"scene": {"op": "sphere", "radius": 1}, "camera": {"eye": [4e38, 0, 0]}}',
+     "/camera/eye"),
+    ("eye at target in float32", '{"scene": {"op": "sphere", "radius": 1}, "camera": '
+     '{"eye": [1, 0, 0], "target": [1.00000000001, 0, 0]}}', "/camera/target"),
+    ("tiny light direction", '{"scene": {"op": "sphere", "radius": 1}, "lights": '
+     '[{"direction": [1e-30, 0, 0]}]}', "/lights/0/direction"),
+]
+
+
+@pytest.mark.parametrize("text,path", [c[1:] for c in NUMBERS], ids=[c[0] for c in NUMBERS])
+@pytest.mark.parametrize("command", [
+    ("compile", "--no-validate", "--target", "shadertoy"),
+    ("compile", "--no-validate", "--inline"),
+    ("info",),
+])
+def test_numbers_out_of_float32_range_are_refused(tmp_path, text, path, command):
+    if command == ("info",) and "[[" in text:
+        pytest.skip("sdfc info reads still scenes only")
+    scene = write_scene(tmp_path, text)
+    out = tmp_path / "out.glsl"
+    args = [*command, scene] + (["-o", out] if command[0] == "compile" else [])
+    code, _, err = invoke(*args)
+    assert code == 2, err
+    line = one_error_line(err)
+    assert line.startswith(f"sdfc: error: {scene}: {path}: "), line
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("text,path", [c[1:] for c in NUMBERS[:6]], ids=[c[0] for c in NUMBERS[:6]])
+def test_check_refuses_them_as_well(tmp_path, text, path):
+    scene = write_scene(tmp_path, text)
+    res = run_cli("check", scene, "--size", "8x8", "--points", "16")
+    assert res.returncode == 2, res.stderr
+    assert one_error_line(res.stderr).startswith(f"sdfc: error: {scene}: {path}: ")
+
+
+def test_the_magnitude_limits_are_documented_and_inclusive():
+    ok = sdfc.sphere(radius=1e18), sdfc.sphere(radius=1e-18), sdfc.box(size=(1e-18, 1, 1e18))
+    assert all(isinstance(n, sdfc.Node) for n in ok)
+    for bad in (1.0000001e18, 0.99e-18, -2e18):
+        with pytest.raises(SceneError, match="magnitude at most 1e18"):
+            sdfc.translate((bad, 0, 0), sdfc.sphere(radius=1))
+    text = (ROOT / "README.md").read_text()
+    assert "1e18" in text and "1e-18" in text
+
+
+def test_the_field_of_scenes_at_the_limits_is_finite():
+    import numpy as np
+
+    for radius in (1e18, 1e-18):
+        scene = sdfc.Scene(sdfc.sphere(radius=radius))
+        d = scene.distance(np.zeros((1, 3)))
+        assert np.all(np.isfinite(d))
+        assert np.isfinite(scene.lipschitz)
+
+
+# ------------------------------------------------------------------ messages
+def test_errors_of_rules_checked_while_compiling_name_the_file(tmp_path):
+    cases = [
+        ('{"scene": {"op": "circular", "count": 6, "children": [{"op": "sphere", "radius": 5}]}}',
+         "/scene/count"),
+        ('{"scene": {"op": "repeat", "period": [1, 1, 1], "children": [{"op": "sphere", '
+         '"radius": 5}]}}', "/scene/period"),
+    ]
+    for text, path in cases:
+        scene = write_scene(tmp_path, text)
+        code, _, err = invoke("compile", "--no-validate", scene)
+        assert code == 2, err
+        assert one_error_line(err).startswith(f"sdfc: error: {scene}: {path}"), err
+    with pytest.raises(SceneError) as info:
+        _ = sdfc.load(scene).program
+    assert info.value.source == str(scene)
+
+
+@pytest.mark.parametrize("text", [
+    '{"scene": {"op": "sphere", "radius": 1, "x\\ny": 2}}',
+    '{"scene": {"op": "sphere", "radius": 1}, "x\\u2028y\\u001b[2J": 2}',
+    '{"scene": {"op": "sphere", "radius": 1}, "render": {"a\\r\\nb": 1}}',
+])
+def test_keys_holding_control_characters_give_one_line(tmp_path, text):
+    scene = write_scene(tmp_path, text)
+    code, _, err = invoke("info", scene)
+    assert code == 2
+    line = one_error_line(err)
+    assert "\x1b" not in line and "\u2028" not in line and "\r" not in line
+
+
+def test_a_file_name_holding_a_newline_gives_one_line(tmp_path):
+    scene = tmp_path / "bad\nname.json"
+    scene.write_text(sphere("-1"))
+    code, _, err = invoke("info", scene)
+    assert code == 2
+    assert "bad\\nname.json: /scene/radius" in one_error_line(err)
+
+
+@pytest.mark.parametrize("name", ["a\n", "a\nb", "\na", "a\r", "b\u2028"])
+def test_definition_names_are_matched_whole(tmp_path, name):
+    data = {"scene": {"ref": name}, "defs": {name: {"op": "sphere", "radius": 1}}}
+    with pytest.raises(SceneError, match="a name of letters"):
+        sdfc.load(data)
+
+
+def test_messages_do_not_copy_string_content(tmp_path):
+    secret = "ghp_" + "S3CR3T" * 8
+    for data in ({"scene": {"op": "sphere", "radius": secret}},
+                 {"scene": {"op": secret}},
+                 {"scene": {"ref": secret}},
+                 {"scene": {"op": "sphere", "radius": 1}, "render": {"tracer": secret}},
+                 {"token": secret}):
+        scene = write_scene(tmp_path, json.dumps(data))
+        code, _, err = invoke("info", scene)
+        assert code == 2
+        line = one_error_line(err)
+        assert "S3CR3T" not in line and "a string of 52 characters" in line, line
+
+
+# ------------------------------------------------------------------ input files
+def test_an_input_that_is_not_a_regular_file_is_refused_at_once(tmp_path):
+    fifo = tmp_path / "scene.json"
+    os.mkfifo(fifo)
+    for path in (fifo, "/dev/zero"):
+        # A FIFO without a writer blocks a reader forever, /dev/zero fills the memory.
+        res = subprocess.run([sys.executable, "-m", "sdfc", "info", str(path)],
+                             capture_output=True, text=True, timeout=60, cwd=ROOT,
+                             preexec_fn=lambda: resource.setrlimit(
+                                 resource.RLIMIT_AS, (4 << 30, 4 << 30)))
+        assert res.returncode == 2
+        assert "not a regular file" in one_error_line(res.stderr)
+
+
+def test_an_input_larger_than_the_cap_is_refused(tmp_path):
+    big = tmp_path / "big.json"
+    with open(big, "wb") as fh:
+        fh.write(b'{"scene": {"op": "sphere", "radius": 1}}')
+        fh.write(b" " * files.MAX_INPUT_BYTES)
+    with pytest.raises(UsageError, match="larger than the 16 MiB"):
+        sdfc.load(big)
+    small = tmp_path / "small.json"
+    small.write_text('{"scene": {"op": "sphere", "radius": 1}}' + " " * 1000)
+    assert files.read_text(small, limit=1041).startswith("{")
+    with pytest.raises(UsageError, match="larger than"):
+        files.read_text(small, limit=1039)
+
+
+def test_a_scene_of_more_nodes_than_the_cap_is_refused_quickly(tmp_path):
+    import time
+
+    kids = [{"op": "sphere", "radius": 0.1}] * sceneio.MAX_NODES
+    scene = write_scene(tmp_path, json.dumps({"scene": {"op": "union", "children": kids}}))
+    start = time.perf_counter()
+    with pytest.raises(SceneError, match="at most 100,000 nodes"):
+        sdfc.load(scene)
+    assert time.perf_counter() - start < 10
+    defs = {"d": {"op": "union", "children": kids[:60_000]}}
+    with pytest.raises(SceneError, match="at most 100,000 nodes"):
+        sdfc.load({"scene": {"op": "union", "children": kids[:50_000]}, "defs": defs})
+
+
+def test_deep_nesting_is_still_located_after_the_fast_depth_check():
+    text = '{"scene": ' + '{"op": "offset", "radius": 0.1, "children": [' * 1001 \
+        + '{"op": "sphere", "radius": 1}' + "]}" * 1001 + "}"
+    with pytest.raises(SceneError, match="nesting at most 1000 nodes deep"):
+        sdfc.loads(text)
+    quoted = '{"scene": {"op": "sphere", "radius": 1, "x": "' + "[" * 5000 + '"}}'
+    with pytest.raises(SceneError, match="/scene/x: no such parameter"):
+        sdfc.loads(quoted)  # brackets inside strings do not count
+
+
+# ------------------------------------------------------------------ outputs
+def test_outputs_that_are_not_regular_files_are_refused(tmp_path):
+    fifo = tmp_path / "fifo.frag"
+    os.mkfifo(fifo)
+    target = tmp_path / "target.txt"
+    target.write_text("keep me")
+    link = tmp_path / "link.frag"
+    link.symlink_to(target)
+    folder = tmp_path / "folder.frag"
+    folder.mkdir()
+    for out, what in ((fifo, "a FIFO"), (link, "a symbolic link"), (folder, "a folder"),
+                      ("/dev/null", "a character device")):
+        for args in (("compile", SPHERE, "--no-validate", "-o", out),
+                     ("compile", SPHERE, "--no-validate", "--target", "shadertoy", "-o", out),
+                     ("render", SPHERE, "--backend", "numpy", "--size", "4x4", "-o", out)):
+            code, _, err = invoke(*args)
+            assert code == 2, err
+            assert f"{out}: {what}, not a regular file" in one_error_line(err)
+    assert fifo.is_fifo() and link.is_symlink() and target.read_text() == "keep me"
+    assert folder.is_dir() and not list(folder.iterdir())
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fifo.frag", "folder.frag",
+                                                          "link.frag", "target.txt"]
+
+
+def test_an_output_into_a_missing_folder_is_refused(tmp_path):
+    out = tmp_path / "no" / "such" / "x.frag"
+    code, _, err = invoke("compile", SPHERE, "--no-validate", "-o", out)
+    assert code == 2
+    assert "no such folder" in one_error_line(err)
+    code, _, err = invoke("compile", SPHERE, "--no-validate", "-o", tmp_path / "x.frag",
+                          "--table", out)
+    assert code == 2 and not (tmp_path / "x.frag").exists()
+
+
+def test_an_output_onto_a_file_as_folder_is_refused(tmp_path):
+    (tmp_path / "plain").write_text("x")
+    code, _, err = invoke("compile", SPHERE, "--no-validate", "-o", tmp_path / "plain" / "x")
+    assert code == 2 and "is not a folder" in one_error_line(err)
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
+def test_an_output_into_a_read_only_folder_is_refused(tmp_path):
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    folder.chmod(0o555)
+    try:
+        code, _, err = invoke("compile", SPHERE, "--no-validate", "-o", folder / "x.frag")
+        assert code == 2 and "permission denied" in one_error_line(err)
+    finally:
+        folder.chmod(0o755)
+
+
+def test_a_write_that_fails_midway_is_one_line_and_leaves_nothing(tmp_path, monkeypatch):
+    """A full disk (ENOSPC from the file system): simulated at fsync, the one call
+    a full file system fails on for sure."""
+    def full(fd):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(files.os, "fsync", full)
+    out = tmp_path / "x.frag"
+    code, _, err = invoke("compile", SPHERE, "--no-validate", "-o", out)
+    assert code == 2
+    assert one_error_line(err) == f"sdfc: error: {out}: cannot write: No space left on device"
+    assert not list(tmp_path.iterdir())
+
+
+def test_the_shadertoy_export_keeps_the_file_name_in_its_comment(tmp_path):
+    scene = tmp_path / "x\nvoid main() {}\\\n#define A.json"
+    scene.write_text(SPHERE.read_text())
+    code, out, err = invoke("compile", scene, "--target", "shadertoy", "--no-validate")
+    assert code == 0, err
+    first = out.splitlines()[0]
+    assert first.startswith("// x?void main() {}??#define A: a signed distance"), first
+    assert not any(line.startswith(("void main()", "#define A")) for line in out.splitlines())
+    code, page, err = invoke("compile", scene, "--target", "html", "--no-validate")
+    assert code == 0 and "<title>x?void main() {}??#define A (sdfc)</title>" in page
+
+
+def test_the_warning_of_an_unused_definition_is_one_line(tmp_path):
+    scene = write_scene(tmp_path, json.dumps({"scene": {"op": "sphere", "radius": 1},
+                                              "defs": {"spare": {"op": "sphere",
+                                                                 "radius": 1}}}),
+                        "a\nb.json")
+    res = run_cli("info", scene)
+    assert res.returncode == 0
+    assert res.stderr.strip() == f"sdfc: warning: {tmp_path}/a\\nb.json: /defs/spare: " \
+        "defined but never used"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sdfc.load(scene)
