@@ -26,6 +26,7 @@ import os
 import signal
 import socket
 import sys
+import tempfile
 import threading
 import time
 import uuid
@@ -46,7 +47,7 @@ from typing import Any
 
 from . import files, outputs
 from .animation import Animation
-from .errors import BatchError, GLContextError, SdfcError, UsageError
+from .errors import BatchError, GLContextError, SdfcError, UsageError, one_line
 from .manifest import Job, Plan, Sequence
 
 DIED = "its worker process died (killed, or out of memory)"
@@ -181,7 +182,7 @@ class InProcess:
                 yield queued.popleft().result()
 
     def abort(self) -> None:
-        """Stop at once (nothing runs in the background here)."""
+        """Stop at once (nothing but the file writer runs in the background here)."""
 
     def close(self) -> None:
         """Release what the executor holds."""
@@ -503,6 +504,7 @@ def run(plan: Plan, executor: Any = None, *, resume: bool = False,
     executor = executor or InProcess()
     report_path = report_path or plan.report
     started = datetime.now(UTC)
+    wall_start = time.time()
     t0 = time.perf_counter()
     jobs = list(plan.jobs)
     results: dict[int, dict] = {}
@@ -550,6 +552,8 @@ def run(plan: Plan, executor: Any = None, *, resume: bool = False,
         _restore_sigterm(previous)
         progress.close()
         _sweep(folders)
+    if interrupted is not None or fatal is not None or crashed is not None:
+        _salvage(jobs, results, wall_start)
     rows = []
     for job in jobs:
         rows.append(results.get(job.index) or _result(job, "not run"))
@@ -569,16 +573,65 @@ def run(plan: Plan, executor: Any = None, *, resume: bool = False,
         "summary": {"jobs": len(rows), **{k.replace(" ", "_"): v for k, v in counts.items()},
                     "sequences": len(sequences),
                     "programs_compiled": sum(r.get("compiled", 0) for r in rows),
-                    "workers": len({r["worker"] for r in rows if r["status"] == "ok"})},
+                    "workers": len({r["worker"] for r in rows
+                                    if r["status"] == "ok" and r["worker"]})},
         "jobs": [{k: v for k, v in r.items() if k not in ("index", "fatal")} for r in rows],
         "sequences": sequences,
     }
     if report_path:
-        Path(report_path).parent.mkdir(parents=True, exist_ok=True)
-        files.write_text(report_path, json.dumps(report, indent=1) + "\n")
+        written = _write_report(report_path, report, progress)
+        if written != report_path:
+            failed += 1  # the report is part of the batch's output
+            report_path = written
     if crashed is not None:
         raise crashed
     return Outcome(report, report_path, failed, fatal, interrupted)
+
+
+def _write_report(path: str, report: dict, progress: Progress) -> str | None:
+    """Write the report at ``path``; when it cannot be written there (a read-only
+    folder, a full disk, a file that is not an earlier report), in the temporary
+    folder instead, saying so: the path written, or None."""
+    from .manifest import check_report
+
+    text = json.dumps(report, indent=1) + "\n"
+    try:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        check_report(path)
+        files.write_text(path, text)
+        return path
+    except (SdfcError, OSError) as exc:
+        reason = str(exc) if isinstance(exc, SdfcError) else (exc.strerror or str(exc))
+    fallback = os.path.join(tempfile.gettempdir(),
+                            f"sdfc-report-{os.getpid()}-{int(time.time())}.json")
+    try:
+        files.write_text(fallback, text)
+    except (SdfcError, OSError):
+        progress.warn(f"error: cannot write the report to {one_line(path)} ({one_line(reason)})"
+                      " nor to the temporary folder")
+        return None
+    progress.warn(f"error: cannot write the report to {one_line(path)} ({one_line(reason)}); "
+                  f"wrote it to {fallback}")
+    return fallback
+
+
+def _salvage(jobs: list[Job], results: dict[int, dict], since: float) -> None:
+    """After an interruption: a job without a result whose files are all complete
+    and were written by this run (modified since ``since``, the run's start) was
+    finished when the batch stopped; report it as done, not as "not run"."""
+    for job in jobs:
+        if job.index in results or not job.outputs:
+            continue
+        try:
+            done = all(outputs.is_complete(p) and os.stat(p).st_mtime >= since - 0.05
+                       for _, p in job.outputs)
+        except OSError:
+            done = False
+        if done:
+            row = _result(job, "ok")
+            row["worker"] = None
+            row["note"] = "finished when the batch stopped (its files are complete)"
+            results[job.index] = row
 
 
 def _assemble(seq: Sequence, results: dict[int, dict], resume: bool,

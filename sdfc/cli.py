@@ -209,7 +209,8 @@ def render(scenes: tuple[str, ...], output: str | None, size: str | None, backen
     if contact_sheet:
         data["contact_sheet"] = {"output": contact_sheet}
     try:
-        plan = manifest.plan(data, Path("."), "command line")
+        # The user's own command line: its paths may lead anywhere.
+        plan = manifest.plan(data, Path("."), "command line", allow_outside=True)
     except SdfcError as exc:
         raise UsageError(_option_error(exc)) from None
     _run_batch(plan, jobs, device, shard, resume, scheduler, report, quiet)
@@ -266,8 +267,15 @@ def _render_one(scene: str, output: str | None, wh: tuple[int, int] | None, back
 @click.argument("manifest_file", metavar="MANIFEST", type=click.Path(dir_okay=False))
 @click.option("--dry-run", is_flag=True,
               help="List the jobs and the files each would write; render nothing.")
+@click.option("--output-root", metavar="DIR",
+              help="Folder the manifest's outputs and report are relative to and must stay "
+              "in (default: the manifest's folder).")
+@click.option("--allow-outside", is_flag=True,
+              help="Let the manifest's outputs and report go outside that folder (absolute "
+              "paths, '..'); without it such a manifest is refused before any rendering.")
 @_batch_options
-def batch(manifest_file: str, dry_run: bool, jobs: int, device: str | None, shard: str | None,
+def batch(manifest_file: str, dry_run: bool, output_root: str | None, allow_outside: bool,
+          jobs: int, device: str | None, shard: str | None,
           resume: bool, scheduler: str | None, report: str | None, quiet: bool) -> None:
     """Run the batch MANIFEST describes (a JSON file: scenes x frames x cameras x
     parameter sets x sizes x AOVs, an output pattern, videos, contact sheets).
@@ -278,7 +286,7 @@ def batch(manifest_file: str, dry_run: bool, jobs: int, device: str | None, shar
     """
     from . import manifest
 
-    plan = manifest.load(manifest_file)
+    plan = manifest.load(manifest_file, output_root, allow_outside)
     if report is None:
         stem = Path(manifest_file)
         report = plan.report or str(stem.with_name(stem.stem + ".report.json"))
@@ -319,7 +327,10 @@ def _devices(value: str | None) -> tuple[int, ...]:
 def _run_batch(plan, jobs: int, device: str | None, shard: str | None, resume: bool,
                scheduler: str | None, report: str | None, quiet: bool) -> None:
     from . import batch as runner
+    from .manifest import check_report
 
+    if report:
+        check_report(report, "--report")
     devices = _devices(device)
     label = None
     if shard:

@@ -23,7 +23,7 @@ from typing import Any
 
 from . import files
 from .animation import Animation
-from .errors import ManifestError, SceneError, SdfcError, UsageError
+from .errors import ManifestError, SceneError, SdfcError, UsageError, one_line
 from .errors import escape as _escape
 from .outputs import AOVS, EXTENSIONS, VIDEO_FORMATS
 from .settings import MAX_SIZE, RenderSettings
@@ -107,8 +107,11 @@ class Plan:
                        sequences=())
 
 
-def load(path: str | os.PathLike) -> Plan:
-    """Read and expand a manifest file; relative paths in it are relative to its folder."""
+def load(path: str | os.PathLike, output_root: str | os.PathLike | None = None,
+         allow_outside: bool = False) -> Plan:
+    """Read and expand a manifest file; relative paths in it are relative to its folder
+    (its outputs and report: to ``output_root`` when given), and its outputs and
+    report must stay under that folder unless ``allow_outside``."""
     name = str(path)
     text = files.read_text(path)
     try:
@@ -119,15 +122,55 @@ def load(path: str | os.PathLike) -> Plan:
     except RecursionError:
         raise ManifestError("/", "JSON nested less deeply", source=name,
                             show_got=False) from None
-    return plan(data, Path(path).resolve().parent, name)
+    return plan(data, Path(path).resolve().parent, name, output_root=output_root,
+                allow_outside=allow_outside)
 
 
-def plan(data: Any, base: str | os.PathLike = ".", source: str = "<manifest>") -> Plan:
-    """Check a parsed manifest and expand it into jobs (see the module docstring)."""
+def plan(data: Any, base: str | os.PathLike = ".", source: str = "<manifest>", *,
+         output_root: str | os.PathLike | None = None, allow_outside: bool = False) -> Plan:
+    """Check a parsed manifest and expand it into jobs (see the module docstring).
+
+    Scene paths are relative to ``base``; outputs, videos, contact sheets and the
+    report to ``output_root`` (default ``base``), and each, once its pattern is
+    formatted, must stay under it: no absolute path, no ``..`` component, no
+    symbolic link out of it, unless ``allow_outside``."""
+    root = Path(output_root) if output_root is not None else Path(base)
+    if output_root is not None and not root.is_dir():
+        raise UsageError(f"--output-root: {one_line(root)} is not a folder")
     try:
-        return _plan(data, Path(base), source)
+        return _plan(data, Path(base), source, _Outputs(root, allow_outside))
     except ManifestError as exc:
         raise exc.with_source(source) from None
+
+
+class _Outputs:
+    """Where a manifest's outputs go: under ``root`` unless ``allow_outside``."""
+
+    def __init__(self, root: Path, allow_outside: bool) -> None:
+        self.root = root
+        self.allow_outside = allow_outside
+        self.real_root = root.resolve()
+
+    def place(self, text: str, where: str) -> str:
+        """The normalised path of output ``text`` (a formatted pattern), or a
+        ManifestError at ``where`` if it would leave the root."""
+        path = Path(text)
+        if not self.allow_outside:
+            if path.is_absolute() or ".." in path.parts or not text.strip():
+                raise ManifestError(where, f"an output path inside {self._root_text()} (not "
+                                    "absolute, no '..' part; sdfc batch --allow-outside "
+                                    f"permits it): the pattern gives {one_line(text)!r}",
+                                    show_got=False)
+            real = (self.root / path).resolve()
+            if not real.is_relative_to(self.real_root):
+                raise ManifestError(where, f"an output path inside {self._root_text()}: "
+                                    f"{one_line(text)!r} leads out of it through a symbolic "
+                                    "link (sdfc batch --allow-outside permits it)",
+                                    show_got=False)
+        return os.path.normpath(self.root / path)
+
+    def _root_text(self) -> str:
+        return f"the output folder {one_line(self.root)}"
 
 
 def parse_frames(value: Any, where: str = "/frames") -> range | None:
@@ -168,14 +211,24 @@ def check_pattern(pattern: Any, where: str, allowed: tuple[str, ...]) -> str:
     sample = {"scene": "s", "dir": "d", "camera": "c", "params": "p", "size": "1x1",
               "width": 1, "height": 1, "frame": 1, "time": 0.5, "aov": "color"}
     try:
-        fields = [(name, spec) for _, name, spec, _conv in string.Formatter().parse(pattern)
-                  if name is not None]
+        fields = [(name, spec, conv) for _, name, spec, conv in
+                  string.Formatter().parse(pattern) if name is not None]
     except ValueError as exc:
         raise ManifestError(where, f"a valid pattern ({exc})", pattern) from None
-    for name, spec in fields:
+    for name, spec, conversion in fields:
         if name not in allowed:
             raise ManifestError(where, "placeholders among " + ", ".join(
                 "{" + a + "}" for a in allowed), pattern)
+        m = _SPEC_RE.fullmatch(spec or "")
+        kind = _KIND_OF[name]
+        if (conversion is not None or m is None or m.group("type") not in _TYPES[kind]
+                or int(m.group("width") or 0) > MAX_FORMAT_WIDTH
+                or int(m.group("precision") or 0) > MAX_FORMAT_WIDTH):
+            raise ManifestError(where, f"a format for {{{name}}} such as {_SPEC_EXAMPLE[kind]}"
+                                f": an alignment (< > ^), a 0, a width and a precision of "
+                                f"at most {MAX_FORMAT_WIDTH} and a type among "
+                                f"{', '.join(t for t in _TYPES[kind] if t)} (the format "
+                                f"given is {one_line(spec or '')!r})", show_got=False)
         try:
             format(sample[name], spec or "")
         except ValueError as exc:
@@ -184,8 +237,22 @@ def check_pattern(pattern: Any, where: str, allowed: tuple[str, ...]) -> str:
     return pattern
 
 
+# Format specs a pattern may use: no fill character (a fill of '/' or '.' would
+# make folders), no sign, width and precision at most MAX_FORMAT_WIDTH (a width
+# of 400 million builds a 400 MB name), and only the types of numbers or strings
+# (':c' would turn frame 46 into '.').
+MAX_FORMAT_WIDTH = 32
+_SPEC_RE = re.compile(r"(?P<align>[<>^])?(?P<zero>0)?(?P<width>\d{1,3})?"
+                      r"(?:\.(?P<precision>\d{1,3}))?(?P<type>[a-zA-Z%]?)")
+_TYPES = {"int": ("", "d", "x", "X", "o", "b"), "float": ("", "f", "e", "g", "%"),
+          "str": ("", "s")}
+_KIND_OF = {"scene": "str", "dir": "str", "camera": "str", "params": "str", "size": "str",
+            "aov": "str", "width": "int", "height": "int", "frame": "int", "time": "float"}
+_SPEC_EXAMPLE = {"int": "{frame:04d}", "float": "{time:.3f}", "str": "{scene:>12}"}
+
+
 # ------------------------------------------------------------------ expansion
-def _plan(data: Any, base: Path, source: str) -> Plan:
+def _plan(data: Any, base: Path, source: str, places: _Outputs) -> Plan:
     if not isinstance(data, dict):
         raise ManifestError("/", "a JSON object with a \"scenes\" field", data)
     for key in data:
@@ -215,8 +282,10 @@ def _plan(data: Any, base: Path, source: str) -> Plan:
     videos = _sequence_specs(data.get("video"), "/video", "video", aovs)
     sheets = _sequence_specs(data.get("contact_sheet"), "/contact_sheet", "contact_sheet", aovs)
     report = data.get("report")
-    if report is not None and (not isinstance(report, str) or not report.strip()):
-        raise ManifestError("/report", "a file name for the JSON report", report)
+    if report is not None and (not isinstance(report, str) or not report.strip()
+                               or not report.endswith(".json")):
+        raise ManifestError("/report", "a file name ending in .json for the JSON report",
+                            report)
 
     jobs: list[Job] = []
     groups: dict[tuple, list[Job]] = {}
@@ -260,8 +329,8 @@ def _plan(data: Any, base: Path, source: str) -> Plan:
                         fields = {"scene": name, "dir": sdir, "camera": cname,
                                   "params": vname, "size": f"{w}x{h}", "width": w,
                                   "height": h, "frame": frame, "time": t}
-                        outs = tuple((aov, os.path.normpath(base / _output(pattern, fields,
-                                                                            aov)))
+                        outs = tuple((aov, places.place(_output(pattern, fields, aov),
+                                                        "/output"))
                                      for aov in aovs)
                         job = Job(len(jobs), f"{name}/{cname}/{vname}/{w}x{h}/{frame}", name,
                                   cname, vname, frame, t, size, outs, key=key,
@@ -275,7 +344,7 @@ def _plan(data: Any, base: Path, source: str) -> Plan:
                   "camera": cname, "params": vname, "size": f"{w}x{h}", "width": w,
                   "height": h}
         for spec in videos + sheets:
-            out = os.path.normpath(base / spec["output"].format(**fields))
+            out = places.place(spec["output"].format(**fields), spec["where"])
             fps = spec.get("fps") or Animation(members[0].data).fps
             sequences.append(Sequence(spec["kind"], out, tuple(j.index for j in members),
                                       tuple((j.frame, dict(j.outputs)["color"])
@@ -283,8 +352,37 @@ def _plan(data: Any, base: Path, source: str) -> Plan:
                                       fps=float(fps), columns=spec.get("columns", 0),
                                       width=spec.get("width", 160)))
     _check_unique(jobs, sequences)
-    report_path = os.path.normpath(base / report) if report else None
+    report_path = places.place(report, "/report") if report else None
+    if report_path:
+        check_report(report_path, "/report")
     return Plan(tuple(jobs), tuple(sequences), report_path, source)
+
+
+def check_report(path: str | os.PathLike, where: str = "--report") -> None:
+    """Refuse a report path that would overwrite a file other than an earlier sdfc
+    report (a JSON object with the report's fields), or whose name does not end
+    in ``.json``."""
+    name = one_line(path)
+    if not str(path).endswith(".json"):
+        raise ManifestError(where, f"a report file name ending in .json, not {name!r}",
+                            show_got=False)
+    target = Path(path)
+    if not (target.exists() or target.is_symlink()):
+        return
+    ok = False
+    if target.is_file() and not target.is_symlink():
+        try:
+            data = files.json_loads(files.read_text(target))
+            ok = isinstance(data, dict) and _REPORT_KEYS <= set(data)
+        except (SdfcError, ValueError):
+            ok = False
+    if not ok:
+        raise ManifestError(where, f"a report path that is new or holds an earlier sdfc "
+                            f"report: {name} is another file, which sdfc does not overwrite",
+                            show_got=False)
+
+
+_REPORT_KEYS = {"status", "manifest", "summary", "jobs"}
 
 
 def _broken(index: int, scene: str, error: str, camera: str = "-", params: str = "-") -> Job:
@@ -601,7 +699,7 @@ def _sequence_specs(value: Any, where: str, kind: str, aovs: tuple[str, ...]) ->
             raise ManifestError(here, "\"color\" among the aovs (it is made of the colour "
                                 "frames)", show_got=False)
         pattern = check_pattern(item.get("output"), f"{here}/output", SEQUENCE_PLACEHOLDERS)
-        spec: dict = {"kind": kind, "output": pattern}
+        spec: dict = {"kind": kind, "output": pattern, "where": f"{here}/output"}
         suffix = Path(pattern).suffix.lower()
         if kind == "video" and suffix not in VIDEO_FORMATS:
             raise ManifestError(f"{here}/output", "a file name ending in "
