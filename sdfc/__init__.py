@@ -13,7 +13,7 @@ from .api import BUILDERS
 from .errors import GLContextError, SceneError, SdfcError, ShaderError, UsageError
 from .nodes import MAX_DEPTH, Node
 from .ops import OPS
-from .scene import Scene
+from .scene import Render, Scene, save_png
 from .sceneio import load, loads, schema
 from .settings import MAX_SIZE, Background, Camera, Light, RenderSettings
 
@@ -34,6 +34,6 @@ def compile(scene: Scene, target: str = "glsl", inline: bool = False) -> str:  #
 
 __all__ = [
     "Background", "Camera", "GLContextError", "Light", "MAX_DEPTH", "MAX_SIZE", "Node", "OPS",
-    "RenderSettings", "Scene", "SceneError", "SdfcError", "ShaderError", "UsageError",
-    "compile", "load", "loads", "schema", *BUILDERS,
+    "Render", "RenderSettings", "Scene", "SceneError", "SdfcError", "ShaderError", "UsageError",
+    "compile", "load", "loads", "save_png", "schema", *BUILDERS,
 ]

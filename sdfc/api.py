@@ -14,6 +14,7 @@ from collections.abc import Callable
 from typing import Any
 
 from . import ops
+from .errors import describe
 from .nodes import Node, make
 
 
@@ -27,9 +28,23 @@ def _builder(op: ops.Op) -> Callable[..., Node]:
 
     if op.max_children == 0:
         def build(*args: Any, color=None, **kwargs: Any) -> Node:
-            return make(op.name, _bind(op, names, args, kwargs), (), color)
+            params = _bind(op, names, args, kwargs)
+            if op.name in _CUBES and _is_number(params.get("size")):  # box(1.5): a cube
+                params["size"] = (params["size"],) * 3
+            return make(op.name, params, (), color)
     elif op.max_children != 1:
-        def build(*children: Node, color=None, **kwargs: Any) -> Node:
+        def build(*children: Any, color=None, **kwargs: Any) -> Node:
+            children = list(children)
+            # smooth_union(a, b, 0.25): a trailing number is the radius
+            if (children and _is_number(children[-1]) and "radius" in names
+                    and "radius" not in kwargs):
+                kwargs["radius"] = children.pop()
+            for i, child in enumerate(children):
+                if not isinstance(child, Node):
+                    hint = (" (pass it as radius=..., or last)" if _is_number(child)
+                            and "radius" in names else "")
+                    raise TypeError(f"{op.name}(): child {i} must be an sdfc node, got "
+                                    f"{describe(child)}{hint}")
             return make(op.name, kwargs, children, color)
     else:
         def build(*args: Any, color=None, **kwargs: Any) -> Node:
@@ -45,6 +60,13 @@ def _builder(op: ops.Op) -> Callable[..., Node]:
     build.__doc__ = (f"{op.name}({kids}{_signature(op)}{tail}, color=None) -> Node\n\n"
                      f"{op.doc[0].upper() + op.doc[1:]}.\n\n{params}")
     return build
+
+
+_CUBES = ("box", "rounded_box")  # ops whose ``size`` may be one number (a cube)
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
 def _bind(op: ops.Op, names: list[str], args: tuple, kwargs: dict) -> dict:

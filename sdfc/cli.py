@@ -235,8 +235,8 @@ def _render_one(scene: str, output: str | None, wh: tuple[int, int] | None, back
     from .animation import Animation
 
     out = Path(output) if output else Path(scene).with_suffix(".png")
-    files.check_output(out)  # before the work: a path that cannot be written fails now
     sc = Animation.load(scene).scene(0.0)
+    files.check_output(out)  # before the work: a path that cannot be written fails now
     if settings:
         sc = sc.replace(settings=sc.settings.replace(**settings))
     w, h = wh or (sc.settings.width, sc.settings.height)
@@ -408,10 +408,10 @@ def compile_cmd(scene: str, output: str | None, target: str, inline: bool, verte
                          f"(it applies to {' and '.join(glsl.TARGETS)})")
     from .animation import Animation
 
+    anim = Animation.load(scene)
     for path in (output, table):  # before the work, and none written if one cannot be
         if path:
             files.check_output(path)
-    anim = Animation.load(scene)
     sc = anim.scene(0.0)
     if accel:
         sc = sc.replace(settings=sc.settings.replace(accel=accel))

@@ -14,10 +14,14 @@ import struct
 from collections.abc import Iterator, Sequence
 from typing import Any
 
+import numpy as np
+
 from . import ops
 from .errors import SceneError
+from .params import warn_if_radians
 
 MAX_DEPTH = 1000  # deepest nesting of nodes a scene may have (documented cap)
+_ROTATIONS = ("rotate", "rotate_x", "rotate_y", "rotate_z")  # angles in degrees
 
 
 class Node:
@@ -45,6 +49,14 @@ class Node:
 
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError("sdfc nodes are immutable")
+
+    def __call__(self, points: Any) -> np.ndarray:
+        """The field at ``points`` (an (N, 3) array): distances, shape (N,), float32,
+        from the numpy reference, as ``sdfc.Scene(node).distance(points)``; like
+        ``f(points)`` of fogleman/sdf (which returns (N, 1))."""
+        from .scene import Scene
+
+        return Scene(self).distance(points)
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Node) and other.digest == self.digest
@@ -132,6 +144,8 @@ def make(op: str, params: dict, children: Sequence[Node] = (), color=None,
                              show_got=False)
         else:
             values.append((p.name, p.default))
+    if op in _ROTATIONS:
+        warn_if_radians(dict(values)["angle"], f"{where}/angle")
     spec.validate(dict(values), where)
     children = tuple(children)
     n = len(children)

@@ -9,10 +9,13 @@ expected when it refuses one.
 from __future__ import annotations
 
 import math
+import os
+import sys
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
-from .errors import SceneError
+from .errors import SceneError, one_line
 
 REQUIRED: Any = object()  # marker: the parameter has no default
 
@@ -190,6 +193,36 @@ class Param:
         if self.maximum is not None:
             out["maximum"] = self.maximum
         return out
+
+
+_PACKAGE = os.path.dirname(os.path.abspath(__file__)) + os.sep
+
+
+class AngleUnitWarning(UserWarning):
+    """An angle in degrees that equals a common angle in radians (pi / 2, pi...):
+    almost surely given in the wrong unit."""
+
+
+_RADIAN_VALUES = {f"{name}": value for name, value in (
+    ("pi/6", math.pi / 6), ("pi/4", math.pi / 4), ("pi/3", math.pi / 3),
+    ("pi/2", math.pi / 2), ("2pi/3", 2 * math.pi / 3), ("3pi/4", 3 * math.pi / 4),
+    ("pi", math.pi), ("3pi/2", 3 * math.pi / 2), ("2pi", 2 * math.pi))}
+
+
+def warn_if_radians(degrees: float, where: str) -> None:
+    """Warn (``AngleUnitWarning``) when an angle sdfc takes in degrees equals, within
+    1e-6, a common angle in radians: ``rotate_x(math.pi / 2)`` turns by 1.57 degrees."""
+    for name, value in _RADIAN_VALUES.items():
+        if abs(abs(degrees) - value) <= 1e-6:
+            sign = "-" if degrees < 0 else ""
+            level, frame = 1, sys._getframe(0)  # point at the first caller outside sdfc
+            while frame is not None and frame.f_code.co_filename.startswith(_PACKAGE):
+                frame, level = frame.f_back, level + 1
+            warnings.warn(AngleUnitWarning(
+                f"{one_line(where)}: {degrees:.7g} is {sign}{name}: sdfc takes angles in "
+                f"degrees (this turns by {degrees:.3g} degrees); for {sign}{name} radians "
+                f"give {math.degrees(degrees):.6g}"), stacklevel=level)
+            return
 
 
 def _finite(value: Any) -> float | None:

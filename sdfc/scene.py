@@ -3,6 +3,7 @@ and the user-facing entry points (distance, render, compile, JSON)."""
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
@@ -142,12 +143,13 @@ class Scene:
     def render(self, width: int | None = None, height: int | None = None,
                backend: str = "gl", curvature: bool = False,
                offset: tuple[float, float] | None = None,
-               **settings: Any) -> dict[str, np.ndarray]:
+               **settings: Any) -> Render:
         """Trace the scene. Returns a dict of arrays, rows top to bottom:
         ``color`` (H, W, 3) float in [0, 1], ``depth`` (H, W) ray distance (inf
         on misses), ``normal`` (H, W, 3), ``steps`` (H, W) tracing steps,
         ``evals`` (H, W) field evaluations, ``hit`` (H, W) bool, ``t`` (H, W)
-        the ray distance where tracing stopped.  With ``curvature`` (or
+        the ray distance where tracing stopped; ``.save("out.png")`` writes the
+        colour as a PNG (a ``Render``, a dict).  With ``curvature`` (or
         ``shading="curvature"``) also ``mean_curvature`` and
         ``gauss_curvature`` (H, W), NaN on misses.  Keyword arguments override
         the scene's render settings: ``samples=N`` averages the colour of N
@@ -165,10 +167,10 @@ class Scene:
         if backend == "gl":
             from . import gl
 
-            return gl.render(scene, opts, curvature=curvature, offset=offset)
+            return Render(gl.render(scene, opts, curvature=curvature, offset=offset))
         from . import reference
 
-        return reference.render(scene, opts, curvature=curvature, offset=offset)
+        return Render(reference.render(scene, opts, curvature=curvature, offset=offset))
 
     # ------------------------------------------------------------ JSON
     def to_dict(self) -> dict:
@@ -191,6 +193,30 @@ class Scene:
                                                  "settings", "source")}
         values.update(changes)
         return Scene(**values)
+
+
+class Render(dict):
+    """What ``Scene.render`` returns: the dict of images it always was (``color``,
+    ``depth``, ``normal``...), plus ``save``."""
+
+    def save(self, path: str | os.PathLike, bits: int = 8) -> None:
+        """Write the colour image as a PNG of ``bits`` (8 or 16) bits per channel
+        (atomically: see ``sdfc.files``)."""
+        save_png(self, path, bits)
+
+
+def save_png(image: Any, path: str | os.PathLike, bits: int = 8) -> None:
+    """Write ``image`` (a render's dict, its ``color``, or any (H, W, 3) float array
+    in [0, 1], rows top to bottom) to ``path`` as an RGB PNG of ``bits`` (8 or 16)
+    bits per channel."""
+    from . import files, outputs
+
+    rgb = np.asarray(image["color"] if isinstance(image, dict) else image, dtype=np.float64)
+    if rgb.ndim != 3 or rgb.shape[2] != 3:
+        raise UsageError(f"save_png: expected an (H, W, 3) colour image, got shape {rgb.shape}")
+    if bits not in (8, 16):
+        raise UsageError(f"save_png: bits is 8 or 16, got {bits!r}")
+    files.write_bytes(path, outputs.png(rgb, bits))
 
 
 def _points(points: Any) -> np.ndarray:

@@ -20,6 +20,7 @@ from . import files, ops
 from .errors import SceneError
 from .errors import escape as _escape
 from .nodes import MAX_DEPTH, Node, make
+from .params import AngleUnitWarning
 from .settings import Background, Camera, Light, RenderSettings
 
 TOP_LEVEL = ("scene", "defs", "camera", "lights", "background", "render", "animation")
@@ -78,9 +79,16 @@ def _from_dict(data: Any, source: str, scene_cls) -> Scene:  # noqa: F821
 
             check_block(data["animation"], "/animation")
         _check_count(data)
-        defs = _build_defs(data.get("defs", {}))
-        used: set[str] = set()
-        root = node_from_json(data["scene"], "/scene", defs, used)
+        with warnings.catch_warnings(record=True) as caught:  # named by the file below
+            warnings.simplefilter("always", AngleUnitWarning)
+            defs = _build_defs(data.get("defs", {}))
+            used: set[str] = set()
+            root = node_from_json(data["scene"], "/scene", defs, used)
+        for item in caught:
+            if issubclass(item.category, AngleUnitWarning):
+                warnings.warn(AngleUnitWarning(f"{source}: {item.message}"), stacklevel=3)
+            else:
+                warnings.warn_explicit(item.message, item.category, item.filename, item.lineno)
         reached, todo = set(used), list(used)
         while todo:  # names used through other definitions count as used
             for dep in defs[todo.pop()].refs:

@@ -13,7 +13,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from .errors import SceneError
-from .params import Param
+from .params import Param, warn_if_radians
 
 TRACERS = ("march", "sphere", "enhanced", "segment")  # order = the tracer's uniform int
 SHADINGS = ("color", "curvature")  # order = the uniform int sdc_shading
@@ -93,6 +93,7 @@ class Camera(Record):
 
     def __post_init__(self) -> None:
         self._checked()
+        warn_if_radians(self.fov, "Camera.fov")
         # As the shader holds them (32-bit floats): an eye and a target that differ
         # only beyond float32's precision give a zero view direction, NaN rays.
         forward = np.subtract(np.float32(self.target), np.float32(self.eye), dtype=np.float64)

@@ -326,7 +326,9 @@ def _pyramid(params: dict, children: tuple):
 
 
 PRIMITIVES: tuple[Op, ...] = (
-    _prim("sphere", "sphere centred at the origin", (RADIUS,), "sdc_sphere", np_sphere,
+    _prim("sphere", "sphere centred at the origin", (Param("radius", "float", "radius", 1.0,
+                                                         minimum=0.0, exclusive=True),),
+          "sdc_sphere", np_sphere,
           lambda p, _: centred_box([p["radius"]] * 3),
           local=Local("sdc_seg_sphere", np_seg_sphere), gradient=grad_sphere),
     _prim("box", "box centred at the origin; size is the full edge lengths", (SIZE,),
@@ -350,7 +352,8 @@ PRIMITIVES: tuple[Op, ...] = (
            RADIUS), "sdc_capsule", np_capsule,
           lambda p, _: _seg_bounds([p["a"], p["b"]], p["radius"]), gradient=grad_capsule),
     _prim("cylinder", "capped cylinder along Y, centred; height is the full length",
-          (RADIUS, HEIGHT), "sdc_cylinder", np_cylinder,
+          (RADIUS, Param("height", "float", "full length along Y", 2.0, minimum=0.0,
+                         exclusive=True)), "sdc_cylinder", np_cylinder,
           lambda p, _: centred_box([p["radius"], p["height"] / 2, p["radius"]]),
           prepare=lambda p, _: (p["radius"], p["height"] / 2), gradient=grad_cylinder),
     _prim("plane", "half-space dot(p, n) - offset <= 0 (n is normalised)",
