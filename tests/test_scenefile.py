@@ -96,7 +96,7 @@ BAD = [
     ("unknown top-level", '{"scene": {"op": "sphere", "radius": 1}, "extra": 1}',
      "/extra: one of the top-level fields"),
     ("unknown op", '{"scene": {"op": "blobby", "radius": 1}}', "/scene/op: one of sphere, box"),
-    ("missing parameter", '{"scene": {"op": "sphere"}}', "/scene/radius: a finite number > 0 "
+    ("missing parameter", '{"scene": {"op": "cylinder"}}', "/scene/radius: a finite number > 0 "
      "(required)"),
     ("extra parameter", '{"scene": {"op": "sphere", "radius": 1, "size": 2}}',
      "/scene/size: no such parameter of sphere"),
