@@ -19,7 +19,7 @@ import click
 import numpy as np
 
 from . import accel, compare, export, files, glsl, optable, sceneio, validate
-from .errors import BatchError, GLContextError, SdfcError, UsageError
+from .errors import BatchError, GLContextError, SdfcError, ShaderError, UsageError, one_line
 from .outputs import AOV_DOC, AOV_GROUPS, expand_aovs
 from .settings import MAX_SAMPLES, MAX_SIZE, SHADINGS, TRACERS
 
@@ -27,10 +27,13 @@ SIZE_RE = re.compile(r"^(\d+)x(\d+)$")
 
 
 def _fail(exc: SdfcError) -> None:
-    first = str(exc).splitlines() or [type(exc).__name__]
-    click.echo(f"sdfc: error: {first[0]}", err=True)
+    if not isinstance(exc, ShaderError):  # one line, whatever the input held
+        click.echo(f"sdfc: error: {one_line(str(exc) or type(exc).__name__)}", err=True)
+        sys.exit(exc.exit_code)
+    first = str(exc).splitlines() or [type(exc).__name__]  # a compiler's log follows
+    click.echo(f"sdfc: error: {one_line(first[0])}", err=True)
     for line in first[1:]:
-        click.echo(f"    {line}", err=True)
+        click.echo(f"    {one_line(line)}", err=True)
     sys.exit(exc.exit_code)
 
 
@@ -206,7 +209,8 @@ def render(scenes: tuple[str, ...], output: str | None, size: str | None, backen
     if contact_sheet:
         data["contact_sheet"] = {"output": contact_sheet}
     try:
-        plan = manifest.plan(data, Path("."), "command line")
+        # The user's own command line: its paths may lead anywhere.
+        plan = manifest.plan(data, Path("."), "command line", allow_outside=True)
     except SdfcError as exc:
         raise UsageError(_option_error(exc)) from None
     _run_batch(plan, jobs, device, shard, resume, scheduler, report, quiet)
@@ -230,10 +234,11 @@ def _render_one(scene: str, output: str | None, wh: tuple[int, int] | None, back
                 quiet: bool, settings: dict | None = None) -> None:
     from .animation import Animation
 
+    out = Path(output) if output else Path(scene).with_suffix(".png")
     sc = Animation.load(scene).scene(0.0)
+    files.check_output(out)  # before the work: a path that cannot be written fails now
     if settings:
         sc = sc.replace(settings=sc.settings.replace(**settings))
-    out = Path(output) if output else Path(scene).with_suffix(".png")
     w, h = wh or (sc.settings.width, sc.settings.height)
     start = time.perf_counter()
     if backend == "gl":
@@ -262,8 +267,15 @@ def _render_one(scene: str, output: str | None, wh: tuple[int, int] | None, back
 @click.argument("manifest_file", metavar="MANIFEST", type=click.Path(dir_okay=False))
 @click.option("--dry-run", is_flag=True,
               help="List the jobs and the files each would write; render nothing.")
+@click.option("--output-root", metavar="DIR",
+              help="Folder the manifest's outputs and report are relative to and must stay "
+              "in (default: the manifest's folder).")
+@click.option("--allow-outside", is_flag=True,
+              help="Let the manifest's outputs and report go outside that folder (absolute "
+              "paths, '..'); without it such a manifest is refused before any rendering.")
 @_batch_options
-def batch(manifest_file: str, dry_run: bool, jobs: int, device: str | None, shard: str | None,
+def batch(manifest_file: str, dry_run: bool, output_root: str | None, allow_outside: bool,
+          jobs: int, device: str | None, shard: str | None,
           resume: bool, scheduler: str | None, report: str | None, quiet: bool) -> None:
     """Run the batch MANIFEST describes (a JSON file: scenes x frames x cameras x
     parameter sets x sizes x AOVs, an output pattern, videos, contact sheets).
@@ -274,7 +286,7 @@ def batch(manifest_file: str, dry_run: bool, jobs: int, device: str | None, shar
     """
     from . import manifest
 
-    plan = manifest.load(manifest_file)
+    plan = manifest.load(manifest_file, output_root, allow_outside)
     if report is None:
         stem = Path(manifest_file)
         report = plan.report or str(stem.with_name(stem.stem + ".report.json"))
@@ -315,7 +327,10 @@ def _devices(value: str | None) -> tuple[int, ...]:
 def _run_batch(plan, jobs: int, device: str | None, shard: str | None, resume: bool,
                scheduler: str | None, report: str | None, quiet: bool) -> None:
     from . import batch as runner
+    from .manifest import check_report
 
+    if report:
+        check_report(report, "--report")
     devices = _devices(device)
     label = None
     if shard:
@@ -367,8 +382,9 @@ def _progress_bar(total: int, quiet: bool):
 
 @main.command(name="compile")
 @click.argument("scene", type=click.Path(dir_okay=False))
-@click.option("-o", "--output", type=click.Path(dir_okay=False),
-              help="File to write (default: standard output).")
+@click.option("-o", "--output",
+              help="File to write (default: standard output); a new name or a regular file "
+              "(a folder, a symbolic link, a FIFO or a device is refused).")
 @click.option("--target", type=click.Choice(list(export.TARGETS)), default="glsl",
               show_default=True,
               help="; ".join(f"{k}: {v}" for k, v in export.TARGET_HELP.items()) + ".")
@@ -380,7 +396,7 @@ def _progress_bar(total: int, quiet: bool):
 @click.option("--accel", type=click.Choice(["auto", "grid", "inline"]),
               help="Large unions and blends: auto (a grid from 48 children), grid, inline "
                    "(every child written out). Default: the scene's render.accel.")
-@click.option("--table", type=click.Path(dir_okay=False),
+@click.option("--table",
               help="Write the acceleration table a glsl or webgl2 shader with grids reads "
                    "as sdc_table: raw little-endian float32 RGBA, 1024 texels a row.")
 def compile_cmd(scene: str, output: str | None, target: str, inline: bool, vertex: bool,
@@ -393,6 +409,9 @@ def compile_cmd(scene: str, output: str | None, target: str, inline: bool, verte
     from .animation import Animation
 
     anim = Animation.load(scene)
+    for path in (output, table):  # before the work, and none written if one cannot be
+        if path:
+            files.check_output(path)
     sc = anim.scene(0.0)
     if accel:
         sc = sc.replace(settings=sc.settings.replace(accel=accel))
@@ -513,7 +532,7 @@ def _scene_info(sc) -> dict:
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
-    click.echo(f"sdfc: warning: {message}", err=True)
+    click.echo(f"sdfc: warning: {one_line(message)}", err=True)
 
 
 def run() -> None:

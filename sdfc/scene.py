@@ -3,6 +3,7 @@ and the user-facing entry points (distance, render, compile, JSON)."""
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
@@ -34,6 +35,8 @@ class Scene:
     lights: tuple[Light, ...] = DEFAULT_LIGHTS
     background: Background = field(default_factory=Background)
     settings: RenderSettings = field(default_factory=RenderSettings)
+    # The file the scene came from (errors of rules checked while compiling name it).
+    source: str | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.root, Node):
@@ -42,18 +45,23 @@ class Scene:
             raise SceneError("/scene/op", "a shape (a blob field goes under blend)",
                              self.root.op)
         if self.root.depth > MAX_DEPTH:
-            raise SceneError("/scene", f"nesting at most {MAX_DEPTH} nodes deep",
-                             f"{self.root.depth} levels")
+            raise SceneError("/scene", f"nesting at most {MAX_DEPTH} nodes deep (this tree "
+                             f"is {self.root.depth} deep)", show_got=False)
         object.__setattr__(self, "lights", tuple(self.lights))
         if len(self.lights) > MAX_LIGHTS:
-            raise SceneError("/lights", f"at most {MAX_LIGHTS} lights", f"{len(self.lights)}")
+            raise SceneError("/lights", f"at most {MAX_LIGHTS} lights", len(self.lights))
 
     # ------------------------------------------------------------ compiler
     @cached_property
     def program(self) -> Program:
         """The lowered, linearized scene (cached), large unions accelerated as
         the ``accel`` setting says."""
-        return linearize(lower(self.root), self.settings.accel)
+        try:
+            return linearize(lower(self.root), self.settings.accel)
+        except SceneError as exc:
+            if self.source and not exc.source:
+                raise exc.with_source(self.source) from None
+            raise
 
     @property
     def lipschitz(self) -> float:
@@ -135,12 +143,13 @@ class Scene:
     def render(self, width: int | None = None, height: int | None = None,
                backend: str = "gl", curvature: bool = False,
                offset: tuple[float, float] | None = None,
-               **settings: Any) -> dict[str, np.ndarray]:
+               **settings: Any) -> Render:
         """Trace the scene. Returns a dict of arrays, rows top to bottom:
         ``color`` (H, W, 3) float in [0, 1], ``depth`` (H, W) ray distance (inf
         on misses), ``normal`` (H, W, 3), ``steps`` (H, W) tracing steps,
         ``evals`` (H, W) field evaluations, ``hit`` (H, W) bool, ``t`` (H, W)
-        the ray distance where tracing stopped.  With ``curvature`` (or
+        the ray distance where tracing stopped; ``.save("out.png")`` writes the
+        colour as a PNG (a ``Render``, a dict).  With ``curvature`` (or
         ``shading="curvature"``) also ``mean_curvature`` and
         ``gauss_curvature`` (H, W), NaN on misses.  Keyword arguments override
         the scene's render settings: ``samples=N`` averages the colour of N
@@ -158,10 +167,10 @@ class Scene:
         if backend == "gl":
             from . import gl
 
-            return gl.render(scene, opts, curvature=curvature, offset=offset)
+            return Render(gl.render(scene, opts, curvature=curvature, offset=offset))
         from . import reference
 
-        return reference.render(scene, opts, curvature=curvature, offset=offset)
+        return Render(reference.render(scene, opts, curvature=curvature, offset=offset))
 
     # ------------------------------------------------------------ JSON
     def to_dict(self) -> dict:
@@ -181,9 +190,33 @@ class Scene:
     def replace(self, **changes: Any) -> Scene:
         """A copy with some of root, camera, lights, background, settings changed."""
         values = {k: getattr(self, k) for k in ("root", "camera", "lights", "background",
-                                                 "settings")}
+                                                 "settings", "source")}
         values.update(changes)
         return Scene(**values)
+
+
+class Render(dict):
+    """What ``Scene.render`` returns: the dict of images it always was (``color``,
+    ``depth``, ``normal``...), plus ``save``."""
+
+    def save(self, path: str | os.PathLike, bits: int = 8) -> None:
+        """Write the colour image as a PNG of ``bits`` (8 or 16) bits per channel
+        (atomically: see ``sdfc.files``)."""
+        save_png(self, path, bits)
+
+
+def save_png(image: Any, path: str | os.PathLike, bits: int = 8) -> None:
+    """Write ``image`` (a render's dict, its ``color``, or any (H, W, 3) float array
+    in [0, 1], rows top to bottom) to ``path`` as an RGB PNG of ``bits`` (8 or 16)
+    bits per channel."""
+    from . import files, outputs
+
+    rgb = np.asarray(image["color"] if isinstance(image, dict) else image, dtype=np.float64)
+    if rgb.ndim != 3 or rgb.shape[2] != 3:
+        raise UsageError(f"save_png: expected an (H, W, 3) colour image, got shape {rgb.shape}")
+    if bits not in (8, 16):
+        raise UsageError(f"save_png: bits is 8 or 16, got {bits!r}")
+    files.write_bytes(path, outputs.png(rgb, bits))
 
 
 def _points(points: Any) -> np.ndarray:
