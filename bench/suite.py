@@ -60,8 +60,8 @@ def grazing_plane() -> sdfc.Scene:
 
 def deformed() -> sdfc.Scene:
     """A twisted, bent and displaced box."""
-    body = sdfc.rounded_box(size=(0.8, 2.4, 0.8), radius=0.1).twist(rate=1.2)
-    body = body.bend(rate=0.3).displace(amplitude=0.04, frequency=3.0)
+    body = sdfc.rounded_box(size=(0.8, 2.4, 0.8), radius=0.1).twist(rate=69.0)
+    body = body.bend(rate=17.0).displace(amplitude=0.04, frequency=3.0)
     return sdfc.Scene(body, camera=sdfc.Camera(eye=(2.5, 1.0, 4.0), fov=45))
 
 

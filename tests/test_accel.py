@@ -39,7 +39,7 @@ def mixed_scene(seed: int, n: int) -> sdfc.Scene:
     b = sdfc.smooth_union(*kids[half:], radius=0.05).scale(0.9).translate((0.1, 0, 0))
     root = sdfc.difference(sdfc.union(a, b), sdfc.box(size=(5, 0.6, 0.6)).translate((0, 1.5, 0)))
     if seed % 2:
-        root = root.twist(rate=0.2)
+        root = root.twist(rate=11.5)
     return sdfc.Scene(root, camera=sdfc.Camera(eye=(0, 2.5, 7.5), fov=45))
 
 

@@ -465,10 +465,13 @@ def test_shared_subtrees_stay_functions_with_their_place():
     small, big = (sdfc.compile(car(n), target="shadertoy") for n in (3, 30))
     assert small.count("vec4 sdc_node0(vec3 sdc_v0)") == 1
     assert strip_comments(big).count("sdc_node0(") == 31
+    assert strip_comments(big).count("sdc_node0_dist(") == 31  # the distance-only variant
     assert "// sdc_node0: union at /scene/children/0/children/0" in small
     assert "// sdc_scene: union at /scene" in small
     per_wheel = (len(big) - len(small)) / 27
-    assert per_wheel < 200, "a copy of the subtree costs a call, not its code"
+    # A copy costs a call in the scene function and one in its distance-only
+    # variant, not the subtree's code.
+    assert per_wheel < 2 * 200, "a copy of the subtree costs a call, not its code"
 
 
 @pytest.mark.parametrize("target", ["glsl", "shadertoy"])

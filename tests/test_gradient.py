@@ -178,7 +178,7 @@ def test_sphere_gradient_is_the_radial_direction():
 
 
 def _twisted() -> sdfc.Scene:
-    inner = sdfc.box(size=(0.4, 2.0, 0.4)).twist(rate=1.5)
+    inner = sdfc.box(size=(0.4, 2.0, 0.4)).twist(rate=86.0)
     return sdfc.Scene(sdfc.smooth_union(sdfc.sphere(radius=0.6).translate((1, 0, 0)),
                                         inner, radius=0.2))
 

@@ -4,6 +4,7 @@ random compositions."""
 from __future__ import annotations
 
 import json
+import math
 import warnings
 
 import numpy as np
@@ -80,8 +81,8 @@ def converged(scene, w, h):
 
 
 STRONG = {
-    "twist": sdfc.box(size=(1.2, 2.0, 1.2)).twist(rate=4.0),
-    "bend": sdfc.box(size=(2.0, 0.3, 0.4)).bend(rate=1.2),
+    "twist": sdfc.box(size=(1.2, 2.0, 1.2)).twist(rate=math.degrees(4.0)),
+    "bend": sdfc.box(size=(2.0, 0.3, 0.4)).bend(rate=math.degrees(1.2)),
     "noise": sdfc.sphere(radius=0.8).displace(amplitude=0.2, frequency=4.0, octaves=3),
     "warp": sdfc.box(size=(1, 1, 1)).warp_noise(amplitude=0.15, frequency=3.0, octaves=2),
 }

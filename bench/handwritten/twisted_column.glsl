@@ -6,8 +6,9 @@ const float TMAX = 100.0;
 const int STEPS = 256;
 const int SHADOW_STEPS = 48;
 // 1 / Lipschitz bound of the twist, k r / 2 + sqrt(1 + (k r / 2)^2) with
-// k = 1.6 rad/unit and r = 0.55 (the column's radius about the axis).
-const float INV_L = 0.65252;
+// k = 90 degrees (pi / 2 rad) per unit and r = 0.55 (the column's radius
+// about the axis).
+const float INV_L = 0.65734144;
 const float AMBIENT = 0.25;
 
 const vec3 EYE = vec3(2.6, 1.2, 3.4);
@@ -19,7 +20,7 @@ const vec3 SUN_COL = vec3(1.0, 0.95, 0.85);
 const vec3 LAMP_POS = vec3(-3.0, 2.5, 2.0);
 const vec3 LAMP_COL = vec3(0.225, 0.275, 0.45);
 
-const float TWIST = 1.6;
+const float TWIST = 1.5707964;  // radians per unit
 const float RADIUS = 0.55;
 const float R45 = 0.70710677;
 

@@ -116,10 +116,16 @@ def twist_factor(k: float, r: float) -> float:
     return x + math.sqrt(1 + x * x)
 
 
+def _rate(p) -> float:
+    """A twist's or bend's rate in radians per unit length (it is given in
+    degrees per unit length, the unit of every angle in sdfc)."""
+    return math.radians(p["rate"])
+
+
 def _twist_args(p, kids):
     a = unit(p["axis"])
     r = _axis_radius(kids[0].bounds, a)[0]
-    return (a, p["rate"], r)
+    return (a, _rate(p), r)
 
 
 def _twist_bounds(p, kids):
@@ -134,9 +140,9 @@ def _bend_region(p, kids):
     need_bounded(box, "bend")
     pts = corners(box)
     radius = float(np.max(np.hypot(pts[:, 0], pts[:, 1])))
-    if abs(p["rate"]) * radius >= math.pi / 2:
-        raise SceneError("rate", f"a rate below {math.pi / 2 / radius:g} for this child "
-                         "(the bend turns it by at most 90 degrees)", p["rate"])
+    if abs(_rate(p)) * radius >= math.pi / 2:
+        raise SceneError("rate", f"a rate below {90 / radius:g} degrees per unit for this "
+                         "child (the bend turns it by at most 90 degrees)", p["rate"])
     return radius, float(box[0][2]), float(box[1][2])
 
 
@@ -175,20 +181,21 @@ def _deform(name, doc, params, glsl, numpy, post, prepare, lipschitz, bounds, ld
               exact=lambda p, kids: False, exact_doc="bound", lipschitz_doc=ldoc)
 
 
-RATE = Param("rate", "float", "radians per unit length along the axis")
+RATE = Param("rate", "float", "degrees per unit length along the axis")
 
 DEFORMATIONS: tuple[Op, ...] = (
-    _deform("twist", "twists the child about `axis` (through the origin) by `rate` radians "
+    _deform("twist", "twists the child about `axis` (through the origin) by `rate` degrees "
             "per unit length", (RATE, Param("axis", "vec3", "twist axis (normalised by sdfc)",
                                             (0.0, 1.0, 0.0), nonzero=True)),
             "sdc_twist", np_twist, ("sdc_twist_outside", np_twist_outside), _twist_args,
-            lambda p, kids: kids[0].lipschitz * twist_factor(p["rate"], _twist_args(p, kids)[2]),
+            lambda p, kids: kids[0].lipschitz * twist_factor(_rate(p), _twist_args(p, kids)[2]),
             _twist_bounds, "L (k r / 2 + sqrt(1 + (k r / 2)^2)), r the child's radius"),
     _deform("bend", "bends the child in the XY plane: each point turns about the Z axis by "
-            "`rate` times its x", (Param("rate", "float", "radians per unit length along X"),),
+            "`rate` degrees times its x", (Param("rate", "float",
+                                                 "degrees per unit length along X"),),
             "sdc_bend", np_bend, ("sdc_bend_outside", np_bend_outside),
-            lambda p, kids: (p["rate"], *_bend_region(p, kids)),
-            lambda p, kids: kids[0].lipschitz * bend_factor(p["rate"], _bend_region(p, kids)[0]),
+            lambda p, kids: (_rate(p), *_bend_region(p, kids)),
+            lambda p, kids: kids[0].lipschitz * bend_factor(_rate(p), _bend_region(p, kids)[0]),
             lambda p, kids: (np.array([-_bend_region(p, kids)[0]] * 2
                                       + [_bend_region(p, kids)[1]]),
                              np.array([_bend_region(p, kids)[0]] * 2
