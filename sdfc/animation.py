@@ -300,6 +300,11 @@ def _node_tracks(root: Any):
                 stack.append((children[i], where + ("children", i)))
 
 
+# Parameter kinds that hold a list of numbers or vectors: their nested lists
+# are values, not keyframes.
+LIST_KINDS = ("floats", "vec3s")
+
+
 def _is_keys(value: Any) -> bool:
     return isinstance(value, list) and bool(value) and all(isinstance(v, list) for v in value)
 
@@ -308,6 +313,8 @@ def _tracks_of(value: Any, where: tuple, param: Param | None):
     """Tracks of one field's value: none if it is a plain value."""
     kind = param.kind if param is not None else None
     integer = kind == "int"
+    if kind in LIST_KINDS:  # lists of numbers (a polyline's points) are not animated
+        return
     if isinstance(value, dict) or _is_keys(value):
         if kind == "enum":
             raise SceneError(_pointer(where), f"{param.expected()} (choices are not animated)",

@@ -9,7 +9,7 @@ import math
 import jsonschema
 import numpy as np
 import pytest
-from conftest import ROOT
+from conftest import ROOT, SCENES
 
 import sdfc
 from sdfc.animation import Animation, at
@@ -243,3 +243,10 @@ def test_uniform_table_for_exports():
     assert Animation(twins).at(1)["scene"]["children"][0]["radius"] == 1.0
     with pytest.raises(sdfc.SceneError, match="shape stays the same"):
         Animation(twins).uniform_table(range(0, 25, 24))
+
+
+@pytest.mark.parametrize("path", SCENES, ids=[p.stem for p in SCENES])
+def test_every_scene_file_loads_as_an_animation(path):
+    """`sdfc render` reads scene files through the animation loader: lists of
+    numbers (a polyline's points and radii) are values, not keyframes."""
+    assert Animation.load(path).scene(0.0).compile() == sdfc.load(path).compile()
