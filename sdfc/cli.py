@@ -8,6 +8,7 @@ by signal N.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 import signal
@@ -458,9 +459,10 @@ def check(scene: str, size: str, points: int, tracer: str | None) -> None:
     sc = sceneio.load(scene)
     if tracer:
         sc = sc.replace(settings=sc.settings.replace(tracer=tracer))
-    pts, extent = compare.sample_points(sc, points)
-    results = [compare.compare_fields(sc.distance(pts, "gl"), sc.distance(pts, "numpy"),
-                                      extent)]
+    pts, extent, inside = compare.field_points(sc, points)
+    field = compare.compare_fields(sc.distance(pts, "gl"), sc.distance(pts, "numpy"), extent)
+    results = [dataclasses.replace(field, text=f"{field.text} ({inside} of {len(pts)} points "
+                                                  "inside)")]
     image = sc.render(w, h, backend="gl")
     results += compare.compare_images(image, sc.render(w, h, backend="numpy"))
     if sc.program.groups:

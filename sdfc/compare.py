@@ -90,3 +90,20 @@ def sample_points(scene, n: int = 4096, seed: int = 0) -> tuple[np.ndarray, floa
     lo, hi = lo - pad, hi + pad
     rng = np.random.default_rng(seed)
     return rng.uniform(lo, hi, (n, 3)), float(np.max(hi - lo))
+
+
+def field_points(scene, n: int = 4096, seed: int = 0) -> tuple[np.ndarray, float, int]:
+    """Points for comparing two evaluations of a field: a third uniform in the
+    box of ``sample_points``, a third inside the shapes (f < 0) and a third
+    near the surface (|f| within 2% of the box), drawn from eight times as many
+    uniform candidates by the numpy reference; where the shapes hold too few
+    candidates inside or near, uniform ones fill in.  Returns the points, the
+    size of the box and how many are inside."""
+    cand, size = sample_points(scene, 8 * n, seed)
+    f = scene.distance(cand, "numpy")
+    third = n // 3
+    inside = np.flatnonzero(f < 0)[:third]
+    near = np.flatnonzero((np.abs(f) < 0.02 * size) & (f >= 0))[:third]
+    rest = np.setdiff1d(np.arange(len(cand)), np.concatenate([inside, near]))
+    take = np.concatenate([inside, near, rest[: n - len(inside) - len(near)]])
+    return cand[take], size, len(inside)

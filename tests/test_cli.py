@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 from conftest import ROOT, run_cli
@@ -111,3 +112,19 @@ def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+def test_check_compares_fields_inside_shapes(gl_ready):
+    """`sdfc check` draws a third of its points inside the shapes and a third
+    near the surface, where uniform points in the box would rarely fall."""
+    from sdfc import compare
+
+    thin = sdfc.Scene(sdfc.box(size=(2.0, 0.05, 2.0)))
+    pts, size, inside = compare.field_points(thin, 900)
+    f = thin.distance(pts, "numpy")
+    assert len(pts) == 900 and inside == 300
+    assert np.all(f[:300] < 0) and np.all(np.abs(f[300:600]) < 0.02 * size)
+    out = run_cli("check", ROOT / "scenes" / "bend.json", "--size", "32x24")
+    assert out.returncode == 0
+    m = re.search(r"\((\d+) of 4096 points inside\)", out.stdout)
+    assert m and int(m.group(1)) > 1000
