@@ -131,17 +131,18 @@ float sdc_quad(vec3 p, vec3 a, vec3 b, vec3 c, vec3 d, float half_thickness) {
 // Distance values are vec4 (distance, colour; colour -1 where no node
 // paints); each operation on them also has a float overload on the distance
 // alone, which the distance-only variant of the scene (sdc_dist) calls.  The
-// vec4 form computes its distance by the float one, so the two agree.
+// vec4 form computes its distance by the float one, so the two agree (the
+// hard CSG picks by comparison, which min and max match for numbers).
 
-float sdc_union(float a, float b) { return a < b ? a : b; }
+float sdc_union(float a, float b) { return min(a, b); }
 
 vec4 sdc_union(vec4 a, vec4 b) { return a.x < b.x ? a : b; }
 
-float sdc_intersection(float a, float b) { return a > b ? a : b; }
+float sdc_intersection(float a, float b) { return max(a, b); }
 
 vec4 sdc_intersection(vec4 a, vec4 b) { return a.x > b.x ? a : b; }
 
-float sdc_difference(float a, float b) { return -b > a ? -b : a; }
+float sdc_difference(float a, float b) { return max(a, -b); }
 
 vec4 sdc_difference(vec4 a, vec4 b) {
     vec4 nb = vec4(-b.x, b.yzw);

@@ -170,6 +170,17 @@ float sdc_shadow(vec3 spos, vec3 ldir, float ldist, inout int evals) {
     return clamp(shade, 0.0, 1.0);
 }
 
+// Light k at pos seen along rd, shaded by the soft-shadow ray from spos.
+vec3 sdc_lit_by(int k, vec3 pos, vec3 spos, vec3 nrm, vec3 rd, vec3 base, inout int evals) {
+    float shade = sdc_shadow(spos, sdc_light_dir(k, spos), sdc_light_dist(k, spos), evals);
+    return sdc_light_term(k, pos, nrm, rd, base, shade);
+}
+
+// The sum of sdc_lit_by over the lights in order, written out by the compiler
+// after this file (sdfc/glsl.py, a call per light: the light's index a
+// constant, which some compilers do not make of a loop counter).
+vec3 sdc_lighting(vec3 pos, vec3 spos, vec3 nrm, vec3 rd, vec3 base, inout int evals);
+
 // Traces the ray through pixel centre `frag` (window coordinates, origin at
 // the bottom left) moved by sdc_subpixel.  out_color: rgb, a = 1 on a hit;
 // out_geom: normal and the ray distance where tracing stopped (hit or not);
@@ -218,12 +229,7 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
             base = surf.y < 0.0 ? sdc_default_color : surf.yzw;
         }
         // Lights, each with a soft-shadow ray from just off the surface.
-        vec3 spos = pos + nrm * (2.0 * h);
-        for (int k = 0; k < SDC_LIGHTS; k++) {
-            float shade = sdc_shadow(spos, sdc_light_dir(k, spos), sdc_light_dist(k, spos),
-                                     evals);
-            lit += sdc_light_term(k, pos, nrm, rd, base, shade);
-        }
+        lit = sdc_lighting(pos, pos + nrm * (2.0 * h), nrm, rd, base, evals);
         if (sdc_ao_samples > 0) {
             float occ = 0.0;
             float weight = 1.0;  // 0.75^k, a running product as in the reference
