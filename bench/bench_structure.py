@@ -6,7 +6,7 @@
 sdfc writes the tracer as a loop per phase (``loops``, shaders/trace.frag:
 the scene inlined at each phase's call site) or as one loop with a single
 call site (``compact``, shaders/trace_compact.frag), and picks by the number
-of lines of the scene's functions (``sdfc.glsl.COMPACT_LINES``).  For the
+of lines of the scene's functions (``sdfc.glsl.COMPACT_SIZE``).  For the
 showcase and for smooth unions of N primitives written out line by line
 (``accel: inline``, the family of bench_scale.py), this prints the lines of
 the scene function, then per structure the compile time (GLSL text, GL compile
@@ -69,10 +69,10 @@ def main() -> None:
         cases.append((f"smooth union of {n}, inline",
                       base.replace(settings=base.settings.replace(accel="inline")), n))
     print(f"| scene | lines | loops compile s | loops frame ms | compact compile s "
-          f"| compact frame ms | rule picks (COMPACT_LINES {glsl.COMPACT_LINES}) |")
+          f"| compact frame ms | rule picks (COMPACT_SIZE {glsl.COMPACT_SIZE}) |")
     print("| --- | ---: | ---: | ---: | ---: | ---: | --- |")
     for name, scene, n in cases:
-        lines = glsl.scene_lines(scene.program)
+        lines = glsl.scene_size(scene.program)
         cells = []
         for structure in glsl.STRUCTURES:
             if structure == "loops" and n > args.loops_max:
@@ -101,7 +101,7 @@ def compile_table(size: int) -> None:
             gl._trace(prog, scene, opts, False, (0.0, 0.0), None, 0, 1)
             times[structure] = time.perf_counter() - t0
             totals[structure] += times[structure]
-        print(f"| {path.stem} | {glsl.scene_lines(scene.program)} | {times['loops']:.2f} | "
+        print(f"| {path.stem} | {glsl.scene_size(scene.program)} | {times['loops']:.2f} | "
               f"{times['compact']:.2f} | {times['loops'] / times['compact']:.2f} |", flush=True)
     print(f"| all | | {totals['loops']:.1f} | {totals['compact']:.1f} | "
           f"{totals['loops'] / totals['compact']:.2f} |\n")

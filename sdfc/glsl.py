@@ -336,36 +336,100 @@ def helpers(used: set[str]) -> list[str]:
 
 
 # Tracer structures: "loops" (shaders/trace.frag) inlines the scene at each
-# phase's call site (march, normal taps, Hessian taps, shadow rays, occlusion,
-# the colour at the hit) and draws like a hand-written shader; "compact"
-# (shaders/trace_compact.frag) inlines it once, in one loop whose iterations
-# are the phases, and draws 4-5x slower.  Mesa compiles every inlined copy,
-# so a scene function of more than COMPACT_LINES lines (its own and those of
-# the functions it calls, a loop over a grid's cells counting as its body)
-# gets the compact one; bench/bench_structure.py measured the rule.
+# phase's call site (march, normal taps, Hessian taps, each light's shadow
+# ray, occlusion, the colour at the hit) and draws like a hand-written shader;
+# "compact" (shaders/trace_compact.frag) inlines it once, in one loop whose
+# iterations are the phases, and draws 2-5x slower.  Mesa compiles every
+# inlined copy, so a scene whose functions are larger than COMPACT_SIZE once
+# inlined and unrolled (``scene_size``: 78 for the showcase, about 1,000 for
+# a noise displacement, 8,400 for a cubic Bezier, 18 a child of a smooth
+# union written out) gets the compact one: above it the loop structure took
+# more than twice as long to compile and no longer drew faster
+# (bench/bench_structure.py).
 STRUCTURES = ("loops", "compact")
-COMPACT_LINES = 300
+COMPACT_SIZE = 1200
 TRACER_FILES = {"loops": "trace.frag", "compact": "trace_compact.frag"}
 
 
-def scene_lines(program: Program) -> int:
-    """The number of lines of GLSL in the scene's functions (every function
-    of the program, an acceleration group as the lines of its children's
-    evaluation): what inlining the scene at one more call site costs."""
-    return (sum(len(fn.lines) for fn in program.functions)
+_FOR_RE = re.compile(r"for \(int \w+ = (-?\d+); \w+ (<|<=|>|>=) (-?\d+);")
+
+
+def _trips(line: str) -> int:
+    """The trip count of a `for` loop with literal bounds on ``line`` (1 if
+    none, or if its bounds are not literals)."""
+    m = _FOR_RE.search(line)
+    if m is None:
+        return 1
+    a, op, b = int(m.group(1)), m.group(2), int(m.group(3))
+    return max(1, abs(b - a) + (1 if op in ("<=", ">=") else 0))
+
+
+@cache
+def _helper_bodies() -> dict[str, tuple[str, ...]]:
+    """Function name -> the text of each of its definitions (overloads) in the
+    helper files."""
+    bodies: dict[str, list[str]] = {}
+    for file in HELPER_FILES:
+        for fn, text in _helper_chunks(file):
+            if fn is not None:
+                bodies.setdefault(fn, []).append(text)
+    return {fn: tuple(texts) for fn, texts in bodies.items()}
+
+
+@cache
+def helper_size(name: str, caller: str = "") -> int:
+    """What a call of the helper function ``name`` adds to a shader once every
+    call is inlined and every loop of literal bounds unrolled (drivers such as
+    Mesa do both): its code lines, each times the trip counts of the loops
+    around it and plus the size of the helpers it calls (the largest of its
+    overloads; ``caller``: the overload being sized, whose calls of its own
+    name reach the others)."""
+    bodies = _helper_bodies()
+    sizes = [_body_size(text, name) for text in bodies.get(name, ()) if text != caller]
+    return max(sizes, default=0)
+
+
+def _body_size(text: str, name: str) -> int:
+    bodies = _helper_bodies()
+    size, trips, started = 0, [1], False
+    for line in text.splitlines():
+        code = line.split("//")[0].strip()
+        signature = not started
+        if signature:  # the comment lines above the definition, then its first line
+            started = bool(_FUNC_RE.match(line))
+            if not started:
+                continue
+            code = code[code.find("(") :]  # the name itself is no call
+        calls = sum(helper_size(w, text if w == name else "")
+                    for w in _IDENT_RE.findall(code) if w in bodies)
+        if code and code != "}":
+            size += trips[-1] * (1 + calls)
+        opened = code.count("{") - code.count("}")
+        if opened > 0:
+            trips.append(trips[-1] * _trips(code))
+        elif opened < 0:
+            trips = trips[:max(1, len(trips) + opened)]
+    return size
+
+
+def scene_size(program: Program) -> int:
+    """The size of the scene's functions once inlined (``helper_size`` of each
+    line's helper plus the line; an acceleration group as its GLSL's lines):
+    what inlining the scene at one more call site costs."""
+    return (sum(1 + helper_size(line.helper) for fn in program.functions for line in fn.lines)
             + sum(accel.glsl(g).count("\n") for g in program.groups))
 
 
 def structure_for(program: Program, structure: str | None = None) -> str:
     """The tracer structure for ``program``: ``structure`` if given, else
-    "compact" for a scene function of more than COMPACT_LINES lines, else
+    "compact" for a scene function larger than COMPACT_SIZE (``scene_size``), else
     "loops"."""
     if structure is not None:
         if structure not in STRUCTURES:
             raise ValueError(f"unknown tracer structure {structure!r}; expected one of "
                              f"{', '.join(STRUCTURES)}")
         return structure
-    return "compact" if scene_lines(program) > COMPACT_LINES else "loops"
+    return "compact" if scene_size(program) > COMPACT_SIZE else "loops"
 
 
 def tracer_code(program: Program, lights: int, inline: bool = False,

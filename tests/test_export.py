@@ -92,11 +92,14 @@ def test_shadertoy_code_is_self_contained(path):
 def test_call_sites_of_the_scene_function(target):
     """Every export carries the tracer sdfc runs: the scene's definition and
     the colour lookup at the hit, the distance-only variant's definition and
-    its call in each phase (a loop per phase)."""
+    its call in each phase (a loop per phase), or the scene's definition and
+    its one call (compact, for scenes too large to inline at every phase)."""
     for path in SCENES:
-        text = strip_comments(sdfc.compile(sdfc.load(path), target=target))
+        scene = sdfc.load(path)
+        text = strip_comments(sdfc.compile(scene, target=target))
+        loops = glsl.structure_for(scene.program) == "loops"
         assert text.count("sdc_scene(") == 2, (target, path.stem)
-        assert text.count("sdc_dist(") == 6, (target, path.stem)
+        assert text.count("sdc_dist(") == (6 if loops else 0), (target, path.stem)
 
 
 # ------------------------------------------------------------ ES pitfalls

@@ -50,11 +50,11 @@ def test_structures_agree(gl_ready, name, tracer):
 def test_rule_picks_by_size():
     small = sdfc.load(ROOT / "scenes" / "showcase.json")
     assert glsl.structure_for(small.program) == "loops"
-    n = glsl.COMPACT_LINES // 3 + 10  # a smooth union takes 3 lines a child
+    n = glsl.COMPACT_SIZE // 3 + 10  # a smooth union takes 3 lines a child
     kids = [sdfc.sphere(radius=0.1).translate((0.01 * i, 0, 0)) for i in range(n)]
     big = sdfc.Scene(sdfc.smooth_union(*kids, radius=0.05))
     big = big.replace(settings=big.settings.replace(accel="inline"))
-    assert glsl.scene_lines(big.program) > glsl.COMPACT_LINES
+    assert glsl.scene_size(big.program) > glsl.COMPACT_SIZE
     assert glsl.structure_for(big.program) == "compact"
     assert glsl.structure_for(big.program, "loops") == "loops"
     with pytest.raises(ValueError, match="unknown tracer structure"):
