@@ -24,15 +24,16 @@ shader with its acceleration grid (the Shadertoy export has no textures and
 writes the 1,000 children out, which is a different program): its uniforms
 are ``sdfc.interface.frame_uniforms`` and its table ``scene.program.table``
 on texture unit 0.  The hand-written twin walks a uniform grid of its own
-(20^3 cells built here in numpy, ``grid_channel``) read from iChannel0 as a
+(24^3 cells over sdfc's grid box, built here in numpy, ``grid_channel``) read from iChannel0 as a
 float texture, as a Shadertoy Buffer tab would hand it over: per cell one
 texel (where its list starts, its length), per list entry two texels (centre
 and kind, size and colour index), the data of each child copied into every
 list that holds it so that the loop reads consecutive texels of one row.  Its
-field is sdfc's: the exact union inside the box of sdfc's grid, the distance
-to that box plus sdfc's margin outside it (soft shadows read that lower
-bound, so a different box would change the penumbrae); the bench warns when
-sdfc's box is no longer the one baked into grid1000.glsl.
+field is sdfc's: the distance to the children's hull outside sdfc's grid box,
+inside it the exact union stitched to that bound (``min(union, max(hull, c -
+e))``, sdfc/accel.py; soft shadows read the bound, so a different box would
+change the penumbrae); the bench warns when sdfc's box, hull or stitch is no
+longer the one baked into grid1000.glsl.
 
 Targets:
 
@@ -234,45 +235,51 @@ def shader_constants(path: Path) -> dict[str, tuple[float, ...]]:
     return out
 
 
-# The hand-written grid's own numbers (20^3 cells) and the box where sdfc's
-# field for grid_scene()'s union turns from exact to a lower bound (the
-# distance to the box plus a margin): the box of sdfc's acceleration grid.
-# Soft shadows read the bound, so the hand-written field has the same one.
+# The hand-written grid's own numbers (24^3 cells) and sdfc's field for
+# grid_scene()'s union (sdfc/accel.py): the children's hull H, the box B of
+# sdfc's acceleration grid and the stitch c: |p - H| outside B, min(union,
+# max(|p - H|, c - e)) inside it (e: the signed distance to B).  Soft shadows
+# read that lower bound, so the hand-written field has the same one.
 _GRID = shader_constants(HANDWRITTEN / "grid1000.glsl")
 GRID_LO = _GRID["GRID_LO"][0]
 GRID_CELL = _GRID["CELL"][0]
 GRID_DIM = int(_GRID["DIM"][0])
-BOUND_LO = _GRID["BOUND_LO"]
-BOUND_HI = _GRID["BOUND_HI"]
-BOUND_MARGIN = _GRID["BOUND_MARGIN"][0]
+BOUND_LO = _GRID["BOX_LO"]
+BOUND_HI = _GRID["BOX_HI"]
+HULL_LO = _GRID["HULL_LO"]
+HULL_HI = _GRID["HULL_HI"]
+STITCH = _GRID["STITCH"][0]
 
 
-def sdfc_grid_bound(scene: sdfc.Scene) -> tuple[np.ndarray, np.ndarray, float] | None:
-    """(lo, hi, margin) of the box outside which sdfc's field of the scene's one
-    acceleration group is a lower bound, where sdfc exposes it."""
+def sdfc_grid_bound(scene: sdfc.Scene) -> tuple[np.ndarray, ...] | None:
+    """(box lo, box hi, hull lo, hull hi, stitch) of sdfc's field of the
+    scene's one acceleration group, where sdfc exposes them."""
     groups = getattr(scene.program, "groups", None) or []
     if len(groups) != 1:
         return None
     g = groups[0]
     try:
         lo = np.asarray(g.lo, np.float64)
-        return lo, lo + g.cell * np.asarray(g.dims), float(g.margin - g.radius)
+        return (lo, lo + g.cell * np.asarray(g.dims), np.asarray(g.hull_lo, np.float64),
+                np.asarray(g.hull_hi, np.float64), float(g.margin - g.radius))
     except (AttributeError, TypeError):
         return None
 
 
 def check_grid_bound(scene: sdfc.Scene) -> str | None:
-    """A warning if sdfc's bound box of grid_scene() is not grid1000.glsl's."""
+    """A warning if sdfc's field of grid_scene() is not grid1000.glsl's."""
     bound = sdfc_grid_bound(scene)
     if bound is None:
         return None
-    lo, hi, margin = bound
-    if np.allclose(lo, BOUND_LO, atol=1e-5) and np.allclose(hi, BOUND_HI, atol=1e-5) and \
-            abs(margin - BOUND_MARGIN) < 1e-5:
+    lo, hi, hull_lo, hull_hi, stitch = bound
+    if all(np.allclose(a, b, atol=1e-5) for a, b in ((lo, BOUND_LO), (hi, BOUND_HI),
+                                                     (hull_lo, HULL_LO), (hull_hi, HULL_HI))) \
+            and abs(stitch - STITCH) < 1e-5:
         return None
     return (f"sdfc's grid for grid1000 now spans {lo.round(7).tolist()} .. "
-            f"{hi.round(7).tolist()} with margin {margin:.8g}: soft shadows outside it will "
-            f"differ; update BOUND_* in bench/handwritten/grid1000.glsl")
+            f"{hi.round(7).tolist()} around the hull {hull_lo.round(7).tolist()} .. "
+            f"{hull_hi.round(7).tolist()} with stitch {stitch:.8g}: soft shadows will "
+            f"differ; update BOX_*, HULL_* and STITCH in bench/handwritten/grid1000.glsl")
 
 
 KIND_CODE = {"sphere": 0.0, "box": 1.0}
@@ -281,8 +288,8 @@ KIND_CODE = {"sphere": 0.0, "box": 1.0}
 def grid_channel() -> np.ndarray:
     """iChannel0 of the hand-written grid1000 shader, (rows, 1024, 4) float32.
 
-    Rows 0..19: the cell (x, y, z) at texel (x + 20 y, z) holds (first texel
-    x, first texel row, entries, 0).  From row 20 on, the lists: two texels an
+    Rows 0..23: the cell (x, y, z) at texel (x + 24 y, z) holds (first texel
+    x, first texel row, entries, 0).  From row 24 on, the lists: two texels an
     entry, (centre, kind) and (size, palette index), a child in every cell it
     may be the nearest of, in the children's order; a list never crosses a row.
     A child may be the nearest in a cell if the gap between its box and the

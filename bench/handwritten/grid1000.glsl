@@ -1,8 +1,8 @@
 // grid1000, by hand: 1,000 spheres and boxes over a ground plane, found
-// through a uniform grid of 20^3 cells over [-2.45, 2.45]^3.
+// through a uniform grid of 24^3 cells over [-2.9, 2.9]^3.
 // Scene: grid_scene() of bench/bench_handwritten.py; iChannel0: its
 // grid_channel() (float RGBA, read with texelFetch):
-//   texel (x + 20 y, z): cell (x, y, z) -> (first texel x, row, entries, 0);
+//   texel (x + 24 y, z): cell (x, y, z) -> (first texel x, row, entries, 0);
 //   from that texel on, two texels per entry: (centre, kind: 0 sphere, 1 box)
 //   and (radius or half size, palette index).
 // Tracing and shading: sdfc's rules.
@@ -23,16 +23,19 @@ const vec3 SUN_COL = vec3(1.0, 0.95, 0.85);
 const vec3 LAMP_POS = vec3(-3.0, 2.5, 2.0);
 const vec3 LAMP_COL = vec3(0.225, 0.275, 0.45);
 
-const float GRID_LO = -2.45;
-const float CELL = 0.245;
-const int DIM = 20;
-// The field is sdfc's for this union: exact inside the box BOUND_LO..BOUND_HI
-// (the children's bounds grown by 2% of their extent, in whole cells of
-// sdfc's grid) and outside it the distance to the box plus BOUND_MARGIN, a
-// lower bound.  Soft shadows read that bound, so it is the same here.
-const vec3 BOUND_LO = vec3(-2.2295127, -2.2244916, -2.230601);
-const vec3 BOUND_HI = vec3(2.4397273, 2.2224035, 2.2162943);
-const float BOUND_MARGIN = 0.08569864;
+const float GRID_LO = -2.9;
+const float CELL = 0.2417;
+const int DIM = 24;
+// The field is sdfc's for this union (sdfc/accel.py): with H the children's
+// hull HULL_LO..HULL_HI, B sdfc's grid box BOX_LO..BOX_HI and e the signed
+// distance to B, |p - H| outside B and min(exact union, max(|p - H|,
+// STITCH - e)) inside it, a lower bound that is exact near the surface.
+// Soft shadows read that bound, so it is the same here; this grid covers B.
+const vec3 BOX_LO = vec3(-2.643814, -2.638793, -2.6449022);
+const vec3 BOX_HI = vec3(2.8954597, 2.6367054, 2.6305962);
+const vec3 HULL_LO = vec3(-2.143814, -2.138793, -2.1449022);
+const vec3 HULL_HI = vec3(2.141118, 2.1347525, 2.1231308);
+const float STITCH = 0.5;
 
 const vec3 PALETTE[5] = vec3[5](vec3(0.9, 0.35, 0.3), vec3(0.95, 0.75, 0.25),
                                 vec3(0.35, 0.6, 0.9), vec3(0.4, 0.8, 0.45),
@@ -43,20 +46,22 @@ float sdBox(vec3 p, vec3 b) {
     return min(max(q.x, max(q.y, q.z)), 0.0) + length(max(q, 0.0));
 }
 
-// The lower bound outside the bounding box, or -1 inside it, where `list`
-// is then the entry of the point's cell (first texel x, row, count).
+// The bound max(|p - H|, STITCH - e) inside B (where `list` is then the
+// entry of the point's cell: first texel x, row, count), or -|p - H| - 1
+// outside it.
 float gridCell(vec3 p, out ivec3 list) {
-    vec3 gap = max(max(BOUND_LO - p, p - BOUND_HI), 0.0);
-    if (dot(gap, gap) > 0.0) return length(gap) + BOUND_MARGIN;
+    float hull = length(max(max(HULL_LO - p, p - HULL_HI), 0.0));
+    float e = sdBox(p - 0.5 * (BOX_LO + BOX_HI), 0.5 * (BOX_HI - BOX_LO));
+    if (e > 0.0) return -hull - 1.0;
     ivec3 c = min(ivec3((p - GRID_LO) / CELL), ivec3(DIM - 1));
     list = ivec3(texelFetch(iChannel0, ivec2(c.x + DIM * c.y, c.z), 0).xyz);
-    return -1.0;
+    return max(hull, STITCH - e);
 }
 
 float dChildren(vec3 p) {
     ivec3 list;
-    float out_of_grid = gridCell(p, list);
-    if (out_of_grid >= 0.0) return out_of_grid;
+    float bound = gridCell(p, list);
+    if (bound < 0.0) return -bound - 1.0;
     float d = 1e10;
     ivec2 at = list.xy;
     for (int k = 0; k < list.z; k++) {
@@ -66,7 +71,7 @@ float dChildren(vec3 p) {
         vec3 q = p - a.xyz;
         d = min(d, a.w < 0.5 ? length(q) - b.x : sdBox(q, b.xyz));
     }
-    return d;
+    return min(d, bound);
 }
 
 float map(vec3 p) { return min(p.y + 2.3, dChildren(p)); }
@@ -75,7 +80,7 @@ float map(vec3 p) { return min(p.y + 2.3, dChildren(p)); }
 vec3 material(vec3 p) {
     float ground = p.y + 2.3;
     ivec3 list;
-    if (gridCell(p, list) >= 0.0) return vec3(0.5, 0.5, 0.48);
+    if (gridCell(p, list) < 0.0) return vec3(0.5, 0.5, 0.48);
     float d = 1e10;
     int color = 0;
     ivec2 at = list.xy;
