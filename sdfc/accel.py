@@ -63,9 +63,15 @@ from .lower import LNode
 STRATEGIES = ("auto", "inline", "grid")
 GROUP_MIN = 48  # children from which "auto" builds a grid
 KINDS = ("sphere", "box", "rounded_box", "capsule", "torus", "cylinder")
-TEX_WIDTH = 1024
+TEX_WIDTH = 1024  # a power of two: the shader splits a texel index by mask and shift
 MAX_DIM = 48
-ARGS = 5  # texel of a union child's first argument
+# A child's code in its record: kind * CODE_SCALE + its index, exact in a
+# float32; a float compare picks the kind, a mask the child.
+CODE_SCALE = 1 << 20
+# Texels of a union group's lists with each entry's record copied in place
+# (16 MiB of RGBA32F); longer lists hold child indices instead.
+COPY_TEXELS = 1 << 20
+BIG = 1e30  # the hard fold's start: above any child's distance
 # Distance from the surface (in the group's units) within which a union
 # group's value is its full fold: ambient occlusion reads up to 0.13 along the
 # normal, a soft shadow's penumbra 8 f / t reads f < t / 8, and shadow rays
@@ -73,18 +79,61 @@ ARGS = 5  # texel of a union child's first argument
 SHADE_BAND = 0.5
 
 
+@dataclass(frozen=True)
+class Layout:
+    """Where a union child's numbers lie in its record, as float positions (4
+    a texel): the translation (a centre, q = p - centre) or the 3x4 inverse
+    rows, the code, the distance factor (affine records only), each kind's
+    arguments and, for ``smooth_union``, the colour."""
+
+    affine: bool
+    code: int
+    factor: int | None
+    args: tuple[tuple[int, ...], ...]  # per kind: each argument's first float
+    color: int | None
+    texels: int
+
+
+def _layout(affine: bool, widths, smooth: bool) -> Layout:
+    geometry = 12 if affine else 3
+    code = geometry if not affine else None
+    at = geometry + (0 if affine else 1)
+    args = []
+    for w in widths:
+        offsets = np.concatenate([[0], np.cumsum(w)[:-1]]).astype(int) + at
+        args.append(tuple(int(x) for x in offsets))
+    at += max(sum(w) for w in widths)
+    factor = None
+    if affine:
+        factor, code, at = at, at + 1, at + 2
+    color = None
+    if smooth:
+        color, at = at, at + 3
+    return Layout(affine, int(code), factor, tuple(args), color, -(-at // 4))
+
+
 @dataclass(frozen=True, eq=False)
 class Group:
-    """One accelerated union: its place in the table and its grid."""
+    """One accelerated union: its place in the table and its grid.
+
+    Texels from ``base``: one per cell (``cells_base``: the absolute texel of
+    its list, its length); the lists (``lists_base``), with ``copied`` each
+    entry's record in place (``layout.texels`` texels), else one texel per
+    entry holding the child's index into the records at ``records_base``; for
+    ``union`` one colour texel per child at ``colors_base``, read once for
+    the nearest child."""
 
     name: str
     op: str                      # union | smooth_union
     kinds: tuple[str, ...]
     widths: tuple[tuple[int, ...], ...]  # per kind: its arguments' widths
-    stride: int                  # texels per child
-    base: int                    # first texel of the children
+    layout: Layout
+    copied: bool
+    base: int                    # first texel of the group
     cells_base: int
     lists_base: int
+    records_base: int
+    colors_base: int
     lo: np.ndarray
     cell: float
     dims: tuple[int, int, int]
@@ -93,9 +142,14 @@ class Group:
     kernel: float
     hull_lo: np.ndarray          # the hull of the children's boxes
     hull_hi: np.ndarray
-    data: np.ndarray             # (children, stride, 4)
+    data: np.ndarray             # (children, layout.texels, 4) records
+    colors: np.ndarray           # (children, 4): colour, painted; (-1, -1, -1, 0) if not
     cells: np.ndarray            # (cells, 4): list offset, count
     lists: np.ndarray            # (entries,) child indices
+
+    @property
+    def stride(self) -> int:
+        return self.layout.texels
 
 
 def _instance(child: LNode) -> tuple[LNode, tuple, float, tuple | None] | None:
@@ -144,7 +198,7 @@ def eligible(node: LNode, strategy: str) -> bool:
     if strategy == "inline" or node.kind != "comb" or node.op not in ("union", "smooth_union"):
         return False
     kids = members(node)
-    if len(kids) < (2 if strategy == "grid" else GROUP_MIN):
+    if not (2 if strategy == "grid" else GROUP_MIN) <= len(kids) <= CODE_SCALE:
         return False
     return all(_instance(c) is not None for c in kids)
 
@@ -169,18 +223,31 @@ def build(node: LNode, name: str, base: int) -> Group:
     for k in kinds:
         prim = next(p for p, _, _, _ in inst if p.op == k)
         widths.append(tuple(len(a) if isinstance(a, tuple) else 1 for a in prim.args))
-    # Texels per child: 3 inverse matrix rows, (kind, distance factor),
-    # (colour, painted), then the primitive's arguments.
-    stride = ARGS + max(len(w) for w in widths)
-    data = np.zeros((len(inst), stride, 4))
+    smooth = node.op == "smooth_union"
+    # Children under a plain translation keep a centre only (no matrix, no
+    # factor): q = p - centre.
+    affine = any(not np.array_equal(np.array(rows)[:, :3], np.eye(3)) or factor != 1.0
+                 for _, rows, factor, _ in inst)
+    layout = _layout(affine, widths, smooth)
+    flat = np.zeros((len(inst), 4 * layout.texels))
+    colors = np.tile([-1.0, -1.0, -1.0, 0.0], (len(inst), 1))
     for i, (prim, rows, factor, color) in enumerate(inst):
-        data[i, :3] = rows
-        data[i, 3, :2] = (kinds.index(prim.op), factor)
-        if color is not None:
-            data[i, 4] = (*color, 1.0)
+        k = kinds.index(prim.op)
+        if affine:
+            flat[i, :12] = np.ravel(rows)
+            flat[i, layout.factor] = factor
+        else:
+            flat[i, :3] = [-r[3] for r in rows]
+        flat[i, layout.code] = k * CODE_SCALE + i
+        at = layout.args[k]
         for j, a in enumerate(prim.args):
             vals = a if isinstance(a, tuple) else (a,)
-            data[i, ARGS + j, :len(vals)] = vals
+            flat[i, at[j]:at[j] + len(vals)] = vals
+        if color is not None:
+            colors[i] = (*color, 1.0)
+    if layout.color is not None:
+        flat[:, layout.color:layout.color + 3] = colors[:, :3]
+    data = flat.reshape(len(inst), layout.texels, 4)
     radius, kernel = (node.args[0], node.args[1]) if node.op == "smooth_union" else (0.0, 0.0)
 
     los = np.array([c.bounds[0] for c in kids])
@@ -201,29 +268,40 @@ def build(node: LNode, name: str, base: int) -> Group:
     centres = 0.5 * (los + his)
     from .reference import HELPERS
 
-    at_centre = _child_distances(data, kinds, widths, centres, HELPERS)
+    at_centre = _child_distances(data, layout, kinds, widths, centres, HELPERS)
     cells, lists = _cell_lists(lo, cell, dims, los, his, centres, at_centre,
                                radius + 1e-6 * extent)
-    cells_base = base + len(inst) * stride
-    lists_base = cells_base + len(cells)
-    return Group(name, node.op, kinds, tuple(widths), stride, base, cells_base, lists_base,
-                 lo, cell, dims, margin, float(radius), float(kernel), hull_lo, hull_hi, data,
-                 cells, lists)
+    copied = len(lists) * layout.texels <= COPY_TEXELS
+    lists_base = base + len(cells)
+    records_base = lists_base + len(lists) * (layout.texels if copied else 1)
+    colors_base = records_base + (0 if copied else len(inst) * layout.texels)
+    return Group(name, node.op, kinds, tuple(widths), layout, copied, base, base, lists_base,
+                 records_base, colors_base, lo, cell, dims, margin, float(radius),
+                 float(kernel), hull_lo, hull_hi, data, colors, cells, lists)
 
 
-def _child_distances(rows: np.ndarray, kinds, widths, x: np.ndarray, helpers: dict
-                     ) -> np.ndarray:
+def _child_distances(records: np.ndarray, layout: Layout, kinds, widths, x: np.ndarray,
+                     helpers: dict) -> np.ndarray:
     """Each child's distance (times its factor) at its point x (n, 3), from its
-    packed texels ``rows`` (n, stride, 4), in the rows' dtype."""
-    q = np.einsum("nij,nj->ni", rows[:, :3, :3], x) + rows[:, :3, 3]
-    out = np.zeros(len(rows), rows.dtype)
-    for k, (kind, w_k) in enumerate(zip(kinds, widths, strict=True)):
-        m = np.flatnonzero(rows[:, 3, 0] == k)
+    records (n, texels, 4), in the records' dtype, as the group's loop
+    computes it."""
+    flat = records.reshape(len(records), -1)
+    if layout.affine:
+        rows = flat[:, :12].reshape(-1, 3, 4)
+        q = np.einsum("nij,nj->ni", rows[:, :, :3], x) + rows[:, :, 3]
+    else:
+        q = x - flat[:, :3]
+    kind = np.floor(flat[:, layout.code].astype(np.float64) / CODE_SCALE).astype(np.int64)
+    out = np.zeros(len(records), records.dtype)
+    for k, (kind_name, w_k) in enumerate(zip(kinds, widths, strict=True)):
+        m = np.flatnonzero(kind == k)
         if len(m):
-            args = [rows[m, ARGS + j, :w] if w > 1 else rows[m, ARGS + j, 0]
-                    for j, w in enumerate(w_k)]
-            out[m] = helpers[ops.get(kind).glsl](q[m], *args)
-    return (out * rows[:, 3, 1]).astype(rows.dtype)
+            args = [flat[m, a:a + w] if w > 1 else flat[m, a]
+                    for a, w in zip(layout.args[k], w_k, strict=True)]
+            out[m] = helpers[ops.get(kind_name).glsl](q[m], *args)
+    if layout.affine:
+        out = out * flat[:, layout.factor]
+    return out.astype(records.dtype)
 
 
 def _cell_lists(lo, cell, dims, los, his, centres, at_centre, slack
@@ -311,14 +389,32 @@ def group_of(node: LNode, strategy: str):
     return None
 
 
-def table(groups: list[Group]) -> np.ndarray:
+def _union_texels(g: Group) -> list[np.ndarray]:
+    """A union group's texels, from ``g.base`` on (see ``Group``)."""
+    cells = g.cells.copy()
+    if g.copied:
+        cells[:, 0] = g.lists_base + g.layout.texels * g.cells[:, 0]
+        parts = [cells, g.data[g.lists.astype(np.int64)].reshape(-1, 4)]
+    else:
+        cells[:, 0] = g.lists_base + g.cells[:, 0]
+        entries = np.zeros((len(g.lists), 4))
+        entries[:, 0] = g.lists
+        parts = [cells, entries, g.data.reshape(-1, 4)]
+    if g.op == "union":
+        parts.append(g.colors)
+    return parts
+
+
+def table(groups: list[Group | BlendGroup]) -> np.ndarray:
     """All groups' texels, (rows, TEX_WIDTH, 4) float32, for ``sdc_table``."""
     parts = []
     for g in groups:
-        parts += [g.data.reshape(-1, 4), g.cells]
-        entries = np.zeros((len(g.lists), 4))
-        entries[:, 0] = g.lists
-        parts.append(entries)
+        if isinstance(g, BlendGroup):
+            entries = np.zeros((len(g.lists), 4))
+            entries[:, 0] = g.lists
+            parts += [g.data.reshape(-1, 4), g.cells, entries]
+        else:
+            parts += _union_texels(g)
     flat = np.concatenate(parts) if parts else np.zeros((1, 4))
     rows = -(-len(flat) // TEX_WIDTH)
     out = np.zeros((rows * TEX_WIDTH, 4), np.float32)
@@ -326,8 +422,12 @@ def table(groups: list[Group]) -> np.ndarray:
     return out.reshape(rows, TEX_WIDTH, 4)
 
 
-def texels(group: Group) -> int:
-    return group.data.shape[0] * group.stride + len(group.cells) + len(group.lists)
+def texels(group: Group | BlendGroup) -> int:
+    """Texels the group takes in the table."""
+    if isinstance(group, BlendGroup):
+        return group.data.shape[0] * group.stride + len(group.cells) + len(group.lists)
+    colors = len(group.colors) if group.op == "union" else 0
+    return group.colors_base + colors - group.base
 
 
 # ------------------------------------------------------------------ GLSL
@@ -343,19 +443,53 @@ def glsl(g: Group | BlendGroup) -> str:
     return glsl_blend(g) if isinstance(g, BlendGroup) else glsl_union(g)
 
 
+def _floats(lay: Layout, at: int, width: int) -> str:
+    """GLSL of the record's floats at..at + width (texels in sdc_t0, sdc_t1, ...)."""
+    comps = [(k // 4, "xyzw"[k % 4]) for k in range(at, at + width)]
+    if len({t for t, _ in comps}) == 1:
+        return f"sdc_t{comps[0][0]}." + "".join(c for _, c in comps)
+    return f"vec{width}(" + ", ".join(f"sdc_t{t}.{c}" for t, c in comps) + ")"
+
+
 def glsl_union(g: Group) -> str:
     """``vec4 <name>(vec3 p)``: the group's value at p."""
     from .glsl import literal32
 
+    lay = g.layout
+    code = _floats(lay, lay.code, 1)
     branches = []
     for k, (kind, widths) in enumerate(zip(g.kinds, g.widths, strict=True)):
-        args = ", ".join(f"sdc_texel(i + {ARGS + j}){'.xyzw'[:1 + w] if w < 4 else ''}"
-                         for j, w in enumerate(widths))
-        test = "" if k == len(g.kinds) - 1 else f"if (h.x < {k}.5) "
+        args = ", ".join(_floats(lay, a, w) for a, w in zip(lay.args[k], widths, strict=True))
+        test = ("" if k == len(g.kinds) - 1 else
+                f"if ({code} < {literal32((k + 1) * CODE_SCALE)}) ")
         branches.append(f"{'else ' if k else ''}{test}d = {ops.get(kind).glsl}(q, {args});")
     body = "".join(f"        {b}\n" for b in branches)
-    fold = ("sdc_union(acc, v)" if g.op == "union" else
-            f"sdc_smooth_union(acc, v, {literal32(g.radius)}, {literal32(g.kernel)})")
+    fetch = "".join(f"        vec4 sdc_t{j} = sdc_texel(i + {j});\n" if j else
+                    "        vec4 sdc_t0 = sdc_texel(i);\n" for j in range(lay.texels))
+    point = ("sdc_affine(p, sdc_t0, sdc_t1, sdc_t2)" if lay.affine else "p - sdc_t0.xyz")
+    scale = f"        d *= {_floats(lay, lay.factor, 1)};\n" if lay.affine else ""
+    entry = (f"first + {lay.texels} * n" if g.copied else
+             f"{g.records_base} + {lay.texels} * int(sdc_texel(first + n).x)")
+    stitch = f"max(h0, {literal32(g.margin - g.radius)} - e)"
+    if g.op == "union":
+        # The distance alone in the loop (the march reads only it) and the
+        # nearest child's code, its colour fetched once after the loop.
+        start = f"""    float best = {literal32(BIG)};
+    float code = 0.0;
+"""
+        fold = f"""        if (d <= best) code = {code};
+        best = min(best, d);
+"""
+        result = f"""    vec4 color = sdc_texel({g.colors_base} + (int(code) & {CODE_SCALE - 1}));
+    return vec4(min(best, {stitch}), color.xyz);
+"""
+    else:
+        start = "    vec4 acc = vec4(0.0);\n"
+        smooth = f"sdc_smooth_union(acc, v, {literal32(g.radius)}, {literal32(g.kernel)})"
+        fold = f"""        vec4 v = vec4(d, {_floats(lay, lay.color, 3)});
+        acc = n == 0 ? v : {smooth};
+"""
+        result = f"    return vec4(min(acc.x, {stitch}), acc.yzw);\n"
     nx, ny, nz = g.dims
     return f"""// {g.name}: a {g.op} of {g.data.shape[0]} children on a {nx}x{ny}x{nz} grid
 vec4 {g.name}(vec3 p) {{
@@ -374,25 +508,19 @@ vec4 {g.name}(vec3 p) {{
     vec4 span = sdc_texel({g.cells_base} + c.x + {nx} * (c.y + {ny} * c.z));
     int first = int(span.x);
     int count = int(span.y);
-    vec4 acc = vec4(0.0);
-    for (int n = 0; n < count; n++) {{
-        int i = {g.base} + {g.stride} * int(sdc_texel({g.lists_base} + first + n).x);
-        vec3 q = sdc_affine(p, sdc_texel(i), sdc_texel(i + 1), sdc_texel(i + 2));
-        vec4 h = sdc_texel(i + 3);
+{start}    for (int n = 0; n < count; n++) {{
+        int i = {entry};
+{fetch}        vec3 q = {point};
         float d;
-{body}        vec4 c = sdc_texel(i + 4);
-        vec4 v = c.w > 0.5 ? vec4(d * h.y, c.xyz) : sdc_leaf(d * h.y);
-        acc = n == 0 ? v : {fold};
-    }}
-    return vec4(min(acc.x, max(h0, {literal32(g.margin - g.radius)} - e)), acc.yzw);
-}}
+{body}{scale}{fold}    }}
+{result}}}
 """
 
 
 TABLE_DECL = f"""uniform highp sampler2D sdc_table;
 
 vec4 sdc_texel(int i) {{
-    return texelFetch(sdc_table, ivec2(i % {TEX_WIDTH}, i / {TEX_WIDTH}), 0);
+    return texelFetch(sdc_table, ivec2(i & {TEX_WIDTH - 1}, i >> {TEX_WIDTH.bit_length() - 1}), 0);
 }}
 """
 
@@ -418,24 +546,36 @@ def evaluate(g: Group | BlendGroup, p: np.ndarray, helpers: dict) -> np.ndarray:
     q0 = p[inside]
     first, count, _ = _span(g, c)
     data = g.data.astype(dtype)
-    acc = np.zeros((len(inside), 4), dtype)
-    union = helpers["sdc_union"]
+    lay = g.layout
+    hard = g.op == "union"
+    if hard:
+        best = np.full(len(inside), BIG, dtype)
+        code = np.zeros(len(inside), dtype)
+    else:
+        acc = np.zeros((len(inside), 4), dtype)
     smooth = helpers["sdc_smooth_union"]
     for n in range(int(count.max(initial=0))):
         live = np.flatnonzero(n < count)
-        child = g.lists[first[live] + n].astype(np.int64)
-        rows = data[child]
-        v = ops.leaf(_child_distances(rows, g.kinds, g.widths, q0[live], helpers))
-        painted = rows[:, 4, 3] > 0.5
-        v[painted, 1:] = rows[painted, 4, :3]
-        if n == 0:
-            acc[live] = v
-        elif g.op == "union":
-            acc[live] = union(acc[live], v)
-        else:
-            acc[live] = smooth(acc[live], v, f(g.radius), f(g.kernel))
-    acc[:, 0] = np.minimum(acc[:, 0], np.maximum(h0[inside], edge - e[inside]))
-    out[inside] = acc
+        rows = data[g.lists[first[live] + n].astype(np.int64)]
+        d = _child_distances(rows, lay, g.kinds, g.widths, q0[live], helpers)
+        flat = rows.reshape(len(rows), -1)
+        if hard:
+            take = d <= best[live]
+            code[live] = np.where(take, flat[:, lay.code], code[live])
+            best[live] = np.minimum(best[live], d)
+            continue
+        v = np.empty((len(live), 4), dtype)
+        v[:, 0] = d
+        v[:, 1:] = flat[:, lay.color:lay.color + 3]
+        acc[live] = v if n == 0 else smooth(acc[live], v, f(g.radius), f(g.kernel))
+    stitch = np.maximum(h0[inside], edge - e[inside])
+    if hard:
+        child = code.astype(np.int64) & (CODE_SCALE - 1)
+        out[inside, 0] = np.minimum(best, stitch)
+        out[inside, 1:] = g.colors[child, :3].astype(dtype)
+    else:
+        acc[:, 0] = np.minimum(acc[:, 0], stitch)
+        out[inside] = acc
     return out
 
 

@@ -289,7 +289,7 @@ def test_painted_children_keep_their_colour(gl_ready):
                       settings=sdfc.RenderSettings(accel="grid"))
     full = grid.replace(settings=grid.settings.replace(accel="inline"))
     g = grid.program.groups[0]
-    assert np.any(g.data[:, 4, 3] > 0.5) and np.any(g.data[:, 4, 3] < 0.5)
+    assert np.any(g.colors[:, 3] > 0.5) and np.any(g.colors[:, 3] < 0.5)
     pts = rng.uniform(g.lo, g.lo + g.cell * np.array(g.dims), (30000, 3))
     a, b = grid.evaluate(pts), full.evaluate(pts)
     np.testing.assert_array_equal(a[:, 1:], b[:, 1:])
