@@ -24,8 +24,9 @@ shader with its acceleration grid (the Shadertoy export has no textures and
 writes the 1,000 children out, which is a different program): its uniforms
 are ``sdfc.interface.frame_uniforms`` and its table ``scene.program.table``
 on texture unit 0.  The hand-written twin walks a uniform grid of its own
-(24^3 cells over sdfc's grid box, built here in numpy, ``grid_channel``) read from iChannel0 as a
-float texture, as a Shadertoy Buffer tab would hand it over: per cell one
+(22^3 cells covering sdfc's grid box, built here in numpy, ``grid_channel``)
+read from iChannel0 as a float texture, as a Shadertoy Buffer tab would hand
+it over: per cell one
 texel (where its list starts, its length), per list entry two texels (centre
 and kind, size and colour index), the data of each child copied into every
 list that holds it so that the loop reads consecutive texels of one row.  Its
@@ -235,7 +236,7 @@ def shader_constants(path: Path) -> dict[str, tuple[float, ...]]:
     return out
 
 
-# The hand-written grid's own numbers (24^3 cells) and sdfc's field for
+# The hand-written grid's own numbers (22^3 cells) and sdfc's field for
 # grid_scene()'s union (sdfc/accel.py): the children's hull H, the box B of
 # sdfc's acceleration grid and the stitch c: |p - H| outside B, min(union,
 # max(|p - H|, c - e)) inside it (e: the signed distance to B).  Soft shadows
@@ -288,8 +289,8 @@ KIND_CODE = {"sphere": 0.0, "box": 1.0}
 def grid_channel() -> np.ndarray:
     """iChannel0 of the hand-written grid1000 shader, (rows, 1024, 4) float32.
 
-    Rows 0..23: the cell (x, y, z) at texel (x + 24 y, z) holds (first texel
-    x, first texel row, entries, 0).  From row 24 on, the lists: two texels an
+    Rows 0..21: the cell (x, y, z) at texel (x + 22 y, z) holds (first texel
+    x, first texel row, entries, 0).  From row 22 on, the lists: two texels an
     entry, (centre, kind) and (size, palette index), a child in every cell it
     may be the nearest of, in the children's order; a list never crosses a row.
     A child may be the nearest in a cell if the gap between its box and the

@@ -40,6 +40,18 @@ so the value is v wherever w <= m - r / 2.  The margin is at least
 ``SHADE_BAND`` + r: the grid's value is the full fold wherever normals,
 ambient occlusion and soft shadows read it near the surface.
 
+Table layout of a union group (``Group``): per cell one texel (where its
+list starts, its length); per list entry the child's whole record, copied
+into every list that holds it so that the loop reads consecutive texels with
+no index in between: a centre and a code (kind * ``CODE_SCALE`` + child)
+when every child is under a plain translation, else the 3x4 inverse rows and
+the distance factor, then the kind's arguments packed tight (2 texels for a
+translated sphere or box).  A hard union folds the distance alone (the march
+reads only that) and keeps the nearest child's code, whose colour texel is
+read once after the loop; a smooth union carries the colour in the record.
+Copies cost ``COPY_TEXELS`` texels at most a group (16 MiB); longer lists
+hold child indices into one record per child instead.
+
 A ``blend`` of many point blobs becomes a ``BlendGroup``: each cell lists the
 blobs whose support meets it, so the summed field is the full one, and the
 local bound of segment tracing walks the cells along the segment (see
@@ -72,6 +84,9 @@ CODE_SCALE = 1 << 20
 # (16 MiB of RGBA32F); longer lists hold child indices instead.
 COPY_TEXELS = 1 << 20
 BIG = 1e30  # the hard fold's start: above any child's distance
+# A union grid's cell, in units of the box's volume per child: finer cells
+# make shorter lists (each entry costs a whole record) for more table texels.
+CELL_FACTOR = 0.35
 # Distance from the surface (in the group's units) within which a union
 # group's value is its full fold: ambient occlusion reads up to 0.13 along the
 # normal, a soft shadow's penumbra 8 f / t reads f < t / 8, and shadow rays
@@ -260,7 +275,7 @@ def build(node: LNode, name: str, base: int) -> Group:
     hull_lo, hull_hi = lo, hi
     lo, hi = lo - margin, hi + margin
     size = hi - lo
-    cell = 0.5 * float(np.cbrt(np.prod(size) / len(inst)))
+    cell = CELL_FACTOR * float(np.cbrt(np.prod(size) / len(inst)))
     cell = max(cell, float(np.max(size)) / MAX_DIM)
     dims = tuple(int(max(1, min(MAX_DIM, np.ceil(s / cell)))) for s in size)
     # Each child's distance at its box centre x bounds it above everywhere:

@@ -333,7 +333,11 @@ def test_a_table_at_a_freed_tables_address_gets_its_own_texture(gl_ready):
     from sdfc import gl
 
     pts = np.random.default_rng(17).uniform(-2.5, 2.5, (4000, 3)).astype(np.float32)
-    first, second = sphere_cloud(18), sphere_cloud(19)
+    first = sphere_cloud(18)
+    # Lists copy their records, so the table's size depends on the scene: a
+    # second scene with a table of the same shape.
+    second = next(s for s in map(sphere_cloud, range(19, 60))
+                  if s.program.table.shape == first.program.table.shape)
     first.evaluate(pts, backend="gl")
     # The second scene's table in the first one's array: the same object, so
     # the same id(), with other numbers.
@@ -514,3 +518,36 @@ def test_check_compares_the_grid_with_the_written_out_scene(gl_ready, tmp_path):
     res = run_cli("check", path, "--size", "48x36", "--points", "1000")
     assert res.returncode == 0, res.stdout + res.stderr
     assert "ok   grid" in res.stdout, res.stdout
+
+
+# ------------------------------------------------------------------ table layouts
+
+@pytest.mark.parametrize("smooth", [False, True])
+@pytest.mark.parametrize("rotated", [False, True])
+def test_copied_and_indexed_lists_give_the_same_field(gl_ready, monkeypatch, smooth, rotated):
+    """Records copied into the lists or found through child indices, centres
+    or affine rows: the same values, on the GPU and in numpy."""
+    rng = np.random.default_rng(41)
+    kids = []
+    for i in range(90):
+        node = (sdfc.sphere(radius=float(rng.uniform(0.1, 0.3))) if i % 2 else
+                sdfc.box(size=tuple(rng.uniform(0.2, 0.5, 3))))
+        if rotated and i % 7 == 0:
+            node = node.rotate(tuple(rng.normal(size=3)), float(rng.uniform(0, 180)))
+        node = node.translate(tuple(rng.uniform(-2, 2, 3)))
+        kids.append(node.colored(tuple(float(x) for x in rng.uniform(0, 1, 3))) if i % 3 else node)
+    root = sdfc.smooth_union(*kids, radius=0.1) if smooth else sdfc.union(*kids)
+    pts = rng.uniform(-3, 3, (20000, 3)).astype(np.float32)
+    values = []
+    for budget in (accel.COPY_TEXELS, 0):
+        monkeypatch.setattr(accel, "COPY_TEXELS", budget)
+        scene = sdfc.Scene(root, settings=sdfc.RenderSettings(accel="grid"))
+        (g,) = scene.program.groups
+        assert g.copied == (budget > 0) and g.layout.affine == rotated
+        if not rotated:  # a centre, the code and a box's half size (and a colour)
+            assert g.stride == (3 if smooth else 2)
+        assert scene.program.table.shape[0] == -(-accel.texels(g) // accel.TEX_WIDTH)
+        ref = scene.evaluate(pts)
+        np.testing.assert_allclose(scene.evaluate(pts, backend="gl"), ref, atol=2e-5)
+        values.append(ref)
+    np.testing.assert_array_equal(values[0], values[1])

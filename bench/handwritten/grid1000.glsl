@@ -1,8 +1,8 @@
 // grid1000, by hand: 1,000 spheres and boxes over a ground plane, found
-// through a uniform grid of 24^3 cells over [-2.9, 2.9]^3.
+// through a uniform grid of 22^3 cells over [-2.72, 2.72]^3.
 // Scene: grid_scene() of bench/bench_handwritten.py; iChannel0: its
 // grid_channel() (float RGBA, read with texelFetch):
-//   texel (x + 24 y, z): cell (x, y, z) -> (first texel x, row, entries, 0);
+//   texel (x + 22 y, z): cell (x, y, z) -> (first texel x, row, entries, 0);
 //   from that texel on, two texels per entry: (centre, kind: 0 sphere, 1 box)
 //   and (radius or half size, palette index).
 // Tracing and shading: sdfc's rules.
@@ -23,16 +23,16 @@ const vec3 SUN_COL = vec3(1.0, 0.95, 0.85);
 const vec3 LAMP_POS = vec3(-3.0, 2.5, 2.0);
 const vec3 LAMP_COL = vec3(0.225, 0.275, 0.45);
 
-const float GRID_LO = -2.9;
-const float CELL = 0.2417;
-const int DIM = 24;
+const float GRID_LO = -2.72;
+const float CELL = 0.2473;
+const int DIM = 22;
 // The field is sdfc's for this union (sdfc/accel.py): with H the children's
 // hull HULL_LO..HULL_HI, B sdfc's grid box BOX_LO..BOX_HI and e the signed
 // distance to B, |p - H| outside B and min(exact union, max(|p - H|,
 // STITCH - e)) inside it, a lower bound that is exact near the surface.
 // Soft shadows read that bound, so it is the same here; this grid covers B.
 const vec3 BOX_LO = vec3(-2.643814, -2.638793, -2.6449022);
-const vec3 BOX_HI = vec3(2.8954597, 2.6367054, 2.6305962);
+const vec3 BOX_HI = vec3(2.7108173, 2.7158384, 2.7097292);
 const vec3 HULL_LO = vec3(-2.143814, -2.138793, -2.1449022);
 const vec3 HULL_HI = vec3(2.141118, 2.1347525, 2.1231308);
 const float STITCH = 0.5;
