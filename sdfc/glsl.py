@@ -341,13 +341,13 @@ def helpers(used: set[str]) -> list[str]:
 # "compact" (shaders/trace_compact.frag) inlines it once, in one loop whose
 # iterations are the phases, and draws 2-5x slower.  Mesa compiles every
 # inlined copy, so a scene whose functions are larger than COMPACT_SIZE once
-# inlined and unrolled (``scene_size``: 78 for the showcase, about 1,000 for
+# inlined and unrolled (``scene_size``: 78 for the showcase, about 150 for
 # a noise displacement, 8,400 for a cubic Bezier, 18 a child of a smooth
 # union written out) gets the compact one: above it the loop structure took
 # more than twice as long to compile and no longer drew faster
 # (bench/bench_structure.py).
 STRUCTURES = ("loops", "compact")
-COMPACT_SIZE = 1200
+COMPACT_SIZE = 800
 TRACER_FILES = {"loops": "trace.frag", "compact": "trace_compact.frag"}
 
 
@@ -391,25 +391,40 @@ def helper_size(name: str, caller: str = "") -> int:
 
 def _body_size(text: str, name: str) -> int:
     bodies = _helper_bodies()
+    lines = [line.split("//")[0].strip() for line in text.splitlines()]
     size, trips, started = 0, [1], False
-    for line in text.splitlines():
-        code = line.split("//")[0].strip()
-        signature = not started
-        if signature:  # the comment lines above the definition, then its first line
+    for i, (line, code) in enumerate(zip(text.splitlines(), lines, strict=True)):
+        if not started:  # the comment lines above the definition, then its first line
             started = bool(_FUNC_RE.match(line))
             if not started:
                 continue
-            code = code[code.find("(") :]  # the name itself is no call
+            code = code[code.find("("):]  # the name itself is no call
         calls = sum(helper_size(w, text if w == name else "")
                     for w in _IDENT_RE.findall(code) if w in bodies)
         if code and code != "}":
             size += trips[-1] * (1 + calls)
         opened = code.count("{") - code.count("}")
         if opened > 0:
-            trips.append(trips[-1] * _trips(code))
+            trips.append(trips[-1] * _unrolled_trips(lines, i))
         elif opened < 0:
             trips = trips[:max(1, len(trips) + opened)]
     return size
+
+
+def _unrolled_trips(lines: list[str], i: int) -> int:
+    """The trip count of the loop opened on ``lines[i]`` if a driver would
+    unroll it: literal bounds and no ``break`` in its body; else 1."""
+    trips = _trips(lines[i])
+    if trips == 1:
+        return 1
+    depth = 0
+    for code in lines[i:]:
+        depth += code.count("{") - code.count("}")
+        if "break" in _IDENT_RE.findall(code):
+            return 1
+        if depth <= 0:
+            break
+    return trips
 
 
 def scene_size(program: Program) -> int:
