@@ -86,6 +86,7 @@ if (ROOT / "sdfc").is_dir():
 import sdfc  # noqa: E402
 
 HANDWRITTEN = Path(__file__).resolve().parent / "handwritten"
+TRACER = HANDWRITTEN / "tracer.glsl"  # the loops every twin shares, appended to each
 DATA = Path(__file__).resolve().parent / "data"
 TARGETS = ("egl", "chromium")
 TOLERANCE = 8  # of 255, per channel
@@ -178,7 +179,7 @@ def generated(scene: sdfc.Scene) -> Program:
 
 
 def handwritten(case: Case) -> Program:
-    code = (HANDWRITTEN / f"{case.name}.glsl").read_text()
+    code = (HANDWRITTEN / f"{case.name}.glsl").read_text() + "\n" + TRACER.read_text()
     channel = case.channel() if case.channel else None
     return Program("hand-written", shadertoy(code), dict(SHADERTOY_INPUTS), texture=channel)
 
