@@ -12,7 +12,7 @@ stopping where |f| < eps t, six central-difference taps h = max(eps t, 1e-4)
 for the normal, one soft-shadow loop per light, an ambient-occlusion loop,
 Blinn-Phong, gamma), with the constants of sdfc's tracer (shaders/trace.frag,
 sdfc/reference.py).  Both run inside the same stand-in for Shadertoy's wrapper
-(``SHADERTOY_PROLOGUE`` and a main() calling mainImage), drawn by one
+(``sdfc.export.shadertoy_harness``: a main() calling mainImage), drawn by one
 full-screen triangle in one draw call into an RGBA8 framebuffer.
 
 Scenes: ``showcase`` (scenes/showcase.json: CSG of primitives on a plane),
@@ -84,43 +84,13 @@ if (ROOT / "sdfc").is_dir():
     sys.path.insert(0, str(ROOT))
 
 import sdfc  # noqa: E402
+from sdfc import export  # noqa: E402
 
 HANDWRITTEN = Path(__file__).resolve().parent / "handwritten"
 TRACER = HANDWRITTEN / "tracer.glsl"  # the loops every twin shares, appended to each
 DATA = Path(__file__).resolve().parent / "data"
 TARGETS = ("egl", "chromium")
 TOLERANCE = 8  # of 255, per channel
-
-# What Shadertoy wraps around an Image tab, as far as the code can tell: GLSL
-# ES 3.00, its inputs as uniforms, one output and a main() calling mainImage().
-SHADERTOY_PROLOGUE = """#version 300 es
-precision highp float;
-precision highp int;
-precision highp sampler2D;
-uniform vec3 iResolution;
-uniform float iTime;
-uniform float iTimeDelta;
-uniform float iFrameRate;
-uniform int iFrame;
-uniform float iChannelTime[4];
-uniform vec3 iChannelResolution[4];
-uniform vec4 iMouse;
-uniform vec4 iDate;
-uniform float iSampleRate;
-uniform sampler2D iChannel0;
-uniform sampler2D iChannel1;
-uniform sampler2D iChannel2;
-uniform sampler2D iChannel3;
-out vec4 bench_fragment;
-"""
-
-SHADERTOY_MAIN = """
-void main() {
-    vec4 color = vec4(0.0, 0.0, 0.0, 1.0);
-    mainImage(color, gl_FragCoord.xy);
-    bench_fragment = vec4(color.rgb, 1.0);
-}
-"""
 
 # One triangle that covers the viewport, no vertex buffer.
 VERTEX = """#version 300 es
@@ -132,8 +102,12 @@ void main() {
 
 
 def shadertoy(code: str) -> str:
-    """Image-tab ``code`` inside the stand-in for Shadertoy's wrapper."""
-    return SHADERTOY_PROLOGUE + "\n" + code + "\n" + SHADERTOY_MAIN
+    """Image-tab ``code`` inside sdfc's stand-in for Shadertoy's wrapper, with
+    high-precision 2D samplers: the grid twin reads float32 data from
+    iChannel0."""
+    prologue = export.SHADERTOY_PROLOGUE.replace(
+        "precision mediump sampler3D;", "precision mediump sampler3D;\nprecision highp sampler2D;")
+    return export.shadertoy_harness(code).replace(export.SHADERTOY_PROLOGUE, prologue, 1)
 
 
 # ------------------------------------------------------------ the programs
