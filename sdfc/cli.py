@@ -380,6 +380,87 @@ def _progress_bar(total: int, quiet: bool):
     return tqdm(total=total, unit="row", desc="render", leave=False)
 
 
+@main.command(name="mesh")
+@click.argument("scene", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", required=True,
+              help="Mesh file to write: .stl (binary), .obj, .ply (binary) or .glb (glTF).")
+@click.option("--resolution", metavar="H", type=click.FloatRange(min=0, min_open=True),
+              help="Cell size in scene units (instead of --cells).")
+@click.option("--cells", metavar="N", type=click.IntRange(1, 4096),
+              help="Cells along the longest side of the bounds (default 256, at most 4096).")
+@click.option("--bounds", metavar="x0,y0,z0,x1,y1,z1",
+              help="Box to mesh; the surface is cut and closed there (default: the scene's "
+              "bounds; unbounded scenes need it).")
+@click.option("--method", type=click.Choice(["marching-cubes", "dual-contouring"]),
+              default="marching-cubes", show_default=True,
+              help="dual-contouring keeps sharp edges and corners (vertices from the gradient).")
+@click.option("--colors", is_flag=True, help="Vertex colours from the scene (.ply, .glb, .obj).")
+@click.option("--backend", type=click.Choice(["gl", "numpy"]), default="gl", show_default=True,
+              help="gl: the generated program on EGL; numpy: the CPU reference.")
+@click.option("--time", "at", type=float, default=0.0, show_default=True,
+              help="Time of an animated scene, in seconds.")
+@click.option("-q", "--quiet", is_flag=True, help="No progress bar or summary line.")
+def mesh_cmd(scene: str, output: str, resolution: float | None, cells: int | None,
+             bounds: str | None, method: str, colors: bool, backend: str, at: float,
+             quiet: bool) -> None:
+    """Mesh SCENE's surface into a watertight, outward-oriented triangle mesh.
+
+    Caps, refused before any work (exit 2): at most 4096 cells a side and 2^33
+    cells in all; a mesh past 100,000,000 triangles stops with exit 2 and
+    writes nothing.
+    """
+    from . import mesh as meshing
+    from .animation import Animation
+
+    meshing.file_format(output)
+    if resolution is not None and cells is not None:
+        raise UsageError("--resolution and --cells: give one of them, not both")
+    box = _mesh_bounds(bounds)
+    sc = Animation.load(scene).scene(at)
+    try:
+        grid = meshing.plan(sc, resolution, cells, box)
+    except UsageError as exc:
+        message = str(exc).replace("as bounds x0", "as --bounds x0")
+        raise UsageError(f"{one_line(scene)}: {message}") from None
+    files.check_output(output)
+    bar = None
+    if not quiet and sys.stderr.isatty() and grid.dense_evaluations > 2_000_000:
+        from tqdm import tqdm
+
+        bar = tqdm(unit="block", desc="mesh", leave=False)
+
+    def advance(done: int, total: int) -> None:
+        bar.total = total
+        bar.update(done - bar.n)
+
+    result = sc.mesh(resolution, cells, box, method, colors, backend,
+                     progress=advance if bar else None)
+    if bar:
+        bar.close()
+    result.save(output)
+    if not quiet:
+        st = result.stats
+        nx, ny, nz = st["cells"]
+        click.echo(f"wrote {output} ({len(result.vertices):,} vertices, "
+                   f"{len(result.faces):,} triangles, {nx}x{ny}x{nz} cells of "
+                   f"{st['cell_size']:.4g}, {st['seconds']:.2f} s; pruning saved "
+                   f"{st['saved'] * 100:.1f}% of {st['dense_evaluations']:,} evaluations)")
+
+
+def _mesh_bounds(value: str | None) -> tuple[float, ...] | None:
+    if value is None:
+        return None
+    try:
+        box = tuple(float(v) for v in value.split(","))
+    except ValueError:
+        box = ()
+    if len(box) != 6 or not all(np.isfinite(box)) or not all(
+            box[i] < box[i + 3] for i in range(3)):
+        raise UsageError(f"--bounds: expected six numbers x0,y0,z0,x1,y1,z1 with x0 < x1, "
+                         f"y0 < y1, z0 < z1, got {one_line(value)!r}")
+    return box
+
+
 @main.command(name="compile")
 @click.argument("scene", type=click.Path(dir_okay=False))
 @click.option("-o", "--output",

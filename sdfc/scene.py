@@ -172,6 +172,16 @@ class Scene:
 
         return Render(reference.render(scene, opts, curvature=curvature, offset=offset))
 
+    def mesh(self, resolution: float | None = None, cells: int | None = None,
+             bounds: Any = None, method: str = "marching-cubes", colors: bool = False,
+             backend: str = "gl", **options: Any) -> Any:
+        """A watertight, outward-oriented triangle mesh of the surface (a
+        ``sdfc.mesh.Mesh``: vertices, faces, colors, normals, ``.save(path)``);
+        see ``sdfc.mesh.mesh`` for the arguments."""
+        from . import mesh
+
+        return mesh.mesh(self, resolution, cells, bounds, method, colors, backend, **options)
+
     # ------------------------------------------------------------ JSON
     def to_dict(self) -> dict:
         """The scene-file form of this scene, as a dict."""

@@ -1,0 +1,146 @@
+"""Meshes from scenes: ``mesh(scene, ...)`` (also ``Scene.mesh``) samples the field
+through the compiled program on a sparse grid (``grid``), extracts the surface
+by marching cubes or dual contouring (``extract``) and returns a ``Mesh``
+(``formats``) that saves itself as STL, OBJ, PLY or glTF binary."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..errors import UsageError
+from .extract import MAX_TRIANGLES, TooLarge, UnsoundBound, dual_contouring, marching_cubes
+from .formats import FORMATS, Mesh, file_format
+from .grid import (
+    MAX_CELLS,
+    MAX_SIDE,
+    Grid,
+    Stats,
+    active_leaves,
+    clipped,
+    leaf_values,
+    make_grid,
+)
+
+if TYPE_CHECKING:
+    from ..scene import Scene
+
+METHODS = ("marching-cubes", "dual-contouring")
+DEFAULT_CELLS = 256
+
+__all__ = ["DEFAULT_CELLS", "FORMATS", "MAX_CELLS", "MAX_SIDE", "MAX_TRIANGLES", "METHODS",
+           "Mesh", "TooLarge", "UnsoundBound", "file_format", "mesh", "plan"]
+
+
+def plan(scene: Scene, resolution: float | None = None, cells: int | None = None,
+         bounds: Sequence[float] | None = None) -> Grid:
+    """The grid a mesh of ``scene`` would sample, checked against the caps (nothing
+    is evaluated).  Without ``bounds`` the scene's own bounds, widened by two
+    cells; an unbounded scene (a plane, an infinite repeat) needs ``bounds``."""
+    if resolution is not None and cells is not None:
+        raise UsageError("give the cell size (resolution) or the cells along the longest "
+                         "side (cells), not both")
+    if bounds is None:
+        lo, hi = scene.bounds
+        if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+            raise UsageError("the scene is unbounded (a plane, an infinite repeat...): give "
+                             "the box to mesh as bounds x0,y0,z0,x1,y1,z1")
+        return make_grid((lo, hi), resolution, cells, pad=True)
+    box = np.asarray(bounds, dtype=np.float64).ravel()
+    if box.shape != (6,):
+        raise UsageError(f"bounds: expected six numbers x0,y0,z0,x1,y1,z1, got {len(box)}")
+    return make_grid((box[:3], box[3:]), resolution, cells)
+
+
+def mesh(scene: Scene, resolution: float | None = None, cells: int | None = None,
+         bounds: Sequence[float] | None = None, method: str = "marching-cubes",
+         colors: bool = False, backend: str = "gl", prune: bool = True,
+         lipschitz: float | None = None,
+         progress: Callable[[int, int], None] | None = None) -> Mesh:
+    """A watertight mesh of ``scene``'s surface.
+
+    ``resolution`` is the cell size, or ``cells`` the cells along the longest side
+    of the bounds (default 256); ``bounds`` (x0, y0, z0, x1, y1, z1) the box the
+    surface is clipped to and closed at (default: the scene's bounds); ``method``
+    "marching-cubes" or "dual-contouring" (sharp edges and corners, vertices
+    placed from the field's gradient); ``colors`` the scene's node colours at the
+    vertices; ``backend`` "gl" (the compiled program) or "numpy" (the reference).
+    ``prune=False`` evaluates the dense grid (the same mesh, slower);
+    ``lipschitz`` replaces the scene's bound in the pruning test (for tests).
+    ``progress(leaves done, leaves)`` is called as blocks are meshed."""
+    from ..scene import BACKENDS
+
+    if method not in METHODS:
+        raise UsageError(f"unknown mesh method {method!r}; expected one of {', '.join(METHODS)}")
+    if backend not in BACKENDS:
+        raise UsageError(f"unknown backend {backend!r}; expected one of {', '.join(BACKENDS)}")
+    start = time.perf_counter()
+    grid = plan(scene, resolution, cells, bounds)
+    bound = scene.lipschitz if lipschitz is None else float(lipschitz)
+    if not (math.isfinite(bound) and bound > 0):
+        raise UsageError(f"the Lipschitz bound must be a positive number, got {bound!r}")
+
+    def f(points: np.ndarray) -> np.ndarray:
+        return scene.distance(points, backend)
+
+    g = clipped(grid, f)
+    stats = Stats(dense=grid.dense_evaluations)
+    leaves = active_leaves(grid, g, bound, stats, prune)
+    stats.leaves = len(leaves)
+    keys = None
+    if prune:
+        from .extract import leaf_keys
+
+        keys = leaf_keys(grid, leaves)
+    done = [0]
+
+    def advance(n: int) -> None:
+        done[0] += n
+        if progress:
+            progress(done[0], len(leaves))
+
+    batches = leaf_values(grid, g, leaves, stats)
+    if method == "marching-cubes":
+        vertices, faces = marching_cubes(grid, batches, keys, advance)
+    else:
+        vertices, faces = dual_contouring(grid, batches, _clipped_gradient(scene, grid,
+                                                                            backend),
+                                          keys, advance)
+    rgb = _colors(scene, vertices, backend) if colors else None
+    info = {"cells": tuple(int(x) for x in grid.n), "cell_size": grid.h,
+            "dense_evaluations": stats.dense, "evaluations": stats.evaluated,
+            "saved": stats.saved, "leaves": stats.leaves, "method": method,
+            "backend": backend, "seconds": time.perf_counter() - start}
+    return Mesh(vertices, faces, rgb, info)
+
+
+def _clipped_gradient(scene: Scene, grid: Grid, backend: str
+                      ) -> Callable[[np.ndarray], np.ndarray]:
+    """grad g for g = max(f, clip box): the box's where it is the larger."""
+    def gradient(points: np.ndarray) -> np.ndarray:
+        if len(points) == 0:
+            return np.zeros((0, 3))
+        grad = scene.gradient(points)
+        box = grid.clip(points)
+        on_box = box >= scene.distance(points, backend)
+        if on_box.any():
+            p = points[on_box]
+            eps = grid.h * 1e-3
+            grad[on_box] = np.stack([(grid.clip(p + eps * e) - grid.clip(p - eps * e))
+                                     / (2 * eps) for e in np.eye(3)], axis=1)
+        return grad
+    return gradient
+
+
+def _colors(scene: Scene, vertices: np.ndarray, backend: str) -> np.ndarray:
+    if len(vertices) == 0:
+        return np.zeros((0, 3), np.float32)
+    rgb = scene.evaluate(vertices, backend)[:, 1:4].astype(np.float32)
+    unpainted = rgb[:, 0] < 0
+    rgb[unpainted] = np.asarray(scene.settings.default_color, np.float32)
+    return np.clip(rgb, 0.0, 1.0)
+

@@ -1,0 +1,158 @@
+"""``Mesh``: what ``Scene.mesh`` returns, its checks and its files.
+
+Files are written through trimesh (binary STL, OBJ, binary PLY, glTF binary)
+and atomically, as every output of sdfc (see ``sdfc.files``).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import UsageError, one_line
+
+FORMATS = {".stl": "stl", ".obj": "obj", ".ply": "ply", ".glb": "glb"}
+COLOR_FORMATS = (".ply", ".glb", ".obj")
+
+
+def file_format(path: str | os.PathLike) -> str:
+    """The trimesh file type for ``path``'s extension; UsageError otherwise."""
+    ext = Path(path).suffix.lower()
+    if ext not in FORMATS:
+        raise UsageError(f"{one_line(path)}: unknown mesh extension {one_line(ext or '(none)')}; "
+                         f"expected one of {', '.join(FORMATS)}")
+    return FORMATS[ext]
+
+
+@dataclass
+class Mesh:
+    """A triangle mesh: ``vertices`` (V, 3) float64, ``faces`` (F, 3) int64
+    (counter-clockwise seen from outside), ``colors`` (V, 3) float32 in [0, 1]
+    or None; ``normals`` (V, 3), the unit area-weighted normals of the faces
+    around each vertex; ``stats``, what making it took (grid, evaluations,
+    fraction pruning saved, seconds)."""
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    colors: np.ndarray | None = None
+    stats: dict[str, Any] = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        return f"Mesh({len(self.vertices)} vertices, {len(self.faces)} triangles)"
+
+    @cached_property
+    def normals(self) -> np.ndarray:
+        p = self.vertices[self.faces]
+        cross = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])  # length: twice the area
+        acc = np.zeros_like(self.vertices)
+        for k in range(3):
+            np.add.at(acc, self.faces[:, k], cross)
+        norm = np.linalg.norm(acc, axis=1, keepdims=True)
+        return np.divide(acc, norm, out=np.zeros_like(acc), where=norm > 0)
+
+    @property
+    def volume(self) -> float:
+        """Enclosed volume (positive when the faces point outward)."""
+        p = self.vertices[self.faces]
+        return float(np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1], p[:, 2])).sum() / 6)
+
+    @property
+    def area(self) -> float:
+        p = self.vertices[self.faces]
+        return float(np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]),
+                                    axis=1).sum() / 2)
+
+    def check(self) -> dict[str, bool | int]:
+        """Topology: ``closed`` (every edge in two faces), ``oriented`` (its two faces
+        run it in opposite directions), ``manifold`` (closed, and the faces around
+        each vertex form one fan), ``outward`` (positive volume), ``components``."""
+        f = self.faces
+        if len(f) == 0:
+            return {"closed": True, "oriented": True, "manifold": True, "outward": False,
+                    "components": 0}
+        nv = len(self.vertices)
+        src = f.ravel()
+        dst = f[:, [1, 2, 0]].ravel()
+        directed = src * nv + dst
+        uniq, counts = np.unique(directed, return_counts=True)
+        twin = dst * nv + src
+        pos = np.searchsorted(uniq, twin).clip(0, len(uniq) - 1)
+        has_twin = uniq[pos] == twin
+        oriented = bool(counts.max() == 1 and has_twin.all())
+        undirected = np.minimum(src, dst) * nv + np.maximum(src, dst)
+        _, ucount = np.unique(undirected, return_counts=True)
+        closed = bool(np.all(ucount == 2))
+        manifold = closed and oriented and self._one_fan(directed, twin, pos)
+        components = self._components()
+        return {"closed": closed, "oriented": oriented, "manifold": manifold,
+                "outward": self.volume > 0, "components": components}
+
+    def _one_fan(self, directed: np.ndarray, twin: np.ndarray, pos: np.ndarray) -> bool:
+        """Each vertex's corners are linked through the faces sharing its edges
+        into a single cycle (no two cones meeting at a point)."""
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+
+        # Corner k of face i is node 3i + k; half-edge 3i + k starts at that corner.
+        order = np.argsort(directed)
+        twin_half = order[np.searchsorted(directed[order], twin)]
+        # The corner at the start of half-edge h and the corner at the end of its
+        # twin are the same vertex in the two faces that share the edge.
+        end_of_twin = (twin_half // 3) * 3 + (twin_half % 3 + 1) % 3
+        n = len(directed)
+        graph = coo_matrix((np.ones(n), (np.arange(n), end_of_twin)), shape=(n, n))
+        _, labels = connected_components(graph, directed=False)
+        vertex = self.faces.ravel()
+        pairs = np.unique(vertex.astype(np.int64) * n + labels)
+        return len(pairs) == len(np.unique(vertex))
+
+    def _components(self) -> int:
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+
+        f = self.faces
+        nv = len(self.vertices)
+        rows = np.concatenate([f[:, 0], f[:, 1]])
+        cols = np.concatenate([f[:, 1], f[:, 2]])
+        graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(nv, nv))
+        _, labels = connected_components(graph, directed=False)
+        return len(np.unique(labels[np.unique(f)]))
+
+    def to_trimesh(self) -> Any:
+        """The mesh as a ``trimesh.Trimesh`` (vertex colours as 8-bit RGBA)."""
+        import trimesh
+
+        kwargs: dict[str, Any] = {}
+        if self.colors is not None:
+            rgb = np.round(np.clip(self.colors, 0, 1) * 255).astype(np.uint8)
+            kwargs["vertex_colors"] = np.concatenate(
+                [rgb, np.full((len(rgb), 1), 255, np.uint8)], axis=1)
+        return trimesh.Trimesh(self.vertices, self.faces, vertex_normals=self.normals,
+                               process=False, validate=False, **kwargs)
+
+    def encode(self, fmt: str) -> bytes:
+        """The file's bytes in ``fmt`` (stl, obj, ply or glb)."""
+        if fmt not in FORMATS.values():
+            raise UsageError(f"unknown mesh format {fmt!r}; expected one of "
+                             f"{', '.join(FORMATS.values())}")
+        tm = self.to_trimesh()
+        if fmt == "obj":
+            data = tm.export(file_type="obj", include_normals=True,
+                             include_color=self.colors is not None)
+        else:
+            data = tm.export(file_type=fmt)
+        return data.encode("utf-8") if isinstance(data, str) else bytes(data)
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Write the mesh to ``path``, in the format its extension names (.stl,
+        .obj, .ply, .glb), atomically."""
+        from .. import files
+
+        fmt = file_format(path)
+        files.check_output(path)
+        files.write_bytes(path, self.encode(fmt))
