@@ -384,9 +384,9 @@ def _progress_bar(total: int, quiet: bool):
 @click.argument("scene", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", required=True,
               help="Mesh file to write: .stl (binary), .obj, .ply (binary) or .glb (glTF).")
-@click.option("--resolution", metavar="H", type=click.FloatRange(min=0, min_open=True),
+@click.option("--resolution", metavar="H",
               help="Cell size in scene units (instead of --cells).")
-@click.option("--cells", metavar="N", type=click.IntRange(1, 4096),
+@click.option("--cells", metavar="N",
               help="Cells along the longest side of the bounds (default 256, at most 4096).")
 @click.option("--bounds", metavar="x0,y0,z0,x1,y1,z1",
               help="Box to mesh; the surface is cut and closed there (default: the scene's "
@@ -400,7 +400,7 @@ def _progress_bar(total: int, quiet: bool):
 @click.option("--time", "at", type=float, default=0.0, show_default=True,
               help="Time of an animated scene, in seconds.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar or summary line.")
-def mesh_cmd(scene: str, output: str, resolution: float | None, cells: int | None,
+def mesh_cmd(scene: str, output: str, resolution: str | None, cells: str | None,
              bounds: str | None, method: str, colors: bool, backend: str, at: float,
              quiet: bool) -> None:
     """Mesh SCENE's surface into a watertight, outward-oriented triangle mesh.
@@ -415,6 +415,7 @@ def mesh_cmd(scene: str, output: str, resolution: float | None, cells: int | Non
     meshing.file_format(output)
     if resolution is not None and cells is not None:
         raise UsageError("--resolution and --cells: give one of them, not both")
+    resolution, cells = _mesh_size(resolution, cells)
     box = _mesh_bounds(bounds)
     sc = Animation.load(scene).scene(at)
     try:
@@ -445,6 +446,26 @@ def mesh_cmd(scene: str, output: str, resolution: float | None, cells: int | Non
                    f"{len(result.faces):,} triangles, {nx}x{ny}x{nz} cells of "
                    f"{st['cell_size']:.4g}, {st['seconds']:.2f} s; pruning saved "
                    f"{st['saved'] * 100:.1f}% of {st['dense_evaluations']:,} evaluations)")
+
+
+def _mesh_size(resolution: str | None, cells: str | None) -> tuple[float | None, int | None]:
+    from .mesh import MAX_SIDE
+
+    h = n = None
+    if resolution is not None:
+        try:
+            h = float(resolution)
+        except ValueError:
+            h = float("nan")
+        if not (np.isfinite(h) and h > 0):
+            raise UsageError(f"--resolution: expected a positive cell size, got "
+                             f"{one_line(resolution)!r}")
+    if cells is not None:
+        n = int(cells) if cells.strip().isdigit() else 0
+        if not 1 <= n <= MAX_SIDE:
+            raise UsageError(f"--cells: expected a whole number of cells from 1 to {MAX_SIDE} "
+                             f"(the cap on a side), got {one_line(cells)!r}")
+    return h, n
 
 
 def _mesh_bounds(value: str | None) -> tuple[float, ...] | None:

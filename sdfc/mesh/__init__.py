@@ -70,7 +70,8 @@ def mesh(scene: Scene, resolution: float | None = None, cells: int | None = None
     placed from the field's gradient); ``colors`` the scene's node colours at the
     vertices; ``backend`` "gl" (the compiled program) or "numpy" (the reference).
     ``prune=False`` evaluates the dense grid (the same mesh, slower);
-    ``lipschitz`` replaces the scene's bound in the pruning test (for tests).
+    ``lipschitz`` replaces the bound of the clipped field in the pruning test
+    (default max(scene.lipschitz, 1); for tests).
     ``progress(leaves done, leaves)`` is called as blocks are meshed."""
     from ..scene import BACKENDS
 
@@ -80,7 +81,8 @@ def mesh(scene: Scene, resolution: float | None = None, cells: int | None = None
         raise UsageError(f"unknown backend {backend!r}; expected one of {', '.join(BACKENDS)}")
     start = time.perf_counter()
     grid = plan(scene, resolution, cells, bounds)
-    bound = scene.lipschitz if lipschitz is None else float(lipschitz)
+    # The clip box is 1-Lipschitz, so g = max(f, box) is max(L, 1)-Lipschitz.
+    bound = max(scene.lipschitz, 1.0) if lipschitz is None else float(lipschitz)
     if not (math.isfinite(bound) and bound > 0):
         raise UsageError(f"the Lipschitz bound must be a positive number, got {bound!r}")
 
@@ -91,6 +93,9 @@ def mesh(scene: Scene, resolution: float | None = None, cells: int | None = None
     stats = Stats(dense=grid.dense_evaluations)
     leaves = active_leaves(grid, g, bound, stats, prune)
     stats.leaves = len(leaves)
+    if not len(leaves) and stats.pruned_inside and stats.pruned_outside:
+        raise UnsoundBound("pruning dropped every block, some inside the surface and some "
+                           "outside: the Lipschitz bound is too small")
     keys = None
     if prune:
         from .extract import leaf_keys

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -108,7 +108,10 @@ class Stats:
     dense: int = 0  # evaluations of a dense grid
     evaluated: int = 0  # evaluations made (block centres and leaf samples)
     leaves: int = 0
-    extra: dict = field(default_factory=dict)
+    # Signs of the blocks pruning dropped: both with no leaf left means the
+    # surface between them was missed (the bound is too small).
+    pruned_inside: bool = False
+    pruned_outside: bool = False
 
     @property
     def saved(self) -> float:
@@ -119,6 +122,8 @@ class Stats:
 def clipped(grid: Grid, f: Field) -> Field:
     """g = max(f, clip box), float32 like the scene's own values."""
     def g(points: np.ndarray) -> np.ndarray:
+        if len(points) == 0:
+            return np.zeros(0, np.float32)
         values = np.asarray(f(points), dtype=np.float32)
         return np.maximum(values, grid.clip(points).astype(np.float32))
     return g
@@ -127,12 +132,12 @@ def clipped(grid: Grid, f: Field) -> Field:
 def active_leaves(grid: Grid, g: Field, lipschitz: float, stats: Stats,
                   prune: bool = True) -> np.ndarray:
     """Integer origins (in cells) of the leaf blocks that may hold surface, in
-    x-major order."""
+    x-major order; ``lipschitz`` bounds the slope of g."""
     n = np.array(grid.n)
     if not prune:
         axes = [np.arange(0, x, LEAF) for x in grid.n]
         return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-    lip = max(float(lipschitz), 1.0)
+    lip = float(lipschitz)
     size = TOP
     while size // 2 >= LEAF and size > n.max():
         size //= 2
@@ -145,6 +150,8 @@ def active_leaves(grid: Grid, g: Field, lipschitz: float, stats: Stats,
         radius = size * grid.h * math.sqrt(3) / 2
         # A hair of slack for float32 rounding of the values.
         keep = np.abs(values) <= lip * radius * (1 + 1e-4) + 1e-6 * grid.h
+        stats.pruned_inside |= bool(np.any(values[~keep] < 0))
+        stats.pruned_outside |= bool(np.any(values[~keep] > 0))
         blocks = blocks[keep]
         if size == LEAF:
             break

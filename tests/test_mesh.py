@@ -1,0 +1,361 @@
+"""Meshes: every bounded scene meshed and checked against the field it came from."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+from conftest import ROOT, SCENES, run_cli, scene_ids
+from PIL import Image, ImageDraw
+
+import sdfc
+from sdfc.animation import Animation
+from sdfc.mesh import Mesh, UnsoundBound
+from sdfc.mesh.tables import COUNT, TRIANGLES
+
+CELLS = 48
+
+
+def _load(path):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return Animation.load(path).scene(0.0)
+
+
+def _bounded(path) -> bool:
+    lo, hi = _load(path).bounds
+    return bool(np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)))
+
+
+BOUNDED = [p for p in SCENES if _bounded(p)]
+UNBOUNDED = [p for p in SCENES if p not in BOUNDED]
+
+
+def test_case_tables_close_every_cell():
+    """Each case's triangles use each crossed edge and form a closed fan per loop:
+    every triangle edge inside the cell is shared by two triangles, and the
+    boundary edges are the face segments (each crossed edge met twice)."""
+    edges_of_corner = {}
+    from sdfc.mesh.tables import EDGE_CORNERS
+
+    for e, (a, b) in enumerate(EDGE_CORNERS.tolist()):
+        edges_of_corner.setdefault(a, []).append(e)
+        edges_of_corner.setdefault(b, []).append(e)
+    for case in range(256):
+        tris = TRIANGLES[case, :COUNT[case]]
+        crossed = {e for e, (a, b) in enumerate(EDGE_CORNERS.tolist())
+                   if (case >> a & 1) != (case >> b & 1)}
+        assert set(tris.ravel().tolist()) == crossed, case
+    assert COUNT[0] == COUNT[255] == 0 and COUNT.max() <= 5
+
+
+@pytest.fixture(scope="module")
+def meshes(gl_ready):
+    return {}
+
+
+def _mesh(meshes, path):
+    if path not in meshes:
+        meshes[path] = _load(path).mesh(cells=CELLS, backend="gl")
+    return meshes[path]
+
+
+@pytest.mark.parametrize("path", BOUNDED, ids=scene_ids(BOUNDED))
+def test_every_bounded_scene_meshes_closed_and_true(path, meshes):
+    sc = _load(path)
+    m = _mesh(meshes, path)
+    h = m.stats["cell_size"]
+    check = m.check()
+    assert check["closed"] and check["oriented"] and check["manifold"] and check["outward"], \
+        check
+    # Volume against the numpy reference's inside fraction of the bounds.  Thin
+    # parts (chains of rings, grids of small objects) lose a little at 48 cells: the
+    # tolerance grows with the surface area times the cell size.
+    lo, hi = sc.bounds
+    pts = np.random.default_rng(1).uniform(lo, hi, (60_000, 3))
+    inside = sc.distance(pts, "numpy") < 0
+    box = float(np.prod(hi - lo))
+    sampled = box * inside.mean()
+    sigma = box * np.sqrt(inside.mean() * (1 - inside.mean()) / len(pts))
+    assert abs(m.volume - sampled) <= 0.03 * sampled + 0.06 * h * m.area + 4 * sigma, \
+        (m.volume, sampled)
+    # Vertices lie on the surface: |f| is the distance for exact fields.
+    f = np.abs(sc.distance(m.vertices, "numpy"))
+    if sc.exact:
+        assert f.max() <= 0.5 * h, f.max() / h
+    else:  # a bound: |f| <= distance, and a vertex is within a cell of the surface
+        assert f.max() <= sc.lipschitz * h
+
+
+def _camera_pixels(camera, points: np.ndarray, w: int, h: int) -> np.ndarray:
+    """Image positions (x right, y down, in pixels) where the scene's rays pass
+    through ``points``: the inverse of the tracer's ray of pixel centre
+    (px + 0.5, py + 0.5), uv = (2 frag - res) / res.y."""
+    right, up, forward = camera.basis()
+    k = np.linalg.norm(right)
+    d = points - np.asarray(camera.eye, dtype=np.float64)
+    z = d @ forward
+    ux = d @ (right / k) / (z * k)
+    uy = d @ (up / k) / (z * k)
+    fx = (ux * h + w) / 2
+    fy = (uy * h + h) / 2
+    return np.stack([fx, h - fy], axis=-1)
+
+
+def _silhouette(m: Mesh, camera, w: int, h: int) -> np.ndarray:
+    scale = 4  # drawn 4x larger and averaged: a pixel is hit where its centre is covered
+    img = Image.new("L", (w * scale, h * scale), 0)
+    draw = ImageDraw.Draw(img)
+    xy = _camera_pixels(camera, m.vertices, w, h) * scale
+    for tri in m.faces:
+        draw.polygon([tuple(xy[i]) for i in tri], fill=255)
+    big = np.asarray(img) > 0
+    centre = scale // 2
+    return big[centre::scale, centre::scale]
+
+
+@pytest.mark.parametrize("path", BOUNDED[::3], ids=scene_ids(BOUNDED[::3]))
+def test_silhouette_matches_the_hit_mask(path, meshes):
+    sc = _load(path)
+    m = _mesh(meshes, path)
+    w, h = 64, 48
+    hit = sc.render(w, h, backend="gl")["hit"]
+    drawn = _silhouette(m, sc.camera, w, h)
+    # Pixels on the outline of either mask may go either way at this resolution.
+    from scipy.ndimage import binary_dilation, binary_erosion
+
+    outline = binary_dilation(hit) & ~binary_erosion(hit)
+    wrong = (drawn != hit) & ~outline
+    assert wrong.sum() <= 0.004 * w * h, (wrong.sum(), hit.sum(), drawn.sum())
+    assert hit.any()
+
+
+SMALL = ["sphere", "difference", "twist", "displace", "smooth_union", "repeat_finite"]
+
+
+@pytest.mark.parametrize("name", SMALL)
+def test_sparse_equals_dense(name, gl_ready):
+    sc = _load(ROOT / "scenes" / f"{name}.json")
+    sparse = sc.mesh(cells=40)
+    dense = sc.mesh(cells=40, prune=False)
+    if sc.lipschitz < 2:  # displace (L = 5.1) at 40 cells prunes next to nothing
+        assert sparse.stats["evaluations"] < dense.stats["evaluations"]
+    assert np.array_equal(sparse.faces, dense.faces)
+    assert np.array_equal(sparse.vertices, dense.vertices)
+
+
+def test_dual_contouring_is_the_same_sparse_or_dense(gl_ready):
+    sc = _load(ROOT / "scenes" / "difference.json")
+    a = sc.mesh(cells=32, method="dual-contouring")
+    b = sc.mesh(cells=32, method="dual-contouring", prune=False)
+    assert np.array_equal(a.faces, b.faces) and np.allclose(a.vertices, b.vertices)
+
+
+def test_pruning_saves_most_evaluations_at_fine_cells(gl_ready):
+    m = sdfc.Scene(sdfc.sphere(1.0)).mesh(cells=256)
+    assert m.stats["saved"] > 0.85
+    assert m.check()["manifold"]
+
+
+def test_too_small_lipschitz_bound_is_caught(gl_ready):
+    """A bound below the field's true slope prunes blocks the surface crosses: the
+    mesher notices the surface running into a pruned block."""
+    sc = _load(ROOT / "scenes" / "torus.json")
+    sc.mesh(cells=40, lipschitz=sc.lipschitz)  # the true bound passes
+    with pytest.raises(UnsoundBound, match="too small"):
+        sc.mesh(cells=40, lipschitz=0.6 * sc.lipschitz)
+    # Far too small, no leaf survives near the thin tube and nothing is left to
+    # notice it; the comparison with the dense mesh above tells.
+    wrong = sc.mesh(cells=40, lipschitz=0.3 * sc.lipschitz)
+    dense = sc.mesh(cells=40, prune=False)
+    assert len(wrong.faces) != len(dense.faces)
+
+
+# ---------------------------------------------------------------- sharp features
+
+def _point_triangle_distance(points: np.ndarray, tris: np.ndarray) -> np.ndarray:
+    """Distance from each point to the nearest of the triangles (P, 3) x (T, 3, 3),
+    by projecting onto the plane and, outside the triangle, onto its edges."""
+    a, b, c = tris[:, 0], tris[:, 1], tris[:, 2]
+    n = np.cross(b - a, c - a)
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    p = points[:, None, :]
+    plane = p - np.einsum("ptk,tk->pt", p - a, n)[..., None] * n
+    inside = np.ones(plane.shape[:2], dtype=bool)
+    for u, v in ((a, b), (b, c), (c, a)):
+        inside &= np.einsum("ptk,tk->pt", np.cross(v - u, plane - u), n) >= 0
+    best = np.where(inside, np.linalg.norm(p - plane, axis=-1), np.inf)
+    for u, v in ((a, b), (b, c), (c, a)):
+        t = np.clip(np.einsum("ptk,tk->pt", p - u, v - u) / np.einsum("tk,tk->t", v - u,
+                                                                        v - u), 0, 1)
+        q = u + t[..., None] * (v - u)
+        best = np.minimum(best, np.linalg.norm(p - q, axis=-1))
+    return best.min(axis=1)
+
+
+def _distance_to_mesh(m: Mesh, points: np.ndarray, reach: float) -> np.ndarray:
+    tris = m.vertices[m.faces]
+    out = np.empty(len(points))
+    for i, p in enumerate(points):
+        near = np.linalg.norm(tris.mean(axis=1) - p, axis=1) < reach
+        out[i] = _point_triangle_distance(p[None], tris[near])[0]
+    return out
+
+
+HALF = np.array([0.5, 0.4, 0.3])
+OFFSET = np.array([0.0123, -0.0217, 0.0311])  # corners off the grid's planes
+
+
+def _box_edges(samples: int = 9) -> np.ndarray:
+    pts = []
+    t = np.linspace(-1, 1, samples)
+    for axis in range(3):
+        u, w = [k for k in range(3) if k != axis]
+        for su in (-1, 1):
+            for sw in (-1, 1):
+                p = np.zeros((samples, 3))
+                p[:, axis] = t * HALF[axis]
+                p[:, u] = su * HALF[u]
+                p[:, w] = sw * HALF[w]
+                pts.append(p)
+    return np.concatenate(pts) + OFFSET
+
+
+def test_dual_contouring_keeps_box_edges_and_corners_sharp(gl_ready):
+    sc = sdfc.Scene(sdfc.box(size=tuple(2 * HALF)).translate(tuple(OFFSET)))
+    dc = sc.mesh(cells=24, method="dual-contouring")
+    mc = sc.mesh(cells=24)
+    h = dc.stats["cell_size"]
+    assert dc.check()["manifold"]
+    corners = np.array([(x, y, z) for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) \
+        * HALF + OFFSET
+    dc_corner = np.linalg.norm(dc.vertices[None] - corners[:, None], axis=2).min(axis=1)
+    mc_corner = np.linalg.norm(mc.vertices[None] - corners[:, None], axis=2).min(axis=1)
+    assert dc_corner.max() <= 0.05 * h, dc_corner / h
+    assert mc_corner.max() > 0.2 * h  # marching cubes rounds them off
+    edges = _box_edges()
+    dc_edge = _distance_to_mesh(dc, edges, 3 * h)
+    mc_edge = _distance_to_mesh(mc, edges, 3 * h)
+    assert dc_edge.max() <= 0.05 * h, dc_edge.max() / h
+    assert mc_edge.max() > 0.15 * h
+    assert abs(dc.volume - np.prod(2 * HALF)) < 1e-3 * np.prod(2 * HALF)
+
+
+def test_dual_contouring_keeps_box_minus_sphere_edges_sharp(gl_ready):
+    """A sphere of radius r about a corner of the box cuts three circular arcs into
+    its faces; the arcs' points stay on the mesh."""
+    corner = HALF + OFFSET
+    r = 0.35
+    sc = sdfc.Scene(sdfc.difference(sdfc.box(size=tuple(2 * HALF)).translate(tuple(OFFSET)),
+                                    sdfc.sphere(r).translate(tuple(corner))))
+    dc = sc.mesh(cells=24, method="dual-contouring")
+    mc = sc.mesh(cells=24)
+    h = dc.stats["cell_size"]
+    assert dc.check()["manifold"]
+    arcs = []
+    for axis in range(3):  # the face x_axis = corner_axis: a quarter circle about it
+        u, w = [k for k in range(3) if k != axis]
+        a = np.linspace(0.1, np.pi / 2 - 0.1, 7)
+        p = np.tile(corner, (len(a), 1))
+        p[:, u] -= r * np.cos(a)
+        p[:, w] -= r * np.sin(a)
+        arcs.append(p)
+    arcs = np.concatenate(arcs)
+    dc_arc = _distance_to_mesh(dc, arcs, 3 * h)
+    mc_arc = _distance_to_mesh(mc, arcs, 3 * h)
+    assert dc_arc.max() <= 0.1 * h, dc_arc / h
+    assert mc_arc.max() > 2 * dc_arc.max()
+
+
+# ---------------------------------------------------------------- files and the CLI
+
+def test_save_formats_round_trip(tmp_path, gl_ready):
+    import trimesh
+
+    sc = _load(ROOT / "scenes" / "showcase.json")
+    m = sc.mesh(cells=40, bounds=(-2.6, -1.05, -2.2, 2.3, 0.8, 1.85), colors=True)
+    assert m.check()["manifold"]
+    painted = m.colors[np.argmax(m.vertices[:, 1])]  # the top: a painted object
+    assert np.all((painted >= 0) & (painted <= 1))
+    for ext in ("stl", "obj", "ply", "glb"):
+        m.save(tmp_path / f"m.{ext}")
+        back = trimesh.load(tmp_path / f"m.{ext}", force="mesh", process=ext != "stl")
+        if ext == "stl":  # STL stores triangles only: vertices come back per corner
+            back.merge_vertices()
+        assert len(back.faces) == len(m.faces), ext
+        assert abs(back.volume - m.volume) < 1e-4 * abs(m.volume), ext
+        if ext in ("ply", "glb"):
+            assert len(np.unique(back.visual.vertex_colors[:, :3], axis=0)) > 3, ext
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.glb", "m.obj", "m.ply", "m.stl"]
+
+
+def test_cli_mesh_writes_what_the_api_makes(tmp_path, gl_ready):
+    import trimesh
+
+    out = tmp_path / "d.ply"
+    res = run_cli("mesh", ROOT / "scenes" / "difference.json", "-o", out, "--cells", "32")
+    assert res.returncode == 0, res.stderr
+    assert "pruning saved" in res.stdout
+    api = _load(ROOT / "scenes" / "difference.json").mesh(cells=32)
+    back = trimesh.load(out, process=False)
+    assert len(back.faces) == len(api.faces)
+    assert np.allclose(back.vertices, api.vertices, atol=1e-6)
+
+
+@pytest.mark.parametrize("args, where", [
+    (["scenes/plane.json"], "scenes/plane.json: the scene is unbounded"),
+    (["scenes/sphere.json", "--resolution", "1e-4"], "beyond the cap"),
+    (["scenes/sphere.json", "--cells", "5000"], "--cells: expected a whole number of cells"),
+    (["scenes/plane.json", "--bounds", "1,2,3"], "--bounds"),
+    (["scenes/sphere.json", "--cells", "8", "--resolution", "0.1"], "not both"),
+])
+def test_cli_mesh_bad_input_is_exit_2_and_writes_nothing(tmp_path, args, where):
+    out = tmp_path / "out.stl"
+    res = run_cli("mesh", *[str(ROOT / a) if a.startswith("scenes/") else a for a in args],
+                  "-o", out)
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("sdfc: error: ") and where in lines[0] \
+        .replace(str(ROOT) + "/", ""), res.stderr
+    assert not list(tmp_path.iterdir())
+
+
+def test_cli_mesh_unknown_extension(tmp_path):
+    res = run_cli("mesh", ROOT / "scenes" / "sphere.json", "-o", tmp_path / "out.xyz")
+    assert res.returncode == 2
+    assert res.stderr.strip() == (f"sdfc: error: {tmp_path / 'out.xyz'}: unknown mesh "
+                                  "extension .xyz; expected one of .stl, .obj, .ply, .glb")
+    assert not list(tmp_path.iterdir())
+
+
+def test_unbounded_scene_meshes_within_given_bounds(gl_ready):
+    sc = _load(ROOT / "scenes" / "plane.json")
+    m = sc.mesh(cells=16, bounds=(-1, -2, -1, 1, 0.5, 1))
+    assert m.check()["manifold"]
+    lo, hi = m.vertices.min(axis=0), m.vertices.max(axis=0)
+    assert np.all(lo >= np.array([-1, -2, -1]) - 1e-9) and np.all(hi <= np.array([1, 0.5, 1]))
+
+
+def test_animated_scene_at_a_time(tmp_path, gl_ready):
+    import json
+
+    import trimesh
+
+    path = tmp_path / "grow.json"
+    path.write_text(json.dumps({"scene": {"op": "sphere", "radius": [[0, 0.5], [2, 1.0]]}}))
+    volumes = []
+    for t in ("0", "2"):
+        out = tmp_path / f"grow{t}.stl"
+        res = run_cli("mesh", path, "-o", out, "--time", t, "--resolution", "0.05", "-q")
+        assert res.returncode == 0 and res.stdout == "", res.stderr
+        volumes.append(trimesh.load(out).volume)
+    assert np.allclose(volumes, [4 / 3 * np.pi * 0.5 ** 3, 4 / 3 * np.pi], rtol=0.02)
+
+
+def test_numpy_backend_gives_the_gl_mesh(gl_ready):
+    sc = _load(ROOT / "scenes" / "torus.json")
+    a = sc.mesh(cells=24, backend="numpy")
+    b = sc.mesh(cells=24, backend="gl")
+    assert len(a.faces) == len(b.faces)
+    assert np.allclose(a.vertices, b.vertices, atol=1e-3 * a.stats["cell_size"])
