@@ -61,9 +61,12 @@ class Grid:
     def clip(self, points: np.ndarray) -> np.ndarray:
         """Exact distance to the clip box (float64)."""
         centre = (self.clip_lo + self.clip_hi) / 2
-        q = np.abs(points - centre) - (self.clip_hi - self.clip_lo) / 2
-        outside = np.linalg.norm(np.maximum(q, 0.0), axis=-1)
-        return outside + np.minimum(q.max(axis=-1), 0.0)
+        q = np.abs(points - centre)
+        q -= (self.clip_hi - self.clip_lo) / 2
+        inside = np.minimum(q.max(axis=-1), 0.0)
+        np.maximum(q, 0.0, out=q)
+        q *= q
+        return np.sqrt(q.sum(axis=-1)) + inside
 
 
 def make_grid(bounds: tuple[np.ndarray, np.ndarray], resolution: float | None = None,
