@@ -23,6 +23,7 @@ from . import accel, compare, export, files, glsl, optable, sceneio, validate
 from .errors import BatchError, GLContextError, SdfcError, ShaderError, UsageError, one_line
 from .outputs import AOV_DOC, AOV_GROUPS, expand_aovs
 from .settings import MAX_SAMPLES, MAX_SIZE, SHADINGS, TRACERS
+from .view import server as view_server
 
 SIZE_RE = re.compile(r"^(\d+)x(\d+)$")
 
@@ -531,6 +532,22 @@ def _scene_info(sc) -> dict:
         "uniform_vec4s": sc.program.slots,
         "grids": [accel.describe(g) for g in sc.program.groups],
     }
+
+
+@main.command()
+@click.argument("scene", type=click.Path(dir_okay=False))
+@click.option("--port", type=click.IntRange(0, 65535), default=view_server.DEFAULT_PORT,
+              show_default=True, help="Port to listen on (0: any free port).")
+@click.option("--host", default="127.0.0.1", show_default=True,
+              help="Address to listen on; another than the loopback lets every machine that "
+              "can reach it and has the printed address edit the scene file.")
+@click.option("--no-browser", is_flag=True, help="Do not open the page in a web browser.")
+def view(scene: str, port: int, host: str, no_browser: bool) -> None:
+    """Serve SCENE's live view: a WebGL2 page that follows the file as it is
+    saved (new numbers without a recompile, a new shader for a new shape, the
+    error line over the last picture), with a panel of its parameters whose
+    Save writes them back.  Prints the page's address; Ctrl-C stops."""
+    view_server.run(scene, host=host, port=port, open_browser=not no_browser)
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:

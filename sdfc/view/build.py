@@ -1,0 +1,322 @@
+"""What the live view's page draws, computed from the text of a scene file.
+
+``build`` turns the text (plus the panel's unsaved edits and the view's
+tracer and shading) into one JSON-ready dict: the ``webgl2`` fragment
+shader and its hash, the uniform values, the camera, the acceleration table,
+the frames of an animation and the panel's controls.  The page relinks its
+program only when the hash changes; otherwise it sets the new uniforms.
+
+Everything of sdfc this package uses goes through this module.
+"""
+
+from __future__ import annotations
+
+import base64
+import hashlib
+import math
+import warnings
+from functools import cache
+from typing import Any
+
+import numpy as np
+
+import sdfc
+from sdfc.animation import Animation
+from sdfc.errors import SdfcError, one_line
+from sdfc.interface import frame_uniforms
+from sdfc.sceneio import parse
+
+from . import jsontext
+
+# The uniforms the page sets itself (window size, orbit camera).
+PAGE_UNIFORMS = frozenset({"sdc_resolution", "sdc_cam_pos", "sdc_cam_right", "sdc_cam_up",
+                           "sdc_cam_forward"})
+# An animation longer than this is played from every k-th frame: the page
+# carries every frame's uniforms.
+MAX_FRAMES = 240
+TRACERS = ("march", "sphere", "enhanced", "segment")
+SHADINGS = ("color", "curvature")
+# Render fields the view itself decides (size, sampling) or offers as view options.
+_VIEW_FIELDS = frozenset({"width", "height", "samples", "tracer", "shading", "accel"})
+_AXES = "xyz"
+
+
+class BuildError(SdfcError):
+    """A scene file that cannot be shown; the message is the command line's line."""
+
+
+def error_line(exc: BaseException) -> str:
+    """The one line ``sdfc`` prints for ``exc`` on the command line."""
+    text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    if isinstance(exc, SdfcError | jsontext.EditError):
+        return f"sdfc: error: {one_line(text)}"
+    return f"sdfc: internal error: {type(exc).__name__}: {one_line(text)}"
+
+
+def read_doc(text: str, source: str) -> Any:
+    """The parsed scene file (JSON errors located as the loader reports them)."""
+    return parse(text, source)
+
+
+def build(text: str, source: str, edits: dict[str, Any] | None = None,
+          options: dict[str, str] | None = None, doc: Any = None) -> dict[str, Any]:
+    """Everything the page needs to draw the scene file ``text`` (named
+    ``source`` in errors) with ``edits`` (JSON pointer -> number) applied and
+    the view ``options`` (``tracer``, ``shading``) in force.  Raises
+    ``SdfcError`` or ``jsontext.EditError`` with the message to show."""
+    options = options or {}
+    if doc is None:
+        doc = read_doc(text, source)
+    if edits:
+        doc = jsontext.apply(doc, edits)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        anim = Animation(doc, source)
+        scene = _with_options(anim.scene(0.0), options)
+        fragment = scene.compile("webgl2")
+        frames = _frames(anim, options, fragment) if anim.animated else None
+    out = scene_build(scene, fragment)
+    out["animation"] = frames
+    out["warnings"] = [one_line(str(w.message)) for w in caught][:5]
+    return out
+
+
+def scene_build(scene: sdfc.Scene, fragment: str | None = None) -> dict[str, Any]:
+    """What the page needs to draw ``scene`` (still, no animation)."""
+    if fragment is None:
+        fragment = scene.compile("webgl2")
+    u = frame_uniforms(scene, scene.settings)
+    out: dict[str, Any] = {
+        "hash": hashlib.sha256(fragment.encode()).hexdigest()[:20],
+        "fragment": fragment,
+        "uniforms": {k: _plain(v) for k, v in u.items() if k not in PAGE_UNIFORMS},
+        "camera": _camera(scene, u),
+        "table": None, "table_hash": None,
+        "animation": None,
+        "options": {"tracer": scene.settings.tracer, "shading": scene.settings.shading},
+        "warnings": [],
+    }
+    table = scene.program.table
+    if table is not None:
+        raw = table.astype("<f4").tobytes()
+        out["table"] = {"width": table.shape[1], "rows": table.shape[0],
+                        "data": base64.b64encode(raw).decode("ascii")}
+        out["table_hash"] = hashlib.sha256(raw).hexdigest()[:20]
+    return out
+
+
+def _with_options(scene: sdfc.Scene, options: dict[str, str]) -> sdfc.Scene:
+    changes = {}
+    if options.get("tracer") in TRACERS:
+        changes["tracer"] = options["tracer"]
+    if options.get("shading") in SHADINGS:
+        changes["shading"] = options["shading"]
+    if not changes:
+        return scene
+    return scene.replace(settings=scene.settings.replace(**changes))
+
+
+def _frames(anim: Animation, options: dict[str, str], fragment: str) -> dict[str, Any]:
+    """The uniforms and camera of each frame (those that change only)."""
+    numbers = list(anim.frames)
+    step = max(1, math.ceil(len(numbers) / MAX_FRAMES))
+    rows = []
+    for f in numbers[::step]:
+        scene = _with_options(anim.frame(f), options)
+        if scene.compile("webgl2") != fragment:
+            raise BuildError(f"{one_line(anim.source)}: frame {f} compiles to other code than "
+                             "frame 0 (sdfc view plays animations whose shape stays the same)")
+        u = frame_uniforms(scene, scene.settings)
+        rows.append((anim.time_of(f), u, _camera(scene, u)))
+    first = rows[0][1]
+    moving = sorted(k for k in first if k not in PAGE_UNIFORMS
+                    and any(not np.array_equal(np.asarray(r[1][k]), np.asarray(first[k]))
+                            for r in rows))
+    return {"fps": anim.fps / step, "duration": anim.duration,
+            "frames": [{"time": t, "uniforms": {k: _plain(u[k]) for k in moving},
+                        "camera": cam} for t, u, cam in rows]}
+
+
+def _camera(scene: sdfc.Scene, u: dict[str, Any]) -> dict[str, Any]:
+    cam = scene.camera
+    return {"eye": _plain(u["sdc_cam_pos"]), "target": _plain(cam.target),
+            "up": _plain(cam.up), "right": _plain(u["sdc_cam_right"]),
+            "cam_up": _plain(u["sdc_cam_up"]), "forward": _plain(u["sdc_cam_forward"]),
+            "tan_half_fov": math.tan(math.radians(cam.fov) / 2)}
+
+
+def _plain(x: Any) -> Any:
+    """Numbers as float32 holds them (what the uniforms receive), ints as ints."""
+    if isinstance(x, bool):
+        return int(x)
+    if isinstance(x, int | np.integer):
+        return int(x)
+    arr = np.asarray(x, np.float32).astype(np.float64)
+    return arr.tolist() if arr.ndim else float(arr)
+
+
+# ------------------------------------------------------------ the panel's controls
+
+@cache
+def _schemas() -> tuple[dict[str, dict], dict[str, dict]]:
+    """Op name -> properties of its node, record name -> its properties."""
+    schema = sdfc.schema()
+    ops = {}
+    for rule in schema["$defs"]["node"]["allOf"]:
+        op = rule.get("if", {}).get("properties", {}).get("op", {}).get("const")
+        if op:
+            ops[op] = rule["then"]["properties"]
+    props = schema["properties"]
+    records = {"camera": props["camera"]["properties"],
+               "lights": props["lights"]["items"]["properties"],
+               "background": props["background"]["properties"],
+               "render": props["render"]["properties"]}
+    return ops, records
+
+
+def controls(doc: Any) -> list[dict[str, Any]]:
+    """One control per number of the scene file that the panel can edit: a
+    slider (``kind`` ``float`` or ``int`` with ``min``, ``max``, ``step`` and
+    the schema's bounds), a colour picker (``color``, three pointers) or a
+    label for a keyframed value (``animated``), each with its JSON
+    ``pointer``, ``label`` and ``group``."""
+    if not isinstance(doc, dict):
+        return []
+    ops, records = _schemas()
+    out: list[dict[str, Any]] = []
+    stack: list[tuple[Any, str]] = []
+    defs = doc.get("defs")
+    if isinstance(defs, dict):
+        stack += [(node, f"/defs/{jsontext_escape(k)}") for k, node in reversed(defs.items())]
+    stack.append((doc.get("scene"), "/scene"))
+    nodes = []
+    while stack:  # pre-order, children in file order
+        node, pointer = stack.pop()
+        if not isinstance(node, dict) or not isinstance(node.get("op"), str):
+            continue
+        nodes.append((node, pointer))
+        kids = node.get("children")
+        if isinstance(kids, list):
+            stack += [(kid, f"{pointer}/children/{i}") for i, kid in reversed(list(
+                enumerate(kids)))]
+    for node, pointer in nodes:
+        props = ops.get(node["op"], {})
+        group = f"{node['op']}  {pointer}"
+        for key, value in node.items():
+            if key in ("op", "children") or key not in props:
+                continue
+            _param(out, f"{pointer}/{jsontext_escape(key)}", key, value, props[key], group)
+    for name in ("camera", "background", "render"):
+        block = doc.get(name)
+        if isinstance(block, dict):
+            for key, value in block.items():
+                if key in records[name] and not (name == "render" and key in _VIEW_FIELDS):
+                    _param(out, f"/{name}/{jsontext_escape(key)}", key, value,
+                           records[name][key], name)
+    lights = doc.get("lights")
+    if isinstance(lights, list):
+        for i, light in enumerate(lights):
+            if isinstance(light, dict):
+                for key, value in light.items():
+                    if key in records["lights"]:
+                        _param(out, f"/lights/{i}/{jsontext_escape(key)}", key, value,
+                               records["lights"][key], f"light {i}")
+    return out
+
+
+def jsontext_escape(key: str) -> str:
+    return key.replace("~", "~0").replace("/", "~1")
+
+
+def _plain_schema(schema: dict) -> dict:
+    """The non-keyframe alternative of an animatable field's schema."""
+    for alt in schema.get("anyOf", [schema]):
+        if "$ref" not in alt:
+            return alt
+    return schema
+
+
+def _keyframed(value: Any) -> bool:
+    if isinstance(value, dict):
+        return "keys" in value
+    return (isinstance(value, list) and bool(value) and isinstance(value[0], list)
+            and len(value[0]) == 2 and isinstance(value[0][0], int | float))
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _param(out: list, pointer: str, key: str, value: Any, schema: dict, group: str,
+           label: str | None = None) -> None:
+    label = label or key
+    plain = _plain_schema(schema)
+    kind = plain.get("type")
+    if kind in ("number", "integer"):
+        if _keyframed(value):
+            out.append({"kind": "animated", "pointer": pointer, "label": label, "group": group})
+        elif _is_number(value):
+            out.append(_slider(pointer, label, group, value, plain, key))
+        return
+    if kind != "array" or not isinstance(value, list):
+        if _keyframed(value):
+            out.append({"kind": "animated", "pointer": pointer, "label": label, "group": group})
+        return
+    if _keyframed(value):
+        out.append({"kind": "animated", "pointer": pointer, "label": label, "group": group})
+        return
+    item = _plain_schema(plain.get("items", {}))
+    colour = (len(value) == 3 and item.get("minimum") == 0 and item.get("maximum") == 1
+              and all(_is_number(v) for v in value))
+    if colour:
+        out.append({"kind": "color", "pointer": pointer, "label": label, "group": group,
+                    "value": [float(v) for v in value],
+                    "pointers": [f"{pointer}/{i}" for i in range(3)]})
+        return
+    for i, v in enumerate(value):
+        name = f"{label}.{_AXES[i]}" if len(value) == 3 else f"{label}[{i}]"
+        if isinstance(v, list):
+            for j, w in enumerate(v):
+                if _is_number(w):
+                    out.append(_slider(f"{pointer}/{i}/{j}", f"{label}[{i}].{_AXES[j % 3]}",
+                                       group, w, {"type": "number"}, key))
+        elif _keyframed(v):
+            out.append({"kind": "animated", "pointer": f"{pointer}/{i}", "label": name,
+                        "group": group})
+        elif _is_number(v):
+            out.append(_slider(f"{pointer}/{i}", name, group, v, item, key))
+
+
+def _slider(pointer: str, label: str, group: str, value: float, schema: dict,
+            key: str) -> dict[str, Any]:
+    """A slider over the schema's range, or around the value where the
+    schema leaves a side open."""
+    integer = schema.get("type") == "integer"
+    lo, hi = schema.get("minimum"), schema.get("maximum")
+    xlo, xhi = schema.get("exclusiveMinimum"), schema.get("exclusiveMaximum")
+    span = max(abs(float(value)), 1.0)
+    smin = lo if lo is not None else xlo if xlo is not None else value - 2 * span
+    smax = hi if hi is not None else xhi if xhi is not None else max(value, smin) + 2 * span
+    if key in ("angle", "phase") and lo is None and hi is None:
+        smin, smax = min(-180.0, value), max(180.0, value)
+    if integer:
+        smin, smax = math.floor(smin), math.ceil(max(smax, smin + 1))
+        if hi is None and xhi is None:
+            smax = max(smax, int(value) + 8)
+        step: float = 1
+    else:
+        step = _nice((smax - smin) / 1000)
+    return {"kind": "int" if integer else "float", "pointer": pointer, "label": label,
+            "group": group, "value": value, "min": smin, "max": smax, "step": step,
+            "minimum": lo, "maximum": hi, "exclusiveMinimum": xlo, "exclusiveMaximum": xhi}
+
+
+def _nice(x: float) -> float:
+    """The largest of 1, 2 or 5 times a power of ten that is at most ``x``."""
+    if not x > 0:
+        return 0.001
+    p = 10.0 ** math.floor(math.log10(x))
+    for m in (5, 2, 1):
+        if m * p <= x:
+            return float(f"{m * p:.3g}")
+    return float(f"{p:.3g}")

@@ -1,0 +1,32 @@
+"""The live view's page: one self-contained HTML file (shaders/view.html)
+with the scene's build and the panel's controls in its script."""
+
+from __future__ import annotations
+
+import html as html_text
+import json
+from pathlib import Path
+from typing import Any
+
+# Where sdfc's shaders are: sdfc/shaders in a wheel, shaders/ in the repository.
+_HERE = Path(__file__).resolve().parent.parent
+SHADER_DIR = _HERE / "shaders" if (_HERE / "shaders").is_dir() else _HERE.parent / "shaders"
+TEMPLATE = "view.html"
+
+
+def script_json(value: Any) -> str:
+    """``value`` as JSON that can stand inside a <script> element: every '<'
+    escaped, so no string of the scene file can close the element."""
+    text = json.dumps(value, separators=(",", ":"), allow_nan=False)
+    return text.replace("<", "\\u003c").replace("\u2028", "\\u2028").replace("\u2029", "\\u2029")
+
+
+def page(state: dict[str, Any], title: str, token: str | None = None,
+         panel: bool = True) -> str:
+    """The page drawing ``state`` (``id``, ``base``, ``build``, ``controls``,
+    ``error``): served by ``sdfc view`` when ``token`` is given (it then
+    follows the server's updates), standalone otherwise."""
+    config = {"live": token is not None, "token": token, "state": state, "panel": panel}
+    text = (SHADER_DIR / TEMPLATE).read_text()
+    text = text.replace("@SDC_TITLE@", html_text.escape(title))
+    return text.replace("@SDC_CONFIG@", script_json(config))
