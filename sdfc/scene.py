@@ -172,6 +172,26 @@ class Scene:
 
         return Render(reference.render(scene, opts, curvature=curvature, offset=offset))
 
+    # ------------------------------------------------------------ notebooks
+    def _repr_png_(self) -> bytes | None:
+        """A small render, so that a notebook shows a scene as a picture."""
+        from .view import notebook
+
+        return notebook.png(self)
+
+    def _repr_html_(self) -> str:
+        """The interactive page (orbit camera) in an iframe; no server needed."""
+        from .view import notebook
+
+        return notebook.iframe(self)
+
+    def show(self, width: int = 640, height: int = 400, panel: bool = True) -> None:
+        """Display the interactive page in a Jupyter notebook, with the panel
+        of AOVs and statistics (``sdfc view FILE`` edits a file live)."""
+        from .view import notebook
+
+        notebook.show(self, width, height, panel)
+
     # ------------------------------------------------------------ JSON
     def to_dict(self) -> dict:
         """The scene-file form of this scene, as a dict."""

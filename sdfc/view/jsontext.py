@@ -101,11 +101,12 @@ def replace_numbers(text: str, edits: dict[str, int | float]) -> str:
     every other character kept.  Raises ``EditError`` if a pointer names no
     number; the result is checked to parse to the document with the edits
     applied and nothing else changed."""
+    want = apply(json.loads(text), edits)  # checks every pointer and value first
     spans = sorted(((span(text, p), number_text(v)) for p, v in edits.items()), reverse=True)
     out = text
     for (start, end), new in spans:
         out = out[:start] + new + out[end:]
-    if json.loads(out) != apply(json.loads(text), edits):
+    if json.loads(out) != want:
         raise EditError("the edited file does not read back as the edited values")
     return out
 

@@ -12,6 +12,8 @@ from typing import Any
 _HERE = Path(__file__).resolve().parent.parent
 SHADER_DIR = _HERE / "shaders" if (_HERE / "shaders").is_dir() else _HERE.parent / "shaders"
 TEMPLATE = "view.html"
+CSP = ("default-src 'none'; script-src 'unsafe-inline'; style-src 'unsafe-inline'; "
+       "connect-src @CONNECT@; img-src data:; base-uri 'none'; form-action 'none'")
 
 
 def script_json(value: Any) -> str:
@@ -28,5 +30,8 @@ def page(state: dict[str, Any], title: str, token: str | None = None,
     follows the server's updates), standalone otherwise."""
     config = {"live": token is not None, "token": token, "state": state, "panel": panel}
     text = (SHADER_DIR / TEMPLATE).read_text()
+    # No network: a standalone page may connect nowhere, a served one only home.
+    csp = CSP.replace("@CONNECT@", "'self'" if token is not None else "'none'")
+    text = text.replace("@SDC_CSP@", html_text.escape(csp, quote=False))
     text = text.replace("@SDC_TITLE@", html_text.escape(title))
     return text.replace("@SDC_CONFIG@", script_json(config))

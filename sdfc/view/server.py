@@ -37,14 +37,14 @@ from sdfc.errors import SdfcError, UsageError, one_line
 
 from . import build as builder
 from . import jsontext
+from .page import CSP as PAGE_CSP
 from .page import page
 
 DEFAULT_PORT = 8765
 MAX_BODY = 1 << 20  # the panel's edits are small; refuse anything larger
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
 # Page policy: its own script and style only, requests to this server only.
-CSP = ("default-src 'none'; script-src 'unsafe-inline'; style-src 'unsafe-inline'; "
-       "connect-src 'self'; img-src data:; base-uri 'none'; form-action 'none'")
+CSP = PAGE_CSP.replace("@CONNECT@", "'self'")
 
 
 def _digest(text: str) -> str:
