@@ -139,8 +139,9 @@ def cli(*args: str) -> subprocess.CompletedProcess:
                           text=True, env=dict(os.environ, PYTHONPATH=str(ROOT)))
 
 
-def cli_render(path: Path, out: Path) -> np.ndarray:
-    done = cli("render", str(path), "-o", str(out), "--size", f"{SIZE[0]}x{SIZE[1]}", "-q")
+def cli_render(path: Path, out: Path, *extra: str) -> np.ndarray:
+    done = cli("render", str(path), "-o", str(out), "--size", f"{SIZE[0]}x{SIZE[1]}", "-q",
+               *extra)
     assert done.returncode == 0, done.stderr
     return np.asarray(Image.open(out).convert("RGB"), np.float32) / 255
 
@@ -151,6 +152,19 @@ def test_page_draws_what_sdfc_render_draws(viewer, tmp_path):
     got = viewer.canvas()
     want = cli_render(viewer.path, tmp_path / "want.png")
     assert close_fraction(got, want) >= 0.99
+    # The AOVs are other pictures of the same frame; the statistics are read back.
+    viewer.wait("Number(document.body.dataset.sdcEvals) > 1")
+    viewer.page.select_option("#sdc-aov", "normal")
+    viewer.wait("document.body.dataset.sdcAov === 'normal'")
+    assert close_fraction(viewer.canvas(), want) < 0.5
+    assert "evaluations / pixel" in viewer.page.locator("#sdc-stats").inner_text()
+    viewer.page.select_option("#sdc-aov", "color")
+    # Another tracer is another shader (a constant of it): a relink.
+    viewer.page.select_option("#sdc-tracer", "segment")
+    viewer.wait("document.body.dataset.sdcLinks === '2' && !document.body.dataset.sdcPreviewing"
+                " && document.body.dataset.sdcDrawnHash === document.body.dataset.sdcHash")
+    want = cli_render(viewer.path, tmp_path / "segment.png", "--tracer", "segment")
+    assert close_fraction(viewer.canvas(), want) >= 0.99
 
 
 def test_numeric_edit_updates_the_uniforms_without_a_relink(viewer, tmp_path):
