@@ -349,3 +349,17 @@ def test_number_edits_keep_the_rest_of_the_text():
         jsontext.replace_numbers(text, {"/c": 2})
     with pytest.raises(jsontext.EditError):
         jsontext.replace_numbers(text, {"/b/0": float("nan")})
+
+
+def test_example_notebook_runs_as_far_as_it_can_without_jupyter(monkeypatch):
+    book = json.loads((ROOT / "examples" / "view.ipynb").read_text())
+    assert book["nbformat"] == 4
+    cells = ["".join(c["source"]) for c in book["cells"] if c["cell_type"] == "code"]
+    assert any("show(" in c for c in cells)
+    monkeypatch.chdir(ROOT / "examples")
+    space: dict = {}
+    for cell in cells:
+        if "show(" not in cell:  # display needs a notebook
+            exec(compile(cell, "view.ipynb", "exec"), space)  # noqa: S102
+    assert isinstance(space["scene"], sdfc.Scene) and isinstance(space["small"], sdfc.Scene)
+    assert space["small"]._repr_html_().startswith("<iframe")
