@@ -68,18 +68,27 @@ float sdc_seg_touch(vec3 a, vec3 d, float len, vec3 centre, float reach, float s
     return dot(gap, gap) < reach * reach ? slope * length(d) : 0.0;
 }
 
-// A point field's slope s 6 r / R^2 (1 - r^2 / R^2)^2 is largest at r = R / sqrt 5
-// and falls away on both sides: over the distances [r0, r1] from the centre
-// that the segment spans it is largest at the one nearest R / sqrt 5.
+// A point field's slope along the segment: with h the line's distance from
+// the centre and s the signed distance along the line from its point nearest
+// the centre, r^2 = s^2 + h^2 and d/ds g = -6 strength s / R^2 (1 - r^2 / R^2)^2,
+// which in |s| rises to its peak at sqrt((R^2 - h^2) / 5) and falls to 0 where
+// the line leaves the support: its largest value over the part of the
+// segment inside the support is at the |s| there nearest the peak (0 when
+// the segment misses the support).
 vec2 sdc_seg_blob(vec3 a, vec3 d, float len, vec3 centre, float radius, float strength) {
-    vec3 ca = centre - a;
-    float u = clamp(dot(ca, d) / max(dot(d, d), 1e-30), 0.0, len);
-    float r0 = length(a + d * u - centre);
-    float r1 = max(length(ca), length(a + d * len - centre));
-    float r = clamp(0.4472136 * radius, r0, r1);
-    float w = 1.0 - r * r / (radius * radius);
-    float slope = r0 < radius ? 6.0 * strength * r / (radius * radius) * w * w : 0.0;
-    return vec2(slope * length(d), sdc_seg_exit(a, d, centre, radius));
+    float dd = max(dot(d, d), 1e-30);
+    float dl = sqrt(dd);
+    float l = dot(centre - a, d) / dd;
+    vec3 gap = a + d * l - centre;
+    float chord = radius * radius - dot(gap, gap);
+    float reach = sqrt(max(chord, 0.0));
+    float s0 = max(-l * dl, -reach);
+    float s1 = min((len - l) * dl, reach);
+    float near = s0 > 0.0 ? s0 : (s1 < 0.0 ? -s1 : 0.0);
+    float s = clamp(0.4472136 * reach, near, max(-s0, s1));
+    float w = (chord - s * s) / (radius * radius);
+    float slope = chord > 0.0 && s0 <= s1 ? 6.0 * strength * s / (radius * radius) * w * w : 0.0;
+    return vec2(slope * dl, sdc_seg_exit(a, d, centre, radius));
 }
 
 // The support of a segment skeleton lies within the ball around its midpoint

@@ -82,15 +82,19 @@ def np_seg_touch(a, d, length_, centre, reach, slope):
 
 def np_seg_blob(a, d, length_, centre, radius, strength):
     c = arr(centre)
-    ca = c - a
-    u = clamp(dot(ca, d) / np.maximum(dot(d, d), 1e-30), 0, length_)
-    r0 = np.sqrt(dot(a + d * u[..., None] - c, a + d * u[..., None] - c))
-    end = a + d * np.asarray(length_)[..., None] - c
-    r1 = np.maximum(np.sqrt(dot(ca, ca)), np.sqrt(dot(end, end)))
-    r = clamp(np.float32(0.4472136) * radius, r0, r1)
-    w = 1 - r * r / (radius * radius)
-    slope = np.where(r0 < radius, 6 * strength * r / (radius * radius) * w * w, 0)
-    return np.stack([slope * np.sqrt(dot(d, d)), np_seg_exit(a, d, centre, radius)], -1)
+    dd = np.maximum(dot(d, d), 1e-30)
+    dl = np.sqrt(dd)
+    l = dot(c - a, d) / dd
+    gap = a + d * l[..., None] - c
+    chord = radius * radius - dot(gap, gap)
+    reach = np.sqrt(np.maximum(chord, 0))
+    s0 = np.maximum(-l * dl, -reach)
+    s1 = np.minimum((length_ - l) * dl, reach)
+    near = np.where(s0 > 0, s0, np.where(s1 < 0, -s1, 0))
+    s = clamp(np.float32(0.4472136) * reach, near, np.maximum(-s0, s1))
+    w = (chord - s * s) / (radius * radius)
+    slope = np.where((chord > 0) & (s0 <= s1), 6 * strength * s / (radius * radius) * w * w, 0)
+    return np.stack([slope * dl, np_seg_exit(a, d, centre, radius)], -1)
 
 
 def np_seg_blob_segment(a, d, length_, p0, p1, radius, strength):
