@@ -729,9 +729,11 @@ vec2 {g.name}_bound(vec3 a, vec3 d, float len) {{
             int i = {g.base} + {g.stride} * int(sdc_texel({g.lists_base} + first + n).x);
             vec4 b = sdc_texel(i);
             float us = clamp(dot(b.xyz - a, d) / dd, 0.0, len);
-            vec2 k = sdc_seg_blob(a, d, len, b.xyz, b.w, sdc_texel(i + 1).x);
-            if ((m == 0 || us >= u_in) && (last || us < u_out)) sum += k.x;
-            if (m == 0) cover = max(cover, k.y);
+            // The slope only where the blob is counted (the walk meets a blob
+            // in every cell its support spans), the exit only in the first cell.
+            if ((m == 0 || us >= u_in) && (last || us < u_out))
+                sum += sdc_seg_blob_slope(a, d, len, b.xyz, b.w, sdc_texel(i + 1).x);
+            if (m == 0) cover = max(cover, sdc_seg_exit(a, d, b.xyz, b.w));
         }}
         if (last) return vec2(sum, cover);
         int axis = next.x <= next.y && next.x <= next.z ? 0 : (next.y <= next.z ? 1 : 2);
@@ -831,11 +833,17 @@ def evaluate_blend_bound(g: BlendGroup, a: np.ndarray, d: np.ndarray, length: np
             seg = s[k]
             centre = rows[:, 0, :3]
             us = np.clip(np.sum((centre - a[seg]) * d[seg], -1) / dd[seg], 0, length[seg])
-            v = seg_blob(a[seg], d[seg], length[seg], centre, rows[:, 0, 3], rows[:, 1, 0])
-            take = ((m == 0) | (us >= u_in[live[k]])) & (last[k] | (us < u_out[k]))
-            np.add.at(total, live[k], np.where(take, v[:, 0], 0).astype(dtype))
-            if m == 0:
+            take = np.flatnonzero(((m == 0) | (us >= u_in[live[k]]))
+                                  & (last[k] | (us < u_out[k])))
+            if m == 0:  # every entry of the first cell: the exits too
+                v = seg_blob(a[seg], d[seg], length[seg], centre, rows[:, 0, 3], rows[:, 1, 0])
                 np.maximum.at(cover, live[k], v[:, 1].astype(dtype))
+                v = v[take]
+            else:
+                st = seg[take]
+                v = seg_blob(a[st], d[st], length[st], centre[take], rows[take, 0, 3],
+                             rows[take, 1, 0])
+            np.add.at(total, live[k[take]], v[:, 0].astype(dtype))
         step = live[~last]
         axis = np.where((nxt[step, 0] <= nxt[step, 1]) & (nxt[step, 0] <= nxt[step, 2]), 0,
                         np.where(nxt[step, 1] <= nxt[step, 2], 1, 2))

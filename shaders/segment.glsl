@@ -74,8 +74,9 @@ float sdc_seg_touch(vec3 a, vec3 d, float len, vec3 centre, float reach, float s
 // which in |s| rises to its peak at sqrt((R^2 - h^2) / 5) and falls to 0 where
 // the line leaves the support: its largest value over the part of the
 // segment inside the support is at the |s| there nearest the peak (0 when
-// the segment misses the support).
-vec2 sdc_seg_blob(vec3 a, vec3 d, float len, vec3 centre, float radius, float strength) {
+// the segment misses the support).  sdc_seg_blob_slope is that slope alone.
+float sdc_seg_blob_slope(vec3 a, vec3 d, float len, vec3 centre, float radius,
+                         float strength) {
     float dd = max(dot(d, d), 1e-30);
     float dl = sqrt(dd);
     float l = dot(centre - a, d) / dd;
@@ -88,7 +89,12 @@ vec2 sdc_seg_blob(vec3 a, vec3 d, float len, vec3 centre, float radius, float st
     float s = clamp(0.4472136 * reach, near, max(-s0, s1));
     float w = (chord - s * s) / (radius * radius);
     float slope = chord > 0.0 && s0 <= s1 ? 6.0 * strength * s / (radius * radius) * w * w : 0.0;
-    return vec2(slope * dl, sdc_seg_exit(a, d, centre, radius));
+    return slope * dl;
+}
+
+vec2 sdc_seg_blob(vec3 a, vec3 d, float len, vec3 centre, float radius, float strength) {
+    return vec2(sdc_seg_blob_slope(a, d, len, centre, radius, strength),
+                sdc_seg_exit(a, d, centre, radius));
 }
 
 // The support of a segment skeleton lies within the ball around its midpoint
