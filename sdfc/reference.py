@@ -32,7 +32,6 @@ if TYPE_CHECKING:
 
 SHADOW_K = 8.0
 SHADOW_REACH = np.float32(0.5)
-SEGMENT_RETRIES = 4  # halvings of a segment tracer's candidate (SDC_SEGMENT_RETRIES)
 
 
 # ------------------------------------------------------------ lowered forms
@@ -650,20 +649,6 @@ def _march(field, bound, ro, rd, u):
             fa = np.abs(d[go])
             with np.errstate(divide="ignore", invalid="ignore"):
                 stride = np.where(kb[go] > fa / seg[m], fa / kb[go], seg[m]).astype(f32)
-            # A step short of half its candidate: the candidate's halves from
-            # the same point (bounds only, no new evaluation), the longest step.
-            length = seg[m].copy()
-            for _ in range(SEGMENT_RETRIES):
-                again = np.flatnonzero(stride < f32(0.5) * length)
-                if not len(again):
-                    break
-                length[again] *= f32(0.5)
-                p = m[again]
-                k = bound(ro + rd[p] * t[p, None], rd[p], length[again])
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    s2 = np.where(k > fa[again] / length[again], fa[again] / k,
-                                  length[again]).astype(f32)
-                stride[again] = np.maximum(stride[again], s2)
             t[m] += stride
             seg[m] = np.minimum(u["sdc_growth"] * stride, u["sdc_max_segment"])
         else:

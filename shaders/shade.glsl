@@ -11,7 +11,6 @@ const int SDC_TRACER_SEGMENT = 3;
 const float SDC_SHADOW_K = 8.0;
 const float SDC_SHADOW_REACH = 0.5;  // the longest step of a shadow ray
 const float SDC_SHADOW_START = 0.02;  // where a shadow ray's first sample is
-const int SDC_SEGMENT_RETRIES = 4;  // halvings of a segment tracer's candidate
 
 vec3 sdc_light_dir(int k, vec3 pos) {
     vec4 l = sdc_light_pos[k];

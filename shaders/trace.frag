@@ -60,24 +60,7 @@ sdc_march_result sdc_march(vec3 ro, vec3 rd) {
         float f = sdc_dist(q);
         steps++;
         float kb = 1.0;
-        // Segment tracing: the step by |f| over the bound of the slope along
-        // the candidate segment, at most the segment (Galin et al. 2020).  A
-        // step short of half its candidate was held back by slopes far along
-        // it (a support met far ahead): the candidate's halves from the same
-        // point, whose bounds need no new evaluation of the field, may allow
-        // a longer step; the longest is taken.  The hit rule reads the first
-        // bound.
-        float stride = 0.0;
-        if (sdc_tracer == SDC_TRACER_SEGMENT) {
-            float len = seg;
-            for (int r = 0; r <= SDC_SEGMENT_RETRIES; r++) {
-                float k = sdc_bound(q, rd, len);
-                if (r == 0) kb = k;
-                stride = max(stride, k > abs(f) / len ? abs(f) / k : len);
-                if (stride >= 0.5 * len || abs(f) < sdc_epsilon * t * min(kb, 1.0)) break;
-                len *= 0.5;
-            }
-        }
+        if (sdc_tracer == SDC_TRACER_SEGMENT) kb = sdc_bound(q, rd, seg);
         float rad = abs(f) * sdc_inv_lipschitz;
         bool found = abs(f) < sdc_epsilon * t * min(kb, 1.0);
         bool overshot = false;
@@ -123,7 +106,10 @@ sdc_march_result sdc_march(vec3 ro, vec3 rd) {
             relax = 1.0;
             t = tprev + fprev;
         } else if (sdc_tracer == SDC_TRACER_SEGMENT) {
-            // The next candidate is the step grown by sdc_growth.
+            // Step by |f| over the bound of the slope along the candidate
+            // segment, at most the segment; the next candidate is the step
+            // grown by sdc_growth (Galin et al. 2020).
+            float stride = kb > abs(f) / seg ? abs(f) / kb : seg;
             t += stride;
             seg = min(sdc_growth * stride, sdc_max_segment);
         } else if (sdc_tracer == SDC_TRACER_ENHANCED) {

@@ -106,24 +106,11 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
         vec4 r = sdc_scene(q);
         evals++;
         // Segment tracing: the local bound along the ray's candidate segment,
-        // or along the shadow ray's next SDC_SHADOW_REACH (one call site).  A
-        // march step short of half its candidate was held back by slopes far
-        // along it: the candidate's halves from the same point, whose bounds
-        // need no new evaluation of the field, may allow a longer step; the
-        // longest is taken (as in trace.frag).  The hit rule reads the first
-        // bound.
+        // or along the shadow ray's next SDC_SHADOW_REACH (one call site).
         float kb = 1.0;
-        float stride = 0.0;
         if (sdc_tracer == SDC_TRACER_SEGMENT && (phase == SDC_MARCH || phase == SDC_SHADOW)) {
             bool shadow = phase == SDC_SHADOW;
-            float len = shadow ? SDC_SHADOW_REACH : seg;
-            for (int n = 0; n <= SDC_SEGMENT_RETRIES; n++) {
-                float kn = sdc_bound(q, shadow ? ldir : rd, len);
-                if (n == 0) kb = kn;
-                stride = max(stride, kn > abs(r.x) / len ? abs(r.x) / kn : len);
-                if (shadow || stride >= 0.5 * len || abs(r.x) < sdc_epsilon * t * min(kb, 1.0)) break;
-                len *= 0.5;
-            }
+            kb = sdc_bound(q, shadow ? ldir : rd, shadow ? SDC_SHADOW_REACH : seg);
         }
         bool shading = false;  // the geometry of the hit is complete: shade it
 
@@ -181,7 +168,10 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
                 relax = 1.0;
                 t = tprev + fprev;
             } else if (sdc_tracer == SDC_TRACER_SEGMENT) {
-                // The next candidate is the step grown by sdc_growth.
+                // Step by |f| over the bound of the slope along the candidate
+                // segment, at most the segment; the next candidate is the step
+                // grown by sdc_growth (Galin et al. 2020).
+                float stride = kb > abs(r.x) / seg ? abs(r.x) / kb : seg;
                 t += stride;
                 seg = min(sdc_growth * stride, sdc_max_segment);
             } else if (sdc_tracer == SDC_TRACER_ENHANCED) {
