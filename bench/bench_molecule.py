@@ -14,8 +14,9 @@ Peytavie, Eurographics 2020; 1,001 blobs, see bench/suite.py) traced at
 - sdfc's segment tracer on the GL backend (tracing only: no shadows or
   occlusion, as the paper's code), the frame time of the draw and readback.
 
-Prints the table: implementation, evaluations per pixel (mean), hit pixels,
-frame time (median).  Without a C++ compiler or the
+Prints the table: implementation, tracing steps and field evaluations per
+pixel (sdfc's count also holds the six normal taps of each hit; the paper's
+code takes none), hit pixels, frame time (median).  Without a C++ compiler or the
 third-party copy the C++ row says why it is missing.
 """
 
@@ -104,7 +105,8 @@ def run_sdfc(scene) -> dict:
     t0 = time.perf_counter()
     img = scene.render(backend="gl", tracer="segment", shadow_steps=0, ao_samples=0)
     ms = 1000 * (time.perf_counter() - t0)
-    return {"evals": int(img["evals"].sum()), "hits": int(img["hit"].sum()), "ms": ms}
+    return {"evals": int(img["evals"].sum()), "steps": int(img["steps"].sum()),
+            "hits": int(img["hit"].sum()), "ms": ms}
 
 
 def main() -> None:
@@ -128,14 +130,16 @@ def main() -> None:
             if isinstance(exe, Path):
                 rows[paper].append(run_paper(exe, args.threads))
     print(f"\nMolecule, 500x500, segment tracing, median of {args.repeats} alternated frames\n")
-    print("| implementation | evals/pixel | hit pixels | frame ms |")
-    print("| --- | ---: | ---: | ---: |")
+    print("| implementation | tracing steps/pixel | evals/pixel | hit pixels | frame ms |")
+    print("| --- | ---: | ---: | ---: | ---: |")
     for name, runs in rows.items():
         r = runs[-1]
         ms = statistics.median(x["ms"] for x in runs)
-        print(f"| {name} | {r['evals'] / pixels:.2f} | {r['hits']:,} | {ms:.0f} |")
+        steps = r.get("steps", r["evals"])  # the paper's code evaluates only to trace
+        print(f"| {name} | {steps / pixels:.2f} | {r['evals'] / pixels:.2f} | {r['hits']:,} "
+              f"| {ms:.0f} |")
     if not isinstance(exe, Path):
-        print(f"| paper's C++ | not run: {exe} | | |")
+        print(f"| paper's C++ | not run: {exe} | | | |")
 
 
 if __name__ == "__main__":
