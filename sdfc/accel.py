@@ -322,66 +322,151 @@ def _child_distances(records: np.ndarray, layout: Layout, kinds, widths, x: np.n
 def _cell_lists(lo, cell, dims, los, his, centres, at_centre, slack
                 ) -> tuple[np.ndarray, np.ndarray]:
     """Per cell (x fastest), the children that may matter there (see the module
-    docstring), in the children's order; linear in the children for scenes
-    that fill their box."""
+    docstring), in the children's order.  Linear in the children and the
+    entries: an upper bound per cell, then candidate (child, block of cells)
+    pairs, then their cells, all vectorised."""
     dims_a = np.array(dims)
-    ncells = int(np.prod(dims_a))
-
-    # Upper bound U per cell from the children whose centres lie in the cells
-    # around it (more rings where those are empty): a min over fewer children
-    # is still an upper bound.
-    home = np.clip(np.floor((centres - lo) / cell).astype(np.int64), 0, dims_a - 1)
-    upper = np.full(ncells, np.inf)
-    ring = 1
-    while True:
-        rng = np.arange(-ring, ring + 1)
-        for o in np.stack(np.meshgrid(rng, rng, rng, indexing="ij"), -1).reshape(-1, 3):
-            if np.max(np.abs(o)) < ring and ring > 1:
-                continue
-            ix = home + o
-            ok = np.all((ix >= 0) & (ix < dims_a), -1)
-            c_lo = lo + ix[ok] * cell
-            far = np.maximum(np.abs(c_lo + cell - centres[ok]), np.abs(centres[ok] - c_lo))
-            np.minimum.at(upper, _cell_id(ix[ok], dims),
-                          np.sqrt(np.sum(far * far, -1)) + at_centre[ok])
-        if np.all(np.isfinite(upper)) or ring >= max(dims):
-            break
-        ring += 1
+    upper = _upper_bounds(lo, cell, dims_a, centres, at_centre)
     # A child can only matter in cells within U + slack of its box; where U +
     # slack < 0 (a cell deep inside a child) every child whose box meets the
     # cell may, and the one that gave U is among them.
-    reach = max(float(np.max(upper)) + slack, 0.0)
+    reach = np.maximum(upper + slack, 0.0)
 
-    def near(i: int, c_lo: np.ndarray, ids: np.ndarray) -> np.ndarray:
-        return _box_gap(c_lo, c_lo + cell, los[i], his[i]) <= np.maximum(upper[ids] + slack, 0)
+    def near(i: np.ndarray, c_lo: np.ndarray, ids: np.ndarray) -> np.ndarray:
+        return _box_gap(c_lo, c_lo + cell, los[i], his[i]) <= reach[ids]
 
-    return _lists(lo, cell, dims, los - reach, his + reach, near)
+    # An octree over the grid, each block with the largest reach of its
+    # cells: a child whose box is farther from a block than that matters
+    # nowhere in it; the pairs kept at one level are split in eight below.
+    levels = max(0, int(np.ceil(np.log2(max(dims)))) - 2)
+    side = 1 << levels
+    top = -(-dims_a // side)
+    _, block = next(_expand(np.zeros((1, 3), np.int64), top[None] - 1, 1 << 62))
+    child = np.repeat(np.arange(len(los)), len(block))
+    block = np.tile(block, (len(los), 1))
+    octants = np.array(list(np.ndindex(2, 2, 2)))
+    while True:
+        bdims = -(-dims_a // side)
+        breach = _block_reach(reach, dims, side, bdims)
+        b_lo = lo + block * (side * cell)
+        keep = _box_gap(b_lo, b_lo + side * cell, los[child], his[child]) <= breach[
+            _cell_id(block, bdims)]
+        child, block = child[keep], block[keep]
+        if side <= 2:
+            break
+        side //= 2
+        sub = (2 * block[:, None, :] + octants).reshape(-1, 3)
+        child = np.repeat(child, 8)
+        inside = np.all(sub < -(-dims_a // side), -1)
+        child, block = child[inside], sub[inside]
+    # Each pair's cells: the block's, within the block's reach of the box.
+    grow = breach[_cell_id(block, bdims)][:, None]
+    a, b = _ranges(lo, cell, dims_a, los[child] - grow, his[child] + grow)
+    a = np.maximum(a, block * side)
+    b = np.minimum(b, block * side + side - 1)
+    return _gather(lo, cell, dims, a, b, child, near)
 
 
-def _lists(lo, cell, dims, box_lo, box_hi, keep) -> tuple[np.ndarray, np.ndarray]:
-    """Cell lists from each child's candidate cells (those its box
-    ``box_lo[i]..box_hi[i]`` meets) filtered by ``keep(i, cell corners, cell
-    ids)``: per cell (list offset, count, 0, 0), and the lists' child indices,
-    each list in the children's order."""
+def _block_reach(reach: np.ndarray, dims, side: int, bdims: np.ndarray) -> np.ndarray:
+    """The largest of ``reach`` (per cell, x fastest) over each block of
+    side**3 cells (flat, x fastest over blocks ``bdims``)."""
+    pad = np.zeros(tuple(bdims[::-1] * side))
+    pad[:dims[2], :dims[1], :dims[0]] = reach.reshape(dims[::-1])
+    return pad.reshape(bdims[2], side, bdims[1], side, bdims[0], side).max((1, 3, 5)).reshape(-1)
+
+
+def _upper_bounds(lo, cell, dims_a, centres, at_centre) -> np.ndarray:
+    """An upper bound of the fold's distance over each cell (flat, x fastest):
+    the smallest |p - x| + d(x) at the cell's farthest p over the children
+    whose centres x lie in the 27 cells around it, then relaxed through the
+    grid: moving a cell by o moves its farthest point by at most |o|, so
+    U(c) <= U(c + o) + |o|."""
+    dims = tuple(int(d) for d in dims_a)
+    ncells = int(np.prod(dims_a))
+    home = np.clip(np.floor((centres - lo) / cell).astype(np.int64), 0, dims_a - 1)
+    upper = np.full(ncells, np.inf)
+    for o in np.stack(np.meshgrid(*[np.arange(-1, 2)] * 3, indexing="ij"), -1).reshape(-1, 3):
+        ix = home + o
+        ok = np.all((ix >= 0) & (ix < dims_a), -1)
+        c_lo = lo + ix[ok] * cell
+        far = np.maximum(np.abs(c_lo + cell - centres[ok]), np.abs(centres[ok] - c_lo))
+        np.minimum.at(upper, _cell_id(ix[ok], dims),
+                      np.sqrt(np.sum(far * far, -1)) + at_centre[ok])
+    u = upper.reshape(dims[::-1])  # (z, y, x)
+    # The 26 neighbours, as offsets of the (z, y, x) array.
+    offsets = [o for o in np.ndindex(3, 3, 3) if o != (1, 1, 1)]
+    for _ in range(int(dims_a.sum()) + 1):
+        before = u.copy()
+        for o in offsets:
+            d = np.array(o) - 1
+            step = cell * float(np.sqrt(np.sum(d * d)))
+            dst = tuple(slice(max(0, -k), n - max(0, k)) for k, n in zip(d, u.shape, strict=True))
+            src = tuple(slice(max(0, k), n - max(0, -k)) for k, n in zip(d, u.shape, strict=True))
+            np.minimum(u[dst], u[src] + step, out=u[dst])
+        if np.array_equal(before, u):
+            break
+    return u.reshape(-1)
+
+
+def _ranges(lo, cell, dims_a, box_lo, box_hi) -> tuple[np.ndarray, np.ndarray]:
+    """The first and last cell (inclusive, clipped to the grid) that boxes
+    box_lo..box_hi (n, 3) meet."""
+    top = np.asarray(dims_a) - 1
+    a = np.clip(np.floor((box_lo - lo) / cell), 0, top).astype(np.int64)
+    b = np.clip(np.floor((box_hi - lo) / cell), 0, top).astype(np.int64)
+    return a, b
+
+
+def _expand(a: np.ndarray, b: np.ndarray, budget: int = 1 << 20):
+    """Every cell of the inclusive ranges a[k]..b[k] (n, 3), in chunks of
+    about ``budget`` cells: (owner k, cell index (m, 3)) per chunk."""
+    ext = np.maximum(b - a + 1, 0)
+    count = np.prod(ext, -1)
+    ends = np.cumsum(count)
+    start, n = 0, len(a)
+    while start < n:
+        base = int(ends[start - 1]) if start else 0
+        stop = max(int(np.searchsorted(ends, base + budget, "right")), start + 1)
+        cnt = count[start:stop]
+        owner = np.repeat(np.arange(start, stop), cnt)
+        local = np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+        e = ext[owner]
+        x = local % e[:, 0]
+        rest = local // e[:, 0]
+        ix = a[owner] + np.stack([x, rest % e[:, 1], rest // e[:, 1]], -1)
+        yield owner, ix
+        start = stop
+
+
+def _gather(lo, cell, dims, a, b, owner_of, keep) -> tuple[np.ndarray, np.ndarray]:
+    """Cell lists from candidate cell ranges a[k]..b[k] of child owner_of[k],
+    filtered by ``keep(children, cell corners, cell ids)``: per cell (list
+    offset, count, 0, 0), and the lists' child indices, each list in the
+    children's order (each (child, cell) pair at most once)."""
     dims_a = np.array(dims)
-    pairs_cell, pairs_child = [], []
-    for i in range(len(box_lo)):
-        a = np.clip(np.floor((box_lo[i] - lo) / cell).astype(np.int64), 0, dims_a - 1)
-        b = np.clip(np.floor((box_hi[i] - lo) / cell).astype(np.int64), 0, dims_a - 1)
-        ix = np.stack(np.meshgrid(*[np.arange(a[k], b[k] + 1) for k in range(3)],
-                                  indexing="ij"), -1).reshape(-1, 3)
+    cells_of, children_of = [], []
+    for k, ix in _expand(a, b):
         ids = _cell_id(ix, dims)
-        ids = ids[keep(i, lo + ix * cell, ids)]
-        pairs_cell.append(ids)
-        pairs_child.append(np.full(len(ids), i))
-    cell_of = np.concatenate(pairs_cell)
-    child_of = np.concatenate(pairs_child)
+        child = owner_of[k]
+        ok = keep(child, lo + ix * cell, ids)
+        cells_of.append(ids[ok])
+        children_of.append(child[ok])
+    cell_of = np.concatenate(cells_of) if cells_of else np.zeros(0, np.int64)
+    child_of = np.concatenate(children_of) if children_of else np.zeros(0, np.int64)
     order = np.lexsort((child_of, cell_of))
     counts = np.bincount(cell_of, minlength=int(np.prod(dims_a)))
     cells = np.zeros((len(counts), 4))
     cells[:, 1] = counts
     cells[1:, 0] = np.cumsum(counts)[:-1]
     return cells, child_of[order].astype(np.float64)
+
+
+def _lists(lo, cell, dims, box_lo, box_hi, keep) -> tuple[np.ndarray, np.ndarray]:
+    """Cell lists from each child's candidate cells (those its box
+    ``box_lo[i]..box_hi[i]`` meets) filtered by ``keep(children, cell
+    corners, cell ids)`` (see ``_gather``)."""
+    a, b = _ranges(lo, cell, np.array(dims), box_lo, box_hi)
+    return _gather(lo, cell, dims, a, b, np.arange(len(box_lo)), keep)
 
 
 def describe(g: Group | BlendGroup) -> str:
@@ -654,7 +739,7 @@ def build_blend(node: LNode, name: str, base: int) -> BlendGroup:
     clearance = cell if far else 0.0
     reach = radii * (1 + 1e-4) + 1e-4 * cell + clearance
 
-    def meets(i: int, c_lo: np.ndarray, ids: np.ndarray) -> np.ndarray:
+    def meets(i: np.ndarray, c_lo: np.ndarray, ids: np.ndarray) -> np.ndarray:
         gap = np.maximum(0, np.maximum(c_lo - centres[i], centres[i] - c_lo - cell))
         return np.sum(gap * gap, -1) < reach[i] ** 2
 

@@ -551,3 +551,40 @@ def test_copied_and_indexed_lists_give_the_same_field(gl_ready, monkeypatch, smo
         np.testing.assert_allclose(scene.evaluate(pts, backend="gl"), ref, atol=2e-5)
         values.append(ref)
     np.testing.assert_array_equal(values[0], values[1])
+
+
+# ------------------------------------------------------------------ the grid build
+
+@pytest.mark.parametrize("n", [7, 300])
+def test_cell_lists_are_those_of_every_pair(n):
+    """The vectorised build (an octree of blocks, then cell ranges) lists
+    exactly the (child, cell) pairs that the pruning rule keeps, checked on
+    every pair, and its per-cell bound is above the fold in the cell."""
+    rng = np.random.default_rng(50 + n)
+    kids = instances(rng, n)
+    root = sdfc.smooth_union(*kids, radius=0.1)
+    scene = sdfc.Scene(root, settings=sdfc.RenderSettings(accel="grid"))
+    (g,) = scene.program.groups
+    los = np.array([c.bounds[0] for c in accel.members(scene.program.lowered.root)])
+    his = np.array([c.bounds[1] for c in accel.members(scene.program.lowered.root)])
+    centres = 0.5 * (los + his)
+    at_centre = accel._child_distances(g.data, g.layout, g.kinds, g.widths, centres,
+                                       reference.HELPERS)
+    slack = g.radius + 1e-6 * float(np.max(g.hull_hi - g.hull_lo))
+    dims = np.array(g.dims)
+    upper = accel._upper_bounds(g.lo, g.cell, dims, centres, at_centre)
+    ix = np.stack(np.meshgrid(*[np.arange(d) for d in g.dims], indexing="ij"), -1).reshape(-1, 3)
+    ids = accel._cell_id(ix, g.dims)
+    c_lo = g.lo + ix * g.cell
+    gap = accel._box_gap(c_lo[:, None], c_lo[:, None] + g.cell, los[None], his[None])
+    keep = gap <= np.maximum(upper[ids] + slack, 0)[:, None]
+    want = [np.flatnonzero(keep[np.argsort(ids)][c]) for c in range(len(ids))]
+    got = [g.lists[int(s):int(s) + int(k)].astype(int) for s, k, _, _ in g.cells]
+    assert sum(map(len, want)) == len(g.lists)
+    for w, h in zip(want, got, strict=True):
+        np.testing.assert_array_equal(w, h)
+    # U bounds the nearest child's distance at every point of its cell.
+    pick = rng.integers(len(ids), size=3000)
+    pts = c_lo[pick] + rng.uniform(0, g.cell, (3000, 3))
+    full = sdfc.Scene(sdfc.union(*kids), settings=sdfc.RenderSettings(accel="inline"))
+    assert np.all(full.evaluate(pts)[:, 0] <= upper[ids[pick]] + 1e-9)
