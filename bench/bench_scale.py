@@ -1,16 +1,25 @@
 """Benchmark: large smooth unions with and without the acceleration grid.
 
     python bench/bench_scale.py [--size 256] [--counts 10,100,1000,10000]
-                                [--inline-max 1000]
+                                [--inline-max 1000] [--family spheres|mixed]
+    python bench/bench_scale.py --threshold [--size 128] [--counts 8,16,24,32,48,64]
 
-The family of issue 7: N random spheres, boxes and capsules in a smooth union
-(radius 0.05) filling the view.  For each N and strategy (``grid``: the cell
-lists of sdfc/accel.py; ``inline``: every child written out, no culling) it
-prints the compile time (scene to GLSL, grid build included, plus GL compile
-and link with the first 1x1 draw, Mesa's shader cache off), the frame time at
+The family of issue 7 (``spheres``): N random spheres, boxes and capsules in a
+smooth union (radius 0.05) filling the view; ``mixed``: rounded boxes,
+cylinders, elongated cylinders and spheres under rotations and non-uniform
+scales, in a quadratic smooth union (the make-up of the Trees scene).  For
+each N and strategy (``grid``: the cell lists of sdfc/accel.py; ``inline``:
+every child written out, no culling) it prints the grid build time (scene to
+SSA, the grid included), the compile time (that, the GLSL text, GL compile and
+link with the first 1x1 draw, Mesa's shader cache off), the frame time at
 SIZE x SIZE (median of 2 after a warm-up; shadows and AO on), mean field
 evaluations per pixel, and the hit-mask agreement of the grid with the inline
 render where both ran.
+
+``--threshold`` measures both strategies on the ``mixed`` family for small N
+and prints, per N, which costs less for compile + one frame and for frames
+alone: the smallest N from which the grid wins both is what
+``accel.GROUP_MIN`` should be on this machine.
 """
 
 from __future__ import annotations
@@ -26,7 +35,7 @@ import numpy as np  # noqa: E402
 from suite import ROOT  # noqa: E402,F401  (puts the checkout on sys.path)
 
 import sdfc  # noqa: E402
-from sdfc import gl, glsl  # noqa: E402
+from sdfc import accel, gl, glsl  # noqa: E402
 
 
 def family(n: int, seed: int = 0) -> sdfc.Scene:
@@ -42,10 +51,31 @@ def family(n: int, seed: int = 0) -> sdfc.Scene:
                       camera=sdfc.Camera(eye=(0, 2.5, 7.5), fov=45))
 
 
-def measure(n: int, accel: str, size: int) -> dict:
-    base = family(n)
+def mixed(n: int, seed: int = 0) -> sdfc.Scene:
+    rng = np.random.default_rng(seed)
+    r = 0.6 * 2.0 / n ** (1 / 3)
+    kids = []
+    for i in range(n):
+        node = (sdfc.rounded_box(size=(1.4 * r, r, 1.2 * r), radius=0.2 * r) if i % 4 == 0 else
+                sdfc.cylinder(radius=0.4 * r, height=1.5 * r) if i % 4 == 1 else
+                sdfc.cylinder(radius=0.3 * r, height=r).elongate(size=(0.6 * r, 0, 0))
+                if i % 4 == 2 else
+                sdfc.sphere(radius=0.6 * r).scale_xyz(factors=(1.3, 0.7, 1.0)))
+        node = node.rotate(tuple(rng.normal(size=3)), float(rng.uniform(0, 180)))
+        kids.append(node.translate(tuple(rng.uniform(-2, 2, 3))))
+    return sdfc.Scene(sdfc.smooth_union(*kids, radius=0.05, kernel="quadratic"),
+                      camera=sdfc.Camera(eye=(0, 2.5, 7.5), fov=45))
+
+
+FAMILIES = {"spheres": family, "mixed": mixed}
+
+
+def measure(n: int, accel: str, size: int, make=family) -> dict:
+    base = make(n)
     scene = base.replace(settings=base.settings.replace(accel=accel))
     t0 = time.perf_counter()
+    groups = len(scene.program.groups)
+    build_s = time.perf_counter() - t0
     source = scene.compile()
     gl.program(glsl.vertex(), source)
     scene.render(1, 1)
@@ -56,37 +86,72 @@ def measure(n: int, accel: str, size: int) -> dict:
         t0 = time.perf_counter()
         img = scene.render(size, size)
         times.append(time.perf_counter() - t0)
-    return {"n": n, "accel": accel, "compile_s": compile_s,
+    return {"n": n, "accel": accel, "compile_s": compile_s, "build_s": build_s, "groups": groups,
             "frame_s": statistics.median(times), "evals": float(img["evals"].mean()),
             "hit": img["hit"], "bytes": len(source)}
+
+
+COUNTS = "10,100,1000,10000"
+
+
+def threshold(counts: list[int], size: int) -> None:
+    """Both strategies on the mixed family, interleaved per N."""
+    print(f"\nmixed smooth union, {size}x{size}, {gl.context().info['GL_RENDERER']}\n")
+    print("| N | inline compile (s) | grid compile (s) | inline frame (s) | grid frame (s) "
+          "| grid wins compile + frame | grid wins frame |")
+    print("| ---: | ---: | ---: | ---: | ---: | --- | --- |")
+    first = None
+    for n in counts:
+        full = measure(n, "inline", size, mixed)
+        grid = measure(n, "grid", size, mixed)
+        both = grid["compile_s"] + grid["frame_s"] < full["compile_s"] + full["frame_s"]
+        frame = grid["frame_s"] < full["frame_s"]
+        if both and frame and first is None:
+            first = n
+        elif not (both and frame):
+            first = None
+        print(f"| {n} | {full['compile_s']:.2f} | {grid['compile_s']:.2f} | "
+              f"{full['frame_s']:.3f} | {grid['frame_s']:.3f} | {'yes' if both else 'no'} | "
+              f"{'yes' if frame else 'no'} |", flush=True)
+    print(f"\nthe grid wins from N = {first} on (accel.GROUP_MIN is "
+          f"{accel.GROUP_MIN})" if first else "\nthe grid does not win at these N")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=int, default=256)
-    ap.add_argument("--counts", default="10,100,1000,10000")
+    ap.add_argument("--counts", default=COUNTS)
     ap.add_argument("--inline-max", type=int, default=1000)
+    ap.add_argument("--family", choices=sorted(FAMILIES), default="spheres")
+    ap.add_argument("--threshold", action="store_true",
+                    help="compare the strategies on small mixed unions (choosing GROUP_MIN)")
     args = ap.parse_args()
+    if args.threshold:
+        threshold([int(x) for x in args.counts.split(",")] if args.counts != COUNTS
+                  else [8, 16, 24, 32, 48, 64], args.size)
+        return
+    make = FAMILIES[args.family]
     rows = []
     for n in (int(x) for x in args.counts.split(",")):
-        grid = measure(n, "grid", args.size)
+        grid = measure(n, "grid", args.size, make)
         rows.append(grid)
-        print(f"  N={n} grid: {grid['compile_s']:.2f} s compile, {grid['frame_s']:.2f} s frame",
-              flush=True)
+        print(f"  N={n} grid: {grid['build_s']:.2f} s build, {grid['compile_s']:.2f} s compile, "
+              f"{grid['frame_s']:.2f} s frame", flush=True)
         if n <= args.inline_max:
-            full = measure(n, "inline", args.size)
+            full = measure(n, "inline", args.size, make)
             full["agree"] = grid["agree"] = float(np.mean(full["hit"] == grid["hit"]))
             rows.append(full)
             print(f"  N={n} inline: {full['compile_s']:.2f} s compile, "
                   f"{full['frame_s']:.2f} s frame", flush=True)
     print(f"\nSmooth union of N primitives, {args.size}x{args.size}, "
           f"{gl.context().info['GL_RENDERER']}\n")
-    print("| N | strategy | shader bytes | compile+link (s) | frame (s) | evals/pixel "
-          "| hit mask = inline |")
-    print("| ---: | --- | ---: | ---: | ---: | ---: | ---: |")
+    print("| N | strategy | shader bytes | grid build (s) | compile+link (s) | frame (s) "
+          "| evals/pixel | hit mask = inline |")
+    print("| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: |")
     for r in rows:
         agree = f"{100 * r['agree']:.2f}%" if "agree" in r else "-"
-        print(f"| {r['n']} | {r['accel']} | {r['bytes']} | {r['compile_s']:.2f} | "
+        build = f"{r['build_s']:.2f}" if r["groups"] else "-"
+        print(f"| {r['n']} | {r['accel']} | {r['bytes']} | {build} | {r['compile_s']:.2f} | "
               f"{r['frame_s']:.2f} | {r['evals']:.1f} | {agree} |")
 
 

@@ -1,9 +1,10 @@
 """Acceleration of large unions and blends: a grid of per-cell child lists,
 evaluated by a loop over a packed table instead of one line of code per child.
 
-A ``union`` or ``smooth_union`` whose children are many exact primitives
-(each alone or under one translation or similarity, painted or not) becomes a
-*group*: its
+A ``union`` or ``smooth_union`` whose children are many primitives of
+``KINDS`` (each possibly elongated and rounded, under one affine map, painted
+or not; nested hard unions and left-nested chains of blends of one radius
+and kernel flattened, see ``members``) becomes a *group*: its
 children's numbers go into a float texture (``sdc_table``), a uniform grid over
 the group's box is built at compile time, and each cell lists the children that
 can be the nearest in that cell (or within the smooth radius of it), the
@@ -35,6 +36,10 @@ c - e and the inner max is h; the listed children are all at least |p - H|
 away, so v >= h and both sides give h.  Slope: h and c - e are 1-Lipschitz, v
 has the group's bound, min and max keep the larger bound, and two pieces that
 agree on the wall keep it along any segment that crosses it.
+Non-uniform scales: a child's value s_min d(A^-1 p) is only at least
+lower = s_min / s_max times its distance to its box, so a child is pruned
+only beyond (U + radius) / lower of a cell, h(p) = lower |p - H| - r,
+c = lower m - r and the margin grows to (SHADE_BAND + r) / lower.
 Exactness: within w of the surface, v <= w (union) while c - e >= c + m - w,
 so the value is v wherever w <= m - r / 2.  The margin is at least
 ``SHADE_BAND`` + r: the grid's value is the full fold wherever normals,
@@ -74,7 +79,8 @@ from .lower import LNode
 
 STRATEGIES = ("auto", "inline", "grid")
 GROUP_MIN = 48  # children from which "auto" builds a grid
-KINDS = ("sphere", "box", "rounded_box", "capsule", "torus", "cylinder")
+KINDS = ("sphere", "box", "rounded_box", "capsule", "torus", "cylinder", "disc", "cone",
+         "capped_cone", "round_cone", "octahedron", "hex_prism", "triangle")
 TEX_WIDTH = 1024  # a power of two: the shader splits a texel index by mask and shift
 MAX_DIM = 48
 # A child's code in its record: kind * CODE_SCALE + its index, exact in a
@@ -99,7 +105,8 @@ class Layout:
     """Where a union child's numbers lie in its record, as float positions (4
     a texel): the translation (a centre, q = p - centre) or the 3x4 inverse
     rows, the code, the distance factor (affine records only), each kind's
-    arguments and, for ``smooth_union``, the colour."""
+    arguments, the elongation's half sizes and the rounding (where some child
+    has them) and, for ``smooth_union``, the colour."""
 
     affine: bool
     code: int
@@ -107,9 +114,12 @@ class Layout:
     args: tuple[tuple[int, ...], ...]  # per kind: each argument's first float
     color: int | None
     texels: int
+    elong: int | None = None
+    round: int | None = None
 
 
-def _layout(affine: bool, widths, smooth: bool) -> Layout:
+def _layout(affine: bool, widths, smooth: bool, elong: bool = False,
+            rounded: bool = False) -> Layout:
     geometry = 12 if affine else 3
     code = geometry if not affine else None
     at = geometry + (0 if affine else 1)
@@ -118,13 +128,19 @@ def _layout(affine: bool, widths, smooth: bool) -> Layout:
         offsets = np.concatenate([[0], np.cumsum(w)[:-1]]).astype(int) + at
         args.append(tuple(int(x) for x in offsets))
     at += max(sum(w) for w in widths)
+    elong_at = round_at = None
+    if elong:
+        elong_at, at = at, at + 3
+    if rounded:
+        round_at, at = at, at + 1
     factor = None
     if affine:
         factor, code, at = at, at + 1, at + 2
     color = None
     if smooth:
         color, at = at, at + 3
-    return Layout(affine, int(code), factor, tuple(args), color, -(-at // 4))
+    return Layout(affine, int(code), factor, tuple(args), color, -(-at // 4), elong_at,
+                  round_at)
 
 
 @dataclass(frozen=True, eq=False)
@@ -161,43 +177,87 @@ class Group:
     colors: np.ndarray           # (children, 4): colour, painted; (-1, -1, -1, 0) if not
     cells: np.ndarray            # (cells, 4): list offset, count
     lists: np.ndarray            # (entries,) child indices
+    lower: float = 1.0           # each child's value is >= lower * its distance to its box
 
     @property
     def stride(self) -> int:
         return self.layout.texels
 
 
-def _instance(child: LNode) -> tuple[LNode, tuple, float, tuple | None] | None:
-    """(primitive, inverse rows, distance factor, colour or None) of an eligible
-    child: a primitive, painted or not, under at most one transform."""
+@dataclass(frozen=True)
+class _Inst:
+    """An eligible child: its primitive, the inverse rows and distance factor
+    of its transform, its colour, an elongation's half sizes, a rounding, and
+    ``lower``: its value is at least ``lower`` times its distance to its box
+    (1 for exact distances, s_min / s_max under a non-uniform scale)."""
+
+    prim: LNode
+    rows: tuple
+    factor: float
+    color: tuple | None
+    half: tuple | None
+    round: float
+    lower: float
+
+
+def _instance(child: LNode) -> _Inst | None:
+    """How a child is evaluated in a group, or None if it cannot be: a
+    primitive of ``KINDS``, possibly elongated and rounded (``offset`` by a
+    radius >= 0), painted or not, under at most one affine map."""
     node, color = child, None
     if node.kind == "paint":
         node, color = node.children[0], node.args[0]
-    rows, factor = tuple(tuple(r) for r in np.eye(3, 4)), 1.0
+    rows, factor, lower = tuple(tuple(r) for r in np.eye(3, 4)), 1.0, 1.0
     if node.kind in ("translate", "affine"):
         if node.kind == "translate":
             off = node.args[0]
             rows = tuple((*np.eye(3)[i], -off[i]) for i in range(3))
         else:
             rows = node.args
+            sv = np.linalg.svd(np.array(rows)[:, :3], compute_uv=False)
+            # The child's distance in its own space is at least its distance
+            # to its box there, which is at least the world distance over
+            # s_max; times the factor s_min.
+            lower = float(sv[-1] / sv[0])
+            lower = 1.0 if lower > 1 - 1e-9 else lower  # a rotation
         factor = 1.0 if node.scale is None else node.scale
         node = node.children[0]
+    half, rounding = None, 0.0
+    while True:
         if node.kind == "paint":  # the inner colour is the one that shows
             node, color = node.children[0], node.args[0]
-    if node.kind != "prim" or node.op not in KINDS or not child.exact:
+        elif node.kind == "mod" and node.op == "offset" and node.args[0] >= 0:
+            node, rounding = node.children[0], rounding + float(node.args[0])
+        elif node.kind == "warp" and node.op == "elongate" and half is None:
+            node, half = node.children[0], tuple(node.args[0])
+        else:
+            break
+    if node.kind != "prim" or node.op not in KINDS or not node.exact:
         return None
     if not ops.core.bounded(child.bounds):
         return None
-    return node, rows, factor, color
+    return _Inst(node, rows, factor, color, half, rounding, lower)
 
 
 def members(node: LNode) -> list[LNode]:
     """The children a union group folds: a hard union's nested hard unions are
     flattened (min is associative, and the last of equal children still wins);
-    a smooth union's children as they are."""
+    a smooth union's first child too while it is a smooth union of the same
+    radius and kernel (a chain of binary blends folds left to right, as one
+    blend of all its children does)."""
+    out: list[LNode] = []
+    if node.op == "smooth_union":
+        chain = [node]
+        while (chain[-1].children[0].kind == "comb"
+               and chain[-1].children[0].op == "smooth_union"
+               and chain[-1].children[0].args == node.args):
+            chain.append(chain[-1].children[0])
+        out = list(chain[-1].children)
+        for n in reversed(chain[:-1]):
+            out.extend(n.children[1:])
+        return out
     if node.op != "union":
         return list(node.children)
-    out: list[LNode] = []
     stack = [node]
     while stack:
         n = stack.pop()
@@ -233,33 +293,44 @@ def build(node: LNode, name: str, base: int) -> Group:
     """The group of an eligible union node, its texels starting at ``base``."""
     kids = members(node)
     inst = [_instance(c) for c in kids]
-    kinds = tuple(sorted({p.op for p, _, _, _ in inst}, key=KINDS.index))
+    kinds = tuple(sorted({c.prim.op for c in inst}, key=KINDS.index))
     widths = []
     for k in kinds:
-        prim = next(p for p, _, _, _ in inst if p.op == k)
+        prim = next(c.prim for c in inst if c.prim.op == k)
         widths.append(tuple(len(a) if isinstance(a, tuple) else 1 for a in prim.args))
     smooth = node.op == "smooth_union"
+    n = len(inst)
+    rows = np.array([c.rows for c in inst], dtype=np.float64).reshape(n, 12)
+    factors = np.array([c.factor for c in inst])
     # Children under a plain translation keep a centre only (no matrix, no
     # factor): q = p - centre.
-    affine = any(not np.array_equal(np.array(rows)[:, :3], np.eye(3)) or factor != 1.0
-                 for _, rows, factor, _ in inst)
-    layout = _layout(affine, widths, smooth)
-    flat = np.zeros((len(inst), 4 * layout.texels))
-    colors = np.tile([-1.0, -1.0, -1.0, 0.0], (len(inst), 1))
-    for i, (prim, rows, factor, color) in enumerate(inst):
-        k = kinds.index(prim.op)
-        if affine:
-            flat[i, :12] = np.ravel(rows)
-            flat[i, layout.factor] = factor
-        else:
-            flat[i, :3] = [-r[3] for r in rows]
-        flat[i, layout.code] = k * CODE_SCALE + i
-        at = layout.args[k]
-        for j, a in enumerate(prim.args):
-            vals = a if isinstance(a, tuple) else (a,)
-            flat[i, at[j]:at[j] + len(vals)] = vals
-        if color is not None:
-            colors[i] = (*color, 1.0)
+    affine = bool(np.any(rows.reshape(n, 3, 4)[:, :, :3] != np.eye(3)) or np.any(factors != 1))
+    halves = [c.half for c in inst]
+    roundings = np.array([c.round for c in inst])
+    elong = any(h is not None for h in halves)
+    layout = _layout(affine, widths, smooth, elong, bool(np.any(roundings)))
+    flat = np.zeros((n, 4 * layout.texels))
+    colors = np.tile([-1.0, -1.0, -1.0, 0.0], (n, 1))
+    kind_of = np.array([kinds.index(c.prim.op) for c in inst])
+    if affine:
+        flat[:, :12] = rows
+        flat[:, layout.factor] = factors
+    else:
+        flat[:, :3] = -rows[:, 3::4]
+    flat[:, layout.code] = kind_of * CODE_SCALE + np.arange(n)
+    for k in range(len(kinds)):
+        m = np.flatnonzero(kind_of == k)
+        for j, at in enumerate(layout.args[k]):
+            flat[m, at:at + widths[k][j]] = np.array(
+                [inst[i].prim.args[j] for i in m], dtype=np.float64).reshape(len(m), -1)
+    if elong:
+        flat[:, layout.elong:layout.elong + 3] = [h or (0.0, 0.0, 0.0) for h in halves]
+    if layout.round is not None:
+        flat[:, layout.round] = roundings
+    painted = np.array([c.color is not None for c in inst])
+    if painted.any():
+        colors[painted, :3] = [c.color for c in inst if c.color is not None]
+        colors[painted, 3] = 1.0
     if layout.color is not None:
         flat[:, layout.color:layout.color + 3] = colors[:, :3]
     data = flat.reshape(len(inst), layout.texels, 4)
@@ -271,7 +342,11 @@ def build(node: LNode, name: str, base: int) -> Group:
     extent = float(np.max(hi - lo))
     # The value is exact within margin - radius / 2 of the surface (see the
     # module docstring).
-    margin = max(2.0 * radius, 0.02 * extent, SHADE_BAND + radius)
+    # Under non-uniform scales the children's values grow more slowly than
+    # their distance to the hull (``lower``), and the margin with them.
+    lams = np.array([c.lower for c in inst])
+    lower = float(lams.min())
+    margin = max(2.0 * radius, 0.02 * extent, (SHADE_BAND + radius) / lower)
     hull_lo, hull_hi = lo, hi
     lo, hi = lo - margin, hi + margin
     size = hi - lo
@@ -285,14 +360,14 @@ def build(node: LNode, name: str, base: int) -> Group:
 
     at_centre = _child_distances(data, layout, kinds, widths, centres, HELPERS)
     cells, lists = _cell_lists(lo, cell, dims, los, his, centres, at_centre,
-                               radius + 1e-6 * extent)
+                               radius + 1e-6 * extent, lams)
     copied = len(lists) * layout.texels <= COPY_TEXELS
     lists_base = base + len(cells)
     records_base = lists_base + len(lists) * (layout.texels if copied else 1)
     colors_base = records_base + (0 if copied else len(inst) * layout.texels)
     return Group(name, node.op, kinds, tuple(widths), layout, copied, base, base, lists_base,
                  records_base, colors_base, lo, cell, dims, margin, float(radius),
-                 float(kernel), hull_lo, hull_hi, data, colors, cells, lists)
+                 float(kernel), hull_lo, hull_hi, data, colors, cells, lists, lower)
 
 
 def _child_distances(records: np.ndarray, layout: Layout, kinds, widths, x: np.ndarray,
@@ -306,6 +381,8 @@ def _child_distances(records: np.ndarray, layout: Layout, kinds, widths, x: np.n
         q = np.einsum("nij,nj->ni", rows[:, :, :3], x) + rows[:, :, 3]
     else:
         q = x - flat[:, :3]
+    if layout.elong is not None:
+        q = helpers["sdc_elongate"](q, flat[:, layout.elong:layout.elong + 3])
     kind = np.floor(flat[:, layout.code].astype(np.float64) / CODE_SCALE).astype(np.int64)
     out = np.zeros(len(records), records.dtype)
     for k, (kind_name, w_k) in enumerate(zip(kinds, widths, strict=True)):
@@ -314,12 +391,14 @@ def _child_distances(records: np.ndarray, layout: Layout, kinds, widths, x: np.n
             args = [flat[m, a:a + w] if w > 1 else flat[m, a]
                     for a, w in zip(layout.args[k], w_k, strict=True)]
             out[m] = helpers[ops.get(kind_name).glsl](q[m], *args)
+    if layout.round is not None:
+        out = out - flat[:, layout.round]
     if layout.affine:
         out = out * flat[:, layout.factor]
     return out.astype(records.dtype)
 
 
-def _cell_lists(lo, cell, dims, los, his, centres, at_centre, slack
+def _cell_lists(lo, cell, dims, los, his, centres, at_centre, slack, lower=None
                 ) -> tuple[np.ndarray, np.ndarray]:
     """Per cell (x fastest), the children that may matter there (see the module
     docstring), in the children's order.  Linear in the children and the
@@ -331,9 +410,12 @@ def _cell_lists(lo, cell, dims, los, his, centres, at_centre, slack
     # slack < 0 (a cell deep inside a child) every child whose box meets the
     # cell may, and the one that gave U is among them.
     reach = np.maximum(upper + slack, 0.0)
+    # A child's value is at least lower times its distance to its box: it is
+    # out of reach r farther than r / lower from the box.
+    inv = 1.0 / (np.ones(len(los)) if lower is None else np.asarray(lower, dtype=np.float64))
 
     def near(i: np.ndarray, c_lo: np.ndarray, ids: np.ndarray) -> np.ndarray:
-        return _box_gap(c_lo, c_lo + cell, los[i], his[i]) <= reach[ids]
+        return _box_gap(c_lo, c_lo + cell, los[i], his[i]) <= reach[ids] * inv[i]
 
     # An octree over the grid, each block with the largest reach of its
     # cells: a child whose box is farther from a block than that matters
@@ -350,7 +432,7 @@ def _cell_lists(lo, cell, dims, los, his, centres, at_centre, slack
         breach = _block_reach(reach, dims, side, bdims)
         b_lo = lo + block * (side * cell)
         keep = _box_gap(b_lo, b_lo + side * cell, los[child], his[child]) <= breach[
-            _cell_id(block, bdims)]
+            _cell_id(block, bdims)] * inv[child]
         child, block = child[keep], block[keep]
         if side <= 2:
             break
@@ -360,7 +442,7 @@ def _cell_lists(lo, cell, dims, los, his, centres, at_centre, slack
         inside = np.all(sub < -(-dims_a // side), -1)
         child, block = child[inside], sub[inside]
     # Each pair's cells: the block's, within the block's reach of the box.
-    grow = breach[_cell_id(block, bdims)][:, None]
+    grow = (breach[_cell_id(block, bdims)] * inv[child])[:, None]
     a, b = _ranges(lo, cell, dims_a, los[child] - grow, his[child] + grow)
     a = np.maximum(a, block * side)
     b = np.minimum(b, block * side + side - 1)
@@ -568,9 +650,13 @@ def glsl_union(g: Group) -> str:
                     "        vec4 sdc_t0 = sdc_texel(i);\n" for j in range(lay.texels))
     point = ("sdc_affine(p, sdc_t0, sdc_t1, sdc_t2)" if lay.affine else "p - sdc_t0.xyz")
     scale = f"        d *= {_floats(lay, lay.factor, 1)};\n" if lay.affine else ""
+    if lay.round is not None:
+        scale = f"        d -= {_floats(lay, lay.round, 1)};\n" + scale
+    if lay.elong is not None:
+        point = f"sdc_elongate({point}, {_floats(lay, lay.elong, 3)})"
     entry = (f"first + {lay.texels} * n" if g.copied else
              f"{g.records_base} + {lay.texels} * int(sdc_texel(first + n).x)")
-    stitch = f"max(h0, {literal32(g.margin - g.radius)} - e)"
+    stitch = f"max(h0, {literal32(g.lower * g.margin - g.radius)} - e)"
     if g.op == "union":
         # The distance alone in the loop (the march reads only it) and the
         # nearest child's code, its colour fetched once after the loop.
@@ -590,6 +676,7 @@ def glsl_union(g: Group) -> str:
         acc = n == 0 ? v : {smooth};
 """
         result = f"    return vec4(min(acc.x, {stitch}), acc.yzw);\n"
+    slope = "" if g.lower == 1.0 else f"{literal32(g.lower)} * "
     nx, ny, nz = g.dims
     return f"""// {g.name}: a {g.op} of {g.data.shape[0]} children on a {nx}x{ny}x{nz} grid
 vec4 {g.name}(vec3 p) {{
@@ -600,7 +687,7 @@ vec4 {g.name}(vec3 p) {{
     // the walls, see sdfc/accel.py).
     vec3 hull_lo = {_vec(g.hull_lo)};
     vec3 hull_hi = {_vec(g.hull_hi)};
-    float h0 = length(max(max(hull_lo - p, p - hull_hi), 0.0)) - {literal32(g.radius)};
+    float h0 = {slope}length(max(max(hull_lo - p, p - hull_hi), 0.0)) - {literal32(g.radius)};
     float e = sdc_box(p - 0.5 * (lo + hi), 0.5 * (hi - lo));
     if (e > 0.0) return sdc_leaf(h0);
     ivec3 c = clamp(ivec3(floor((p - lo) / {literal32(g.cell)})), ivec3(0),
@@ -637,8 +724,9 @@ def evaluate(g: Group | BlendGroup, p: np.ndarray, helpers: dict) -> np.ndarray:
     hi = (lo + f(g.cell) * np.array(g.dims, dtype)).astype(dtype)
     e = np.asarray(helpers["sdc_box"](p - f(0.5) * (lo + hi), f(0.5) * (hi - lo)), dtype)
     gap = np.maximum(np.maximum(g.hull_lo.astype(dtype) - p, p - g.hull_hi.astype(dtype)), 0)
-    h0 = (np.sqrt(np.sum(gap * gap, -1)) - f(g.radius)).astype(dtype)
-    edge = f(g.margin - g.radius)
+    dist = np.sqrt(np.sum(gap * gap, -1)).astype(dtype)
+    h0 = ((dist if g.lower == 1.0 else f(g.lower) * dist) - f(g.radius)).astype(dtype)
+    edge = f(g.lower * g.margin - g.radius)
     out = ops.leaf(h0).astype(dtype)
     inside = np.flatnonzero(e <= 0)
     c = np.clip(np.floor((p[inside] - lo) / f(g.cell)).astype(np.int64), 0,

@@ -105,8 +105,8 @@ def test_a_wrong_cell_list_is_caught(monkeypatch):
     kids = instances(rng, 200)
     real = accel._cell_lists
 
-    def too_tight(lo, cell, dims, los, his, centres, at_centre, slack):
-        return real(lo, cell, dims, los, his, centres, at_centre, slack - 1.5 * cell)
+    def too_tight(lo, cell, dims, los, his, centres, at_centre, slack, lower=None):
+        return real(lo, cell, dims, los, his, centres, at_centre, slack - 1.5 * cell, lower)
 
     monkeypatch.setattr(accel, "_cell_lists", too_tight)
     grid = sdfc.Scene(sdfc.union(*kids), settings=sdfc.RenderSettings(accel="grid"))
@@ -415,7 +415,7 @@ def test_every_groupable_kind_matches_the_full_union(gl_ready, kind, n):
                            for c in accel.members(full.program.lowered.root)])
     pts = np.concatenate([near, rng.uniform(lo - 1, hi + 1, (4000, 3))])
     a, b = grid.evaluate(pts)[:, 0], full.evaluate(pts)[:, 0]
-    assert np.mean(b < 0) > 0.02 and np.mean(b > 0) > 0.3
+    assert np.mean(b < 0) > 0.01 and np.mean(b > 0) > 0.3
     # Exact near the surface, a lower bound everywhere.
     band = b < accel.SHADE_BAND
     np.testing.assert_allclose(a[band], b[band], atol=1e-6)
@@ -588,3 +588,84 @@ def test_cell_lists_are_those_of_every_pair(n):
     pts = c_lo[pick] + rng.uniform(0, g.cell, (3000, 3))
     full = sdfc.Scene(sdfc.union(*kids), settings=sdfc.RenderSettings(accel="inline"))
     assert np.all(full.evaluate(pts)[:, 0] <= upper[ids[pick]] + 1e-9)
+
+
+# ------------------------------------------------------------------ what real scenes are made of
+
+def wrapped(kind: str, rng: np.random.Generator, n: int) -> list:
+    """n children of one make: elongated cylinders, rounded (offset) boxes,
+    or spheres and capsules under non-uniform scales, rotated and moved."""
+    out = []
+    for i in range(n):
+        if kind == "elongated":
+            node = sdfc.cylinder(radius=float(rng.uniform(0.05, 0.15)), height=0.3).elongate(
+                size=tuple(rng.uniform(0, 0.3, 3)))
+        elif kind == "rounded":
+            node = sdfc.box(size=tuple(rng.uniform(0.1, 0.4, 3))).offset(
+                radius=float(rng.uniform(0.01, 0.08)))
+        else:
+            node = (sdfc.sphere(radius=0.15) if i % 2 else
+                    sdfc.capsule(a=(0, 0, 0), b=(0.2, 0.1, 0), radius=0.06)).scale_xyz(
+                factors=tuple(rng.uniform(0.5, 2.0, 3)))
+        node = node.rotate(tuple(rng.normal(size=3)), float(rng.uniform(0, 180)))
+        out.append(node.translate(tuple(rng.uniform(-1.5, 1.5, 3))))
+    return out
+
+
+@pytest.mark.parametrize("smooth", [False, True])
+@pytest.mark.parametrize("kind", ["elongated", "rounded", "scaled"])
+def test_wrapped_primitives_are_grouped(gl_ready, kind, smooth):
+    rng = np.random.default_rng(60)
+    kids = wrapped(kind, rng, 60)
+    root = sdfc.smooth_union(*kids, radius=0.08) if smooth else sdfc.union(*kids)
+    grid = sdfc.Scene(root, settings=sdfc.RenderSettings(accel="grid"))
+    full = grid.replace(settings=grid.settings.replace(accel="inline"))
+    (g,) = grid.program.groups
+    assert g.data.shape[0] == 60
+    assert (g.lower < 1) == (kind == "scaled")
+    lo, hi = grid.bounds
+    pts = np.concatenate([rng.uniform(lo - 1, hi + 1, (6000, 3)),
+                          rng.uniform(lo, hi, (6000, 3))])
+    a, b = grid.evaluate(pts), full.evaluate(pts)
+    assert np.mean(b[:, 0] < 0) > 0.01
+    band = b[:, 0] < accel.SHADE_BAND
+    np.testing.assert_allclose(a[band], b[band], atol=1e-6)
+    assert np.all(a[:, 0] <= b[:, 0] + 1e-6)
+    p32 = pts.astype(np.float32)
+    np.testing.assert_allclose(grid.evaluate(p32, backend="gl"), grid.evaluate(p32), atol=3e-5)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_scaled_group_is_lipschitz_across_the_walls(seed):
+    rng = np.random.default_rng(70 + seed)
+    kids = wrapped("scaled", rng, 50)
+    scene = sdfc.Scene(sdfc.smooth_union(*kids, radius=0.1),
+                       settings=sdfc.RenderSettings(accel="grid"))
+    (g,) = scene.program.groups
+    local, step = border_crossings(g, rng, 2000)
+    f = reference.evaluate(scene.program, local.reshape(-1, 3))[:, 0].reshape(local.shape[:2])
+    slopes = np.abs(np.diff(f, axis=1)) / step
+    assert slopes.max() <= scene.lipschitz * (1 + 1e-6), (slopes.max(), scene.lipschitz)
+
+
+def test_a_chain_of_binary_blends_is_one_group():
+    """smooth_union(smooth_union(a, b), c)... of one radius and kernel folds
+    its children left to right: one group of them all, the same values."""
+    rng = np.random.default_rng(80)
+    kids = instances(rng, 37)
+    chain = kids[0]
+    for k in kids[1:]:
+        chain = sdfc.smooth_union(chain, k, radius=0.05, kernel="quadratic")
+    flat = sdfc.smooth_union(*kids, radius=0.05, kernel="quadratic")
+    grid = sdfc.Scene(chain, settings=sdfc.RenderSettings(accel="grid"))
+    (g,) = grid.program.groups
+    assert g.data.shape[0] == 37 and g.kernel == 1.0
+    pts = rng.uniform(-2.5, 2.5, (5000, 3))
+    inline = sdfc.Scene(chain, settings=sdfc.RenderSettings(accel="inline")).evaluate(pts)
+    np.testing.assert_allclose(sdfc.Scene(flat, settings=sdfc.RenderSettings(
+        accel="inline")).evaluate(pts), inline, atol=1e-12)
+    band = inline[:, 0] < accel.SHADE_BAND
+    np.testing.assert_allclose(grid.evaluate(pts)[band], inline[band], atol=1e-6)
+    # A different radius ends the chain: its first child is then a group's child.
+    other = sdfc.smooth_union(chain, kids[0].translate((0.1, 0, 0)), radius=0.06)
+    assert len(accel.members(sdfc.Scene(other).program.lowered.root)) == 2

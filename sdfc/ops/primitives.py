@@ -90,10 +90,15 @@ def np_ellipsoid(p, radii, min_radius):
     return (length(p / arr(radii)) - 1) * min_radius
 
 
+def _pair(a, b, dtype):
+    """The 2-vectors (a, b), of numbers or of per-point arrays (n, 2)."""
+    return np.stack(np.broadcast_arrays(np.asarray(a, dtype), np.asarray(b, dtype)), -1)
+
+
 def np_capped_cone(p, half_height, r1, r2):
     q = np.stack([length(p[..., [0, 2]]), p[..., 1]], axis=-1)
-    k1 = np.array([r2, half_height], p.dtype)
-    k2 = np.array([r2 - r1, 2 * half_height], p.dtype)
+    k1 = _pair(r2, half_height, p.dtype)
+    k2 = _pair(r2 - r1, 2 * half_height, p.dtype)
     ca = np.stack([q[..., 0] - np.minimum(q[..., 0], np.where(q[..., 1] < 0, r1, r2)),
                    np.abs(q[..., 1]) - half_height], axis=-1)
     t = clamp(dot(k1 - q, k2) / dot(k2, k2), 0, 1)
@@ -111,7 +116,7 @@ def np_round_cone(p, a, b, ra, rb):
     pa = p - arr(a)
     y = dot(pa, ba)
     z = y - l2
-    xv = pa * l2 - ba * y[..., None]
+    xv = pa * per_point(l2) - ba * y[..., None]
     x2 = dot(xv, xv)
     y2 = y * y * l2
     z2 = z * z * l2
