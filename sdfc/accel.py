@@ -587,8 +587,9 @@ def _union_texels(g: Group) -> list[np.ndarray]:
     return parts
 
 
-def table(groups: list[Group | BlendGroup]) -> np.ndarray:
-    """All groups' texels, (rows, TEX_WIDTH, 4) float32, for ``sdc_table``."""
+def table(groups: list[Group | BlendGroup], params: np.ndarray | None = None) -> np.ndarray:
+    """All groups' texels, then ``params`` (vec4 rows) if given, (rows,
+    TEX_WIDTH, 4) float32, for ``sdc_table``."""
     parts = []
     for g in groups:
         if isinstance(g, BlendGroup):
@@ -597,6 +598,8 @@ def table(groups: list[Group | BlendGroup]) -> np.ndarray:
             parts += [g.data.reshape(-1, 4), g.cells, entries]
         else:
             parts += _union_texels(g)
+    if params is not None:
+        parts.append(np.asarray(params, dtype=np.float64).reshape(-1, 4))
     flat = np.concatenate(parts) if parts else np.zeros((1, 4))
     rows = -(-len(flat) // TEX_WIDTH)
     out = np.zeros((rows * TEX_WIDTH, 4), np.float32)

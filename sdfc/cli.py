@@ -416,7 +416,7 @@ def compile_cmd(scene: str, output: str | None, target: str, inline: bool, verte
     sc = anim.scene(0.0)
     if accel:
         sc = sc.replace(settings=sc.settings.replace(accel=accel))
-    grids = target in glsl.TARGETS and not inline and not vertex and sc.program.groups
+    grids = target in glsl.TARGETS and not inline and not vertex and sc.program.table is not None
     if table and not grids:
         raise UsageError("--table: this shader reads no acceleration table (no grid, or a "
                          "standalone target)")

@@ -146,7 +146,9 @@ def literal32(x: float) -> str:
     return literal(short if np.float32(short) == f else float(f))
 
 
-def _slot(slot: Slot, inline: bool) -> str:
+def _slot(slot: Slot, inline: bool, base: int | None = None) -> str:
+    if not inline and base is not None:  # numbers past the uniform limit: the table
+        return f"sdc_texel({base + slot.index}).{slot.swizzle()}"
     if not inline:
         return f"sdc_p[{slot.index}].{slot.swizzle()}"
     if slot.width == 1:
@@ -159,9 +161,9 @@ def dist_name(name: str) -> str:
     return "sdc_dist" if name == "sdc_scene" else f"{name}_dist"
 
 
-def _expr(line: Line, inline: bool, dist: bool = False) -> str:
+def _expr(line: Line, inline: bool, dist: bool = False, base: int | None = None) -> str:
     a = [f"sdc_v{i}" for i in line.args]
-    s = [_slot(x, inline) for x in line.slots]
+    s = [_slot(x, inline, base) for x in line.slots]
     if line.op == "translate":
         return f"{a[0]} - {s[0]}"
     if line.op == "call":
@@ -216,7 +218,8 @@ def value(type_: str, x: object) -> str:
     raise ValueError(f"no GLSL constant of type {type_!r}")
 
 
-def _function(fn: Function, inline: bool, note: str = "", dist: bool = False) -> str:
+def _function(fn: Function, inline: bool, note: str = "", dist: bool = False,
+              base: int | None = None) -> str:
     """The GLSL of ``fn``; with ``dist`` its distance-only variant
     (``dist_name``), which returns the distance alone."""
     glsl_types = DIST_TYPES if dist else GLSL_TYPES
@@ -229,7 +232,7 @@ def _function(fn: Function, inline: bool, note: str = "", dist: bool = False) ->
     for line in fn.lines:
         if line.op == "input":
             continue
-        out.append(f"    {types[line.dst]} sdc_v{line.dst} = {_expr(line, inline, dist)};")
+        out.append(f"    {types[line.dst]} sdc_v{line.dst} = {_expr(line, inline, dist, base)};")
     out.append(f"    return sdc_v{fn.result};")
     out.append("}")
     return "\n".join(out)
@@ -245,16 +248,17 @@ def scene_code(program: Program, inline: bool = False,
     ``notes`` maps a function name to text appended to the comment above it
     (for example where in the scene file the node is)."""
     notes = notes or {}
+    base = None if inline else program.params_base
     functions = [accel.glsl(g) for g in program.groups]
-    functions += [_function(fn, inline, notes.get(fn.name, "")) + "\n"
+    functions += [_function(fn, inline, notes.get(fn.name, ""), base=base) + "\n"
                   for fn in program.functions + (program.bound if bound else ())]
     if dist:
-        functions += [_function(fn, inline, notes.get(fn.name, ""), dist=True) + "\n"
-                      for fn in program.functions]
+        functions += [_function(fn, inline, notes.get(fn.name, ""), dist=True, base=base)
+                      + "\n" for fn in program.functions]
     parts = []
-    if program.slots and not inline:
+    if program.slots and not inline and base is None:
         parts.append(f"uniform vec4 sdc_p[{program.slots}];\n")
-    if program.groups:
+    if program.groups or base is not None:
         parts.append(accel.TABLE_DECL)
     used = set(_IDENT_RE.findall("".join(functions)))
     if bound:  # the tracer that follows clips its rays with it

@@ -75,6 +75,9 @@ class Program:
     bound: tuple[Function, ...]  # sdc_bound last
     groups: tuple = ()  # accel.Group, evaluated from ``table``
     table: np.ndarray | None = None  # (rows, accel.TEX_WIDTH, 4) float32
+    # Where the numbers start in ``table`` when there are more of them than a
+    # uniform array may hold (``PARAM_VECTORS``); None: the uniform ``sdc_p``.
+    params_base: int | None = None
 
     @property
     def lipschitz(self) -> float:
@@ -87,6 +90,15 @@ class Program:
     @property
     def bounds(self):
         return self.lowered.root.bounds
+
+
+# The most vec4s of numbers read from the uniform array sdc_p: WebGL2
+# guarantees a fragment shader 224 uniform vectors (GL 3.3: 1024 components,
+# 256 vectors), and the tracer's own inputs take about 40 of them with eight
+# lights.  Beyond it the numbers are texels of the table (sdc_table), so that
+# a large written-out scene still links ("too many fragment shader default
+# uniform block components" otherwise).
+PARAM_VECTORS = 160
 
 
 class _Packer:
@@ -306,6 +318,9 @@ def linearize(lowered: Lowered, accel: str = "auto") -> Program:
     bound = bound_functions(lowered, packer.put, set(groups) - set(blends), blends)
     values = np.array(packer.data, dtype=np.float64).reshape(-1, 4)
     found = tuple(groups.values())
+    if len(values) > PARAM_VECTORS:
+        return Program(tuple(functions), len(packer.data), values, lowered, bound, found,
+                       accel_mod.table(list(found), values), group_base[0])
     return Program(tuple(functions), len(packer.data), values, lowered, bound, found,
                    accel_mod.table(list(found)) if found else None)
 

@@ -669,3 +669,42 @@ def test_a_chain_of_binary_blends_is_one_group():
     # A different radius ends the chain: its first child is then a group's child.
     other = sdfc.smooth_union(chain, kids[0].translate((0.1, 0, 0)), radius=0.06)
     assert len(accel.members(sdfc.Scene(other).program.lowered.root)) == 2
+
+
+# ------------------------------------------------------------------ past the uniform limit
+
+def test_numbers_past_the_uniform_limit_come_from_the_table(gl_ready, monkeypatch):
+    """A written-out scene with more numbers than a uniform array may hold
+    reads them from the table: it links, validates for both targets, and
+    gives the values and the picture of the uniform array."""
+    from sdfc import linearize, validate
+
+    rng = np.random.default_rng(90)
+
+    def boxes(n):
+        return sdfc.union(*[sdfc.box(size=tuple(rng.uniform(0.3, 0.8, 3))).rotate(
+            tuple(rng.normal(size=3)), float(rng.uniform(0, 180))).translate(
+            tuple(rng.uniform(-1.5, 1.5, 3))) for _ in range(n)])
+
+    inline = sdfc.RenderSettings(accel="inline")
+    # 60 rotated boxes already need more than the limit.
+    big = sdfc.Scene(boxes(60), settings=inline).program
+    assert big.slots > linearize.PARAM_VECTORS and big.params_base == 0
+    root = boxes(12)
+    uniform = sdfc.Scene(root, settings=inline)
+    assert uniform.program.params_base is None and "uniform vec4 sdc_p[" in uniform.compile()
+    monkeypatch.setattr(linearize, "PARAM_VECTORS", 8)
+    scene = sdfc.Scene(root, settings=inline)
+    prog = scene.program
+    assert prog.params_base == 0 and not prog.groups and prog.table is not None
+    source = scene.compile()
+    assert "uniform vec4 sdc_p[" not in source and "sdc_texel(" in source
+    for target in ("glsl", "webgl2"):
+        validate.validate(scene.compile(target))
+    pts = rng.uniform(-2, 2, (5000, 3)).astype(np.float32)
+    from_table = scene.evaluate(pts, backend="gl")
+    np.testing.assert_allclose(from_table, scene.evaluate(pts), atol=2e-5)
+    np.testing.assert_array_equal(uniform.evaluate(pts, backend="gl"), from_table)
+    image, again = scene.render(48, 36, **OPTS), uniform.render(48, 36, **OPTS)
+    assert image["hit"].mean() > 0.1
+    np.testing.assert_array_equal(image["color"], again["color"])
