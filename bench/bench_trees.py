@@ -1,0 +1,143 @@
+"""Benchmark: the "Trees" scene of the Lipschitz Pruning paper (Barbier et al.,
+Eurographics 2025; scene CC-BY 4.0, Élie Michel), grid against written out.
+
+    python bench/bench_trees.py [--size 256] [--scene bench/data/trees.json]
+    python bench/bench_trees.py --convert SRC.json   (rewrites bench/data/trees.json)
+
+bench/data/trees.json is converted from the paper repository's
+scenes/trees.json: 186 beveled boxes, five trees of 37 (a trunk and 36 leaf
+clumps) each a left-nested chain of quadratic smooth unions of radius 0.05,
+joined to the ground by unions of radius 1e-8 (hard unions here).  Each box
+(sides, four corner bevels, top and bottom rounding, a world-to-box matrix)
+becomes the sdfc primitive its modeller meant: corners beveled by half the
+side or more make a cylinder along Y (leaf clumps rounded by half their side:
+a rounded box of that rounding, the same ball), smaller bevels an elongated
+cylinder (the ground plate: a rounded rectangle extruded); the paper's own
+formula for bevels past half the side is only a bound of a smaller shape.
+
+For each strategy it prints the compile time (scene to GLSL with the grids,
+GL compile and link and the first 1x1 draw, Mesa's shader cache off), the
+frame time at SIZE x SIZE (median of 2 after a warm-up; shadows and AO on)
+and the grid's picture against the written-out one: hit masks equal, and
+colours within 8/255 on the hit pixels.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import time
+from pathlib import Path
+
+os.environ.setdefault("MESA_SHADER_CACHE_DISABLE", "true")
+
+import numpy as np  # noqa: E402
+from suite import ROOT  # noqa: E402  (puts the checkout on sys.path)
+
+import sdfc  # noqa: E402
+from sdfc import gl, glsl  # noqa: E402
+
+DATA = ROOT / "bench" / "data" / "trees.json"
+
+
+def _matrix(node: dict) -> np.ndarray:
+    m = np.eye(4)
+    m[:3] = np.asarray(node["matrix"], dtype=np.float64).reshape(3, 4)
+    return m
+
+
+def _box(node: dict) -> sdfc.Node:
+    sx, sy, sz = (float(v) for v in node["sides"])
+    bevel = min(float(max(node["bevel"])), min(sx, sz) / 2)
+    rounding = float(max(node["round_x"], node["round_y"]))
+    if bevel >= min(sx, sz) / 2 - 1e-9 and abs(sx - sz) <= 1e-9 and rounding > 0:
+        return sdfc.rounded_box(size=(sx, sy, sz), radius=min(rounding, min(sx, sy, sz) / 2))
+    if rounding > 0:
+        raise ValueError(f"no conversion for a box of sides {node['sides']}, bevel {bevel} "
+                         f"and rounding {rounding}")
+    core = sdfc.cylinder(radius=bevel, height=sy)
+    if bevel >= min(sx, sz) / 2 - 1e-9 and abs(sx - sz) <= 1e-9:
+        return core
+    return core.elongate(size=(sx - 2 * bevel, 0.0, sz - 2 * bevel))
+
+
+def convert(tree: dict) -> sdfc.Scene:
+    """The paper's scene tree as an sdfc scene (see the module docstring)."""
+    def walk(node: dict, world_to_parent: np.ndarray) -> sdfc.Node:
+        m = world_to_parent @ _matrix(node)
+        if node["nodeType"] == "primitive":
+            if node["primitiveType"] != "box":
+                raise ValueError(f"no conversion for {node['primitiveType']}")
+            forward = np.linalg.inv(m)
+            shape = _box(node).colored(tuple(float(c) for c in node["color"]))
+            if np.allclose(forward[:3, :3], np.eye(3), atol=1e-12):
+                return shape.translate(tuple(float(v) for v in forward[:3, 3]))
+            return shape.matrix(matrix=tuple(float(v) for v in forward[:3].reshape(-1)))
+        if node["blendMode"] != "union":
+            raise ValueError(f"no conversion for {node['blendMode']}")
+        a, b = walk(node["leftChild"], m), walk(node["rightChild"], m)
+        k = float(node["blendRadius"])
+        if k <= 1e-6:
+            return sdfc.union(a, b)
+        return sdfc.smooth_union(a, b, radius=k, kernel="quadratic")
+
+    # Left-nested chains thousands of levels deep would not recurse; these are 38.
+    root = walk(tree, np.eye(4))
+    lo, hi = np.array(tree["aabb_min"]), np.array(tree["aabb_max"])
+    centre = 0.5 * (lo + hi)
+    return sdfc.Scene(root, camera=sdfc.Camera(eye=(1.6, 1.5, 3.2),
+                                               target=tuple(centre), fov=40))
+
+
+def measure(scene: sdfc.Scene, accel: str, size: int) -> dict:
+    scene = scene.replace(settings=scene.settings.replace(accel=accel))
+    t0 = time.perf_counter()
+    source = scene.compile()
+    gl.program(glsl.vertex(), source)
+    scene.render(1, 1)
+    compile_s = time.perf_counter() - t0
+    scene.render(size, size)
+    times, img = [], None
+    for _ in range(2):
+        t0 = time.perf_counter()
+        img = scene.render(size, size)
+        times.append(time.perf_counter() - t0)
+    return {"accel": accel, "compile_s": compile_s, "frame_s": statistics.median(times),
+            "img": img, "groups": len(scene.program.groups), "bytes": len(source)}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--size", type=int, default=256)
+    ap.add_argument("--scene", type=Path, default=DATA)
+    ap.add_argument("--convert", type=Path, help="the paper's trees.json to convert")
+    args = ap.parse_args()
+    if args.convert:
+        scene = convert(json.loads(args.convert.read_text()))
+        DATA.write_text(json.dumps(scene.to_dict()) + "\n")
+        print(f"wrote {DATA}")
+        return
+    scene = sdfc.load(args.scene)
+    full = measure(scene, "inline", args.size)
+    grid = measure(scene, "auto", args.size)
+    a, b = grid["img"], full["img"]
+    hit = float(np.mean(a["hit"] == b["hit"]))
+    both = a["hit"] & b["hit"]
+    diff = np.abs(a["color"][both] - b["color"][both]).max(-1)
+    close = float(np.mean(diff <= 8 / 255 + 1e-6))
+    print(f"\nTrees, {args.size}x{args.size}, {gl.context().info['GL_RENDERER']}\n")
+    print("| strategy | groups | shader bytes | compile+link (s) | frame (s) |")
+    print("| --- | ---: | ---: | ---: | ---: |")
+    for r in (full, grid):
+        print(f"| {r['accel']} | {r['groups']} | {r['bytes']} | {r['compile_s']:.2f} | "
+              f"{r['frame_s']:.2f} |")
+    print(f"\nframe: grid {grid['frame_s'] / full['frame_s']:.2f}x written out; compile "
+          f"{grid['compile_s'] / full['compile_s']:.2f}x")
+    print(f"hit masks equal on {100 * hit:.3f}% of pixels (target >= 99.9%); colours within "
+          f"8/255 on {100 * close:.2f}% of hit pixels (target >= 99%)")
+
+
+if __name__ == "__main__":
+    main()
