@@ -78,7 +78,11 @@ from . import ops
 from .lower import LNode
 
 STRATEGIES = ("auto", "inline", "grid")
-GROUP_MIN = 48  # children from which "auto" builds a grid
+# Children from which "auto" builds a grid: where the grid costs less than the
+# written-out fold both in compile + frame and in frame time alone (bench/
+# bench_scale.py --threshold, llvmpipe on 2 cores: from 24 on).
+GROUP_MIN = 24
+BLEND_MIN = 48  # blobs from which "auto" builds a blend grid
 KINDS = ("sphere", "box", "rounded_box", "capsule", "torus", "cylinder", "disc", "cone",
          "capped_cone", "round_cone", "octahedron", "hex_prism", "triangle")
 TEX_WIDTH = 1024  # a power of two: the shader splits a texel index by mask and shift
@@ -800,7 +804,7 @@ def eligible_blend(node: LNode, strategy: str) -> bool:
     """Whether the fields of blend ``node`` become a group under ``strategy``."""
     if strategy == "inline" or node.kind != "blend":
         return False
-    if len(node.children) < (2 if strategy == "grid" else GROUP_MIN):
+    if len(node.children) < (2 if strategy == "grid" else BLEND_MIN):
         return False
     return all(c.kind == "field" and c.op == "blob" for c in node.children)
 

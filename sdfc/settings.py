@@ -222,7 +222,7 @@ class RenderSettings(Record):
               "colour averaged in linear light (1: the pixel centre only)", 1, minimum=1,
               maximum=MAX_SAMPLES),
         Param("accel", "enum", "large unions: auto (a grid of per-cell child lists for "
-              "unions of 48 or more primitives), grid (for every union of primitives), "
+              "unions of 24 or more primitives), grid (for every union of primitives), "
               "inline (every child written out)", "auto", choices=("auto", "grid", "inline")),
     )
 
