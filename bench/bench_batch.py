@@ -36,8 +36,8 @@ os.environ.setdefault("MESA_SHADER_CACHE_DISABLE", "true")  # measure real compi
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from sdfc import gl  # noqa: E402
-from sdfc.animation import Animation  # noqa: E402
+from sdfc.frontend.animation import Animation  # noqa: E402
+from sdfc.gl import runner as gl  # noqa: E402
 
 SHOWCASE = ROOT / "scenes" / "showcase.json"
 
@@ -79,8 +79,8 @@ def render_only(anim: Animation, frames: int, size: int) -> tuple[float, float]:
 def interleaved(folder: Path, scene: Path, frames: int, size: int) -> tuple[float, float]:
     """Summed seconds of every frame rendered alone and through the batch's code path
     (``render_job`` + ``write_job``), the two measured back to back per frame."""
-    from sdfc import batch as runner
-    from sdfc import manifest
+    from sdfc.batch import manifest
+    from sdfc.batch import runner as runner
 
     out = folder / "interleaved"
     plan = manifest.plan({"scenes": [str(scene)], "frames": f"0:{frames}",

@@ -25,7 +25,7 @@ sys.path.insert(0, str(ROOT))
 from bench_scenes import sphere_family  # noqa: E402
 
 import sdfc  # noqa: E402
-from sdfc import export, validate  # noqa: E402
+from sdfc.glsl import export, validate  # noqa: E402
 
 
 def shared_wheels(n: int = 100) -> sdfc.Scene:

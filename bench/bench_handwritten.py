@@ -166,7 +166,7 @@ def generated(scene: sdfc.Scene) -> Program:
     if prog.table is None:
         return Program("generated", shadertoy(sdfc.compile(scene, target="shadertoy")),
                        dict(SHADERTOY_INPUTS))
-    from sdfc.interface import frame_uniforms
+    from sdfc.compiler.interface import frame_uniforms
 
     values = frame_uniforms(scene, scene.settings)
     values.pop("sdc_resolution")
@@ -383,7 +383,7 @@ class EGLRunner:
     def __init__(self, size: tuple[int, int]) -> None:
         import moderngl
 
-        from sdfc import gl
+        from sdfc.gl import runner as gl
 
         self.moderngl = moderngl
         self.ctx = gl.context()

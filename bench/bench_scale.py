@@ -26,7 +26,8 @@ import numpy as np  # noqa: E402
 from suite import ROOT  # noqa: E402,F401  (puts the checkout on sys.path)
 
 import sdfc  # noqa: E402
-from sdfc import gl, glsl  # noqa: E402
+from sdfc.gl import runner as gl  # noqa: E402
+from sdfc.glsl import codegen as glsl  # noqa: E402
 
 
 def family(n: int, seed: int = 0) -> sdfc.Scene:

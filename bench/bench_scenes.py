@@ -25,7 +25,8 @@ sys.path.insert(0, str(ROOT))
 import numpy as np  # noqa: E402
 
 import sdfc  # noqa: E402
-from sdfc import gl, glsl  # noqa: E402
+from sdfc.gl import runner as gl  # noqa: E402
+from sdfc.glsl import codegen as glsl  # noqa: E402
 
 
 def sphere_family(n: int, seed: int = 0) -> sdfc.Scene:

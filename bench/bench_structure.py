@@ -30,8 +30,9 @@ from bench_scale import family  # noqa: E402
 from suite import ROOT  # noqa: E402
 
 import sdfc  # noqa: E402
-from sdfc import gl, glsl  # noqa: E402
-from sdfc.interface import frame_modes  # noqa: E402
+from sdfc.compiler.interface import frame_modes  # noqa: E402
+from sdfc.gl import runner as gl  # noqa: E402
+from sdfc.glsl import codegen as glsl  # noqa: E402
 
 
 def measure(scene: sdfc.Scene, structure: str, size: int) -> tuple[float, float]:

@@ -22,7 +22,7 @@ from PIL import Image, ImageDraw  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
 import sdfc  # noqa: E402
-from sdfc import files  # noqa: E402
+from sdfc.core import files  # noqa: E402
 
 SHOWCASES = ("twisted_column", "blob_creature", "noisy_rock", "colonnade")
 TILE = (160, 120)
@@ -48,7 +48,7 @@ def scale(gallery: Path) -> None:
     from bench_scale import family
     from suite import molecule
 
-    from sdfc.nodes import make
+    from sdfc.core.nodes import make
 
     mol = molecule()
     root = make(mol.root.op, mol.root.param_dict(), mol.root.children, color=(0.95, 0.6, 0.3))

@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import sdfc  # noqa: E402
-from sdfc import reference  # noqa: E402
+from sdfc.cpu import reference  # noqa: E402
 
 
 def readme_example() -> sdfc.Scene:

@@ -9,13 +9,13 @@
 
 from __future__ import annotations
 
-from .api import BUILDERS
-from .errors import GLContextError, SceneError, SdfcError, ShaderError, UsageError
-from .nodes import MAX_DEPTH, Node
-from .ops import OPS
+from .core.errors import GLContextError, SceneError, SdfcError, ShaderError, UsageError
+from .core.nodes import MAX_DEPTH, Node
+from .core.ops import OPS
+from .frontend.api import BUILDERS
+from .frontend.sceneio import load, loads, schema
+from .frontend.settings import MAX_SIZE, Background, Camera, Light, RenderSettings
 from .scene import Render, Scene, save_png
-from .sceneio import load, loads, schema
-from .settings import MAX_SIZE, Background, Camera, Light, RenderSettings
 
 __version__ = "0.1.0"
 

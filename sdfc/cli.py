@@ -18,10 +18,15 @@ from pathlib import Path
 import click
 import numpy as np
 
-from . import accel, compare, export, files, glsl, optable, sceneio, validate
-from .errors import BatchError, GLContextError, SdfcError, ShaderError, UsageError, one_line
-from .outputs import AOV_DOC, AOV_GROUPS, expand_aovs
-from .settings import MAX_SAMPLES, MAX_SIZE, SHADINGS, TRACERS
+from . import compare
+from .compiler import accel
+from .core import files
+from .core.errors import BatchError, GLContextError, SdfcError, ShaderError, UsageError, one_line
+from .core.outputs import AOV_DOC, AOV_GROUPS, expand_aovs
+from .frontend import optable, sceneio
+from .frontend.settings import MAX_SAMPLES, MAX_SIZE, SHADINGS, TRACERS
+from .glsl import codegen as glsl
+from .glsl import export, validate
 
 SIZE_RE = re.compile(r"^(\d+)x(\d+)$")
 
@@ -185,7 +190,7 @@ def render(scenes: tuple[str, ...], output: str | None, size: str | None, backen
     if not batch_mode:
         _render_one(scenes[0], output, wh, backend, quiet, settings)
         return
-    from . import manifest
+    from .batch import manifest
 
     if frames is not None:
         try:
@@ -232,7 +237,7 @@ def _option_error(exc: SdfcError) -> str:
 
 def _render_one(scene: str, output: str | None, wh: tuple[int, int] | None, backend: str,
                 quiet: bool, settings: dict | None = None) -> None:
-    from .animation import Animation
+    from .frontend.animation import Animation
 
     out = Path(output) if output else Path(scene).with_suffix(".png")
     sc = Animation.load(scene).scene(0.0)
@@ -242,7 +247,7 @@ def _render_one(scene: str, output: str | None, wh: tuple[int, int] | None, back
     w, h = wh or (sc.settings.width, sc.settings.height)
     start = time.perf_counter()
     if backend == "gl":
-        from . import gl
+        from .gl import runner as gl
 
         bar = _progress_bar(h, quiet)
 
@@ -284,7 +289,7 @@ def batch(manifest_file: str, dry_run: bool, output_root: str | None, allow_outs
     failed (the others are complete; the report lists each), 128 + N stopped by
     signal N (run again with --resume).
     """
-    from . import manifest
+    from .batch import manifest
 
     plan = manifest.load(manifest_file, output_root, allow_outside)
     if report is None:
@@ -326,8 +331,8 @@ def _devices(value: str | None) -> tuple[int, ...]:
 
 def _run_batch(plan, jobs: int, device: str | None, shard: str | None, resume: bool,
                scheduler: str | None, report: str | None, quiet: bool) -> None:
-    from . import batch as runner
-    from .manifest import check_report
+    from .batch import runner
+    from .batch.manifest import check_report
 
     if report:
         check_report(report, "--report")
@@ -406,7 +411,7 @@ def compile_cmd(scene: str, output: str | None, target: str, inline: bool, verte
     if vertex and target not in glsl.TARGETS:
         raise UsageError(f"--vertex: the {target} target has no separate vertex shader "
                          f"(it applies to {' and '.join(glsl.TARGETS)})")
-    from .animation import Animation
+    from .frontend.animation import Animation
 
     anim = Animation.load(scene)
     for path in (output, table):  # before the work, and none written if one cannot be
@@ -499,7 +504,7 @@ def info(scene: str | None, as_json: bool) -> None:
     if scene is not None:
         data = _scene_info(sceneio.load(scene))
     else:
-        from . import gl
+        from .gl import runner as gl
 
         data = {"gl": gl.info(), "glslang": validate.glslang_version() or "not installed"}
     if as_json:
@@ -539,8 +544,8 @@ def run() -> None:
     """Entry point of the ``sdfc`` script."""
     import warnings
 
-    from .errors import TracerWarning
-    from .sceneio import SceneWarning
+    from .core.errors import TracerWarning
+    from .frontend.sceneio import SceneWarning
 
     np.seterr(all="ignore")
     warnings.simplefilter("once", SceneWarning)

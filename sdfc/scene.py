@@ -10,12 +10,12 @@ from typing import Any
 
 import numpy as np
 
-from . import sceneio
-from .errors import SceneError, UsageError
-from .linearize import Program, linearize
-from .lower import lower
-from .nodes import MAX_DEPTH, Node
-from .settings import Background, Camera, Light, RenderSettings
+from .compiler.linearize import Program, linearize
+from .compiler.lower import lower
+from .core.errors import SceneError, UsageError
+from .core.nodes import MAX_DEPTH, Node
+from .frontend import sceneio
+from .frontend.settings import Background, Camera, Light, RenderSettings
 
 DEFAULT_LIGHTS = (
     Light(direction=(0.6, 0.8, 0.4), color=(1.0, 0.96, 0.9), intensity=1.0),
@@ -82,7 +82,7 @@ class Scene:
         """The scene compiled for ``target``: ``glsl`` or ``webgl2`` (fragment
         shader), ``shadertoy`` (Image-tab code) or ``html`` (a WebGL2 page);
         see ``sdfc.export``."""
-        from . import export
+        from .glsl import export
 
         return export.compile(self, target, inline)
 
@@ -100,10 +100,10 @@ class Scene:
         pts = _points(points)
         _check_backend(backend)
         if backend == "gl":
-            from . import gl
+            from .gl import runner as gl
 
             return gl.evaluate(self.program, pts)
-        from . import reference
+        from .cpu import reference
 
         return reference.evaluate(self.program, pts.astype(np.float32))
 
@@ -114,21 +114,21 @@ class Scene:
         the first op without a rule), ``"central"`` takes central differences of step
         1e-5, ``"auto"`` (the default) is analytic when every op of the scene has a
         rule and central otherwise; see ``sdfc.gradient``."""
-        from . import gradient
+        from .cpu import gradient
 
         return gradient.scene_gradient(self, _points(points), method)
 
     def normals(self, points: Any, method: str = "auto") -> np.ndarray:
         """Unit outward normals grad f / |grad f| at ``points`` ((N, 3)), float64, the
         gradient taken by ``method`` as in ``gradient``; 0 where it vanishes."""
-        from . import gradient
+        from .cpu import gradient
 
         return gradient.unit_normals(self.gradient(points, method))
 
     def project(self, points: Any) -> tuple[np.ndarray, np.ndarray]:
         """Newton steps from each point ((N, 3)) onto the surface: the points
         on it and their residual |f| (float64); see ``sdfc.geometry``."""
-        from . import geometry
+        from .cpu import geometry
 
         return geometry.project(self, _points(points))
 
@@ -136,7 +136,7 @@ class Scene:
         """Gaussian and mean curvature of the level set of f through each point
         (Hessian by finite differences; a sphere of radius r gives 1/r^2 and
         1/r, see ``sdfc.geometry`` for the sign convention)."""
-        from . import geometry
+        from .cpu import geometry
 
         return geometry.curvature(self, _points(points))
 
@@ -165,10 +165,10 @@ class Scene:
             offset = (float(off[0]), float(off[1]))
         scene = self if opts.accel == self.settings.accel else self.replace(settings=opts)
         if backend == "gl":
-            from . import gl
+            from .gl import runner as gl
 
             return Render(gl.render(scene, opts, curvature=curvature, offset=offset))
-        from . import reference
+        from .cpu import reference
 
         return Render(reference.render(scene, opts, curvature=curvature, offset=offset))
 
@@ -209,7 +209,7 @@ def save_png(image: Any, path: str | os.PathLike, bits: int = 8) -> None:
     """Write ``image`` (a render's dict, its ``color``, or any (H, W, 3) float array
     in [0, 1], rows top to bottom) to ``path`` as an RGB PNG of ``bits`` (8 or 16)
     bits per channel."""
-    from . import files, outputs
+    from .core import files, outputs
 
     rgb = np.asarray(image["color"] if isinstance(image, dict) else image, dtype=np.float64)
     if rgb.ndim != 3 or rgb.shape[2] != 3:

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import sdfc
-from sdfc import ops
-from sdfc.errors import SceneError
-from sdfc.nodes import Node, make
+from sdfc.core import ops
+from sdfc.core.errors import SceneError
+from sdfc.core.nodes import Node, make
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENES = sorted((ROOT / "scenes").glob("*.json"))
@@ -24,7 +24,7 @@ def scene_ids(paths):
 @pytest.fixture(scope="session")
 def gl_ready():
     """A real EGL context; the suite requires one (no skipping)."""
-    from sdfc import gl
+    from sdfc.gl import runner as gl
 
     return gl.context()
 

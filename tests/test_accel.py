@@ -9,7 +9,8 @@ from conftest import ROOT
 from test_export import SIZE, chromium, close_fraction, write_page  # noqa: F401 (fixture)
 
 import sdfc
-from sdfc import accel, reference
+from sdfc.compiler import accel
+from sdfc.cpu import reference
 
 OPTS = dict(shadow_steps=0, ao_samples=0)
 
@@ -237,7 +238,7 @@ def test_grid_shaders_pass_glslang_and_the_cli_writes_the_table(tmp_path):
 
     from conftest import run_cli
 
-    from sdfc import export, validate
+    from sdfc.glsl import export, validate
 
     rng = np.random.default_rng(13)
     scene = sdfc.Scene(sdfc.union(sdfc.smooth_union(*instances(rng, 60), radius=0.05),
@@ -330,7 +331,7 @@ def test_a_table_at_a_freed_tables_address_gets_its_own_texture(gl_ready):
     import dataclasses
     import gc
 
-    from sdfc import gl
+    from sdfc.gl import runner as gl
 
     pts = np.random.default_rng(17).uniform(-2.5, 2.5, (4000, 3)).astype(np.float32)
     first, second = sphere_cloud(18), sphere_cloud(19)
@@ -366,7 +367,7 @@ def kind_group(kind: str, n: int, seed: int) -> list:
     some rotated."""
     from conftest import random_node
 
-    from sdfc import ops
+    from sdfc.core import ops
 
     rng = np.random.default_rng(seed)
     out = []
@@ -384,7 +385,7 @@ def test_packed_twins_take_numbers_per_point(kind):
     numbers give each point its own child's value."""
     from conftest import random_node
 
-    from sdfc import ops
+    from sdfc.core import ops
 
     rng = np.random.default_rng(20)
     spec = ops.get(kind)
@@ -440,7 +441,7 @@ def border_crossings(g, rng: np.random.Generator, n: int, samples: int = 49):
 def grouped_tree(kind: str, seed: int):
     """A random tree around one accelerated union: (scene, the group's forward
     matrix to world space)."""
-    from sdfc.ops.core import rotation
+    from sdfc.core.ops.core import rotation
 
     rng = np.random.default_rng(seed)
     if kind == "spheres":

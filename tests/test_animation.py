@@ -12,7 +12,7 @@ import pytest
 from conftest import ROOT, SCENES
 
 import sdfc
-from sdfc.animation import Animation, at
+from sdfc.frontend.animation import Animation, at
 
 SHOWCASE = ROOT / "scenes" / "showcase.json"
 
@@ -221,7 +221,7 @@ def test_deep_trees_are_walked_without_recursion():
 
 
 def test_uniform_table_for_exports():
-    from sdfc.interface import frame_uniforms
+    from sdfc.compiler.interface import frame_uniforms
 
     data = json.loads(SHOWCASE.read_text())
     data["camera"]["path"] = {"type": "orbit", "period": 2}

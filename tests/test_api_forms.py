@@ -11,7 +11,7 @@ from conftest import ROOT, run_cli
 from PIL import Image
 
 import sdfc
-from sdfc.params import AngleUnitWarning
+from sdfc.core.params import AngleUnitWarning
 
 POINTS = np.random.default_rng(3).uniform(-2, 2, (200, 3))
 

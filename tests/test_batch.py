@@ -18,8 +18,10 @@ from conftest import ROOT, run_cli
 from PIL import Image
 
 import sdfc
-from sdfc import files, gl, manifest, outputs
-from sdfc.animation import Animation
+from sdfc.batch import manifest
+from sdfc.core import files, outputs
+from sdfc.frontend.animation import Animation
+from sdfc.gl import runner as gl
 
 SHOWCASE = ROOT / "scenes" / "showcase.json"
 SPHERE = ROOT / "scenes" / "sphere.json"
@@ -247,7 +249,7 @@ def test_one_compile_per_topology_for_the_whole_batch(tmp_path, gl_ready):
     plan = manifest.plan({"scenes": [str(spin), {"path": str(SPHERE), "frames": 0}],
                           "frames": "0:6",
                           "sizes": ["16x12"], "output": "{scene}/{frame}.png"}, tmp_path)
-    from sdfc import batch
+    from sdfc.batch import runner as batch
 
     before = gl.program_count()
     outcome = batch.run(plan, batch.InProcess())
@@ -536,7 +538,7 @@ def test_render_of_an_animated_scene_without_frames_is_frame_0(tmp_path, gl_read
 
 
 def test_progress_bar_on_a_terminal_log_lines_otherwise():
-    from sdfc.batch import Progress
+    from sdfc.batch.runner import Progress
 
     class Terminal(io.StringIO):
         def isatty(self) -> bool:
@@ -564,7 +566,7 @@ def test_progress_bar_on_a_terminal_log_lines_otherwise():
 
 
 def test_readme_documents_every_field_and_its_examples_parse():
-    from sdfc import animation
+    from sdfc.frontend import animation
 
     readme = (ROOT / "README.md").read_text()
     batch_part = readme[readme.index("## Batch rendering"):readme.index("## How it works")]

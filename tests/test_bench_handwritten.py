@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from conftest import ROOT
 
-from sdfc import validate
+from sdfc.glsl import validate
 
 sys.path.insert(0, str(ROOT / "bench"))
 

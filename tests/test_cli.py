@@ -9,7 +9,7 @@ from conftest import ROOT, run_cli
 from PIL import Image
 
 import sdfc
-from sdfc import validate
+from sdfc.glsl import validate
 
 SHOWCASE = ROOT / "scenes" / "showcase.json"
 

@@ -9,9 +9,12 @@ import pytest
 from conftest import SCENES, random_tree, scene_ids
 
 import sdfc
-from sdfc import compare, glsl, reference, validate
-from sdfc.linearize import linearize
-from sdfc.lower import lower
+from sdfc import compare
+from sdfc.compiler.linearize import linearize
+from sdfc.compiler.lower import lower
+from sdfc.cpu import reference
+from sdfc.glsl import codegen as glsl
+from sdfc.glsl import validate
 
 
 @pytest.mark.parametrize("path", SCENES, ids=scene_ids(SCENES))
@@ -131,7 +134,7 @@ def test_union_with_one_child_is_refused():
 def test_one_blob_twice_in_a_blend_compiles_and_renders(gl_ready, accel):
     """Identical fields in a blend merge into one lowered node used twice; each
     use is the field's own line."""
-    from sdfc import export
+    from sdfc.glsl import export
 
     blob = sdfc.blob(centre=(0.0, 0.0, 0.0), radius=1.0)
     seg = sdfc.blob_segment(a=(0.4, -0.5, 0.0), b=(0.6, 0.6, 0.2), radius=0.6)

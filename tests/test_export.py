@@ -24,7 +24,10 @@ from conftest import ROOT, SCENES, run_cli, scene_ids
 from PIL import Image
 
 import sdfc
-from sdfc import export, files, gl, glsl, validate
+from sdfc.core import files
+from sdfc.gl import runner as gl
+from sdfc.glsl import codegen as glsl
+from sdfc.glsl import export, validate
 
 SIZE = (96, 72)
 SHOWCASE = next(p for p in SCENES if p.stem == "showcase")
@@ -514,7 +517,7 @@ def test_cli_compile_of_an_animated_scene_exports_its_first_instant(tmp_path):
     res = run_cli("compile", spin, "--target", "shadertoy", "-o", out)
     assert res.returncode == 0, res.stderr
     assert "is animated" in res.stderr and "t = 0" in res.stderr
-    from sdfc.animation import Animation
+    from sdfc.frontend.animation import Animation
 
     assert out.read_text() == export.compile(Animation.load(spin).scene(0.0), "shadertoy",
                                              name="spin")

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 import sdfc
-from sdfc import geometry
+from sdfc.cpu import geometry
 
 
 def _dirs(n, seed=0):

@@ -11,11 +11,13 @@ import pytest
 from conftest import ROOT, random_node
 
 import sdfc
-from sdfc import compare, geometry, ops
-from sdfc.errors import SceneError, UsageError
-from sdfc.gradient import NoGradientRule, analytic_gradient, missing_rule
-from sdfc.ops.combinators import grad_smooth_union
-from sdfc.ops.transforms import jac_affine
+from sdfc import compare
+from sdfc.core import ops
+from sdfc.core.errors import SceneError, UsageError
+from sdfc.core.ops.combinators import grad_smooth_union
+from sdfc.core.ops.transforms import jac_affine
+from sdfc.cpu import geometry
+from sdfc.cpu.gradient import NoGradientRule, analytic_gradient, missing_rule
 
 RULE_ROWS = [op.name for op in ops.OPS if op.gradient]
 RULE_PRIMITIVES = [op for op in ops.OPS if op.gradient and op.category == "primitive"]

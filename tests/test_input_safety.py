@@ -16,8 +16,10 @@ from click.testing import CliRunner
 from conftest import ROOT, run_cli
 
 import sdfc
-from sdfc import cli, files, sceneio
-from sdfc.errors import SceneError, UsageError
+from sdfc import cli
+from sdfc.core import files
+from sdfc.core.errors import SceneError, UsageError
+from sdfc.frontend import sceneio
 
 SPHERE = ROOT / "scenes" / "sphere.json"
 

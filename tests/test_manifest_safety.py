@@ -14,8 +14,9 @@ from pathlib import Path
 import pytest
 from conftest import ROOT, run_cli
 
-from sdfc import manifest, outputs
-from sdfc.errors import ManifestError
+from sdfc.batch import manifest
+from sdfc.core import outputs
+from sdfc.core.errors import ManifestError
 
 SPHERE = ROOT / "scenes" / "sphere.json"
 

@@ -11,9 +11,9 @@ import pytest
 from conftest import ROOT, SCENES, scene_ids
 
 import sdfc
-from sdfc import reference
-from sdfc.ops import core
-from sdfc.sceneio import deep_recursion
+from sdfc.core.ops import core
+from sdfc.cpu import reference
+from sdfc.frontend.sceneio import deep_recursion
 
 sys.path.insert(0, str(ROOT / "bench"))
 from bench_numpy import LONG_HALF_HEIGHT, readme_scene  # noqa: E402

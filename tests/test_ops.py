@@ -7,8 +7,10 @@ import pytest
 from conftest import ROOT
 
 import sdfc
-from sdfc import compare, ops, reference
-from sdfc.glsl import HELPER_FILES, shader_file
+from sdfc import compare
+from sdfc.core import ops
+from sdfc.cpu import reference
+from sdfc.glsl.codegen import HELPER_FILES, shader_file
 
 ROWS = [op.name for op in ops.OPS]
 PRIMITIVES = [op.name for op in ops.OPS if op.category == "primitive"]

@@ -7,7 +7,8 @@ import pytest
 from conftest import SCENES, scene_ids
 
 import sdfc
-from sdfc import compare, gl
+from sdfc import compare
+from sdfc.gl import runner as gl
 
 SIZE = (120, 90)
 

@@ -10,8 +10,9 @@ import pytest
 from conftest import ROOT, SCENES, run_cli, scene_ids
 
 import sdfc
-from sdfc import MAX_DEPTH, optable
-from sdfc.sceneio import deep_recursion
+from sdfc import MAX_DEPTH
+from sdfc.frontend import optable
+from sdfc.frontend.sceneio import deep_recursion
 
 
 @pytest.mark.parametrize("path", SCENES, ids=scene_ids(SCENES))

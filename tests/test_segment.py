@@ -8,9 +8,10 @@ import pytest
 from conftest import ROOT, SCENES, random_tree, scene_ids
 
 import sdfc
-from sdfc import compare, reference
-from sdfc.nodes import make
-from sdfc.segment import local_digests
+from sdfc import compare
+from sdfc.compiler.segment import local_digests
+from sdfc.core.nodes import make
+from sdfc.cpu import reference
 
 SAMPLES = 33  # points along each segment
 

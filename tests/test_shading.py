@@ -10,8 +10,8 @@ from conftest import ROOT, run_cli
 from PIL import Image
 
 import sdfc
-from sdfc import outputs
-from sdfc.interface import subpixel_offsets
+from sdfc.compiler.interface import subpixel_offsets
+from sdfc.core import outputs
 
 FRONT = sdfc.Camera(eye=(0, 0, 5), target=(0, 0, 0), fov=40)
 

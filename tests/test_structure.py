@@ -12,10 +12,12 @@ import pytest
 from conftest import ROOT
 
 import sdfc
-from sdfc import gl, glsl, validate
-from sdfc.errors import TracerWarning
-from sdfc.interface import frame_modes
-from sdfc.settings import TRACERS
+from sdfc.compiler.interface import frame_modes
+from sdfc.core.errors import TracerWarning
+from sdfc.frontend.settings import TRACERS
+from sdfc.gl import runner as gl
+from sdfc.glsl import codegen as glsl
+from sdfc.glsl import validate
 
 SIZE = (40, 30)
 NAMES = ("showcase", "blend", "twist", "displace", "repeat")

@@ -9,8 +9,8 @@ from conftest import ROOT, run_cli
 from conftest import SCENES as ALL_SCENES
 
 import sdfc
-from sdfc.errors import SceneError
-from sdfc.settings import TRACERS
+from sdfc.core.errors import SceneError
+from sdfc.frontend.settings import TRACERS
 
 SIZE = (64, 48)
 # A representative subset of scenes/ (the whole directory x 3 tracers would

@@ -12,9 +12,10 @@ import pytest
 from conftest import ROOT, random_tree, run_cli
 
 import sdfc
-from sdfc import compare, reference
-from sdfc.ops import curves, noise
-from sdfc.ops.deformations import twist_factor
+from sdfc import compare
+from sdfc.core.ops import curves, noise
+from sdfc.core.ops.deformations import twist_factor
+from sdfc.cpu import reference
 
 
 def test_noise_glsl_matches_numpy_over_a_million_points(gl_ready):

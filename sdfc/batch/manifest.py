@@ -21,12 +21,12 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from . import files
-from .animation import Animation
-from .errors import ManifestError, SceneError, SdfcError, UsageError, one_line
-from .errors import escape as _escape
-from .outputs import AOVS, EXTENSIONS, VIDEO_FORMATS
-from .settings import MAX_SIZE, RenderSettings
+from ..core import files
+from ..core.errors import ManifestError, SceneError, SdfcError, UsageError, one_line
+from ..core.errors import escape as _escape
+from ..core.outputs import AOVS, EXTENSIONS, VIDEO_FORMATS
+from ..frontend.animation import Animation
+from ..frontend.settings import MAX_SIZE, RenderSettings
 
 FIELDS = ("scenes", "frames", "cameras", "params", "sweep", "sizes", "aovs", "bits",
           "compression", "depth_range", "backend", "output", "video", "contact_sheet",
@@ -546,7 +546,7 @@ def _named_list(value: Any, where: str, what: str, noun: str, parse) -> list[tup
 
 
 def _camera(item: dict, where: str) -> dict:
-    from .settings import Camera
+    from ..frontend.settings import Camera
 
     fields = {p.name: p for p in Camera.FIELDS}
     for key, value in item.items():

@@ -21,10 +21,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .errors import UsageError
+from ..core.errors import UsageError
 
 if TYPE_CHECKING:
-    from .scene import Scene
+    from ..scene import Scene
 
 GRAD_STEP = 1e-5
 HESS_STEP = 1e-3

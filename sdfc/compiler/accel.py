@@ -57,7 +57,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import ops
+from ..core import ops
 from .lower import LNode
 
 STRATEGIES = ("auto", "inline", "grid")
@@ -199,7 +199,7 @@ def build(node: LNode, name: str, base: int) -> Group:
     # Each child's distance at its box centre x bounds it above everywhere:
     # d(p) <= |p - x| + d(x) (an exact distance is 1-Lipschitz).
     centres = 0.5 * (los + his)
-    from .reference import HELPERS
+    from ..cpu.reference import HELPERS
 
     at_centre = _child_distances(data, kinds, widths, centres, HELPERS)
     cells, lists = _cell_lists(lo, cell, dims, los, his, centres, at_centre,
@@ -333,7 +333,7 @@ def texels(group: Group) -> int:
 # ------------------------------------------------------------------ GLSL
 
 def _vec(v) -> str:
-    from .glsl import literal32
+    from ..glsl.codegen import literal32
 
     return "vec3(" + ", ".join(literal32(x) for x in v) + ")"
 
@@ -345,7 +345,7 @@ def glsl(g: Group | BlendGroup) -> str:
 
 def glsl_union(g: Group) -> str:
     """``vec4 <name>(vec3 p)``: the group's value at p."""
-    from .glsl import literal32
+    from ..glsl.codegen import literal32
 
     branches = []
     for k, (kind, widths) in enumerate(zip(g.kinds, g.widths, strict=True)):
@@ -519,7 +519,7 @@ def glsl_blend(g: BlendGroup) -> str:
     slopes along the segment (each blob counted in the cell holding the point
     of the segment nearest its centre) and how far the segment surely stays in
     a support."""
-    from .glsl import literal32
+    from ..glsl.codegen import literal32
 
     nx, ny, nz = g.dims
     head = f"""    vec3 lo = {_vec(g.lo)};

@@ -31,13 +31,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import ops
-from .errors import SdfcError, UsageError
-from .linearize import Function, Line, Program
-from .sceneio import deep_recursion
+from ..compiler.linearize import Function, Line, Program
+from ..core import ops
+from ..core.errors import SdfcError, UsageError
+from ..frontend.sceneio import deep_recursion
 
 if TYPE_CHECKING:
-    from .scene import Scene
+    from ..scene import Scene
 
 METHODS = ("auto", "analytic", "central")
 

@@ -31,12 +31,12 @@ import os
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from .errors import SceneError, UsageError
-from .errors import escape as _escape
-from .params import Param, finite_number
+from ..core.errors import SceneError, UsageError
+from ..core.errors import escape as _escape
+from ..core.params import Param, finite_number
 
 if TYPE_CHECKING:
-    from .scene import Scene
+    from ..scene import Scene
 
 INTERPOLATIONS = ("linear", "smooth", "spline", "step")
 INTERPOLATION_DOC = {
@@ -146,7 +146,8 @@ class Animation:
     @classmethod
     def load(cls, path: str | os.PathLike) -> Animation:
         """Read a scene file (animated or not)."""
-        from . import files, sceneio
+        from ..core import files
+        from . import sceneio
 
         name = str(path)
         return cls(sceneio.parse(files.read_text(path), name), name)
@@ -218,7 +219,7 @@ class Animation:
         so its GLSL) changes during the animation."""
         import numpy as np
 
-        from .interface import frame_uniforms
+        from ..compiler.interface import frame_uniforms
 
         frames = self.frames if frames is None else frames
         rows: dict[str, list] = {}
@@ -278,7 +279,8 @@ def _find_tracks(data: dict):
 
 def _node_tracks(root: Any):
     """Animated parameters of a node tree (iterative: trees may be 1,000 deep)."""
-    from . import ops, sceneio
+    from ..core import ops
+    from . import sceneio
 
     stack: list[tuple[Any, tuple]] = [(root, ("scene",))]
     while stack:

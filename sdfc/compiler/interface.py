@@ -17,12 +17,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..core.errors import TracerWarning
+from ..frontend.settings import SHADINGS, TRACERS, RenderSettings
 from . import accel
-from .errors import TracerWarning
-from .settings import SHADINGS, TRACERS, RenderSettings
 
 if TYPE_CHECKING:
-    from .scene import Scene
+    from ..scene import Scene
 
 
 def frame_uniforms(scene: Scene, opts: RenderSettings, curvature: bool = False,

@@ -16,11 +16,11 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
 
-from . import files, ops
-from .errors import SceneError
-from .errors import escape as _escape
-from .nodes import MAX_DEPTH, Node, make
-from .params import AngleUnitWarning
+from ..core import files, ops
+from ..core.errors import SceneError
+from ..core.errors import escape as _escape
+from ..core.nodes import MAX_DEPTH, Node, make
+from ..core.params import AngleUnitWarning
 from .settings import Background, Camera, Light, RenderSettings
 
 TOP_LEVEL = ("scene", "defs", "camera", "lights", "background", "render", "animation")
@@ -36,7 +36,7 @@ MAX_NODES = 100_000
 
 def load(source: str | os.PathLike | dict) -> Scene:  # noqa: F821
     """Load a scene from a JSON file path or from an already parsed dict."""
-    from .scene import Scene
+    from ..scene import Scene
 
     if isinstance(source, dict):
         return _from_dict(source, "<dict>", Scene)
@@ -45,7 +45,7 @@ def load(source: str | os.PathLike | dict) -> Scene:  # noqa: F821
 
 def loads(text: str, source: str = "<string>") -> Scene:  # noqa: F821
     """Load a scene from JSON text; ``source`` names it in errors."""
-    from .scene import Scene
+    from ..scene import Scene
 
     return _from_dict(parse(text, source), source, Scene)
 

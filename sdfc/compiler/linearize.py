@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import ops
+from ..core import ops
 from .lower import LNode, Lowered
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from . import ops
+from ..core import ops
 
 
 def _params(op: ops.Op) -> str:

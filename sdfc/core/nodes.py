@@ -54,7 +54,7 @@ class Node:
         """The field at ``points`` (an (N, 3) array): distances, shape (N,), float32,
         from the numpy reference, as ``sdfc.Scene(node).distance(points)``; like
         ``f(points)`` of fogleman/sdf (which returns (N, 1))."""
-        from .scene import Scene
+        from ..scene import Scene
 
         return Scene(self).distance(points)
 

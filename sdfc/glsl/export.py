@@ -30,15 +30,15 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import glsl
-from .errors import UsageError
-from .interface import frame_modes, frame_uniforms
-from .lower import lower
-from .nodes import Node
-from .settings import Camera
+from ..compiler.interface import frame_modes, frame_uniforms
+from ..compiler.lower import lower
+from ..core.errors import UsageError
+from ..core.nodes import Node
+from ..frontend.settings import Camera
+from . import codegen as glsl
 
 if TYPE_CHECKING:
-    from .scene import Scene
+    from ..scene import Scene
 
 TARGETS = ("glsl", "webgl2", "shadertoy", "html")
 

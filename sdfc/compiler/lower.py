@@ -18,10 +18,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import ops
-from .errors import SceneError
-from .nodes import Node
-from .ops import Box
+from ..core import ops
+from ..core.errors import SceneError
+from ..core.nodes import Node
+from ..core.ops import Box
 
 # Lowered kinds: the row categories, plus the forms the compiler introduces.
 KIND_OF_CATEGORY = {"primitive": "prim", "combinator": "comb", "modifier": "mod",

@@ -20,9 +20,7 @@ from typing import TYPE_CHECKING
 import moderngl
 import numpy as np
 
-from . import glsl
-from .errors import GLContextError, ShaderError
-from .interface import (
+from ..compiler.interface import (
     frame_modes,
     frame_uniforms,
     images,
@@ -30,11 +28,13 @@ from .interface import (
     supersample,
     wants_curvature,
 )
-from .linearize import Program
-from .settings import RenderSettings
+from ..compiler.linearize import Program
+from ..core.errors import GLContextError, ShaderError
+from ..frontend.settings import RenderSettings
+from ..glsl import codegen as glsl
 
 if TYPE_CHECKING:
-    from .scene import Scene
+    from ..scene import Scene
 
 INSTALL_HINT = ("install Mesa's EGL (Debian/Ubuntu: apt-get install libegl1 libegl-mesa0 "
                 "libgl1-mesa-dri) or your GPU vendor's driver")

@@ -12,8 +12,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from .errors import SceneError
-from .params import Param, warn_if_radians
+from ..core.errors import SceneError
+from ..core.params import Param, warn_if_radians
 
 TRACERS = ("march", "sphere", "enhanced", "segment")  # order = the tracer's uniform int
 SHADINGS = ("color", "curvature")  # order = the uniform int sdc_shading

@@ -11,18 +11,7 @@ import numpy as np
 
 from ..errors import SceneError
 from ..params import Param
-from .core import (
-    INF_BOX,
-    Op,
-    Post,
-    arr,
-    bounded,
-    clamp,
-    corners,
-    need_bounded,
-    rotation,
-    unit,
-)
+from .core import INF_BOX, Op, Post, arr, bounded, clamp, corners, need_bounded, rotation, unit
 
 # ---------------------------------------------------------------- affine rows
 

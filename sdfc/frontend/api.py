@@ -13,9 +13,9 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from . import ops
-from .errors import describe
-from .nodes import Node, make
+from ..core import ops
+from ..core.errors import describe
+from ..core.nodes import Node, make
 
 
 def _signature(op: ops.Op) -> str:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import shutil
 import subprocess
 
-from .errors import ShaderError, UsageError
+from ..core.errors import ShaderError, UsageError
 
 INSTALL_HINT = "install glslang-tools (Debian/Ubuntu: apt-get install glslang-tools)"
 

@@ -195,7 +195,7 @@ class Param:
         return out
 
 
-_PACKAGE = os.path.dirname(os.path.abspath(__file__)) + os.sep
+_PACKAGE = os.path.dirname(os.path.dirname(os.path.abspath(__file__))) + os.sep
 
 
 class AngleUnitWarning(UserWarning):

@@ -25,10 +25,10 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from . import ops
+from ..core import ops
+from ..frontend.sceneio import deep_recursion
 from .linearize import Function, Line, callees_first
 from .lower import LNode, Lowered
-from .sceneio import deep_recursion
 
 START, DIRECTION, LENGTH = 0, 1, 2
 

@@ -22,14 +22,14 @@ from pathlib import Path
 
 import numpy as np
 
-from . import accel
-from .linearize import Function, Line, Program, Slot
+from ..compiler import accel
+from ..compiler.linearize import Function, Line, Program, Slot
 
 # An installed wheel carries the helpers as sdfc/shaders; a checkout has them in
 # shaders/ beside the package.
-SHADER_DIR = Path(__file__).resolve().parent / "shaders"
+SHADER_DIR = Path(__file__).resolve().parent.parent / "shaders"
 if not SHADER_DIR.is_dir():
-    SHADER_DIR = Path(__file__).resolve().parent.parent / "shaders"
+    SHADER_DIR = Path(__file__).resolve().parent.parent.parent / "shaders"
 
 TARGETS = ("glsl", "webgl2")
 

@@ -17,18 +17,19 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import accel, ops
-from .interface import frame_uniforms, images, supersample, wants_curvature
-from .linearize import Function, Program
-from .lower import lowered_nodes
-from .nodes import Node
-from .ops.blobs import np_field_add, np_seg_field_add
-from .ops.core import with_distance
-from .sceneio import deep_recursion
-from .settings import SHADINGS, TRACERS, RenderSettings
+from ..compiler import accel
+from ..compiler.interface import frame_uniforms, images, supersample, wants_curvature
+from ..compiler.linearize import Function, Program
+from ..compiler.lower import lowered_nodes
+from ..core import ops
+from ..core.nodes import Node
+from ..core.ops.blobs import np_field_add, np_seg_field_add
+from ..core.ops.core import with_distance
+from ..frontend.sceneio import deep_recursion
+from ..frontend.settings import SHADINGS, TRACERS, RenderSettings
 
 if TYPE_CHECKING:
-    from .scene import Scene
+    from ..scene import Scene
 
 SHADOW_K = 8.0
 SHADOW_REACH = np.float32(0.5)

@@ -9,18 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..params import Param
-from .core import (
-    Local,
-    Op,
-    arr,
-    centred_box,
-    clamp,
-    dot,
-    length,
-    max_last,
-    minus_row,
-    unit,
-)
+from .core import Local, Op, arr, centred_box, clamp, dot, length, max_last, minus_row, unit
 
 # ---------------------------------------------------------------- numpy twins
 

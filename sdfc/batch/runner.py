@@ -45,9 +45,9 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from . import files, outputs
-from .animation import Animation
-from .errors import BatchError, GLContextError, SdfcError, UsageError, one_line
+from ..core import files, outputs
+from ..core.errors import BatchError, GLContextError, SdfcError, UsageError, one_line
+from ..frontend.animation import Animation
 from .manifest import Job, Plan, Sequence
 
 DIED = "its worker process died (killed, or out of memory)"
@@ -148,7 +148,7 @@ def _animation(job: Job) -> Animation:
 
 
 def _programs() -> int:
-    from . import gl
+    from ..gl import runner as gl
 
     return gl.program_count()
 

@@ -1,0 +1,1 @@
+"""Manifests of many renders and the runner that draws them."""

@@ -1,0 +1,1 @@
+"""Stage run: the only package that imports moderngl."""

@@ -1,0 +1,1 @@
+"""Stage render: a program as GLSL source for each target, the exports, validation."""
