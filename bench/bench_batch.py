@@ -36,8 +36,8 @@ os.environ.setdefault("MESA_SHADER_CACHE_DISABLE", "true")  # measure real compi
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from sdfc.frontend.animation import Animation  # noqa: E402
 from sdfc.gl import runner as gl  # noqa: E402
+from sdfc.scene import Animation  # noqa: E402
 
 SHOWCASE = ROOT / "scenes" / "showcase.json"
 

@@ -32,7 +32,7 @@ import numpy as np
 import moderngl
 import sdfc
 from sdfc import gl, glsl, outputs
-from sdfc.interface import frame_modes, frame_uniforms, images
+from sdfc.compiler.interface import frame_modes, frame_uniforms, images
 t.append(time.perf_counter())
 ctx = gl.context()
 t.append(time.perf_counter())

@@ -5,7 +5,7 @@
 
 The family of issue 7: N random spheres, boxes and capsules in a smooth union
 (radius 0.05) filling the view.  For each N and strategy (``grid``: the cell
-lists of sdfc/accel.py; ``inline``: every child written out, no culling) it
+lists of sdfc/compiler/accel.py; ``inline``: every child written out, no culling) it
 prints the compile time (scene to GLSL, grid build included, plus GL compile
 and link with the first 1x1 draw, Mesa's shader cache off), the frame time at
 SIZE x SIZE (median of 2 after a warm-up; shadows and AO on), mean field

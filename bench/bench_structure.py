@@ -6,7 +6,7 @@
 sdfc writes the tracer as a loop per phase (``loops``, shaders/trace.frag:
 the scene inlined at each phase's call site) or as one loop with a single
 call site (``compact``, shaders/trace_compact.frag), and picks by the number
-of lines of the scene's functions (``sdfc.glsl.COMPACT_LINES``).  For the
+of lines of the scene's functions (``sdfc.glsl.codegen.COMPACT_LINES``).  For the
 showcase and for smooth unions of N primitives written out line by line
 (``accel: inline``, the family of bench_scale.py), this prints the lines of
 the scene function, then per structure the compile time (GLSL text, GL compile

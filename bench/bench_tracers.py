@@ -113,7 +113,7 @@ def main() -> None:
     if "molecule" in names:
         rows += molecule_rows(args.crop)
     print(f"\nTracers at {args.size}x{args.size} (molecule 500x500), "
-          f"{sdfc.gl.context().info['GL_RENDERER']}\n")
+          f"{sdfc.gl.runner.context().info['GL_RENDERER']}\n")
     print("| scene | tracer | evals/pixel (mean) | p99 | frame (s) | hit mask = reference |")
     print("| --- | --- | ---: | ---: | ---: | ---: |")
     for r in rows:

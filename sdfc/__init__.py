@@ -13,9 +13,9 @@ from .core.errors import GLContextError, SceneError, SdfcError, ShaderError, Usa
 from .core.nodes import MAX_DEPTH, Node
 from .core.ops import OPS
 from .frontend.api import BUILDERS
-from .frontend.sceneio import load, loads, schema
+from .frontend.schema import schema
 from .frontend.settings import MAX_SIZE, Background, Camera, Light, RenderSettings
-from .scene import Render, Scene, save_png
+from .scene import Render, Scene, load, loads, save_png
 
 __version__ = "0.1.0"
 

@@ -13,20 +13,36 @@ import re
 import signal
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import click
 import numpy as np
+from tqdm import tqdm
 
 from . import compare
+from .batch import manifest, runner
+from .batch.manifest import check_report
 from .compiler import accel
 from .core import files
-from .core.errors import BatchError, GLContextError, SdfcError, ShaderError, UsageError, one_line
+from .core.errors import (
+    BatchError,
+    GLContextError,
+    SdfcError,
+    ShaderError,
+    TracerWarning,
+    UsageError,
+    one_line,
+)
 from .core.outputs import AOV_DOC, AOV_GROUPS, expand_aovs
-from .frontend import optable, sceneio
+from .frontend import optable
+from .frontend.sceneio import SceneWarning
+from .frontend.schema import schema as scene_schema
 from .frontend.settings import MAX_SAMPLES, MAX_SIZE, SHADINGS, TRACERS
+from .gl import runner as gl
 from .glsl import codegen as glsl
 from .glsl import export, validate
+from .scene import Animation
 
 SIZE_RE = re.compile(r"^(\d+)x(\d+)$")
 
@@ -190,8 +206,6 @@ def render(scenes: tuple[str, ...], output: str | None, size: str | None, backen
     if not batch_mode:
         _render_one(scenes[0], output, wh, backend, quiet, settings)
         return
-    from .batch import manifest
-
     if frames is not None:
         try:
             manifest.parse_frames(frames, "--frames")
@@ -237,8 +251,6 @@ def _option_error(exc: SdfcError) -> str:
 
 def _render_one(scene: str, output: str | None, wh: tuple[int, int] | None, backend: str,
                 quiet: bool, settings: dict | None = None) -> None:
-    from .frontend.animation import Animation
-
     out = Path(output) if output else Path(scene).with_suffix(".png")
     sc = Animation.load(scene).scene(0.0)
     files.check_output(out)  # before the work: a path that cannot be written fails now
@@ -247,8 +259,6 @@ def _render_one(scene: str, output: str | None, wh: tuple[int, int] | None, back
     w, h = wh or (sc.settings.width, sc.settings.height)
     start = time.perf_counter()
     if backend == "gl":
-        from .gl import runner as gl
-
         bar = _progress_bar(h, quiet)
 
         def advance(done: int, total: int) -> None:  # rows of every pass (--samples)
@@ -289,8 +299,6 @@ def batch(manifest_file: str, dry_run: bool, output_root: str | None, allow_outs
     failed (the others are complete; the report lists each), 128 + N stopped by
     signal N (run again with --resume).
     """
-    from .batch import manifest
-
     plan = manifest.load(manifest_file, output_root, allow_outside)
     if report is None:
         stem = Path(manifest_file)
@@ -331,9 +339,6 @@ def _devices(value: str | None) -> tuple[int, ...]:
 
 def _run_batch(plan, jobs: int, device: str | None, shard: str | None, resume: bool,
                scheduler: str | None, report: str | None, quiet: bool) -> None:
-    from .batch import runner
-    from .batch.manifest import check_report
-
     if report:
         check_report(report, "--report")
     devices = _devices(device)
@@ -380,8 +385,6 @@ def _run_batch(plan, jobs: int, device: str | None, shard: str | None, resume: b
 def _progress_bar(total: int, quiet: bool):
     if quiet or not sys.stderr.isatty():
         return None
-    from tqdm import tqdm
-
     return tqdm(total=total, unit="row", desc="render", leave=False)
 
 
@@ -411,8 +414,6 @@ def compile_cmd(scene: str, output: str | None, target: str, inline: bool, verte
     if vertex and target not in glsl.TARGETS:
         raise UsageError(f"--vertex: the {target} target has no separate vertex shader "
                          f"(it applies to {' and '.join(glsl.TARGETS)})")
-    from .frontend.animation import Animation
-
     anim = Animation.load(scene)
     for path in (output, table):  # before the work, and none written if one cannot be
         if path:
@@ -460,7 +461,7 @@ def check(scene: str, size: str, points: int, tracer: str | None) -> None:
     """Compare the GPU with the numpy reference on SCENE, and a render with
     acceleration grids with one without; exit 1 on differences."""
     w, h = _size(size)
-    sc = sceneio.load(scene)
+    sc = Animation.load(scene).scene(0.0)  # any scene file render takes, at t = 0
     if tracer:
         sc = sc.replace(settings=sc.settings.replace(tracer=tracer))
     pts, extent = compare.sample_points(sc, points)
@@ -493,7 +494,7 @@ def ops(fmt: str | None) -> None:
 @main.command()
 def schema() -> None:
     """Print the JSON Schema of scene files."""
-    click.echo(json.dumps(sceneio.schema(), indent=1))
+    click.echo(json.dumps(scene_schema(), indent=1))
 
 
 @main.command()
@@ -502,10 +503,8 @@ def schema() -> None:
 def info(scene: str | None, as_json: bool) -> None:
     """Show the GL context and glslang version, or what the compiler knows of SCENE."""
     if scene is not None:
-        data = _scene_info(sceneio.load(scene))
+        data = _scene_info(Animation.load(scene).scene(0.0))
     else:
-        from .gl import runner as gl
-
         data = {"gl": gl.info(), "glslang": validate.glslang_version() or "not installed"}
     if as_json:
         click.echo(json.dumps(data, indent=1))
@@ -542,11 +541,6 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
 
 def run() -> None:
     """Entry point of the ``sdfc`` script."""
-    import warnings
-
-    from .core.errors import TracerWarning
-    from .frontend.sceneio import SceneWarning
-
     np.seterr(all="ignore")
     warnings.simplefilter("once", SceneWarning)
     warnings.simplefilter("once", TracerWarning)

@@ -1,5 +1,8 @@
 """``Scene``: a node tree with its camera, lights, background and settings,
-and the user-facing entry points (distance, render, compile, JSON)."""
+and the user-facing entry points (distance, render, compile, JSON); the
+loaders of scene files, static (``load``) and animated (``Animation``), which
+build it.  This facade sits above every stage: the stages below take a
+``Frame`` (``Scene.frame``), never a ``Scene``."""
 
 from __future__ import annotations
 
@@ -10,12 +13,17 @@ from typing import Any
 
 import numpy as np
 
-from .compiler.linearize import Program, linearize
-from .compiler.lower import lower
+from .compiler.interface import Frame, compile_program, frame_uniforms
+from .core import files, outputs
 from .core.errors import SceneError, UsageError
+from .core.ir import Program
 from .core.nodes import MAX_DEPTH, Node
+from .cpu import geometry, gradient, reference
 from .frontend import sceneio
+from .frontend.animation import Timeline
 from .frontend.settings import Background, Camera, Light, RenderSettings
+from .gl import runner as gl
+from .glsl import export
 
 DEFAULT_LIGHTS = (
     Light(direction=(0.6, 0.8, 0.4), color=(1.0, 0.96, 0.9), intensity=1.0),
@@ -56,12 +64,13 @@ class Scene:
     def program(self) -> Program:
         """The lowered, linearized scene (cached), large unions accelerated as
         the ``accel`` setting says."""
-        try:
-            return linearize(lower(self.root), self.settings.accel)
-        except SceneError as exc:
-            if self.source and not exc.source:
-                raise exc.with_source(self.source) from None
-            raise
+        return compile_program(self.root, self.settings.accel, self.source)
+
+    @property
+    def frame(self) -> Frame:
+        """What the runners and exports read: the tree, the program, the view."""
+        return Frame(self.root, self.program, self.camera, self.lights, self.background,
+                     self.settings, self.source)
 
     @property
     def lipschitz(self) -> float:
@@ -81,10 +90,8 @@ class Scene:
     def compile(self, target: str = "glsl", inline: bool = False) -> str:
         """The scene compiled for ``target``: ``glsl`` or ``webgl2`` (fragment
         shader), ``shadertoy`` (Image-tab code) or ``html`` (a WebGL2 page);
-        see ``sdfc.export``."""
-        from .glsl import export
-
-        return export.compile(self, target, inline)
+        see ``sdfc.glsl.export``."""
+        return export.compile(self.frame, target, inline)
 
     # ------------------------------------------------------------ evaluation
     def distance(self, points: Any, backend: str = "numpy") -> np.ndarray:
@@ -100,45 +107,33 @@ class Scene:
         pts = _points(points)
         _check_backend(backend)
         if backend == "gl":
-            from .gl import runner as gl
-
             return gl.evaluate(self.program, pts)
-        from .cpu import reference
-
         return reference.evaluate(self.program, pts.astype(np.float32))
 
     def gradient(self, points: Any, method: str = "auto") -> np.ndarray:
         """grad f at ``points`` ((N, 3)), float64.  ``method="analytic"`` propagates
         the operation table's gradient rules over the compiled lines (exact up to
-        rounding; raises ``sdfc.gradient.NoGradientRule``, a ``ValueError``, naming
+        rounding; raises ``sdfc.cpu.gradient.NoGradientRule``, a ``ValueError``, naming
         the first op without a rule), ``"central"`` takes central differences of step
         1e-5, ``"auto"`` (the default) is analytic when every op of the scene has a
-        rule and central otherwise; see ``sdfc.gradient``."""
-        from .cpu import gradient
-
-        return gradient.scene_gradient(self, _points(points), method)
+        rule and central otherwise; see ``sdfc.cpu.gradient``."""
+        return gradient.scene_gradient(self.frame, _points(points), method)
 
     def normals(self, points: Any, method: str = "auto") -> np.ndarray:
         """Unit outward normals grad f / |grad f| at ``points`` ((N, 3)), float64, the
         gradient taken by ``method`` as in ``gradient``; 0 where it vanishes."""
-        from .cpu import gradient
-
         return gradient.unit_normals(self.gradient(points, method))
 
     def project(self, points: Any) -> tuple[np.ndarray, np.ndarray]:
         """Newton steps from each point ((N, 3)) onto the surface: the points
-        on it and their residual |f| (float64); see ``sdfc.geometry``."""
-        from .cpu import geometry
-
-        return geometry.project(self, _points(points))
+        on it and their residual |f| (float64); see ``sdfc.cpu.geometry``."""
+        return geometry.project(self.frame, _points(points))
 
     def curvature(self, points: Any) -> tuple[np.ndarray, np.ndarray]:
         """Gaussian and mean curvature of the level set of f through each point
         (Hessian by finite differences; a sphere of radius r gives 1/r^2 and
-        1/r, see ``sdfc.geometry`` for the sign convention)."""
-        from .cpu import geometry
-
-        return geometry.curvature(self, _points(points))
+        1/r, see ``sdfc.cpu.geometry`` for the sign convention)."""
+        return geometry.curvature(self.frame, _points(points))
 
     def render(self, width: int | None = None, height: int | None = None,
                backend: str = "gl", curvature: bool = False,
@@ -165,12 +160,8 @@ class Scene:
             offset = (float(off[0]), float(off[1]))
         scene = self if opts.accel == self.settings.accel else self.replace(settings=opts)
         if backend == "gl":
-            from .gl import runner as gl
-
-            return Render(gl.render(scene, opts, curvature=curvature, offset=offset))
-        from .cpu import reference
-
-        return Render(reference.render(scene, opts, curvature=curvature, offset=offset))
+            return Render(gl.render(scene.frame, opts, curvature=curvature, offset=offset))
+        return Render(reference.render(scene.frame, opts, curvature=curvature, offset=offset))
 
     # ------------------------------------------------------------ JSON
     def to_dict(self) -> dict:
@@ -201,7 +192,7 @@ class Render(dict):
 
     def save(self, path: str | os.PathLike, bits: int = 8) -> None:
         """Write the colour image as a PNG of ``bits`` (8 or 16) bits per channel
-        (atomically: see ``sdfc.files``)."""
+        (atomically: see ``sdfc.core.files``)."""
         save_png(self, path, bits)
 
 
@@ -209,14 +200,89 @@ def save_png(image: Any, path: str | os.PathLike, bits: int = 8) -> None:
     """Write ``image`` (a render's dict, its ``color``, or any (H, W, 3) float array
     in [0, 1], rows top to bottom) to ``path`` as an RGB PNG of ``bits`` (8 or 16)
     bits per channel."""
-    from .core import files, outputs
-
     rgb = np.asarray(image["color"] if isinstance(image, dict) else image, dtype=np.float64)
     if rgb.ndim != 3 or rgb.shape[2] != 3:
         raise UsageError(f"save_png: expected an (H, W, 3) colour image, got shape {rgb.shape}")
     if bits not in (8, 16):
         raise UsageError(f"save_png: bits is 8 or 16, got {bits!r}")
     files.write_bytes(path, outputs.png(rgb, bits))
+
+
+def load(source: str | os.PathLike | dict) -> Scene:
+    """Load a scene from a JSON file path or from an already parsed dict."""
+    if isinstance(source, dict):
+        return _build(source, "<dict>")
+    return loads(files.read_text(source), str(source))
+
+
+def loads(text: str, source: str = "<string>") -> Scene:
+    """Load a scene from JSON text; ``source`` names it in errors."""
+    return _build(sceneio.parse(text, source), source)
+
+
+def _build(data: Any, source: str) -> Scene:
+    fields = sceneio.scene_fields(data, source)
+    try:
+        return Scene(**fields)
+    except SceneError as exc:
+        raise exc.with_source(source) from None
+
+
+class Animation(Timeline):
+    """An animated (or static) scene file: its timeline (see
+    ``sdfc.frontend.animation``) and the validated ``Scene`` of each instant."""
+
+    def scene(self, time: float = 0.0) -> Scene:
+        """The validated ``Scene`` at ``time``; errors name the file and the time."""
+        try:
+            return _build(self.at(time), self.where(time))  # warnings name the file too
+        except SceneError as exc:
+            raise self.renamed(exc, time) from None
+
+    def frame(self, frame: int) -> Scene:
+        """The validated ``Scene`` of frame number ``frame``."""
+        return self.scene(self.time_of(frame))
+
+    def uniform_table(self, frames: range | None = None, width: int | None = None,
+                      height: int | None = None) -> dict[str, Any]:
+        """Every uniform of the tracer at each frame, for an export that plays the
+        animation from a table (shader code is the same for every frame: only
+        numbers move).  Returns ``{"time": (F,) array, "source": the GLSL,
+        name: (F, ...) array}``; raises ``SceneError`` if the scene's shape (and
+        so its GLSL) changes during the animation."""
+        frames = self.frames if frames is None else frames
+        rows: dict[str, list] = {}
+        source = None
+        for f in frames:
+            scene = self.frame(f)
+            glsl = scene.compile()
+            if source is None:
+                source = glsl
+            elif glsl != source:
+                raise SceneError("/", "a scene whose shape stays the same in every frame "
+                                 f"(frame {f} compiles to other code than frame "
+                                 f"{frames[0]})", source=self.source, show_got=False)
+            opts = scene.settings.replace(width=width, height=height)
+            for name, value in frame_uniforms(scene.frame, opts).items():
+                rows.setdefault(name, []).append(value)
+        table: dict[str, Any] = {k: np.array(v) for k, v in rows.items()}
+        table["time"] = np.array([self.time_of(f) for f in frames])
+        table["source"] = source
+        return table
+
+
+
+
+def _node_field(node: Node, points: Any) -> np.ndarray:
+    """The field at ``points`` (an (N, 3) array): distances, shape (N,), float32,
+    from the numpy reference, as ``sdfc.Scene(node).distance(points)``; like
+    ``f(points)`` of fogleman/sdf (which returns (N, 1))."""
+    return Scene(node).distance(points)
+
+
+# A node is callable as its field; the call is set here, above the evaluators,
+# because nodes sit below every stage that could evaluate them.
+Node.__call__ = _node_field
 
 
 def _points(points: Any) -> np.ndarray:

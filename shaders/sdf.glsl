@@ -1,4 +1,4 @@
-// sdfc distance helpers: one per row of the operation table (sdfc/ops.py).
+// sdfc distance helpers: one per row of the operation table (sdfc/core/ops.py).
 // A primitive returns a float distance; a distance value elsewhere is a vec4
 // (distance, r, g, b) whose colour is -1 until a node paints it.
 
@@ -365,7 +365,7 @@ float sdc_blend(vec2 total, float threshold, float inv_lipschitz, float far_fiel
     return (threshold - total.x) * inv_lipschitz + far_field * max(total.y, 0.0);
 }
 
-// Lowered forms (sdfc/lower.py): fused transforms, distance scaling, colour.
+// Lowered forms (sdfc/compiler/lower.py): fused transforms, distance scaling, colour.
 vec3 sdc_affine(vec3 p, vec4 r0, vec4 r1, vec4 r2) {
     vec4 h = vec4(p, 1.0);
     return vec3(dot(r0, h), dot(r1, h), dot(r2, h));

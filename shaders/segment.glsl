@@ -1,7 +1,7 @@
 // Local Lipschitz bounds along a segment a + u d, 0 <= u <= len, for segment
 // tracing (Galin et al. 2020).  Each bounds |d . grad f| over the segment; d
 // is the ray direction carried through the scene's transforms (so not always
-// of unit length).  sdfc/segment.py composes them into sdc_bound().
+// of unit length).  sdfc/compiler/segment.py composes them into sdc_bound().
 
 // d with components too small to divide by replaced by 1e-12 (their sign lost:
 // a segment that parallel to a slab is treated as crossing it far away).

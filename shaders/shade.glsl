@@ -1,7 +1,7 @@
 // Shading rules shared by both tracer structures (trace.frag, a loop per
 // phase, and trace_compact.frag, one call site of the scene): the constants,
 // the light terms, the curvature from the taps and the ramp of curvature
-// shading.  sdfc/reference.py mirrors each of them.
+// shading.  sdfc/cpu/reference.py mirrors each of them.
 
 const int SDC_SHADING_CURVATURE = 1;
 const int SDC_TRACER_MARCH = 0;

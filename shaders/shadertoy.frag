@@ -10,7 +10,7 @@ vec3 sdc_rotate(vec3 v, vec3 axis, float angle) {
 // The eye after turning `yaw` radians about the up vector and tilting `pitch`
 // radians up (elevation kept within about 89 degrees of the horizon), at
 // `zoom` times the distance to the target.  The same orbit as the html
-// export's and sdfc.export.orbit_camera().
+// export's and sdfc.glsl.export.orbit_camera().
 vec3 sdc_orbit(float yaw, float pitch, float zoom) {
     vec3 up = normalize(sdc_home_up);
     vec3 offset = sdc_home_eye - sdc_home_target;

@@ -5,10 +5,10 @@
 // at the hit calls sdc_dist(), the distance-only variant of the scene that
 // the compiler writes beside sdc_scene().  Scene functions too long
 // to be inlined at each of these call sites use trace_compact.frag instead
-// (see sdfc/glsl.py, COMPACT_LINES).
+// (see sdfc/glsl/codegen.py, COMPACT_LINES).
 //
 // Inputs: the uniforms (or, in the Shadertoy export, constants) of
-// sdfc/glsl.py's TRACE_UNIFORMS, declared by the target before this file;
+// sdfc/glsl/codegen.py's TRACE_UNIFORMS, declared by the target before this file;
 // shade.glsl before it holds the shading rules.  The target's main() (or
 // mainImage()) calls sdc_trace() once.
 

@@ -5,7 +5,7 @@
 // machine, so drivers that inline every call site (Mesa) inline the scene
 // once.  It draws slower than trace.frag's loop per phase (4-5x on llvmpipe)
 // and is used only for scene functions too long to inline several times (see
-// sdfc/glsl.py, COMPACT_LINES); the two give the same results.
+// sdfc/glsl/codegen.py, COMPACT_LINES); the two give the same results.
 //
 // Inputs: the target declares, before this file, sdc_resolution, the camera
 // (sdc_cam_pos, sdc_cam_right, sdc_cam_up, sdc_cam_forward), sdc_inv_lipschitz,

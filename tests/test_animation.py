@@ -12,7 +12,8 @@ import pytest
 from conftest import ROOT, SCENES
 
 import sdfc
-from sdfc.frontend.animation import Animation, at
+from sdfc.frontend.animation import at
+from sdfc.scene import Animation
 
 SHOWCASE = ROOT / "scenes" / "showcase.json"
 

@@ -20,8 +20,8 @@ from PIL import Image
 import sdfc
 from sdfc.batch import manifest
 from sdfc.core import files, outputs
-from sdfc.frontend.animation import Animation
 from sdfc.gl import runner as gl
+from sdfc.scene import Animation
 
 SHOWCASE = ROOT / "scenes" / "showcase.json"
 SPHERE = ROOT / "scenes" / "sphere.json"

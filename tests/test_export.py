@@ -517,7 +517,7 @@ def test_cli_compile_of_an_animated_scene_exports_its_first_instant(tmp_path):
     res = run_cli("compile", spin, "--target", "shadertoy", "-o", out)
     assert res.returncode == 0, res.stderr
     assert "is animated" in res.stderr and "t = 0" in res.stderr
-    from sdfc.frontend.animation import Animation
+    from sdfc.scene import Animation
 
     assert out.read_text() == export.compile(Animation.load(spin).scene(0.0), "shadertoy",
                                              name="spin")

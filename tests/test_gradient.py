@@ -1,4 +1,4 @@
-"""Analytic gradients (sdfc/gradient.py) against central differences: every row of
+"""Analytic gradients (sdfc/cpu/gradient.py) against central differences: every row of
 the table that gives a rule, random compositions of those rows under transforms,
 and the refusal (or fallback) for a scene with an op that has none."""
 

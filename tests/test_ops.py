@@ -179,7 +179,7 @@ def test_rounded_box_overall_size():
 
 def inside_points(scene, n=40000, seed=7):
     """Points inside the shape by an inside test that does not use the bounding
-    rules (each warp's child at the warped point, sdfc.reference.eval_tree
+    rules (each warp's child at the warped point, sdfc.cpu.reference.eval_tree
     without posts), drawn in the scene's box and around it, with that test's
     values; also the points surely outside and the scene's size."""
     pts, size = compare.sample_points(scene, n, seed=seed)

@@ -25,8 +25,8 @@ from ..core import files
 from ..core.errors import ManifestError, SceneError, SdfcError, UsageError, one_line
 from ..core.errors import escape as _escape
 from ..core.outputs import AOVS, EXTENSIONS, VIDEO_FORMATS
-from ..frontend.animation import Animation
-from ..frontend.settings import MAX_SIZE, RenderSettings
+from ..frontend.settings import MAX_SIZE, Camera, RenderSettings
+from ..scene import Animation
 
 FIELDS = ("scenes", "frames", "cameras", "params", "sweep", "sizes", "aovs", "bits",
           "compression", "depth_range", "backend", "output", "video", "contact_sheet",
@@ -546,8 +546,6 @@ def _named_list(value: Any, where: str, what: str, noun: str, parse) -> list[tup
 
 
 def _camera(item: dict, where: str) -> dict:
-    from ..frontend.settings import Camera
-
     fields = {p.name: p for p in Camera.FIELDS}
     for key, value in item.items():
         if key == "path":

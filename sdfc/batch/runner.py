@@ -44,11 +44,16 @@ from dataclasses import dataclass, replace
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
+from urllib.parse import urlsplit
+
+import numpy as np
+from tqdm import tqdm
 
 from ..core import files, outputs
 from ..core.errors import BatchError, GLContextError, SdfcError, UsageError, one_line
-from ..frontend.animation import Animation
-from .manifest import Job, Plan, Sequence
+from ..gl import runner as gl
+from ..scene import Animation
+from .manifest import Job, Plan, Sequence, check_report
 
 DIED = "its worker process died (killed, or out of memory)"
 
@@ -148,8 +153,6 @@ def _animation(job: Job) -> Animation:
 
 
 def _programs() -> int:
-    from ..gl import runner as gl
-
     return gl.program_count()
 
 
@@ -200,8 +203,6 @@ def _init_worker(devices: tuple[int, ...], counter: Any, parent: int) -> None:
             i = counter.value
             counter.value += 1
         os.environ["SDFC_DEVICE"] = str(devices[i % len(devices)])
-    import numpy as np
-
     np.seterr(all="ignore")
 
 
@@ -396,8 +397,6 @@ class Dask:
 def _check_reachable(address: str) -> None:
     """Fail at once, with a clear message, when nothing listens at a tcp:// address
     (Dask itself would retry until its timeout)."""
-    from urllib.parse import urlsplit
-
     parts = urlsplit(address if "://" in address else f"tcp://{address}")
     if parts.scheme != "tcp":
         return
@@ -426,8 +425,6 @@ class Progress:
         self.bar = None
         self.quiet = quiet
         if not quiet and hasattr(self.stream, "isatty") and self.stream.isatty():
-            from tqdm import tqdm
-
             self.bar = tqdm(total=total, unit="frame", desc="sdfc batch", file=self.stream,
                             dynamic_ncols=True)
 
@@ -592,8 +589,6 @@ def _write_report(path: str, report: dict, progress: Progress) -> str | None:
     """Write the report at ``path``; when it cannot be written there (a read-only
     folder, a full disk, a file that is not an earlier report), in the temporary
     folder instead, saying so: the path written, or None."""
-    from .manifest import check_report
-
     text = json.dumps(report, indent=1) + "\n"
     try:
         Path(path).parent.mkdir(parents=True, exist_ok=True)

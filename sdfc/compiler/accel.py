@@ -58,6 +58,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core import ops
+from ..core.helpers import HELPERS
+from ..core.literals import literal32
 from .lower import LNode
 
 STRATEGIES = ("auto", "inline", "grid")
@@ -199,8 +201,6 @@ def build(node: LNode, name: str, base: int) -> Group:
     # Each child's distance at its box centre x bounds it above everywhere:
     # d(p) <= |p - x| + d(x) (an exact distance is 1-Lipschitz).
     centres = 0.5 * (los + his)
-    from ..cpu.reference import HELPERS
-
     at_centre = _child_distances(data, kinds, widths, centres, HELPERS)
     cells, lists = _cell_lists(lo, cell, dims, los, his, centres, at_centre,
                                radius + 1e-6 * extent)
@@ -333,8 +333,6 @@ def texels(group: Group) -> int:
 # ------------------------------------------------------------------ GLSL
 
 def _vec(v) -> str:
-    from ..glsl.codegen import literal32
-
     return "vec3(" + ", ".join(literal32(x) for x in v) + ")"
 
 
@@ -345,8 +343,6 @@ def glsl(g: Group | BlendGroup) -> str:
 
 def glsl_union(g: Group) -> str:
     """``vec4 <name>(vec3 p)``: the group's value at p."""
-    from ..glsl.codegen import literal32
-
     branches = []
     for k, (kind, widths) in enumerate(zip(g.kinds, g.widths, strict=True)):
         args = ", ".join(f"sdc_texel(i + {ARGS + j}){'.xyzw'[:1 + w] if w < 4 else ''}"
@@ -519,8 +515,6 @@ def glsl_blend(g: BlendGroup) -> str:
     slopes along the segment (each blob counted in the cell holding the point
     of the segment nearest its centre) and how far the segment surely stays in
     a support."""
-    from ..glsl.codegen import literal32
-
     nx, ny, nz = g.dims
     head = f"""    vec3 lo = {_vec(g.lo)};
     vec3 hi = lo + {literal32(g.cell)} * vec3({nx}.0, {ny}.0, {nz}.0);

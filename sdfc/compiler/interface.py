@@ -1,5 +1,6 @@
 """The values of the tracer's uniforms for one frame, the sub-pixel pattern
-of supersampling and the images read back from the tracer's outputs.
+of supersampling and the images read back from the tracer's outputs; the
+``Frame`` those are computed from.
 
 Both the GL runner and the numpy reference read these, so the two trace with
 exactly the same numbers (camera basis, 1/L, epsilon, lights, sub-pixel
@@ -8,24 +9,70 @@ offsets...) and assemble their images the same way.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import warnings
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from functools import cache
-from typing import TYPE_CHECKING
+from typing import Any
 
 import numpy as np
 
-from ..core.errors import TracerWarning
-from ..frontend.settings import SHADINGS, TRACERS, RenderSettings
+from ..core.errors import SceneError, TracerWarning
+from ..core.ir import Program
+from ..core.nodes import Node
+from ..frontend.settings import SHADINGS, TRACERS, Background, Camera, Light, RenderSettings
 from . import accel
+from .linearize import linearize
+from .lower import lower
 
-if TYPE_CHECKING:
-    from ..scene import Scene
+
+@dataclass(frozen=True)
+class Frame:
+    """What the stages after the compiler read of a scene: the tree, its compiled
+    program and how it is viewed.  ``sdfc.Scene.frame`` makes one; the runners
+    and exports take it instead of the ``Scene`` facade."""
+
+    root: Node
+    program: Program
+    camera: Camera
+    lights: tuple[Light, ...]
+    background: Background
+    settings: RenderSettings
+    source: str | None = None
+
+    @property
+    def lipschitz(self) -> float:
+        return self.program.lipschitz
+
+    @property
+    def exact(self) -> bool:
+        return self.program.exact
+
+    def replace(self, **changes: Any) -> Frame:
+        """A copy with some fields changed, compiled again if the ``accel`` setting changes."""
+        out = dataclasses.replace(self, **changes)
+        if "program" not in changes and out.settings.accel != self.settings.accel:
+            out = dataclasses.replace(out, program=compile_program(out.root, out.settings.accel,
+                                                                   out.source))
+        return out
 
 
-def frame_uniforms(scene: Scene, opts: RenderSettings, curvature: bool = False,
+def compile_program(root: Node, accel_strategy: str = "auto",
+                    source: str | None = None) -> Program:
+    """The lowered, linearized ``root``, large unions accelerated as
+    ``accel_strategy`` says; errors name ``source`` (the scene file)."""
+    try:
+        return linearize(lower(root), accel_strategy)
+    except SceneError as exc:
+        if source and not exc.source:
+            raise exc.with_source(source) from None
+        raise
+
+
+def frame_uniforms(scene: Frame, opts: RenderSettings, curvature: bool = False,
                    offset: Sequence[float] = (0.0, 0.0)) -> dict[str, object]:
     """Uniform name -> value (numpy float32 arrays, Python ints).
 
@@ -84,14 +131,14 @@ def frame_modes(opts: RenderSettings, curvature: bool = False) -> dict[str, obje
             "sdc_curvature": wants_curvature(opts, curvature)}
 
 
-def _max_segment(scene: Scene, opts: RenderSettings) -> float:
+def _max_segment(scene: Frame, opts: RenderSettings) -> float:
     """The segment tracer's longest candidate: a few cells of a blend grid,
     whose local bound walks at most accel.DDA_CELLS cells (else unbounded)."""
     cells = [g.cell for g in scene.program.groups if isinstance(g, accel.BlendGroup)]
     return accel.SEGMENT_CELLS * min(cells) if cells else 4.0 * opts.max_distance
 
 
-def _box(scene: Scene, opts: RenderSettings) -> dict[str, np.ndarray]:
+def _box(scene: Frame, opts: RenderSettings) -> dict[str, np.ndarray]:
     """The scene's bounding box for the segment tracer's clip, grown by the
     width of the hit band at the farthest distance; unbounded sides are put
     beyond anything a ray reaches."""

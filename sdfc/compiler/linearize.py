@@ -10,83 +10,14 @@ array of vec4s: the generated text depends on the shape of the scene only.
 from __future__ import annotations
 
 from collections import Counter
-from dataclasses import dataclass
 
 import numpy as np
 
 from ..core import ops
+from ..core.ir import Function, Line, Program, Slot, callees_first
+from . import accel as accel_mod
 from .lower import LNode, Lowered
-
-
-@dataclass(frozen=True)
-class Slot:
-    """A number (``width`` floats) stored at ``index``.xyzw[offset:]."""
-
-    index: int
-    offset: int
-    width: int
-    value: tuple
-
-    def swizzle(self) -> str:
-        return "xyzw"[self.offset:self.offset + self.width]
-
-
-@dataclass(frozen=True)
-class Line:
-    """``dst = wrap(helper(args..., slots...))``.
-
-    ``type`` is ``point`` (vec3), ``dist`` (vec4: distance and colour),
-    ``field`` (vec2: a blob's field and support distance) or ``scalar``
-    (float); ``op`` names the table row or lowered form it comes from;
-    ``helper`` is the GLSL function (numpy twin in the reference), except for
-    the forms written inline: ``input``, ``translate`` (p - offset), ``call``
-    (of ``callee``), ``group`` (an acceleration group ``callee``, see
-    sdfc/accel.py) and ``group_bound`` (that group's local bound).
-    """
-
-    dst: int
-    type: str
-    op: str
-    args: tuple[int, ...]
-    slots: tuple[Slot, ...] = ()
-    callee: str = ""
-    helper: str = ""
-    wrap: str = ""
-
-
-@dataclass(frozen=True)
-class Function:
-    name: str
-    lines: tuple[Line, ...]
-    result: int
-    comment: str
-    digest: bytes = b""  # of the lowered node the function computes
-
-
-@dataclass(frozen=True)
-class Program:
-    """The whole scene as SSA: ``functions[-1]`` is the scene function and
-    ``bound`` its local Lipschitz bound along a segment (sdfc/segment.py)."""
-
-    functions: tuple[Function, ...]
-    slots: int
-    values: np.ndarray  # (slots, 4) float64
-    lowered: Lowered
-    bound: tuple[Function, ...]  # sdc_bound last
-    groups: tuple = ()  # accel.Group, evaluated from ``table``
-    table: np.ndarray | None = None  # (rows, accel.TEX_WIDTH, 4) float32
-
-    @property
-    def lipschitz(self) -> float:
-        return self.lowered.root.lipschitz
-
-    @property
-    def exact(self) -> bool:
-        return self.lowered.root.exact
-
-    @property
-    def bounds(self):
-        return self.lowered.root.bounds
+from .segment import bound_functions
 
 
 class _Packer:
@@ -184,8 +115,6 @@ def linearize(lowered: Lowered, accel: str = "auto") -> Program:
     strategy for large unions (``accel.STRATEGIES``): ``auto`` puts those of
     ``accel.GROUP_MIN`` or more primitives on a grid, ``grid`` every eligible
     one, ``inline`` none."""
-    from . import accel as accel_mod
-
     if accel not in accel_mod.STRATEGIES:
         raise ValueError(f"unknown acceleration {accel!r}; expected one of "
                          f"{', '.join(accel_mod.STRATEGIES)}")
@@ -300,7 +229,6 @@ def linearize(lowered: Lowered, accel: str = "auto") -> Program:
         done[name] = body(node, name)
         order.append(name)
     functions = [done[n] for n in callees_first(done, order)] + [main]
-    from .segment import bound_functions  # it builds on this module's lines
 
     blends = {k: g for k, g in groups.items() if isinstance(g, accel_mod.BlendGroup)}
     bound = bound_functions(lowered, packer.put, set(groups) - set(blends), blends)
@@ -308,23 +236,3 @@ def linearize(lowered: Lowered, accel: str = "auto") -> Program:
     found = tuple(groups.values())
     return Program(tuple(functions), len(packer.data), values, lowered, bound, found,
                    accel_mod.table(list(found)) if found else None)
-
-
-def callees_first(done: dict[str, Function], order: list[str]) -> list[str]:
-    """Function names ordered so that each comes after every function it calls."""
-    out: list[str] = []
-    placed: set[str] = set()
-    for start in order:
-        stack = [(start, False)]
-        while stack:
-            name, expanded = stack.pop()
-            if name in placed:
-                continue
-            if expanded:
-                placed.add(name)
-                out.append(name)
-                continue
-            stack.append((name, True))
-            stack.extend((line.callee, False) for line in done[name].lines
-                         if line.callee and line.callee not in placed)
-    return out

@@ -14,56 +14,14 @@ from __future__ import annotations
 
 import hashlib
 import struct
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..core import ops
 from ..core.errors import SceneError
-from ..core.nodes import Node
+from ..core.ir import KIND_OF_CATEGORY, LNode, Lowered
+from ..core.nodes import Node, build
 from ..core.ops import Box
-
-# Lowered kinds: the row categories, plus the forms the compiler introduces.
-KIND_OF_CATEGORY = {"primitive": "prim", "combinator": "comb", "modifier": "mod",
-                    "warp": "warp", "field": "field", "blend": "blend"}
-
-
-@dataclass(frozen=True, eq=False)
-class LNode:
-    """A lowered node.
-
-    ``kind`` is ``prim``, ``comb``, ``mod``, ``warp``, ``field`` or ``blend``
-    (``op`` names the table row and ``args`` holds the helper's numbers),
-    ``translate`` or ``affine`` (``args`` holds the offset, or the three rows
-    of the inverse matrix; ``scale`` the distance factor or None), or
-    ``paint`` (``args`` holds the colour).
-    """
-
-    kind: str
-    op: str
-    args: tuple
-    children: tuple[LNode, ...]
-    scale: float | None = None
-    lipschitz: float = 1.0
-    exact: bool = True
-    bounds: Box = ops.INF_BOX
-    forward: np.ndarray | None = field(default=None, repr=False)  # xform: world matrix
-    digest: bytes = b""
-
-    def shape(self) -> tuple:
-        """What the generated code depends on (numbers excluded)."""
-        return (self.kind, self.op, self.scale is not None, len(self.children))
-
-
-@dataclass(frozen=True)
-class Lowered:
-    """The lowered DAG and what the compiler reports about it."""
-
-    root: LNode
-    nodes_in: int        # nodes of the tree as written
-    nodes_unique: int    # distinct subtrees of the tree
-    nodes_lowered: int   # distinct lowered nodes (after fusion and dedup)
-    inexact: tuple[str, ...]  # ops whose result is only a bound though their children are exact
 
 
 class _Interner:
@@ -122,7 +80,7 @@ def _lower_node(node: Node, kids: list[LNode], intern: _Interner,
     spec = node.spec
     params = node.param_dict()
     if spec.expand is not None:
-        sub = _lower_tree(spec.expand(params, node.children), intern, inexact, {})
+        sub = _lower_tree(build(spec.expand(params, node.children)), intern, inexact, {})
         low = LNode(sub.kind, sub.op, sub.args, sub.children, sub.scale,
                     lipschitz=spec.lipschitz(params, kids), exact=spec.exact(params, kids),
                     bounds=spec.bounds(params, kids), forward=sub.forward)

@@ -26,8 +26,8 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from ..core import ops
+from ..core.ir import Function, Line, callees_first
 from ..frontend.sceneio import deep_recursion
-from .linearize import Function, Line, callees_first
 from .lower import LNode, Lowered
 
 START, DIRECTION, LENGTH = 0, 1, 2

@@ -103,12 +103,6 @@ def stale_temporaries(folder: str | os.PathLike) -> list[Path]:
     return sorted(out)
 
 
-def temporary_target(path: str | os.PathLike) -> str | None:
-    """The file name a temporary file of ``write_bytes`` stands for, or None."""
-    m = _TEMP_RE.match(Path(path).name)
-    return m.group("name") if m else None
-
-
 def _alive(pid: int) -> bool:
     if pid == os.getpid():
         return True

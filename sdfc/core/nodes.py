@@ -14,8 +14,6 @@ import struct
 from collections.abc import Iterator, Sequence
 from typing import Any
 
-import numpy as np
-
 from . import ops
 from .errors import SceneError
 from .params import warn_if_radians
@@ -49,14 +47,6 @@ class Node:
 
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError("sdfc nodes are immutable")
-
-    def __call__(self, points: Any) -> np.ndarray:
-        """The field at ``points`` (an (N, 3) array): distances, shape (N,), float32,
-        from the numpy reference, as ``sdfc.Scene(node).distance(points)``; like
-        ``f(points)`` of fogleman/sdf (which returns (N, 1))."""
-        from ..scene import Scene
-
-        return Scene(self).distance(points)
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Node) and other.digest == self.digest
@@ -118,6 +108,16 @@ class Node:
             stack.append((node, True))
             stack.extend((c, False) for c in reversed(node.children) if c.digest not in seen)
         return order
+
+
+def build(description: Node | tuple) -> Node:
+    """The node a macro row's ``expand`` describes: a ``Node``, or ``(op, params,
+    children)`` with each child described the same way (expansions are two
+    levels deep, so this recursion is bounded)."""
+    if isinstance(description, Node):
+        return description
+    op, params, children = description
+    return make(op, params, [build(c) for c in children])
 
 
 def make(op: str, params: dict, children: Sequence[Node] = (), color=None,

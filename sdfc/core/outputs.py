@@ -11,13 +11,16 @@ AOVs (arbitrary output variables) of a render and their files: see ``AOV_DOC``;
 from __future__ import annotations
 
 import io
+import json
 import math
 import os
 import shutil
 from collections.abc import Sequence
 from pathlib import Path
 
+import imageio.v3 as iio
 import numpy as np
+import png as pypng
 from PIL import Image, ImageDraw, ImageFont
 
 from .errors import UsageError
@@ -146,8 +149,6 @@ def png_uint(pixels: np.ndarray, level: int = 6) -> bytes:
         Image.fromarray(np.ascontiguousarray(pixels), mode).save(buf, format="PNG",
                                                                  compress_level=level)
         return buf.getvalue()
-    import png as pypng  # Pillow writes no 16-bit RGB PNG
-
     h, w = pixels.shape[:2]
     planes = 1 if pixels.ndim == 2 else pixels.shape[2]
     writer = pypng.Writer(w, h, greyscale=planes == 1, bitdepth=16, compression=level)
@@ -169,8 +170,6 @@ def read_rgb8(path: str | os.PathLike) -> np.ndarray:
     if not (data[:8] == b"\x89PNG\r\n\x1a\n" and data[24] == 16):
         with Image.open(io.BytesIO(data)) as im:
             return np.asarray(im.convert("RGB"))
-    import png as pypng  # Pillow reads 16-bit RGB as 8 bits by truncation
-
     w, h, rows, info = pypng.Reader(bytes=data).asDirect()
     planes = info["planes"]
     data = np.vstack([np.asarray(r, dtype=np.uint32) for r in rows]).reshape(h, w, planes)
@@ -182,8 +181,6 @@ def read_rgb8(path: str | os.PathLike) -> np.ndarray:
 
 def video(frames: Sequence[np.ndarray], suffix: str, fps: float) -> bytes:
     """An animated GIF or an MP4 (H.264) of RGB uint8 frames."""
-    import imageio.v3 as iio
-
     if not frames:
         raise UsageError("a video needs at least one frame")
     if suffix == ".gif":
@@ -268,8 +265,6 @@ def is_complete(path: str | os.PathLike) -> bool:
                 shape, _, dtype = read(fh)
                 return size - fh.tell() == math.prod(shape) * dtype.itemsize
             if suffix == ".json":
-                import json
-
                 json.loads(fh.read())
                 return True
         return True

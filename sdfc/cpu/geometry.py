@@ -3,7 +3,7 @@
 Everything here evaluates the field in float64 with the numpy reference
 (``reference.evaluate`` of the compiled lines, the field ``scene.distance``
 returns and the renderer traces), so finite differences are not drowned by
-float32 rounding and agree with the analytic gradient of ``sdfc.gradient``,
+float32 rounding and agree with the analytic gradient of ``sdfc.cpu.gradient``,
 which differentiates the same lines.  (The tree walk ``reference.eval_tree``
 gives the same field except under a fused chain of non-uniform scales, whose
 distance factor is the smallest singular value of the product rather than the
@@ -17,27 +17,22 @@ convex body: a sphere of radius r has H = 1/r and Gaussian curvature K = 1/r^2.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
+from ..compiler.interface import Frame
 from ..core.errors import UsageError
-
-if TYPE_CHECKING:
-    from ..scene import Scene
+from .reference import evaluate
 
 GRAD_STEP = 1e-5
 HESS_STEP = 1e-3
 
 
-def field(scene: Scene, points: np.ndarray) -> np.ndarray:
+def field(scene: Frame, points: np.ndarray) -> np.ndarray:
     """f at ``points`` ((N, 3)), float64, from the compiled lines."""
-    from .reference import evaluate
-
     return evaluate(scene.program, np.asarray(points, np.float64))[:, 0]
 
 
-def gradient(scene: Scene, points: np.ndarray, h: float = GRAD_STEP) -> np.ndarray:
+def gradient(scene: Frame, points: np.ndarray, h: float = GRAD_STEP) -> np.ndarray:
     """grad f at ``points`` by central differences: (f(p + h e_i) - f(p - h e_i)) / 2h."""
     p = np.asarray(points, np.float64)
     taps = np.concatenate([p + h * e for e in np.eye(3)] + [p - h * e for e in np.eye(3)])
@@ -45,7 +40,7 @@ def gradient(scene: Scene, points: np.ndarray, h: float = GRAD_STEP) -> np.ndarr
     return ((f[:3] - f[3:]) / (2 * h)).T
 
 
-def hessian(scene: Scene, points: np.ndarray, h: float = HESS_STEP) -> np.ndarray:
+def hessian(scene: Frame, points: np.ndarray, h: float = HESS_STEP) -> np.ndarray:
     """(N, 3, 3) second derivatives of f by central differences of step ``h``."""
     p = np.asarray(points, np.float64)
     e = np.eye(3) * h
@@ -61,7 +56,7 @@ def hessian(scene: Scene, points: np.ndarray, h: float = HESS_STEP) -> np.ndarra
     return out
 
 
-def project(scene: Scene, points: np.ndarray, tol: float = 1e-9,
+def project(scene: Frame, points: np.ndarray, tol: float = 1e-9,
             max_iter: int = 50) -> tuple[np.ndarray, np.ndarray]:
     """Newton steps p <- p - f(p) grad f / |grad f|^2 from each point towards S.
 
@@ -78,7 +73,7 @@ def project(scene: Scene, points: np.ndarray, tol: float = 1e-9,
     return p, np.abs(field(scene, p))
 
 
-def curvature(scene: Scene, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def curvature(scene: Frame, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Gaussian K and mean H curvature of the level set of f through each point.
 
     K = g^T adj(Hf) g / |g|^4 and H = (|g|^2 tr(Hf) - g^T Hf g) / (2 |g|^3), g =

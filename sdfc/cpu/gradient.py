@@ -5,7 +5,7 @@
 its Jacobian with respect to the input point (an (N, 3, 3) array) and every
 distance value its gradient ((N, 3)), computed in the same pass as the values,
 in float64.  Each line's local derivative comes from its row's ``gradient``
-rule in the operation table (see ``sdfc/ops/core.py`` for the signature per
+rule in the operation table (see ``sdfc/core/ops/core.py`` for the signature per
 category) and is chained with its arguments' derivatives:
 
 - a primitive at the point q with Jacobian J:    grad = J^T grad_q f(q)
@@ -27,17 +27,15 @@ back to central differences.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
-from ..compiler.linearize import Function, Line, Program
+from ..compiler.interface import Frame
 from ..core import ops
 from ..core.errors import SdfcError, UsageError
+from ..core.helpers import HELPERS, np_affine
+from ..core.ir import Function, Line, Program
 from ..frontend.sceneio import deep_recursion
-
-if TYPE_CHECKING:
-    from ..scene import Scene
+from . import geometry
 
 METHODS = ("auto", "analytic", "central")
 
@@ -111,8 +109,6 @@ def analytic_gradient(program: Program, points: np.ndarray) -> np.ndarray:
 
 def _run(fns: dict[str, Function], fn: Function, p: np.ndarray,
          jac: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    from .reference import HELPERS, np_affine
-
     dtype = p.dtype
     vals: dict[int, np.ndarray] = {0: p}
     ders: dict[int, np.ndarray] = {0: jac}
@@ -165,13 +161,11 @@ def _chain(category: str, rule, args: list, dargs: list, consts: list) -> np.nda
     raise NoGradientRule(category)  # field, blend: no forward rule defined
 
 
-def scene_gradient(scene: Scene, points: np.ndarray, method: str = "auto") -> np.ndarray:
+def scene_gradient(scene: Frame, points: np.ndarray, method: str = "auto") -> np.ndarray:
     """grad f at ``points`` by ``method``: ``analytic`` (this module; raises
     ``NoGradientRule``), ``central`` (``geometry.gradient``, central differences of
     the tree walk) or ``auto`` (analytic when every op of the scene has a rule, else
     central)."""
-    from . import geometry
-
     if method not in METHODS:
         raise UsageError(f"unknown gradient method {method!r}; expected one of "
                          f"{', '.join(METHODS)}")

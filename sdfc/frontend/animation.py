@@ -29,14 +29,23 @@ import bisect
 import math
 import os
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+from ..core import files, ops
 from ..core.errors import SceneError, UsageError
 from ..core.errors import escape as _escape
 from ..core.params import Param, finite_number
-
-if TYPE_CHECKING:
-    from ..scene import Scene
+from . import sceneio
+from .settings import (
+    ANIMATION_FIELDS,
+    DEFAULT_FPS,
+    Background,
+    Camera,
+    Light,
+    RenderSettings,
+    check_block,
+    check_fields,
+)
 
 INTERPOLATIONS = ("linear", "smooth", "spline", "step")
 INTERPOLATION_DOC = {
@@ -53,14 +62,6 @@ PATH_DOC = {
     "turntable": "the scene turns about the axis through the target in front of a fixed "
                  "camera and fixed lights",
 }
-DEFAULT_FPS = 24.0
-
-ANIMATION_FIELDS = (
-    Param("duration", "float", "length of the animation in seconds (default: the last key "
-          "time or the camera path's period)", None, minimum=0.0, exclusive=True),
-    Param("fps", "float", "frames per second; frame f is at time f / fps", DEFAULT_FPS,
-          minimum=0.0, maximum=1000.0, exclusive=True),
-)
 PATH_FIELDS = (
     Param("type", "enum", "the kind of path: " + "; ".join(f"{k}: {v}" for k, v in
                                                            PATH_DOC.items()),
@@ -115,12 +116,12 @@ class CameraPath:
         return (self.phase + 360.0 * time / self.period) % 360.0
 
 
-class Animation:
+class Timeline:
     """A scene file's data with its animated values found and checked once.
 
-    ``at(time)`` gives the plain scene dict of an instant, ``scene(time)`` the
-    validated ``Scene``; ``frames`` are the frame numbers the animation has
-    and ``time_of(frame)`` the time of one.
+    ``at(time)`` gives the plain scene dict of an instant; ``frames`` are the
+    frame numbers the animation has and ``time_of(frame)`` the time of one.
+    ``sdfc.scene.Animation`` adds the validated ``Scene`` of an instant.
     """
 
     def __init__(self, data: dict, source: str = "<dict>") -> None:
@@ -144,11 +145,8 @@ class Animation:
         self.duration = float(duration)
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> Animation:
+    def load(cls, path: str | os.PathLike) -> Timeline:
         """Read a scene file (animated or not)."""
-        from ..core import files
-        from . import sceneio
-
         name = str(path)
         return cls(sceneio.parse(files.read_text(path), name), name)
 
@@ -190,73 +188,29 @@ class Animation:
             raise exc.with_source(self.source) from None
         return out
 
-    def scene(self, time: float = 0.0) -> Scene:
-        """The validated ``Scene`` at ``time``; errors name the file and the time."""
-        from . import sceneio
+    def where(self, time: float) -> str:
+        """How errors name the scene at ``time``: the file, and the time if animated."""
+        return self.source if not self.animated else f"{self.source} at t={time:g} s"
 
-        where = self.source if not self.animated else f"{self.source} at t={time:g} s"
-        try:
-            return sceneio.load(self.at(time)).replace(source=where)
-        except SceneError as exc:
-            path = exc.path
-            if self.path is not None and self.path.type == "turntable":
-                # Name the node as the file has it, not under the turntable's wrapper.
-                if path == _WRAPPED or path.startswith(_WRAPPED + "/"):
-                    path = "/scene" + path[len(_WRAPPED):]
-            raise SceneError(path, exc.expected, exc.got, where,
-                             show_got=exc.show_got) from None
-
-    def frame(self, frame: int) -> Scene:
-        """The validated ``Scene`` of frame number ``frame``."""
-        return self.scene(self.time_of(frame))
-
-    def uniform_table(self, frames: range | None = None, width: int | None = None,
-                      height: int | None = None) -> dict[str, Any]:
-        """Every uniform of the tracer at each frame, for an export that plays the
-        animation from a table (shader code is the same for every frame: only
-        numbers move).  Returns ``{"time": (F,) array, "source": the GLSL,
-        name: (F, ...) array}``; raises ``SceneError`` if the scene's shape (and
-        so its GLSL) changes during the animation."""
-        import numpy as np
-
-        from ..compiler.interface import frame_uniforms
-
-        frames = self.frames if frames is None else frames
-        rows: dict[str, list] = {}
-        source = None
-        for f in frames:
-            scene = self.frame(f)
-            glsl = scene.compile()
-            if source is None:
-                source = glsl
-            elif glsl != source:
-                raise SceneError("/", "a scene whose shape stays the same in every frame "
-                                 f"(frame {f} compiles to other code than frame "
-                                 f"{frames[0]})", source=self.source, show_got=False)
-            opts = scene.settings.replace(width=width, height=height)
-            for name, value in frame_uniforms(scene, opts).items():
-                rows.setdefault(name, []).append(value)
-        table: dict[str, Any] = {k: np.array(v) for k, v in rows.items()}
-        table["time"] = np.array([self.time_of(f) for f in frames])
-        table["source"] = source
-        return table
+    def renamed(self, exc: SceneError, time: float) -> SceneError:
+        """``exc``, raised by the scene at ``time``, naming the file and the time,
+        and the node as the file has it."""
+        path = exc.path
+        if self.path is not None and self.path.type == "turntable":
+            # Name the node as the file has it, not under the turntable's wrapper.
+            if path == _WRAPPED or path.startswith(_WRAPPED + "/"):
+                path = "/scene" + path[len(_WRAPPED):]
+        return SceneError(path, exc.expected, exc.got, self.where(time), show_got=exc.show_got)
 
 
 def at(data: dict, time: float, source: str = "<dict>") -> dict:
     """The plain scene dict of the (possibly animated) scene ``data`` at ``time``."""
-    return Animation(data, source).at(time)
-
-
-def check_block(data: Any, path: str = "/animation") -> dict:
-    """Validate the top-level ``animation`` object; returns its checked fields."""
-    return _check_fields(data, path, ANIMATION_FIELDS)
+    return Timeline(data, source).at(time)
 
 
 # ------------------------------------------------------------------ finding tracks
 def _find_tracks(data: dict):
     """Every animated value of the scene dict, with its kind from the tables."""
-    from .settings import Background, Camera, Light, RenderSettings
-
     tables = {"camera": Camera.FIELDS, "background": Background.FIELDS,
               "render": RenderSettings.FIELDS}
     for name in _RECORDS:
@@ -279,9 +233,6 @@ def _find_tracks(data: dict):
 
 def _node_tracks(root: Any):
     """Animated parameters of a node tree (iterative: trees may be 1,000 deep)."""
-    from ..core import ops
-    from . import sceneio
-
     stack: list[tuple[Any, tuple]] = [(root, ("scene",))]
     while stack:
         node, where = stack.pop()
@@ -457,7 +408,7 @@ def _assign(root: dict, where: tuple, value: Any, copies: dict[tuple, Any]) -> N
 def _camera_path(camera: Any, duration: float | None) -> CameraPath | None:
     if not isinstance(camera, dict) or "path" not in camera:
         return None
-    fields = _check_fields(camera["path"], "/camera/path", PATH_FIELDS)
+    fields = check_fields(camera["path"], "/camera/path", PATH_FIELDS)
     if "type" not in fields:
         raise SceneError("/camera/path/type", "one of " + ", ".join(repr(t) for t in PATH_TYPES)
                          + " (required)", show_got=False)
@@ -473,8 +424,6 @@ def _camera_path(camera: Any, duration: float | None) -> CameraPath | None:
 
 def _follow(path: CameraPath, camera: dict, root: Any, time: float) -> dict:
     """The camera (and for a turntable the scene) at ``time``."""
-    from .settings import Camera
-
     fields = {p.name: p for p in Camera.FIELDS}
     target = fields["target"].check(camera.get("target", list(Camera.target)), "/camera/target")
     angle = path.angle(time)
@@ -554,17 +503,6 @@ def block_schemas() -> tuple[dict, dict]:
 
 
 # ------------------------------------------------------------------ helpers
-def _check_fields(data: Any, path: str, params: tuple[Param, ...]) -> dict:
-    if not isinstance(data, dict):
-        raise SceneError(path, "an object", data)
-    known = {p.name: p for p in params}
-    for key in data:
-        if key not in known:
-            raise SceneError(f"{path}/{_escape(key)}", "one of the fields " + ", ".join(known),
-                             data[key])
-    return {k: known[k].check(v, f"{path}/{k}") for k, v in data.items()}
-
-
 def _number(value: Any) -> float | None:
     return finite_number(value)
 

@@ -53,19 +53,3 @@ def as_json() -> list[dict]:
                          **({} if p.required else {"default": p.to_json(p.default)})}
                         for p in op.params]} for op in ops.OPS]
 
-
-def settings_markdown() -> str:
-    """The README's tables of the scene file's camera, lights, background and render fields."""
-    from .settings import Background, Camera, Light, RenderSettings
-
-    out = []
-    for key, record in (("camera", Camera), ("lights[]", Light), ("background", Background),
-                        ("render", RenderSettings)):
-        out.append(f"`{key}`:\n")
-        out.append("| field | accepts | default | meaning |")
-        out.append("| --- | --- | --- | --- |")
-        for p in record.FIELDS:
-            default = "-" if p.required or p.default is None else _value(p.default)
-            out.append(f"| `{p.name}` | {p.expected()} | {default} | {p.doc} |")
-        out.append("")
-    return "\n".join(out)

@@ -8,7 +8,6 @@ before parsing, with the path where the cap was crossed.
 from __future__ import annotations
 
 import json
-import os
 import re
 import sys
 import warnings
@@ -16,12 +15,14 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
 
-from ..core import files, ops
+import numpy as np
+
+from ..core import files
 from ..core.errors import SceneError
 from ..core.errors import escape as _escape
 from ..core.nodes import MAX_DEPTH, Node, make
 from ..core.params import AngleUnitWarning
-from .settings import Background, Camera, Light, RenderSettings
+from .settings import Background, Camera, Light, RenderSettings, check_block
 
 TOP_LEVEL = ("scene", "defs", "camera", "lights", "background", "render", "animation")
 DEF_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]{0,63}")  # the whole name: fullmatch
@@ -32,22 +33,6 @@ _JSON_DEPTH = 2 * MAX_DEPTH + 1
 # Most node objects a scene file may hold (documented cap): 100,000 nodes (50,000
 # translated spheres, a 7 MB file) load and compile in about 20 s and 0.5 GB.
 MAX_NODES = 100_000
-
-
-def load(source: str | os.PathLike | dict) -> Scene:  # noqa: F821
-    """Load a scene from a JSON file path or from an already parsed dict."""
-    from ..scene import Scene
-
-    if isinstance(source, dict):
-        return _from_dict(source, "<dict>", Scene)
-    return loads(files.read_text(source), str(source))
-
-
-def loads(text: str, source: str = "<string>") -> Scene:  # noqa: F821
-    """Load a scene from JSON text; ``source`` names it in errors."""
-    from ..scene import Scene
-
-    return _from_dict(parse(text, source), source, Scene)
 
 
 def parse(text: str, source: str = "<string>") -> Any:
@@ -64,7 +49,10 @@ def parse(text: str, source: str = "<string>") -> Any:
                          f"{exc.msg})", source=source, show_got=False) from None
 
 
-def _from_dict(data: Any, source: str, scene_cls) -> Scene:  # noqa: F821
+def scene_fields(data: Any, source: str = "<dict>") -> dict[str, Any]:
+    """The parts of the scene in the parsed scene file ``data`` (root, camera,
+    lights, background, settings, source), validated: the arguments of
+    ``sdfc.Scene``, which ``sdfc.load`` builds from them."""
     try:
         if not isinstance(data, dict):
             raise SceneError("/", "a JSON object with a \"scene\" field", data)
@@ -74,9 +62,7 @@ def _from_dict(data: Any, source: str, scene_cls) -> Scene:  # noqa: F821
                                  + ", ".join(TOP_LEVEL), data[key])
         if "scene" not in data:
             raise SceneError("/scene", "the root node (required)", show_got=False)
-        if "animation" in data:  # keyframes are evaluated before: see sdfc/animation.py
-            from .animation import check_block
-
+        if "animation" in data:  # keyframes are evaluated before: see animation.py
             check_block(data["animation"], "/animation")
         _check_count(data)
         with warnings.catch_warnings(record=True) as caught:  # named by the file below
@@ -111,8 +97,8 @@ def _from_dict(data: Any, source: str, scene_cls) -> Scene:  # noqa: F821
         background = Background.from_json(data.get("background", {}), "/background")
         render = RenderSettings.from_json(data.get("render", {}), "/render")
         kwargs = {} if lights_t is None else {"lights": lights_t}
-        return scene_cls(root, camera=camera, background=background, settings=render,
-                         source=None if source == "<dict>" else source, **kwargs)
+        return {"root": root, "camera": camera, "background": background, "settings": render,
+                "source": None if source == "<dict>" else source, **kwargs}
     except SceneError as exc:
         raise exc.with_source(source) from None
 
@@ -315,8 +301,6 @@ def _check_nesting(text: str) -> None:
 def _max_depth(text: str) -> int:
     """Deepest nesting of objects and arrays in JSON text (strings skipped); fast,
     in C: a regular expression and numpy."""
-    import numpy as np
-
     codes = np.frombuffer(_STRING.sub("", text).encode("utf-8", "replace"), np.uint8)
     steps = (((codes == 123) | (codes == 91)).astype(np.int32)
              - ((codes == 125) | (codes == 93)).astype(np.int32))
@@ -372,74 +356,3 @@ def _pointer(frames: list[list]) -> str:
     if len(parts) > 12:
         parts = parts[:6] + [f"...({len(parts) - 12} more)..."] + parts[-6:]
     return "/" + "/".join(parts)
-
-
-REF_SCHEMA = {"type": "object", "title": "ref", "required": ["ref"],
-              "additionalProperties": False,
-              "properties": {"ref": {"type": "string", "description": "name of a definition"},
-                             "color": ops.COLOR.schema()}}
-
-
-def _node_schema(variants: list[dict]) -> dict:
-    """A node: a reference, or an object whose ``op`` picks one variant.
-
-    Written as if/then on ``op`` rather than ``oneOf``: a validator then checks a
-    node's children against its own variant only, in time linear in the tree
-    (``oneOf`` tries every variant at every level, exponential in the depth)."""
-    names = [v["properties"]["op"]["const"] for v in variants]
-    rules: list[dict] = [
-        {"if": {"required": ["ref"]}, "then": REF_SCHEMA,
-         "else": {"required": ["op"], "properties": {"op": {"enum": names}}}},
-    ]
-    rules += [{"if": {"required": ["op"], "properties": {"op": {"const": name}}},
-               "then": variant} for name, variant in zip(names, variants, strict=True)]
-    return {"type": "object", "allOf": rules}
-
-
-def schema() -> dict:
-    """The JSON Schema (draft 2020-12) of scene files, generated from the table."""
-    variants = []
-    for op in ops.OPS:
-        props: dict = {"op": {"const": op.name, "description": op.doc}}
-        props.update({p.name: p.schema() for p in op.params})
-        props["color"] = ops.COLOR.schema()
-        required = ["op"] + [p.name for p in op.params if p.required]
-        if op.max_children != 0:
-            children: dict = {"type": "array", "items": {"$ref": "#/$defs/node"},
-                              "minItems": op.min_children}
-            if op.max_children is not None:
-                children["maxItems"] = op.max_children
-            props["children"] = children
-            required.append("children")
-        variants.append({"type": "object", "properties": props, "required": required,
-                         "additionalProperties": False, "title": op.name})
-    lights = {"type": "array", "items": Light.schema()}
-    from . import animation
-
-    animated, camera_path = animation.block_schemas()
-    records = [Camera.schema(), lights["items"], Background.schema(), RenderSettings.schema()]
-    for props in [v["properties"] for v in variants] + [r["properties"] for r in records]:
-        props.update({k: animation.animatable(v) for k, v in props.items()
-                      if k not in ("op", "children")})
-    records[0]["properties"]["path"] = {"$ref": "#/$defs/camera_path"}
-    return {
-        "$schema": "https://json-schema.org/draft/2020-12/schema",
-        "title": "sdfc scene",
-        "type": "object",
-        "additionalProperties": False,
-        "required": ["scene"],
-        "properties": {
-            "scene": {"$ref": "#/$defs/node", "description": "the root node"},
-            "defs": {"type": "object", "description": "named nodes, used by "
-                     "{\"ref\": NAME}; each becomes one GLSL function",
-                     "additionalProperties": {"$ref": "#/$defs/node"}},
-            "camera": records[0],
-            "lights": lights,
-            "background": records[2],
-            "render": records[3],
-            "animation": animated,
-        },
-        "$defs": {"node": _node_schema(variants),
-                  "keyframes": animation.keyframes_schema(),
-                  "camera_path": camera_path},
-    }

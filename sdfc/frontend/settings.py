@@ -13,6 +13,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ..core.errors import SceneError
+from ..core.errors import escape as _escape
 from ..core.params import Param, warn_if_radians
 
 TRACERS = ("march", "sphere", "enhanced", "segment")  # order = the tracer's uniform int
@@ -234,3 +235,32 @@ class RenderSettings(Record):
         values = {f.name: getattr(self, f.name) for f in fields(self)}
         values.update({k: v for k, v in changes.items() if v is not None})
         return RenderSettings(**values)
+
+
+# The top-level ``animation`` object of a scene file: checked by the static
+# loader (which ignores it otherwise) and read by sdfc.frontend.animation.
+DEFAULT_FPS = 24.0
+
+ANIMATION_FIELDS = (
+    Param("duration", "float", "length of the animation in seconds (default: the last key "
+          "time or the camera path's period)", None, minimum=0.0, exclusive=True),
+    Param("fps", "float", "frames per second; frame f is at time f / fps", DEFAULT_FPS,
+          minimum=0.0, maximum=1000.0, exclusive=True),
+)
+
+
+def check_block(data: Any, path: str = "/animation") -> dict:
+    """Validate the top-level ``animation`` object; returns its checked fields."""
+    return check_fields(data, path, ANIMATION_FIELDS)
+
+
+def check_fields(data: Any, path: str, params: tuple[Param, ...]) -> dict:
+    """The fields of the object ``data`` at ``path``, each checked by its row of ``params``."""
+    if not isinstance(data, dict):
+        raise SceneError(path, "an object", data)
+    known = {p.name: p for p in params}
+    for key in data:
+        if key not in known:
+            raise SceneError(f"{path}/{_escape(key)}", "one of the fields " + ", ".join(known),
+                             data[key])
+    return {k: known[k].check(v, f"{path}/{k}") for k, v in data.items()}

@@ -15,12 +15,12 @@ import hashlib
 import os
 from collections import OrderedDict
 from collections.abc import Callable
-from typing import TYPE_CHECKING
 
 import moderngl
 import numpy as np
 
 from ..compiler.interface import (
+    Frame,
     frame_modes,
     frame_uniforms,
     images,
@@ -32,9 +32,6 @@ from ..compiler.linearize import Program
 from ..core.errors import GLContextError, ShaderError
 from ..frontend.settings import RenderSettings
 from ..glsl import codegen as glsl
-
-if TYPE_CHECKING:
-    from ..scene import Scene
 
 INSTALL_HINT = ("install Mesa's EGL (Debian/Ubuntu: apt-get install libegl1 libegl-mesa0 "
                 "libgl1-mesa-dri) or your GPU vendor's driver")
@@ -186,7 +183,7 @@ def _scratch_framebuffer(ctx: moderngl.Context) -> moderngl.Framebuffer:
     return _scratch[id(ctx)]
 
 
-def render(scene: Scene, opts: RenderSettings,
+def render(scene: Frame, opts: RenderSettings,
            progress: Callable[[int, int], None] | None = None, curvature: bool = False,
            offset: tuple[float, float] | None = None,
            structure: str | None = None) -> dict[str, np.ndarray]:
@@ -215,7 +212,7 @@ def render(scene: Scene, opts: RenderSettings,
     return supersample(trace, opts)
 
 
-def _trace(prog: moderngl.Program, scene: Scene, opts: RenderSettings, curvature: bool,
+def _trace(prog: moderngl.Program, scene: Frame, opts: RenderSettings, curvature: bool,
            offset: tuple[float, float], progress: Callable[[int, int], None] | None,
            rows_before: int, rows: int) -> dict[str, np.ndarray]:
     """One pass of the tracer over the whole image."""

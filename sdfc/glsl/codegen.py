@@ -14,7 +14,6 @@ Numbers are read from the packed uniform array ``sdc_p`` unless
 
 from __future__ import annotations
 
-import math
 import re
 from collections.abc import Mapping
 from functools import cache
@@ -23,7 +22,8 @@ from pathlib import Path
 import numpy as np
 
 from ..compiler import accel
-from ..compiler.linearize import Function, Line, Program, Slot
+from ..core.ir import Function, Line, Program, Slot
+from ..core.literals import literal32
 
 # An installed wheel carries the helpers as sdfc/shaders; a checkout has them in
 # shaders/ beside the package.
@@ -117,33 +117,6 @@ _UNIFORM_RE = re.compile(r"^uniform (\w+) (\w+)(\[\w+\])?;$", re.M)
 def shader_file(name: str) -> str:
     """The text of a file in shaders/."""
     return (SHADER_DIR / name).read_text()
-
-
-def literal(x: float) -> str:
-    """A GLSL float literal that round-trips ``x``; refuses NaN and infinity."""
-    x = float(x)
-    if not math.isfinite(x):
-        raise ValueError(f"cannot write {x!r} as a GLSL literal")
-    text = repr(x)
-    if "e" in text and "." not in text.split("e")[0]:
-        mantissa, exponent = text.split("e")
-        text = f"{mantissa}.0e{exponent}"
-    elif "." not in text and "e" not in text:
-        text += ".0"
-    return text
-
-
-def literal32(x: float) -> str:
-    """The shortest GLSL float literal that a 32-bit float reads as
-    ``float32(x)``: the value a uniform set to ``x`` holds (``0.1`` rather
-    than ``0.10000000149011612``); refuses NaN and infinity."""
-    f = np.float32(x)
-    if not np.isfinite(f):
-        raise ValueError(f"cannot write {x!r} as a 32-bit GLSL literal")
-    short = float(str(f))
-    # Exact whether the compiler reads the text straight to 32 bits or
-    # through a double first; otherwise write the float32 value in full.
-    return literal(short if np.float32(short) == f else float(f))
 
 
 def _slot(slot: Slot, inline: bool) -> str:

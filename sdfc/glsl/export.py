@@ -26,19 +26,15 @@ import json
 import math
 import re
 from functools import lru_cache
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..compiler.interface import frame_modes, frame_uniforms
+from ..compiler.interface import Frame, frame_modes, frame_uniforms
 from ..compiler.lower import lower
 from ..core.errors import UsageError
 from ..core.nodes import Node
 from ..frontend.settings import Camera
 from . import codegen as glsl
-
-if TYPE_CHECKING:
-    from ..scene import Scene
 
 TARGETS = ("glsl", "webgl2", "shadertoy", "html")
 
@@ -100,7 +96,7 @@ def comment_text(text: object, limit: int = 120) -> str:
 _PATH_BUDGET = 20000
 
 
-def compile(scene: Scene, target: str = "glsl", inline: bool = False,  # noqa: A001
+def compile(scene: Frame, target: str = "glsl", inline: bool = False,  # noqa: A001
             name: str | None = None) -> str:
     """The text of ``scene`` for ``target`` (one of ``TARGETS``).
 
@@ -120,7 +116,7 @@ def compile(scene: Scene, target: str = "glsl", inline: bool = False,  # noqa: A
     raise UsageError(f"unknown target {target!r}; expected one of {', '.join(TARGETS)}")
 
 
-def standalone(scene: Scene) -> Scene:
+def standalone(scene: Frame) -> Frame:
     """``scene`` compiled without acceleration tables (textures), for exports
     that must stand alone."""
     if scene.settings.accel == "inline":
@@ -128,7 +124,7 @@ def standalone(scene: Scene) -> Scene:
     return scene.replace(settings=scene.settings.replace(accel="inline"))
 
 
-def shadertoy(scene: Scene, name: str | None = None) -> str:
+def shadertoy(scene: Frame, name: str | None = None) -> str:
     """Code for Shadertoy's Image tab: ``mainImage`` tracing ``scene``, with the
     camera, lights, background, render settings and the scene's numbers as
     constants.  iMouse zero gives exactly the scene's camera."""
@@ -164,7 +160,7 @@ def shadertoy_harness(source: str) -> str:
     return SHADERTOY_PROLOGUE + "\n" + source + SHADERTOY_EPILOGUE
 
 
-def html(scene: Scene, inline: bool = False, name: str | None = None,
+def html(scene: Frame, inline: bool = False, name: str | None = None,
          fragment: str | None = None) -> str:
     """One self-contained HTML page drawing ``scene`` with WebGL2.
 
@@ -209,7 +205,7 @@ def html(scene: Scene, inline: bool = False, name: str | None = None,
     return page
 
 
-def shaders(scene: Scene, target: str, inline: bool = False) -> list[tuple[str, str]]:
+def shaders(scene: Frame, target: str, inline: bool = False) -> list[tuple[str, str]]:
     """(stage, source) of each complete shader that ``target``'s export holds
     (``frag`` or ``vert``), ready for glslangValidator or a GL driver; the
     Shadertoy code comes inside ``shadertoy_harness``."""
@@ -247,7 +243,7 @@ def _rotate(v: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
     return v * c + np.cross(axis, v) * math.sin(angle) + axis * (float(axis @ v) * (1 - c))
 
 
-def function_notes(scene: Scene) -> dict[str, str]:
+def function_notes(scene: Frame) -> dict[str, str]:
     """Function name -> where its node is in the scene file (a JSON pointer such
     as ``/scene/children/2``), appended to the comment above each function."""
     paths = _shared_paths(scene.root)

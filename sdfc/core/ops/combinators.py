@@ -84,7 +84,7 @@ def np_displace(d, p, amplitude, frequency, octaves, lacunarity, gain, seed, cen
 
 # ---------------------------------------------------------------- analytic gradients
 # Combinators: (d/da, d/db) of the result's distance, a and b the children's values;
-# modifiers: (d/dd, explicit d/dp or None).  The forward pass of sdfc/gradient.py
+# modifiers: (d/dd, explicit d/dp or None).  The forward pass of sdfc/cpu/gradient.py
 # blends the children's gradients with these weights.
 
 

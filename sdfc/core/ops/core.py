@@ -26,11 +26,11 @@ Local Lipschitz bounds along a segment (segment tracing): a row may give a
 - ``blend``:     ``float h(vec2 total, vec3 d, float len, args...)``
 
 Every other node composes its children's local bounds by its category (see
-sdfc/segment.py): combinators take the max, modifiers add their own slope,
+sdfc/compiler/segment.py): combinators take the max, modifiers add their own slope,
 transforms map the segment, and a subtree with no local rule anywhere in it
 uses its global bound times |d|.
 
-Analytic gradients on the CPU (sdfc/gradient.py): a row may give a
+Analytic gradients on the CPU (sdfc/cpu/gradient.py): a row may give a
 ``gradient`` rule, a numpy function on the same arguments as its numpy twin
 (the helper's numbers last), giving the local derivatives that the forward
 pass over the SSA lines chains together:
@@ -53,8 +53,9 @@ A node whose row has no rule makes ``analytic_gradient`` refuse the scene.
 
 ``prepare`` turns a node's parameters (and what the compiler knows of its
 children) into the helper's numeric arguments; ``expand`` rewrites a node into
-other rows (a pyramid into half-spaces); rules raise ``SceneError`` with the
-parameter name as path, which the compiler re-roots at the node.
+other rows (a pyramid into half-spaces), described as nested ``(op, params,
+children)`` tuples that ``sdfc.core.nodes.build`` turns into nodes; rules
+raise ``SceneError`` with the parameter name as path, which the compiler re-roots at the node.
 """
 
 from __future__ import annotations
@@ -129,7 +130,7 @@ class Op:
     post: Post | None = None
     local: Local | None = None
     gradient: Callable | None = None  # analytic gradient rule (see the module docstring)
-    expand: Callable[[dict, tuple], object] | None = None  # -> Node
+    expand: Callable[[dict, tuple], tuple] | None = None  # -> (op, params, children)
     check: Callable[[dict], tuple[str, str] | None] = lambda p: None
     exact_doc: str = "exact"
     lipschitz_doc: str = "1"

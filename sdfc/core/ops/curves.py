@@ -103,12 +103,10 @@ def _curve_bounds(points, r):
 
 
 def _polyline(params: dict, children: tuple):
-    from ..nodes import make
-
     pts, radii = params["points"], params["radii"]
-    cones = [make("round_cone", {"a": pts[i], "b": pts[i + 1], "radius_a": radii[i],
-                                 "radius_b": radii[i + 1]}) for i in range(len(pts) - 1)]
-    return cones[0] if len(cones) == 1 else make("union", {}, cones)
+    cones = [("round_cone", {"a": pts[i], "b": pts[i + 1], "radius_a": radii[i],
+                             "radius_b": radii[i + 1]}, ()) for i in range(len(pts) - 1)]
+    return cones[0] if len(cones) == 1 else ("union", {}, tuple(cones))
 
 
 def _polyline_check(p: dict):

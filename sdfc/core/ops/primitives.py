@@ -1,7 +1,7 @@
 """Primitives: exact distances (or a bound, for the ellipsoid) to shapes at the
 origin.  Each numpy function mirrors the GLSL helper of the same name in
 shaders/sdf.glsl.  The twins of the kinds an acceleration group packs
-(sdfc/accel.py ``KINDS``) also take one set of numbers per point: floats as
+(sdfc/compiler/accel.py ``KINDS``) also take one set of numbers per point: floats as
 (N,) arrays, vectors as (N, w), against points (N, 3)."""
 
 from __future__ import annotations
@@ -312,15 +312,13 @@ def _quad_check(p: dict):
 
 def _pyramid(params: dict, children: tuple):
     """A square pyramid as the intersection of its base and four side half-spaces."""
-    from ..nodes import make as make_node
-
     half, h = params["base"] / 2, params["height"]
-    planes = [make_node("plane", {"normal": (0.0, -1.0, 0.0), "offset": h / 2})]
+    planes = [("plane", {"normal": (0.0, -1.0, 0.0), "offset": h / 2}, ())]
     for nx, nz in ((1, 0), (-1, 0), (0, 1), (0, -1)):
         # The side through the base edge at distance `half` and the apex at (0, h/2, 0).
         n = unit((nx * h, half, nz * h))
-        planes.append(make_node("plane", {"normal": n, "offset": n[1] * h / 2}))
-    return make_node("intersection", {}, planes)
+        planes.append(("plane", {"normal": n, "offset": n[1] * h / 2}, ()))
+    return ("intersection", {}, tuple(planes))
 
 
 PRIMITIVES: tuple[Op, ...] = (
