@@ -12,6 +12,7 @@ import sdfc
 from sdfc import compare
 from sdfc.compiler.linearize import linearize
 from sdfc.compiler.lower import lower
+from sdfc.core import literals
 from sdfc.cpu import reference
 from sdfc.glsl import codegen as glsl
 from sdfc.glsl import validate
@@ -55,13 +56,13 @@ def test_call_sites_of_the_scene_function(path):
 
 
 def test_literals_have_a_decimal_point_and_refuse_nan():
-    assert glsl.literal(1) == "1.0"
-    assert glsl.literal(1e-5) == "1.0e-05"
-    assert glsl.literal(2.5e20) == "2.5e+20"
-    assert float(glsl.literal(0.1)) == 0.1
+    assert literals.literal(1) == "1.0"
+    assert literals.literal(1e-5) == "1.0e-05"
+    assert literals.literal(2.5e20) == "2.5e+20"
+    assert float(literals.literal(0.1)) == 0.1
     for bad in (float("nan"), float("inf"), -float("inf")):
         with pytest.raises(ValueError):
-            glsl.literal(bad)
+            literals.literal(bad)
 
 
 def test_affine_chains_fuse_into_one_transform():
