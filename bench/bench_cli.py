@@ -31,8 +31,10 @@ t = [time.perf_counter()]
 import numpy as np
 import moderngl
 import sdfc
-from sdfc import gl, glsl, outputs
-from sdfc.interface import frame_modes, frame_uniforms, images
+from sdfc.core import outputs
+from sdfc.gl import runner as gl
+from sdfc.glsl import codegen as glsl
+from sdfc.compiler.interface import frame_modes, frame_uniforms, images
 t.append(time.perf_counter())
 ctx = gl.context()
 t.append(time.perf_counter())

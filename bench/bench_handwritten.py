@@ -38,7 +38,7 @@ longer the one baked into grid1000.glsl.
 
 Targets:
 
-- ``egl``: sdfc's own context (``sdfc.gl.context()``: moderngl on EGL, Mesa
+- ``egl``: sdfc's own context (``sdfc.gl.runner.context()``: moderngl on EGL, Mesa
   llvmpipe on a plain machine) with Mesa's shader cache off.
 - ``chromium``: a WebGL2 page in headless Chromium on SwiftShader; the page
   compiles, draws and times both shaders (``performance.now()`` around a draw
@@ -84,7 +84,7 @@ if (ROOT / "sdfc").is_dir():
     sys.path.insert(0, str(ROOT))
 
 import sdfc  # noqa: E402
-from sdfc import export  # noqa: E402
+from sdfc.glsl import export  # noqa: E402
 
 HANDWRITTEN = Path(__file__).resolve().parent / "handwritten"
 TRACER = HANDWRITTEN / "tracer.glsl"  # the loops every twin shares, appended to each
@@ -143,7 +143,7 @@ def generated(scene: sdfc.Scene) -> Program:
     if prog.table is None:
         return Program("generated", shadertoy(sdfc.compile(scene, target="shadertoy")),
                        dict(SHADERTOY_INPUTS))
-    from sdfc.interface import frame_uniforms
+    from sdfc.compiler.interface import frame_uniforms
 
     values = frame_uniforms(scene, scene.settings)
     values.pop("sdc_resolution")
@@ -366,7 +366,7 @@ class EGLRunner:
     def __init__(self, size: tuple[int, int]) -> None:
         import moderngl
 
-        from sdfc import gl
+        from sdfc.gl import runner as gl
 
         self.moderngl = moderngl
         self.ctx = gl.context()

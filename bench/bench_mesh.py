@@ -170,7 +170,7 @@ def main(argv: list[str] | None = None) -> None:
     if args.case:
         print(json.dumps(run_case(args.case, args.cells)))
         return
-    from sdfc import gl
+    from sdfc.gl import runner as gl
 
     info = gl.info()
     print(f"GL: {info['renderer']} ({info['version']}), {os.cpu_count()} CPUs"

@@ -6,7 +6,7 @@
 sdfc writes the tracer as a loop per phase (``loops``, shaders/trace.frag:
 the scene inlined at each phase's call site) or as one loop with a single
 call site (``compact``, shaders/trace_compact.frag), and picks by the number
-of lines of the scene's functions (``sdfc.glsl.COMPACT_SIZE``).  For the
+of lines of the scene's functions (``sdfc.glsl.codegen.COMPACT_SIZE``).  For the
 showcase and for smooth unions of N primitives written out line by line
 (``accel: inline``, the family of bench_scale.py), this prints the lines of
 the scene function, then per structure the compile time (GLSL text, GL compile
@@ -30,8 +30,9 @@ from bench_scale import family  # noqa: E402
 from suite import ROOT  # noqa: E402
 
 import sdfc  # noqa: E402
-from sdfc import gl, glsl  # noqa: E402
-from sdfc.interface import frame_modes  # noqa: E402
+from sdfc.compiler.interface import frame_modes  # noqa: E402
+from sdfc.gl import runner as gl  # noqa: E402
+from sdfc.glsl import codegen as glsl  # noqa: E402
 
 
 def measure(scene: sdfc.Scene, structure: str, size: int) -> tuple[float, float]:

@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import sdfc  # noqa: E402
-from sdfc import gl  # noqa: E402
+from sdfc.gl import runner as gl  # noqa: E402
 
 BOUNDS = (-2.6, -1.25, -2.2, 2.31, 0.81, 1.85)  # a base 0.25 thick under the objects
 

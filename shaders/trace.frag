@@ -5,10 +5,10 @@
 // at the hit calls sdc_dist(), the distance-only variant of the scene that
 // the compiler writes beside sdc_scene().  Scene functions too long
 // to be inlined at each of these call sites use trace_compact.frag instead
-// (see sdfc/glsl.py, COMPACT_SIZE).
+// (see sdfc/glsl/codegen.py, COMPACT_SIZE).
 //
 // Inputs: the uniforms (or, in the Shadertoy export, constants) of
-// sdfc/glsl.py's TRACE_UNIFORMS, declared by the target before this file;
+// sdfc/glsl/codegen.py's TRACE_UNIFORMS, declared by the target before this file;
 // shade.glsl before it holds the shading rules.  The target's main() (or
 // mainImage()) calls sdc_trace() once.
 
@@ -177,7 +177,7 @@ vec3 sdc_lit_by(int k, vec3 pos, vec3 spos, vec3 nrm, vec3 rd, vec3 base, inout 
 }
 
 // The sum of sdc_lit_by over the lights in order, written out by the compiler
-// after this file (sdfc/glsl.py, a call per light: the light's index a
+// after this file (sdfc/glsl/codegen.py, a call per light: the light's index a
 // constant, which some compilers do not make of a loop counter).
 vec3 sdc_lighting(vec3 pos, vec3 spos, vec3 nrm, vec3 rd, vec3 base, inout int evals);
 

@@ -9,9 +9,13 @@ import pytest
 from conftest import SCENES, random_tree, scene_ids
 
 import sdfc
-from sdfc import compare, glsl, reference, validate
-from sdfc.linearize import linearize
-from sdfc.lower import lower
+from sdfc import compare
+from sdfc.compiler.linearize import linearize
+from sdfc.compiler.lower import lower
+from sdfc.core import literals
+from sdfc.cpu import reference
+from sdfc.glsl import codegen as glsl
+from sdfc.glsl import validate
 
 
 @pytest.mark.parametrize("path", SCENES, ids=scene_ids(SCENES))
@@ -52,13 +56,13 @@ def test_call_sites_of_the_scene_function(path):
 
 
 def test_literals_have_a_decimal_point_and_refuse_nan():
-    assert glsl.literal(1) == "1.0"
-    assert glsl.literal(1e-5) == "1.0e-05"
-    assert glsl.literal(2.5e20) == "2.5e+20"
-    assert float(glsl.literal(0.1)) == 0.1
+    assert literals.literal(1) == "1.0"
+    assert literals.literal(1e-5) == "1.0e-05"
+    assert literals.literal(2.5e20) == "2.5e+20"
+    assert float(literals.literal(0.1)) == 0.1
     for bad in (float("nan"), float("inf"), -float("inf")):
         with pytest.raises(ValueError):
-            glsl.literal(bad)
+            literals.literal(bad)
 
 
 def test_affine_chains_fuse_into_one_transform():
@@ -131,7 +135,7 @@ def test_union_with_one_child_is_refused():
 def test_one_blob_twice_in_a_blend_compiles_and_renders(gl_ready, accel):
     """Identical fields in a blend merge into one lowered node used twice; each
     use is the field's own line."""
-    from sdfc import export
+    from sdfc.glsl import export
 
     blob = sdfc.blob(centre=(0.0, 0.0, 0.0), radius=1.0)
     seg = sdfc.blob_segment(a=(0.4, -0.5, 0.0), b=(0.6, 0.6, 0.2), radius=0.6)

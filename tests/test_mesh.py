@@ -10,9 +10,9 @@ from conftest import ROOT, SCENES, run_cli, scene_ids
 from PIL import Image, ImageDraw
 
 import sdfc
-from sdfc.animation import Animation
 from sdfc.mesh import Mesh, UnsoundBound
 from sdfc.mesh.tables import COUNT, TRIANGLES
+from sdfc.scene import Animation
 
 CELLS = 48
 

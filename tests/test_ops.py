@@ -7,8 +7,10 @@ import pytest
 from conftest import ROOT
 
 import sdfc
-from sdfc import compare, ops, reference
-from sdfc.glsl import HELPER_FILES, shader_file
+from sdfc import compare
+from sdfc.core import ops
+from sdfc.cpu import reference
+from sdfc.glsl.codegen import HELPER_FILES, shader_file
 
 ROWS = [op.name for op in ops.OPS]
 PRIMITIVES = [op.name for op in ops.OPS if op.category == "primitive"]
@@ -177,7 +179,7 @@ def test_rounded_box_overall_size():
 
 def inside_points(scene, n=40000, seed=7):
     """Points inside the shape by an inside test that does not use the bounding
-    rules (each warp's child at the warped point, sdfc.reference.eval_tree
+    rules (each warp's child at the warped point, sdfc.cpu.reference.eval_tree
     without posts), drawn in the scene's box and around it, with that test's
     values; also the points surely outside and the scene's size."""
     pts, size = compare.sample_points(scene, n, seed=seed)

@@ -8,12 +8,20 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from typing import TYPE_CHECKING
+from typing import Any, Protocol
 
 import numpy as np
 
-from ..errors import UsageError
-from .extract import MAX_TRIANGLES, TooLarge, UnsoundBound, dual_contouring, marching_cubes
+from ..core.errors import UsageError
+from ..frontend.settings import BACKENDS, RenderSettings
+from .extract import (
+    MAX_TRIANGLES,
+    TooLarge,
+    UnsoundBound,
+    dual_contouring,
+    leaf_keys,
+    marching_cubes,
+)
 from .formats import FORMATS, Mesh, file_format
 from .grid import (
     MAX_CELLS,
@@ -26,8 +34,20 @@ from .grid import (
     make_grid,
 )
 
-if TYPE_CHECKING:
-    from ..scene import Scene
+
+class Scene(Protocol):
+    """What the mesher reads of a scene (``sdfc.Scene`` has all of it): the
+    field and its bound, the box, the settings."""
+
+    lipschitz: float
+    bounds: tuple[np.ndarray, np.ndarray]
+    settings: RenderSettings
+
+    def distance(self, points: Any, backend: str = ...) -> np.ndarray: ...
+
+    def evaluate(self, points: Any, backend: str = ...) -> np.ndarray: ...
+
+    def gradient(self, points: Any, method: str = ...) -> np.ndarray: ...
 
 METHODS = ("marching-cubes", "dual-contouring")
 DEFAULT_CELLS = 256
@@ -73,8 +93,6 @@ def mesh(scene: Scene, resolution: float | None = None, cells: int | None = None
     ``lipschitz`` replaces the bound of the clipped field in the pruning test
     (default max(scene.lipschitz, 1); for tests).
     ``progress(leaves done, leaves)`` is called as blocks are meshed."""
-    from ..scene import BACKENDS
-
     if method not in METHODS:
         raise UsageError(f"unknown mesh method {method!r}; expected one of {', '.join(METHODS)}")
     if backend not in BACKENDS:
@@ -98,8 +116,6 @@ def mesh(scene: Scene, resolution: float | None = None, cells: int | None = None
                            "outside: the Lipschitz bound is too small")
     keys = None
     if prune:
-        from .extract import leaf_keys
-
         keys = leaf_keys(grid, leaves)
     done = [0]
 

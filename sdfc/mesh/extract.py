@@ -12,9 +12,10 @@ from collections.abc import Callable, Iterable
 
 import numpy as np
 
-from ..errors import SdfcError
+from ..core.errors import SdfcError
+from . import tables
 from .grid import LEAF, Grid
-from .tables import CORNERS, COUNT, EDGE_AXIS, EDGE_CORNERS, TRIANGLES
+from .tables import CORNERS, EDGE_AXIS, EDGE_CORNERS
 
 # A crossing is kept this far (in edges) from the edge's ends, so that two crossings
 # never fall on one point (a sample where the field is exactly 0).
@@ -97,10 +98,10 @@ def marching_cubes(grid: Grid, batches: Iterable[tuple[np.ndarray, np.ndarray]],
         case = _cases(corners)
         b, x, y, z = np.nonzero((case != 0) & (case != 255))
         case = case[b, x, y, z]
-        count = COUNT[case]
+        count = tables.COUNT[case]
         cell = np.repeat(np.arange(len(case)), count)
         slot = np.arange(len(cell)) - np.repeat(np.cumsum(count) - count, count)
-        local = TRIANGLES[case[cell], slot]  # (T, 3) local edges
+        local = tables.TRIANGLES[case[cell], slot]  # (T, 3) local edges
         total += len(local)
         if total > MAX_TRIANGLES:
             raise TooLarge(f"the mesh has more than the cap of {MAX_TRIANGLES:,} triangles; "

@@ -1,11 +1,12 @@
 """``Mesh``: what ``Scene.mesh`` returns, its checks and its files.
 
 Files are written through trimesh (binary STL, OBJ, binary PLY, glTF binary)
-and atomically, as every output of sdfc (see ``sdfc.files``).
+and atomically, as every output of sdfc (see ``sdfc.core.files``).
 """
 
 from __future__ import annotations
 
+import importlib
 import os
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -14,7 +15,19 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import UsageError, one_line
+from ..core import files
+from ..core.errors import UsageError, one_line
+
+
+def _optional(module: str) -> Any:
+    """``module``, a dependency of meshes alone (the ``mesh`` extra: trimesh
+    for the files, scipy for the checks), imported when first needed: it
+    costs ``import sdfc`` half a second."""
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise UsageError(f"meshes need {module.split('.')[0]}, which is not installed: "
+                         "pip install 'sdfc[mesh]'") from None
 
 FORMATS = {".stl": "stl", ".obj": "obj", ".ply": "ply", ".glb": "glb"}
 COLOR_FORMATS = (".ply", ".glb", ".obj")
@@ -95,9 +108,8 @@ class Mesh:
     def _one_fan(self, directed: np.ndarray, twin: np.ndarray, pos: np.ndarray) -> bool:
         """Each vertex's corners are linked through the faces sharing its edges
         into a single cycle (no two cones meeting at a point)."""
-        from scipy.sparse import coo_matrix
-        from scipy.sparse.csgraph import connected_components
-
+        coo_matrix = _optional("scipy.sparse").coo_matrix
+        connected_components = _optional("scipy.sparse.csgraph").connected_components
         # Corner k of face i is node 3i + k; half-edge 3i + k starts at that corner.
         order = np.argsort(directed)
         twin_half = order[np.searchsorted(directed[order], twin)]
@@ -112,9 +124,8 @@ class Mesh:
         return len(pairs) == len(np.unique(vertex))
 
     def _components(self) -> int:
-        from scipy.sparse import coo_matrix
-        from scipy.sparse.csgraph import connected_components
-
+        coo_matrix = _optional("scipy.sparse").coo_matrix
+        connected_components = _optional("scipy.sparse.csgraph").connected_components
         f = self.faces
         nv = len(self.vertices)
         rows = np.concatenate([f[:, 0], f[:, 1]])
@@ -125,8 +136,7 @@ class Mesh:
 
     def to_trimesh(self) -> Any:
         """The mesh as a ``trimesh.Trimesh`` (vertex colours as 8-bit RGBA)."""
-        import trimesh
-
+        trimesh = _optional("trimesh")
         kwargs: dict[str, Any] = {}
         if self.colors is not None:
             rgb = np.round(np.clip(self.colors, 0, 1) * 255).astype(np.uint8)
@@ -151,8 +161,6 @@ class Mesh:
     def save(self, path: str | os.PathLike) -> None:
         """Write the mesh to ``path``, in the format its extension names (.stl,
         .obj, .ply, .glb), atomically."""
-        from .. import files
-
         fmt = file_format(path)
         files.check_output(path)
         files.write_bytes(path, self.encode(fmt))

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import UsageError
+from ..core.errors import UsageError
 
 LEAF = 4  # cells along a leaf block's side
 TOP = 64  # cells along a block's side at the first pruning level

@@ -12,6 +12,8 @@ face the outside (counter-clockwise seen from where the field is positive).
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
 
 CORNERS = np.array([(c & 1, c >> 1 & 1, c >> 2 & 1) for c in range(8)], dtype=np.int64)
@@ -120,4 +122,14 @@ def _build() -> tuple[np.ndarray, np.ndarray]:
 
 
 # TRIANGLES[case, t] = three local edges (-1 past COUNT[case]).
-TRIANGLES, COUNT = _build()
+@cache
+def cases() -> tuple[np.ndarray, np.ndarray]:
+    """(TRIANGLES, COUNT), built on first use: building them takes a tenth of
+    a second, which ``import sdfc`` need not pay."""
+    return _build()
+
+
+def __getattr__(name: str) -> np.ndarray:
+    if name in ("TRIANGLES", "COUNT"):
+        return cases()[0 if name == "TRIANGLES" else 1]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

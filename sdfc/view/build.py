@@ -20,12 +20,11 @@ from typing import Any
 
 import numpy as np
 
-import sdfc
-from sdfc.animation import Animation
-from sdfc.errors import SdfcError, one_line
-from sdfc.interface import frame_uniforms
-from sdfc.sceneio import parse
-
+from ..compiler.interface import frame_uniforms
+from ..core.errors import SdfcError, one_line
+from ..frontend.sceneio import parse
+from ..frontend.schema import schema as scene_schema
+from ..scene import Animation, Scene
 from . import jsontext
 
 # The uniforms the page sets itself (window size, orbit camera).
@@ -81,7 +80,7 @@ def build(text: str, source: str, edits: dict[str, Any] | None = None,
     return out
 
 
-def scene_build(scene: sdfc.Scene, fragment: str | None = None) -> dict[str, Any]:
+def scene_build(scene: Scene, fragment: str | None = None) -> dict[str, Any]:
     """What the page needs to draw ``scene`` (still, no animation)."""
     if fragment is None:
         fragment = scene.compile("webgl2")
@@ -105,7 +104,7 @@ def scene_build(scene: sdfc.Scene, fragment: str | None = None) -> dict[str, Any
     return out
 
 
-def _with_options(scene: sdfc.Scene, options: dict[str, str]) -> sdfc.Scene:
+def _with_options(scene: Scene, options: dict[str, str]) -> Scene:
     changes = {}
     if options.get("tracer") in TRACERS:
         changes["tracer"] = options["tracer"]
@@ -137,7 +136,7 @@ def _frames(anim: Animation, options: dict[str, str], fragment: str) -> dict[str
                         "camera": cam} for t, u, cam in rows]}
 
 
-def _camera(scene: sdfc.Scene, u: dict[str, Any]) -> dict[str, Any]:
+def _camera(scene: Scene, u: dict[str, Any]) -> dict[str, Any]:
     cam = scene.camera
     return {"eye": _plain(u["sdc_cam_pos"]), "target": _plain(cam.target),
             "up": _plain(cam.up), "right": _plain(u["sdc_cam_right"]),
@@ -160,7 +159,7 @@ def _plain(x: Any) -> Any:
 @cache
 def _schemas() -> tuple[dict[str, dict], dict[str, dict]]:
     """Op name -> properties of its node, record name -> its properties."""
-    schema = sdfc.schema()
+    schema = scene_schema()
     ops = {}
     for rule in schema["$defs"]["node"]["allOf"]:
         op = rule.get("if", {}).get("properties", {}).get("op", {}).get("const")

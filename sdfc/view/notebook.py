@@ -5,33 +5,14 @@ server and reaches no network."""
 from __future__ import annotations
 
 import html as html_text
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-from sdfc.errors import GLContextError, UsageError
-
+from ..core.errors import UsageError
+from ..scene import Scene
 from . import build
 from .page import page
 
-if TYPE_CHECKING:
-    from sdfc.scene import Scene
-
 PNG_WIDTH = 320  # the widest _repr_png_ picture; narrower scenes keep their size
-
-
-def png(scene: Scene, width: int | None = None) -> bytes | None:
-    """A PNG of ``scene`` at most ``width`` (320) pixels wide, of the
-    scene's aspect; None where no GL context can be had (the notebook then
-    shows the next representation)."""
-    from sdfc.outputs import png as encode
-
-    w0, h0 = scene.settings.width, scene.settings.height
-    w = min(w0, width or PNG_WIDTH)
-    h = max(1, round(h0 * w / w0))
-    try:
-        image = scene.render(w, h)
-    except GLContextError:
-        return None
-    return encode(image["color"])
 
 
 def standalone_page(scene: Scene, panel: bool = True, title: str = "sdfc scene") -> str:
@@ -61,3 +42,14 @@ def show(scene: Scene, width: int = 640, height: int = 400, panel: bool = True) 
                          "outside one, `sdfc view FILE` or `sdfc compile FILE --target html`"
                          ) from None
     display(HTML(iframe(scene, width, height, panel)))
+
+
+# The facade's notebook methods: sdfc/scene.py sits below this package (it
+# keeps only _repr_png_), so the interactive page's methods are added here;
+# `import sdfc` imports this module.
+Scene._repr_html_ = lambda self: iframe(self)  # type: ignore[attr-defined]
+Scene._repr_html_.__doc__ = "The interactive page (orbit camera) in an iframe; no server."
+Scene.show = lambda self, width=640, height=400, panel=True: show(  # type: ignore[attr-defined]
+    self, width, height, panel)
+Scene.show.__doc__ = ("Display the interactive page in a Jupyter notebook, with the panel of "
+                      "AOVs and statistics (``sdfc view FILE`` edits a file live).")

@@ -27,14 +27,16 @@ import secrets
 import signal
 import sys
 import threading
+import webbrowser
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 from typing import Any
 from urllib.parse import parse_qs, urlsplit
 
-from sdfc import files
-from sdfc.errors import SdfcError, UsageError, one_line
+import watchfiles
 
+from ..core import files
+from ..core.errors import SdfcError, UsageError, one_line
 from . import build as builder
 from . import jsontext
 from .page import CSP as PAGE_CSP
@@ -223,8 +225,6 @@ class ViewServer:
     def _watch(self) -> None:
         """Build again on every change of the scene file (an editor that saves
         by renaming a new file over it included: the folder is watched)."""
-        import watchfiles
-
         def ours(_change: Any, name: str) -> bool:
             return Path(name) == self.path
 
@@ -373,8 +373,6 @@ def run(path: str, host: str = "127.0.0.1", port: int = DEFAULT_PORT,
               "above can edit the scene file", file=sys.stderr, flush=True)
     print("sdfc view: Ctrl-C stops", file=sys.stderr, flush=True)
     if open_browser:
-        import webbrowser
-
         webbrowser.open(server.url)
     stop = threading.Event()
     previous = signal.signal(signal.SIGTERM, lambda *_: stop.set())

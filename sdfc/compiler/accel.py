@@ -1,0 +1,1033 @@
+"""Acceleration of large unions and blends: a grid of per-cell child lists,
+evaluated by a loop over a packed table instead of one line of code per child.
+
+A ``union`` or ``smooth_union`` whose children are many primitives of
+``KINDS`` (each possibly elongated and rounded, under one affine map, painted
+or not; nested hard unions and left-nested chains of blends of one radius
+and kernel flattened, see ``members``) becomes a *group*: its
+children's numbers go into a float texture (``sdc_table``), a uniform grid over
+the group's box is built at compile time, and each cell lists the children that
+can be the nearest in that cell (or within the smooth radius of it), the
+interval-pruning idea: with U the smallest upper bound of any child's distance
+over the cell (|p - x| + d(x) at the farthest p of the cell, x the centre of the
+child's box), a child whose box is farther than U + radius from the whole cell
+cannot change the result there.  The generated function finds the point's
+cell and folds only its list, in the children's order, with the same helper as
+the full fold: for ``union`` the result is the same value and colour; for
+``smooth_union`` the same within the blend's rounding.
+
+The grid is the group's box H (the hull of the children's boxes) grown by a
+margin m, and the value is stitched to the outside so that it stays
+continuous and 1-Lipschitz (times the group's bound) across the grid's walls.
+With r the blend radius (0 for ``union``), h(p) = |p - H| - r (the distance to
+the hull), e(p) the signed distance to the grid box and c = m - r:
+
+    outside the grid (e > 0):  h(p)
+    inside (e <= 0):           min(v(p), max(h(p), c - e(p)))   v: the fold over
+                                                              p's cell list
+
+Lower bound: every child lies in its box, inside H, so its distance from p is
+at least |p - H|; a polynomial smooth fold of values that are all >= x is
+>= x - r (each step subtracts r t^k / 6 or / 4 with t = 1 - |a - b| / r, and
+the total x_{k+1} = x_k + (1 - x_k)^3 / 6, in units of r, never passes 1),
+hence h is below the group's value outside, and inside min(v, .) <= v.
+Continuity: on a wall (e = 0) the point is at least m from H, so h >= m - r =
+c - e and the inner max is h; the listed children are all at least |p - H|
+away, so v >= h and both sides give h.  Slope: h and c - e are 1-Lipschitz, v
+has the group's bound, min and max keep the larger bound, and two pieces that
+agree on the wall keep it along any segment that crosses it.
+Non-uniform scales: a child's value s_min d(A^-1 p) is only at least
+lower = s_min / s_max times its distance to its box, so a child is pruned
+only beyond (U + radius) / lower of a cell, h(p) = lower |p - H| - r,
+c = lower m - r and the margin grows to (SHADE_BAND + r) / lower.
+Exactness: within w of the surface, v <= w (union) while c - e >= c + m - w,
+so the value is v wherever w <= m - r / 2.  The margin is at least
+``SHADE_BAND`` + r: the grid's value is the full fold wherever normals,
+ambient occlusion and soft shadows read it near the surface.
+
+Table layout of a union group (``Group``): per cell one texel (where its
+list starts, its length); per list entry the child's whole record, copied
+into every list that holds it so that the loop reads consecutive texels with
+no index in between: a centre and a code (kind * ``CODE_SCALE`` + child)
+when every child is under a plain translation, else the 3x4 inverse rows and
+the distance factor, then the kind's arguments packed tight (2 texels for a
+translated sphere or box).  A hard union folds the distance alone (the march
+reads only that) and keeps the nearest child's code, whose colour texel is
+read once after the loop; a smooth union carries the colour in the record.
+Copies cost ``COPY_TEXELS`` texels at most a group (16 MiB); longer lists
+hold child indices into one record per child instead.
+
+A ``blend`` of many point blobs becomes a ``BlendGroup``: each cell lists the
+blobs whose support meets it, so the summed field is the full one, and the
+local bound of segment tracing walks the cells along the segment (see
+``glsl_blend``).
+
+Code size then grows with the number of distinct primitive kinds in the group,
+not with its children, and each evaluation costs the length of one cell list.
+Shadertoy has no textures: that export and ``--inline`` shaders are written
+without groups (the html page carries the table).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..core import ops
+from ..core.helpers import HELPERS
+from ..core.literals import literal32
+from .lower import LNode
+
+STRATEGIES = ("auto", "inline", "grid")
+# Children from which "auto" builds a grid: where the grid costs less than the
+# written-out fold both in compile + frame and in frame time alone (bench/
+# bench_scale.py --threshold, llvmpipe on 2 cores: from 24 on).
+GROUP_MIN = 24
+BLEND_MIN = 48  # blobs from which "auto" builds a blend grid
+KINDS = ("sphere", "box", "rounded_box", "capsule", "torus", "cylinder", "disc", "cone",
+         "capped_cone", "round_cone", "octahedron", "hex_prism", "triangle")
+TEX_WIDTH = 1024  # a power of two: the shader splits a texel index by mask and shift
+MAX_DIM = 48
+# A child's code in its record: kind * CODE_SCALE + its index, exact in a
+# float32; a float compare picks the kind, a mask the child.
+CODE_SCALE = 1 << 20
+# Texels of a union group's lists with each entry's record copied in place
+# (16 MiB of RGBA32F); longer lists hold child indices instead.
+COPY_TEXELS = 1 << 20
+BIG = 1e30  # the hard fold's start: above any child's distance
+# A union grid's cell, in units of the box's volume per child: finer cells
+# make shorter lists (each entry costs a whole record) for more table texels.
+CELL_FACTOR = 0.35
+# Distance from the surface (in the group's units) within which a union
+# group's value is its full fold: ambient occlusion reads up to 0.13 along the
+# normal, a soft shadow's penumbra 8 f / t reads f < t / 8, and shadow rays
+# leaving the grid read the hull's distance beyond it.
+SHADE_BAND = 0.5
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Where a union child's numbers lie in its record, as float positions (4
+    a texel): the translation (a centre, q = p - centre) or the 3x4 inverse
+    rows, the code, the distance factor (affine records only), each kind's
+    arguments, the elongation's half sizes and the rounding (where some child
+    has them) and, for ``smooth_union``, the colour."""
+
+    affine: bool
+    code: int
+    factor: int | None
+    args: tuple[tuple[int, ...], ...]  # per kind: each argument's first float
+    color: int | None
+    texels: int
+    elong: int | None = None
+    round: int | None = None
+
+
+def _layout(affine: bool, widths, smooth: bool, elong: bool = False,
+            rounded: bool = False) -> Layout:
+    geometry = 12 if affine else 3
+    code = geometry if not affine else None
+    at = geometry + (0 if affine else 1)
+    args = []
+    for w in widths:
+        offsets = np.concatenate([[0], np.cumsum(w)[:-1]]).astype(int) + at
+        args.append(tuple(int(x) for x in offsets))
+    at += max(sum(w) for w in widths)
+    elong_at = round_at = None
+    if elong:
+        elong_at, at = at, at + 3
+    if rounded:
+        round_at, at = at, at + 1
+    factor = None
+    if affine:
+        factor, code, at = at, at + 1, at + 2
+    color = None
+    if smooth:
+        color, at = at, at + 3
+    return Layout(affine, int(code), factor, tuple(args), color, -(-at // 4), elong_at,
+                  round_at)
+
+
+@dataclass(frozen=True, eq=False)
+class Group:
+    """One accelerated union: its place in the table and its grid.
+
+    Texels from ``base``: one per cell (``cells_base``: the absolute texel of
+    its list, its length); the lists (``lists_base``), with ``copied`` each
+    entry's record in place (``layout.texels`` texels), else one texel per
+    entry holding the child's index into the records at ``records_base``; for
+    ``union`` one colour texel per child at ``colors_base``, read once for
+    the nearest child."""
+
+    name: str
+    op: str                      # union | smooth_union
+    kinds: tuple[str, ...]
+    widths: tuple[tuple[int, ...], ...]  # per kind: its arguments' widths
+    layout: Layout
+    copied: bool
+    base: int                    # first texel of the group
+    cells_base: int
+    lists_base: int
+    records_base: int
+    colors_base: int
+    lo: np.ndarray
+    cell: float
+    dims: tuple[int, int, int]
+    margin: float
+    radius: float
+    kernel: float
+    hull_lo: np.ndarray          # the hull of the children's boxes
+    hull_hi: np.ndarray
+    data: np.ndarray             # (children, layout.texels, 4) records
+    colors: np.ndarray           # (children, 4): colour, painted; (-1, -1, -1, 0) if not
+    cells: np.ndarray            # (cells, 4): list offset, count
+    lists: np.ndarray            # (entries,) child indices
+    lower: float = 1.0           # each child's value is >= lower * its distance to its box
+
+    @property
+    def stride(self) -> int:
+        return self.layout.texels
+
+
+@dataclass(frozen=True)
+class _Inst:
+    """An eligible child: its primitive, the inverse rows and distance factor
+    of its transform, its colour, an elongation's half sizes, a rounding, and
+    ``lower``: its value is at least ``lower`` times its distance to its box
+    (1 for exact distances, s_min / s_max under a non-uniform scale)."""
+
+    prim: LNode
+    rows: tuple
+    factor: float
+    color: tuple | None
+    half: tuple | None
+    round: float
+    lower: float
+
+
+def _instance(child: LNode) -> _Inst | None:
+    """How a child is evaluated in a group, or None if it cannot be: a
+    primitive of ``KINDS``, possibly elongated and rounded (``offset`` by a
+    radius >= 0), painted or not, under at most one affine map."""
+    node, color = child, None
+    if node.kind == "paint":
+        node, color = node.children[0], node.args[0]
+    rows, factor, lower = tuple(tuple(r) for r in np.eye(3, 4)), 1.0, 1.0
+    if node.kind in ("translate", "affine"):
+        if node.kind == "translate":
+            off = node.args[0]
+            rows = tuple((*np.eye(3)[i], -off[i]) for i in range(3))
+        else:
+            rows = node.args
+            sv = np.linalg.svd(np.array(rows)[:, :3], compute_uv=False)
+            # The child's distance in its own space is at least its distance
+            # to its box there, which is at least the world distance over
+            # s_max; times the factor s_min.
+            lower = float(sv[-1] / sv[0])
+            lower = 1.0 if lower > 1 - 1e-9 else lower  # a rotation
+        factor = 1.0 if node.scale is None else node.scale
+        node = node.children[0]
+    half, rounding = None, 0.0
+    while True:
+        if node.kind == "paint":  # the inner colour is the one that shows
+            node, color = node.children[0], node.args[0]
+        elif node.kind == "mod" and node.op == "offset" and node.args[0] >= 0:
+            node, rounding = node.children[0], rounding + float(node.args[0])
+        elif node.kind == "warp" and node.op == "elongate" and half is None:
+            node, half = node.children[0], tuple(node.args[0])
+        else:
+            break
+    if node.kind != "prim" or node.op not in KINDS or not node.exact:
+        return None
+    if not ops.core.bounded(child.bounds):
+        return None
+    return _Inst(node, rows, factor, color, half, rounding, lower)
+
+
+def members(node: LNode) -> list[LNode]:
+    """The children a union group folds: a hard union's nested hard unions are
+    flattened (min is associative, and the last of equal children still wins);
+    a smooth union's first child too while it is a smooth union of the same
+    radius and kernel (a chain of binary blends folds left to right, as one
+    blend of all its children does)."""
+    out: list[LNode] = []
+    if node.op == "smooth_union":
+        chain = [node]
+        while (chain[-1].children[0].kind == "comb"
+               and chain[-1].children[0].op == "smooth_union"
+               and chain[-1].children[0].args == node.args):
+            chain.append(chain[-1].children[0])
+        out = list(chain[-1].children)
+        for n in reversed(chain[:-1]):
+            out.extend(n.children[1:])
+        return out
+    if node.op != "union":
+        return list(node.children)
+    stack = [node]
+    while stack:
+        n = stack.pop()
+        if n.kind == "comb" and n.op == "union":
+            stack.extend(reversed(n.children))
+        else:
+            out.append(n)
+    return out
+
+
+def eligible(node: LNode, strategy: str) -> bool:
+    """Whether ``node`` becomes a group under ``strategy``."""
+    if strategy == "inline" or node.kind != "comb" or node.op not in ("union", "smooth_union"):
+        return False
+    kids = members(node)
+    if not (2 if strategy == "grid" else GROUP_MIN) <= len(kids) <= CODE_SCALE:
+        return False
+    return all(_instance(c) is not None for c in kids)
+
+
+def _cell_id(ix: np.ndarray, dims) -> np.ndarray:
+    """Flat index of grid cells ix (..., 3), x fastest (as in the shaders)."""
+    return ix[..., 0] + dims[0] * (ix[..., 1] + dims[1] * ix[..., 2])
+
+
+def _box_gap(lo_a, hi_a, lo_b, hi_b) -> np.ndarray:
+    """Smallest distance between boxes a (..., 3) and b (..., 3)."""
+    gap = np.maximum(0, np.maximum(lo_a - hi_b, lo_b - hi_a))
+    return np.sqrt(np.sum(gap * gap, -1))
+
+
+def build(node: LNode, name: str, base: int) -> Group:
+    """The group of an eligible union node, its texels starting at ``base``."""
+    kids = members(node)
+    inst = [_instance(c) for c in kids]
+    kinds = tuple(sorted({c.prim.op for c in inst}, key=KINDS.index))
+    widths = []
+    for k in kinds:
+        prim = next(c.prim for c in inst if c.prim.op == k)
+        widths.append(tuple(len(a) if isinstance(a, tuple) else 1 for a in prim.args))
+    smooth = node.op == "smooth_union"
+    n = len(inst)
+    rows = np.array([c.rows for c in inst], dtype=np.float64).reshape(n, 12)
+    factors = np.array([c.factor for c in inst])
+    # Children under a plain translation keep a centre only (no matrix, no
+    # factor): q = p - centre.
+    affine = bool(np.any(rows.reshape(n, 3, 4)[:, :, :3] != np.eye(3)) or np.any(factors != 1))
+    halves = [c.half for c in inst]
+    roundings = np.array([c.round for c in inst])
+    elong = any(h is not None for h in halves)
+    layout = _layout(affine, widths, smooth, elong, bool(np.any(roundings)))
+    flat = np.zeros((n, 4 * layout.texels))
+    colors = np.tile([-1.0, -1.0, -1.0, 0.0], (n, 1))
+    kind_of = np.array([kinds.index(c.prim.op) for c in inst])
+    if affine:
+        flat[:, :12] = rows
+        flat[:, layout.factor] = factors
+    else:
+        flat[:, :3] = -rows[:, 3::4]
+    flat[:, layout.code] = kind_of * CODE_SCALE + np.arange(n)
+    for k in range(len(kinds)):
+        m = np.flatnonzero(kind_of == k)
+        for j, at in enumerate(layout.args[k]):
+            flat[m, at:at + widths[k][j]] = np.array(
+                [inst[i].prim.args[j] for i in m], dtype=np.float64).reshape(len(m), -1)
+    if elong:
+        flat[:, layout.elong:layout.elong + 3] = [h or (0.0, 0.0, 0.0) for h in halves]
+    if layout.round is not None:
+        flat[:, layout.round] = roundings
+    painted = np.array([c.color is not None for c in inst])
+    if painted.any():
+        colors[painted, :3] = [c.color for c in inst if c.color is not None]
+        colors[painted, 3] = 1.0
+    if layout.color is not None:
+        flat[:, layout.color:layout.color + 3] = colors[:, :3]
+    data = flat.reshape(len(inst), layout.texels, 4)
+    radius, kernel = (node.args[0], node.args[1]) if node.op == "smooth_union" else (0.0, 0.0)
+
+    los = np.array([c.bounds[0] for c in kids])
+    his = np.array([c.bounds[1] for c in kids])
+    lo, hi = los.min(0), his.max(0)
+    extent = float(np.max(hi - lo))
+    # The value is exact within margin - radius / 2 of the surface (see the
+    # module docstring).
+    # Under non-uniform scales the children's values grow more slowly than
+    # their distance to the hull (``lower``), and the margin with them.
+    lams = np.array([c.lower for c in inst])
+    lower = float(lams.min())
+    margin = max(2.0 * radius, 0.02 * extent, (SHADE_BAND + radius) / lower)
+    hull_lo, hull_hi = lo, hi
+    lo, hi = lo - margin, hi + margin
+    size = hi - lo
+    cell = CELL_FACTOR * float(np.cbrt(np.prod(size) / len(inst)))
+    cell = max(cell, float(np.max(size)) / MAX_DIM)
+    dims = tuple(int(max(1, min(MAX_DIM, np.ceil(s / cell)))) for s in size)
+    # Each child's distance at its box centre x bounds it above everywhere:
+    # d(p) <= |p - x| + d(x) (an exact distance is 1-Lipschitz).
+    centres = 0.5 * (los + his)
+    at_centre = _child_distances(data, layout, kinds, widths, centres, HELPERS)
+    cells, lists = _cell_lists(lo, cell, dims, los, his, centres, at_centre,
+                               radius + 1e-6 * extent, lams)
+    copied = len(lists) * layout.texels <= COPY_TEXELS
+    lists_base = base + len(cells)
+    records_base = lists_base + len(lists) * (layout.texels if copied else 1)
+    colors_base = records_base + (0 if copied else len(inst) * layout.texels)
+    return Group(name, node.op, kinds, tuple(widths), layout, copied, base, base, lists_base,
+                 records_base, colors_base, lo, cell, dims, margin, float(radius),
+                 float(kernel), hull_lo, hull_hi, data, colors, cells, lists, lower)
+
+
+def _child_distances(records: np.ndarray, layout: Layout, kinds, widths, x: np.ndarray,
+                     helpers: dict) -> np.ndarray:
+    """Each child's distance (times its factor) at its point x (n, 3), from its
+    records (n, texels, 4), in the records' dtype, as the group's loop
+    computes it."""
+    flat = records.reshape(len(records), -1)
+    if layout.affine:
+        rows = flat[:, :12].reshape(-1, 3, 4)
+        q = np.einsum("nij,nj->ni", rows[:, :, :3], x) + rows[:, :, 3]
+    else:
+        q = x - flat[:, :3]
+    if layout.elong is not None:
+        q = helpers["sdc_elongate"](q, flat[:, layout.elong:layout.elong + 3])
+    kind = np.floor(flat[:, layout.code].astype(np.float64) / CODE_SCALE).astype(np.int64)
+    out = np.zeros(len(records), records.dtype)
+    for k, (kind_name, w_k) in enumerate(zip(kinds, widths, strict=True)):
+        m = np.flatnonzero(kind == k)
+        if len(m):
+            args = [flat[m, a:a + w] if w > 1 else flat[m, a]
+                    for a, w in zip(layout.args[k], w_k, strict=True)]
+            out[m] = helpers[ops.get(kind_name).glsl](q[m], *args)
+    if layout.round is not None:
+        out = out - flat[:, layout.round]
+    if layout.affine:
+        out = out * flat[:, layout.factor]
+    return out.astype(records.dtype)
+
+
+def _cell_lists(lo, cell, dims, los, his, centres, at_centre, slack, lower=None
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Per cell (x fastest), the children that may matter there (see the module
+    docstring), in the children's order.  Linear in the children and the
+    entries: an upper bound per cell, then candidate (child, block of cells)
+    pairs, then their cells, all vectorised."""
+    dims_a = np.array(dims)
+    upper = _upper_bounds(lo, cell, dims_a, centres, at_centre)
+    # A child can only matter in cells within U + slack of its box; where U +
+    # slack < 0 (a cell deep inside a child) every child whose box meets the
+    # cell may, and the one that gave U is among them.
+    reach = np.maximum(upper + slack, 0.0)
+    # A child's value is at least lower times its distance to its box: it is
+    # out of reach r farther than r / lower from the box.
+    inv = 1.0 / (np.ones(len(los)) if lower is None else np.asarray(lower, dtype=np.float64))
+
+    def near(i: np.ndarray, c_lo: np.ndarray, ids: np.ndarray) -> np.ndarray:
+        return _box_gap(c_lo, c_lo + cell, los[i], his[i]) <= reach[ids] * inv[i]
+
+    # An octree over the grid, each block with the largest reach of its
+    # cells: a child whose box is farther from a block than that matters
+    # nowhere in it; the pairs kept at one level are split in eight below.
+    levels = max(0, int(np.ceil(np.log2(max(dims)))) - 2)
+    side = 1 << levels
+    top = -(-dims_a // side)
+    _, block = next(_expand(np.zeros((1, 3), np.int64), top[None] - 1, 1 << 62))
+    child = np.repeat(np.arange(len(los)), len(block))
+    block = np.tile(block, (len(los), 1))
+    octants = np.array(list(np.ndindex(2, 2, 2)))
+    while True:
+        bdims = -(-dims_a // side)
+        breach = _block_reach(reach, dims, side, bdims)
+        b_lo = lo + block * (side * cell)
+        keep = _box_gap(b_lo, b_lo + side * cell, los[child], his[child]) <= breach[
+            _cell_id(block, bdims)] * inv[child]
+        child, block = child[keep], block[keep]
+        if side <= 2:
+            break
+        side //= 2
+        sub = (2 * block[:, None, :] + octants).reshape(-1, 3)
+        child = np.repeat(child, 8)
+        inside = np.all(sub < -(-dims_a // side), -1)
+        child, block = child[inside], sub[inside]
+    # Each pair's cells: the block's, within the block's reach of the box.
+    grow = (breach[_cell_id(block, bdims)] * inv[child])[:, None]
+    a, b = _ranges(lo, cell, dims_a, los[child] - grow, his[child] + grow)
+    a = np.maximum(a, block * side)
+    b = np.minimum(b, block * side + side - 1)
+    return _gather(lo, cell, dims, a, b, child, near)
+
+
+def _block_reach(reach: np.ndarray, dims, side: int, bdims: np.ndarray) -> np.ndarray:
+    """The largest of ``reach`` (per cell, x fastest) over each block of
+    side**3 cells (flat, x fastest over blocks ``bdims``)."""
+    pad = np.zeros(tuple(bdims[::-1] * side))
+    pad[:dims[2], :dims[1], :dims[0]] = reach.reshape(dims[::-1])
+    return pad.reshape(bdims[2], side, bdims[1], side, bdims[0], side).max((1, 3, 5)).reshape(-1)
+
+
+def _upper_bounds(lo, cell, dims_a, centres, at_centre) -> np.ndarray:
+    """An upper bound of the fold's distance over each cell (flat, x fastest):
+    the smallest |p - x| + d(x) at the cell's farthest p over the children
+    whose centres x lie in the 27 cells around it, then relaxed through the
+    grid: moving a cell by o moves its farthest point by at most |o|, so
+    U(c) <= U(c + o) + |o|."""
+    dims = tuple(int(d) for d in dims_a)
+    ncells = int(np.prod(dims_a))
+    home = np.clip(np.floor((centres - lo) / cell).astype(np.int64), 0, dims_a - 1)
+    upper = np.full(ncells, np.inf)
+    for o in np.stack(np.meshgrid(*[np.arange(-1, 2)] * 3, indexing="ij"), -1).reshape(-1, 3):
+        ix = home + o
+        ok = np.all((ix >= 0) & (ix < dims_a), -1)
+        c_lo = lo + ix[ok] * cell
+        far = np.maximum(np.abs(c_lo + cell - centres[ok]), np.abs(centres[ok] - c_lo))
+        np.minimum.at(upper, _cell_id(ix[ok], dims),
+                      np.sqrt(np.sum(far * far, -1)) + at_centre[ok])
+    u = upper.reshape(dims[::-1])  # (z, y, x)
+    # The 26 neighbours, as offsets of the (z, y, x) array.
+    offsets = [o for o in np.ndindex(3, 3, 3) if o != (1, 1, 1)]
+    for _ in range(int(dims_a.sum()) + 1):
+        before = u.copy()
+        for o in offsets:
+            d = np.array(o) - 1
+            step = cell * float(np.sqrt(np.sum(d * d)))
+            dst = tuple(slice(max(0, -k), n - max(0, k)) for k, n in zip(d, u.shape, strict=True))
+            src = tuple(slice(max(0, k), n - max(0, -k)) for k, n in zip(d, u.shape, strict=True))
+            np.minimum(u[dst], u[src] + step, out=u[dst])
+        if np.array_equal(before, u):
+            break
+    return u.reshape(-1)
+
+
+def _ranges(lo, cell, dims_a, box_lo, box_hi) -> tuple[np.ndarray, np.ndarray]:
+    """The first and last cell (inclusive, clipped to the grid) that boxes
+    box_lo..box_hi (n, 3) meet."""
+    top = np.asarray(dims_a) - 1
+    a = np.clip(np.floor((box_lo - lo) / cell), 0, top).astype(np.int64)
+    b = np.clip(np.floor((box_hi - lo) / cell), 0, top).astype(np.int64)
+    return a, b
+
+
+def _expand(a: np.ndarray, b: np.ndarray, budget: int = 1 << 20):
+    """Every cell of the inclusive ranges a[k]..b[k] (n, 3), in chunks of
+    about ``budget`` cells: (owner k, cell index (m, 3)) per chunk."""
+    ext = np.maximum(b - a + 1, 0)
+    count = np.prod(ext, -1)
+    ends = np.cumsum(count)
+    start, n = 0, len(a)
+    while start < n:
+        base = int(ends[start - 1]) if start else 0
+        stop = max(int(np.searchsorted(ends, base + budget, "right")), start + 1)
+        cnt = count[start:stop]
+        owner = np.repeat(np.arange(start, stop), cnt)
+        local = np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+        e = ext[owner]
+        x = local % e[:, 0]
+        rest = local // e[:, 0]
+        ix = a[owner] + np.stack([x, rest % e[:, 1], rest // e[:, 1]], -1)
+        yield owner, ix
+        start = stop
+
+
+def _gather(lo, cell, dims, a, b, owner_of, keep) -> tuple[np.ndarray, np.ndarray]:
+    """Cell lists from candidate cell ranges a[k]..b[k] of child owner_of[k],
+    filtered by ``keep(children, cell corners, cell ids)``: per cell (list
+    offset, count, 0, 0), and the lists' child indices, each list in the
+    children's order (each (child, cell) pair at most once)."""
+    dims_a = np.array(dims)
+    cells_of, children_of = [], []
+    for k, ix in _expand(a, b):
+        ids = _cell_id(ix, dims)
+        child = owner_of[k]
+        ok = keep(child, lo + ix * cell, ids)
+        cells_of.append(ids[ok])
+        children_of.append(child[ok])
+    cell_of = np.concatenate(cells_of) if cells_of else np.zeros(0, np.int64)
+    child_of = np.concatenate(children_of) if children_of else np.zeros(0, np.int64)
+    order = np.lexsort((child_of, cell_of))
+    counts = np.bincount(cell_of, minlength=int(np.prod(dims_a)))
+    cells = np.zeros((len(counts), 4))
+    cells[:, 1] = counts
+    cells[1:, 0] = np.cumsum(counts)[:-1]
+    return cells, child_of[order].astype(np.float64)
+
+
+def _lists(lo, cell, dims, box_lo, box_hi, keep) -> tuple[np.ndarray, np.ndarray]:
+    """Cell lists from each child's candidate cells (those its box
+    ``box_lo[i]..box_hi[i]`` meets) filtered by ``keep(children, cell
+    corners, cell ids)`` (see ``_gather``)."""
+    a, b = _ranges(lo, cell, np.array(dims), box_lo, box_hi)
+    return _gather(lo, cell, dims, a, b, np.arange(len(box_lo)), keep)
+
+
+def describe(g: Group | BlendGroup) -> str:
+    """One line on a group for ``sdfc info``."""
+    what = (f"blend of {g.data.shape[0]} blobs" if isinstance(g, BlendGroup)
+            else f"{g.op} of {g.data.shape[0]} primitives")
+    nx, ny, nz = g.dims
+    return (f"{g.name}: {what} on {nx}x{ny}x{nz} cells of {g.cell:.4g}, "
+            f"{len(g.lists) / len(g.cells):.1f} children per cell")
+
+
+def group_of(node: LNode, strategy: str):
+    """The builder (``build`` or ``build_blend``, called with the node, a name
+    and its first texel) of the group ``node`` becomes under ``strategy``, or
+    None when it stays written out."""
+    if eligible_blend(node, strategy):
+        return build_blend
+    if eligible(node, strategy):
+        return build
+    return None
+
+
+def _union_texels(g: Group) -> list[np.ndarray]:
+    """A union group's texels, from ``g.base`` on (see ``Group``)."""
+    cells = g.cells.copy()
+    if g.copied:
+        cells[:, 0] = g.lists_base + g.layout.texels * g.cells[:, 0]
+        parts = [cells, g.data[g.lists.astype(np.int64)].reshape(-1, 4)]
+    else:
+        cells[:, 0] = g.lists_base + g.cells[:, 0]
+        entries = np.zeros((len(g.lists), 4))
+        entries[:, 0] = g.lists
+        parts = [cells, entries, g.data.reshape(-1, 4)]
+    if g.op == "union":
+        parts.append(g.colors)
+    return parts
+
+
+def table(groups: list[Group | BlendGroup], params: np.ndarray | None = None) -> np.ndarray:
+    """All groups' texels, then ``params`` (vec4 rows) if given, (rows,
+    TEX_WIDTH, 4) float32, for ``sdc_table``."""
+    parts = []
+    for g in groups:
+        if isinstance(g, BlendGroup):
+            entries = np.zeros((len(g.lists), 4))
+            entries[:, 0] = g.lists
+            parts += [g.data.reshape(-1, 4), g.cells, entries]
+        else:
+            parts += _union_texels(g)
+    if params is not None:
+        parts.append(np.asarray(params, dtype=np.float64).reshape(-1, 4))
+    flat = np.concatenate(parts) if parts else np.zeros((1, 4))
+    rows = -(-len(flat) // TEX_WIDTH)
+    out = np.zeros((rows * TEX_WIDTH, 4), np.float32)
+    out[:len(flat)] = flat
+    return out.reshape(rows, TEX_WIDTH, 4)
+
+
+def texels(group: Group | BlendGroup) -> int:
+    """Texels the group takes in the table."""
+    if isinstance(group, BlendGroup):
+        return group.data.shape[0] * group.stride + len(group.cells) + len(group.lists)
+    colors = len(group.colors) if group.op == "union" else 0
+    return group.colors_base + colors - group.base
+
+
+# ------------------------------------------------------------------ GLSL
+
+def _vec(v) -> str:
+    return "vec3(" + ", ".join(literal32(x) for x in v) + ")"
+
+
+def glsl(g: Group | BlendGroup) -> str:
+    """The GLSL of a group (see ``glsl_union`` and ``glsl_blend``)."""
+    return glsl_blend(g) if isinstance(g, BlendGroup) else glsl_union(g)
+
+
+def _floats(lay: Layout, at: int, width: int) -> str:
+    """GLSL of the record's floats at..at + width (texels in sdc_t0, sdc_t1, ...)."""
+    comps = [(k // 4, "xyzw"[k % 4]) for k in range(at, at + width)]
+    if len({t for t, _ in comps}) == 1:
+        return f"sdc_t{comps[0][0]}." + "".join(c for _, c in comps)
+    return f"vec{width}(" + ", ".join(f"sdc_t{t}.{c}" for t, c in comps) + ")"
+
+
+def glsl_union(g: Group) -> str:
+    """``vec4 <name>(vec3 p)``: the group's value at p."""
+    lay = g.layout
+    code = _floats(lay, lay.code, 1)
+    branches = []
+    for k, (kind, widths) in enumerate(zip(g.kinds, g.widths, strict=True)):
+        args = ", ".join(_floats(lay, a, w) for a, w in zip(lay.args[k], widths, strict=True))
+        test = ("" if k == len(g.kinds) - 1 else
+                f"if ({code} < {literal32((k + 1) * CODE_SCALE)}) ")
+        branches.append(f"{'else ' if k else ''}{test}d = {ops.get(kind).glsl}(q, {args});")
+    body = "".join(f"        {b}\n" for b in branches)
+    fetch = "".join(f"        vec4 sdc_t{j} = sdc_texel(i + {j});\n" if j else
+                    "        vec4 sdc_t0 = sdc_texel(i);\n" for j in range(lay.texels))
+    point = ("sdc_affine(p, sdc_t0, sdc_t1, sdc_t2)" if lay.affine else "p - sdc_t0.xyz")
+    scale = f"        d *= {_floats(lay, lay.factor, 1)};\n" if lay.affine else ""
+    if lay.round is not None:
+        scale = f"        d -= {_floats(lay, lay.round, 1)};\n" + scale
+    if lay.elong is not None:
+        point = f"sdc_elongate({point}, {_floats(lay, lay.elong, 3)})"
+    entry = (f"first + {lay.texels} * n" if g.copied else
+             f"{g.records_base} + {lay.texels} * int(sdc_texel(first + n).x)")
+    stitch = f"max(h0, {literal32(g.lower * g.margin - g.radius)} - e)"
+    if g.op == "union":
+        # The distance alone in the loop (the march reads only it) and the
+        # nearest child's code, its colour fetched once after the loop.
+        start = f"""    float best = {literal32(BIG)};
+    float code = 0.0;
+"""
+        fold = f"""        if (d <= best) code = {code};
+        best = min(best, d);
+"""
+        result = f"""    vec4 color = sdc_texel({g.colors_base} + (int(code) & {CODE_SCALE - 1}));
+    return vec4(min(best, {stitch}), color.xyz);
+"""
+    else:
+        start = "    vec4 acc = vec4(0.0);\n"
+        smooth = f"sdc_smooth_union(acc, v, {literal32(g.radius)}, {literal32(g.kernel)})"
+        fold = f"""        vec4 v = vec4(d, {_floats(lay, lay.color, 3)});
+        acc = n == 0 ? v : {smooth};
+"""
+        result = f"    return vec4(min(acc.x, {stitch}), acc.yzw);\n"
+    slope = "" if g.lower == 1.0 else f"{literal32(g.lower)} * "
+    nx, ny, nz = g.dims
+    return f"""// {g.name}: a {g.op} of {g.data.shape[0]} children on a {nx}x{ny}x{nz} grid
+vec4 {g.name}(vec3 p) {{
+    vec3 lo = {_vec(g.lo)};
+    vec3 hi = lo + {literal32(g.cell)} * vec3({nx}.0, {ny}.0, {nz}.0);
+    // h: distance to the children's hull less the radius, e: signed distance
+    // to the grid; h outside, min(fold, max(h, c - e)) inside (continuous on
+    // the walls, see sdfc/compiler/accel.py).
+    vec3 hull_lo = {_vec(g.hull_lo)};
+    vec3 hull_hi = {_vec(g.hull_hi)};
+    float h0 = {slope}length(max(max(hull_lo - p, p - hull_hi), 0.0)) - {literal32(g.radius)};
+    float e = sdc_box(p - 0.5 * (lo + hi), 0.5 * (hi - lo));
+    if (e > 0.0) return sdc_leaf(h0);
+    ivec3 c = clamp(ivec3(floor((p - lo) / {literal32(g.cell)})), ivec3(0),
+                    ivec3({nx - 1}, {ny - 1}, {nz - 1}));
+    vec4 span = sdc_texel({g.cells_base} + c.x + {nx} * (c.y + {ny} * c.z));
+    int first = int(span.x);
+    int count = int(span.y);
+{start}    for (int n = 0; n < count; n++) {{
+        int i = {entry};
+{fetch}        vec3 q = {point};
+        float d;
+{body}{scale}{fold}    }}
+{result}}}
+"""
+
+
+TABLE_DECL = f"""uniform highp sampler2D sdc_table;
+
+vec4 sdc_texel(int i) {{
+    return texelFetch(sdc_table, ivec2(i & {TEX_WIDTH - 1}, i >> {TEX_WIDTH.bit_length() - 1}), 0);
+}}
+"""
+
+
+# ------------------------------------------------------------------ numpy twin
+
+def evaluate(g: Group | BlendGroup, p: np.ndarray, helpers: dict) -> np.ndarray:
+    """The group's value at points p (N, 3), as the generated function computes it."""
+    if isinstance(g, BlendGroup):
+        return evaluate_blend(g, p, helpers)
+    dtype = p.dtype
+    f = dtype.type
+    lo = g.lo.astype(dtype)
+    hi = (lo + f(g.cell) * np.array(g.dims, dtype)).astype(dtype)
+    e = np.asarray(helpers["sdc_box"](p - f(0.5) * (lo + hi), f(0.5) * (hi - lo)), dtype)
+    gap = np.maximum(np.maximum(g.hull_lo.astype(dtype) - p, p - g.hull_hi.astype(dtype)), 0)
+    dist = np.sqrt(np.sum(gap * gap, -1)).astype(dtype)
+    h0 = ((dist if g.lower == 1.0 else f(g.lower) * dist) - f(g.radius)).astype(dtype)
+    edge = f(g.lower * g.margin - g.radius)
+    out = ops.leaf(h0).astype(dtype)
+    inside = np.flatnonzero(e <= 0)
+    c = np.clip(np.floor((p[inside] - lo) / f(g.cell)).astype(np.int64), 0,
+                np.array(g.dims) - 1)
+    q0 = p[inside]
+    first, count, _ = _span(g, c)
+    data = g.data.astype(dtype)
+    lay = g.layout
+    hard = g.op == "union"
+    if hard:
+        best = np.full(len(inside), BIG, dtype)
+        code = np.zeros(len(inside), dtype)
+    else:
+        acc = np.zeros((len(inside), 4), dtype)
+    smooth = helpers["sdc_smooth_union"]
+    for n in range(int(count.max(initial=0))):
+        live = np.flatnonzero(n < count)
+        rows = data[g.lists[first[live] + n].astype(np.int64)]
+        d = _child_distances(rows, lay, g.kinds, g.widths, q0[live], helpers)
+        flat = rows.reshape(len(rows), -1)
+        if hard:
+            take = d <= best[live]
+            code[live] = np.where(take, flat[:, lay.code], code[live])
+            best[live] = np.minimum(best[live], d)
+            continue
+        v = np.empty((len(live), 4), dtype)
+        v[:, 0] = d
+        v[:, 1:] = flat[:, lay.color:lay.color + 3]
+        acc[live] = v if n == 0 else smooth(acc[live], v, f(g.radius), f(g.kernel))
+    stitch = np.maximum(h0[inside], edge - e[inside])
+    if hard:
+        child = code.astype(np.int64) & (CODE_SCALE - 1)
+        out[inside, 0] = np.minimum(best, stitch)
+        out[inside, 1:] = g.colors[child, :3].astype(dtype)
+    else:
+        acc[:, 0] = np.minimum(acc[:, 0], stitch)
+        out[inside] = acc
+    return out
+
+
+# ------------------------------------------------------------------ blends
+
+DDA_CELLS = 24   # cells a segment's local bound walks before it gives up
+SEGMENT_CELLS = 8  # the segment tracer's longest candidate, in cells of a blend grid
+
+
+@dataclass(frozen=True, eq=False)
+class BlendGroup:
+    """An accelerated blend of point blobs: per cell, the blobs whose support
+    meets it.  Two texels per blob: (centre, radius), (strength, 0, 0, 0)."""
+
+    name: str
+    base: int
+    cells_base: int
+    lists_base: int
+    lo: np.ndarray
+    cell: float
+    dims: tuple[int, int, int]
+    margin: float                # supports are at least this far inside the grid
+    total_slope: float           # the sum of the blobs' slope bounds
+    data: np.ndarray             # (blobs, 2, 4)
+    cells: np.ndarray
+    lists: np.ndarray
+    stride: int = 2
+
+
+def eligible_blend(node: LNode, strategy: str) -> bool:
+    """Whether the fields of blend ``node`` become a group under ``strategy``."""
+    if strategy == "inline" or node.kind != "blend":
+        return False
+    if len(node.children) < (2 if strategy == "grid" else BLEND_MIN):
+        return False
+    return all(c.kind == "field" and c.op == "blob" for c in node.children)
+
+
+def build_blend(node: LNode, name: str, base: int) -> BlendGroup:
+    """The group of an eligible blend's fields, its texels starting at ``base``."""
+    centres = np.array([c.args[0] for c in node.children], dtype=np.float64)
+    radii = np.array([c.args[1] for c in node.children], dtype=np.float64)
+    strengths = np.array([c.args[2] for c in node.children], dtype=np.float64)
+    data = np.zeros((len(centres), 2, 4))
+    data[:, 0, :3] = centres
+    data[:, 0, 3] = radii
+    data[:, 1, 0] = strengths
+    lo = (centres - radii[:, None]).min(0)
+    hi = (centres + radii[:, None]).max(0)
+    cell = max(float(np.median(radii)), float(np.max(hi - lo)) / (MAX_DIM - 2))
+    far = node.args[2] > 0
+    # Outside the grid the supports are at least the margin away.
+    margin = cell if far else 0.01 * float(np.max(hi - lo)) + 1e-6
+    lo, hi = lo - margin, hi + margin
+    dims = tuple(int(max(1, min(MAX_DIM, np.ceil(s / cell)))) for s in hi - lo)
+    # A blob is listed in every cell its support meets, with a little slack so
+    # that rounding in the shader's cell walk never misses one.  With a far
+    # field, also in the cells within one cell of its support: the support
+    # distance from the list is then exact up to one cell's clearance, and the
+    # field does not dip at the cells' walls.
+    clearance = cell if far else 0.0
+    reach = radii * (1 + 1e-4) + 1e-4 * cell + clearance
+
+    def meets(i: np.ndarray, c_lo: np.ndarray, ids: np.ndarray) -> np.ndarray:
+        gap = np.maximum(0, np.maximum(c_lo - centres[i], centres[i] - c_lo - cell))
+        return np.sum(gap * gap, -1) < reach[i] ** 2
+
+    cells, lists = _lists(lo, cell, dims, centres - reach[:, None], centres + reach[:, None],
+                          meets)
+    ncells = len(cells)
+    cells[:, 2] = clearance
+    slope = float(sum(c.lipschitz for c in node.children))
+    cells_base = base + BlendGroup.stride * len(centres)
+    return BlendGroup(name, base, cells_base, cells_base + ncells, lo, cell, dims, margin,
+                      slope, data, cells, lists)
+
+
+def glsl_blend(g: BlendGroup) -> str:
+    """``vec2 <name>(vec3 p)``, the summed fields and a support distance bound,
+    and ``vec2 <name>_bound(vec3 a, vec3 d, float len)``, the summed local
+    slopes along the segment (each blob counted in the cell holding the point
+    of the segment nearest its centre) and how far the segment surely stays in
+    a support."""
+    nx, ny, nz = g.dims
+    head = f"""    vec3 lo = {_vec(g.lo)};
+    vec3 hi = lo + {literal32(g.cell)} * vec3({nx}.0, {ny}.0, {nz}.0);
+"""
+    cell_of = f"{g.cells_base} + c.x + {nx} * (c.y + {ny} * c.z)"
+    top = f"ivec3({nx - 1}, {ny - 1}, {nz - 1})"
+    return f"""// {g.name}: a blend of {g.data.shape[0]} blobs on a {nx}x{ny}x{nz} grid
+vec2 {g.name}(vec3 p) {{
+{head}    vec3 gap = max(max(lo - p, p - hi), 0.0);
+    if (dot(gap, gap) > 0.0) return vec2(0.0, length(gap) + {literal32(g.margin)});
+    ivec3 c = clamp(ivec3(floor((p - lo) / {literal32(g.cell)})), ivec3(0), {top});
+    vec3 clo = lo + vec3(c) * {literal32(g.cell)};
+    vec3 inner = min(p - clo, clo + {literal32(g.cell)} - p);
+    vec4 span = sdc_texel({cell_of});
+    // Supports not listed lie beyond the cell's walls and its clearance.
+    vec2 acc = vec2(0.0, max(min(inner.x, min(inner.y, inner.z)), span.z));
+    int first = int(span.x);
+    int count = int(span.y);
+    for (int n = 0; n < count; n++) {{
+        int i = {g.base} + {g.stride} * int(sdc_texel({g.lists_base} + first + n).x);
+        vec4 b = sdc_texel(i);
+        acc = sdc_field_add(acc, sdc_blob(p, b.xyz, b.w, sdc_texel(i + 1).x));
+    }}
+    return acc;
+}}
+
+vec2 {g.name}_bound(vec3 a, vec3 d, float len) {{
+{head}    ivec3 top = {top};
+    vec2 span = sdc_box_span(a, d, len, lo, hi);
+    float u0 = span.x;
+    float u1 = span.y;
+    if (u0 > u1) return vec2(0.0);
+    vec3 ds = sdc_nonzero(d);
+    vec3 inv = 1.0 / ds;
+    ivec3 c = clamp(ivec3(floor((a + d * u0 - lo) / {literal32(g.cell)})), ivec3(0), top);
+    ivec3 dir = ivec3(ds.x > 0.0 ? 1 : -1, ds.y > 0.0 ? 1 : -1, ds.z > 0.0 ? 1 : -1);
+    vec3 wall = lo + (vec3(c) + vec3(greaterThan(vec3(dir), vec3(0.0)))) * {literal32(g.cell)};
+    vec3 next = (wall - a) * inv;
+    vec3 delta = {literal32(g.cell)} * abs(inv);
+    float dd = max(dot(d, d), 1e-30);
+    float u_in = u0;
+    float sum = 0.0;
+    float cover = 0.0;
+    for (int m = 0; m < {DDA_CELLS}; m++) {{
+        float u_out = min(next.x, min(next.y, next.z));
+        bool last = u_out >= u1;
+        vec4 span = sdc_texel({cell_of});
+        int first = int(span.x);
+        int count = int(span.y);
+        for (int n = 0; n < count; n++) {{
+            int i = {g.base} + {g.stride} * int(sdc_texel({g.lists_base} + first + n).x);
+            vec4 b = sdc_texel(i);
+            float us = clamp(dot(b.xyz - a, d) / dd, 0.0, len);
+            // The slope only where the blob is counted (the walk meets a blob
+            // in every cell its support spans), the exit only in the first cell.
+            if ((m == 0 || us >= u_in) && (last || us < u_out))
+                sum += sdc_seg_blob_slope(a, d, len, b.xyz, b.w, sdc_texel(i + 1).x);
+            if (m == 0) cover = max(cover, sdc_seg_exit(a, d, b.xyz, b.w));
+        }}
+        if (last) return vec2(sum, cover);
+        int axis = next.x <= next.y && next.x <= next.z ? 0 : (next.y <= next.z ? 1 : 2);
+        c[axis] += dir[axis];
+        if (c[axis] < 0 || c[axis] > top[axis]) return vec2(sum, cover);
+        next[axis] += delta[axis];
+        u_in = u_out;
+    }}
+    // A segment across more cells: every blob may count.
+    return vec2({literal32(g.total_slope)} * length(d), cover);
+}}
+"""
+
+
+def evaluate_blend(g: BlendGroup, p: np.ndarray, helpers: dict) -> np.ndarray:
+    """The numpy twin of ``<name>(p)``: (N, 2) summed fields, support bound."""
+    dtype = p.dtype
+    f = dtype.type
+    outside, inside, c = _locate(g, p)
+    out = np.stack([np.zeros(len(p), dtype), outside + f(g.margin)], -1)
+    q = p[inside]
+    cell = f(g.cell)
+    clo = g.lo.astype(dtype) + c.astype(dtype) * cell
+    inner = np.minimum(q - clo, clo + cell - q)
+    first, count, clear = _span(g, c)
+    acc = np.stack([np.zeros(len(q), dtype), np.maximum(inner.min(-1), clear.astype(dtype))],
+                   -1)
+    data = g.data.astype(dtype)
+    blob, add = helpers["sdc_blob"], helpers["sdc_field_add"]
+    for n in range(int(count.max(initial=0))):
+        live = np.flatnonzero(n < count)
+        rows = data[g.lists[first[live] + n].astype(np.int64)]
+        acc[live] = add(acc[live], blob(q[live], rows[:, 0, :3], rows[:, 0, 3], rows[:, 1, 0]))
+    out[inside] = acc
+    return out
+
+
+def _locate(g: Group | BlendGroup, p: np.ndarray):
+    """For points p: the distance to the grid (0 inside), the indices of the
+    points inside it and their cells (as the generated functions find them)."""
+    f = p.dtype.type
+    lo = g.lo.astype(p.dtype)
+    hi = (lo + f(g.cell) * np.array(g.dims, p.dtype)).astype(p.dtype)
+    gap = np.maximum(np.maximum(lo - p, p - hi), 0)
+    g2 = np.sum(gap * gap, -1)
+    inside = np.flatnonzero(g2 <= 0)
+    c = np.clip(np.floor((p[inside] - lo) / f(g.cell)).astype(np.int64), 0,
+                np.array(g.dims) - 1)
+    return np.sqrt(g2), inside, c
+
+
+def _span(g: Group | BlendGroup, c: np.ndarray):
+    """The list offset, list length and clearance of cells c."""
+    row = g.cells[_cell_id(c, g.dims)]
+    return row[:, 0].astype(np.int64), row[:, 1].astype(np.int64), row[:, 2]
+
+
+def evaluate_blend_bound(g: BlendGroup, a: np.ndarray, d: np.ndarray, length: np.ndarray,
+                         helpers: dict) -> np.ndarray:
+    """The numpy twin of ``<name>_bound``: the same cell walk for every segment."""
+    dtype = a.dtype
+    f = dtype.type
+    n_seg = len(a)
+    length = np.broadcast_to(np.asarray(length, dtype), (n_seg,))
+    lo = g.lo.astype(dtype)
+    cell = f(g.cell)
+    dims = np.array(g.dims)
+    hi = (lo + cell * dims.astype(dtype)).astype(dtype)
+    u0, u1 = helpers["sdc_box_span"](a, d, length, lo, hi)
+    ds = helpers["sdc_nonzero"](d)
+    inv = (f(1) / ds).astype(dtype)
+    out = np.zeros((n_seg, 2), dtype)
+    act = np.flatnonzero(u0 <= u1)
+    c = np.clip(np.floor((a[act] + d[act] * u0[act, None] - lo) / cell).astype(np.int64), 0,
+                dims - 1)
+    direction = np.where(ds[act] > 0, 1, -1)
+    wall = lo + (c + (direction > 0)).astype(dtype) * cell
+    nxt = ((wall - a[act]) * inv[act]).astype(dtype)
+    delta = (cell * np.abs(inv[act])).astype(dtype)
+    dd = np.maximum(np.sum(d * d, -1), f(1e-30)).astype(dtype)
+    u_in = u0[act].copy()
+    total = np.zeros(len(act), dtype)
+    cover = np.zeros(len(act), dtype)
+    data = g.data.astype(dtype)
+    seg_blob = helpers["sdc_seg_blob"]
+    live = np.arange(len(act))  # positions in act still walking
+    for m in range(DDA_CELLS):
+        if not len(live):
+            break
+        s = act[live]
+        u_out = nxt[live].min(-1)
+        last = u_out >= u1[s]
+        first, count, _ = _span(g, c[live])
+        for n in range(int(count.max(initial=0))):
+            k = np.flatnonzero(n < count)
+            rows = data[g.lists[first[k] + n].astype(np.int64)]
+            seg = s[k]
+            centre = rows[:, 0, :3]
+            us = np.clip(np.sum((centre - a[seg]) * d[seg], -1) / dd[seg], 0, length[seg])
+            take = np.flatnonzero(((m == 0) | (us >= u_in[live[k]]))
+                                  & (last[k] | (us < u_out[k])))
+            if m == 0:  # every entry of the first cell: the exits too
+                v = seg_blob(a[seg], d[seg], length[seg], centre, rows[:, 0, 3], rows[:, 1, 0])
+                np.maximum.at(cover, live[k], v[:, 1].astype(dtype))
+                v = v[take]
+            else:
+                st = seg[take]
+                v = seg_blob(a[st], d[st], length[st], centre[take], rows[take, 0, 3],
+                             rows[take, 1, 0])
+            np.add.at(total, live[k[take]], v[:, 0].astype(dtype))
+        step = live[~last]
+        axis = np.where((nxt[step, 0] <= nxt[step, 1]) & (nxt[step, 0] <= nxt[step, 2]), 0,
+                        np.where(nxt[step, 1] <= nxt[step, 2], 1, 2))
+        c[step, axis] += direction[step, axis]
+        out_of = (c[step, axis] < 0) | (c[step, axis] > dims[axis] - 1)
+        nxt[step, axis] += delta[step, axis]
+        u_in[step] = u_out[~last]
+        live = step[~out_of]
+        if m == DDA_CELLS - 1 and len(live):
+            total[live] = f(g.total_slope) * np.sqrt(np.sum(d[act[live]] ** 2, -1))
+    out[act, 0] = total
+    out[act, 1] = cover
+    return out

@@ -1,0 +1,249 @@
+"""Stage ``linearize``: lowered DAG -> SSA lines grouped in functions.
+
+Point values (vec3) and distance values (vec4: distance and colour) are kept
+apart.  A lowered node reached from several places (that is not a single
+primitive) becomes a function of its own, called from each place, so the code
+stays as small as the DAG.  Every number becomes a ``Slot`` of one packed
+array of vec4s: the generated text depends on the shape of the scene only.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import numpy as np
+
+from ..core import ops
+from ..core.ir import Function, Line, Program, Slot, callees_first
+from . import accel as accel_mod
+from .lower import LNode, Lowered
+from .segment import bound_functions
+
+# The most vec4s of numbers read from the uniform array sdc_p: WebGL2
+# guarantees a fragment shader 224 uniform vectors (GL 3.3: 1024 components,
+# 256 vectors), and the tracer's own inputs take about 40 of them with eight
+# lights.  Beyond it the numbers are texels of the table (sdc_table), so that
+# a large written-out scene still links ("too many fragment shader default
+# uniform block components" otherwise).
+PARAM_VECTORS = 160
+
+
+class _Packer:
+    """Best-fit packing of numbers into vec4 slots (a float fills the spare
+    component a vec3 left), in constant time per number."""
+
+    def __init__(self) -> None:
+        self.used: list[int] = []
+        self.data: list[list[float]] = []
+        self.memo: dict[tuple, Slot] = {}
+        self.free: dict[int, list[int]] = {1: [], 2: [], 3: []}  # spare floats -> slots
+
+    def put(self, owner: bytes, k: object, value) -> Slot:
+        key = (owner, k)
+        if key in self.memo:
+            return self.memo[key]
+        vals = tuple(float(v) for v in value) if isinstance(value, tuple) else (float(value),)
+        w = len(vals)
+        spare = next((c for c in range(w, 4) if self.free[c]), None)
+        if spare is None:
+            i = len(self.used)
+            self.used.append(0)
+            self.data.append([0.0] * 4)
+        else:
+            i = self.free[spare].pop()
+        off = self.used[i]
+        self.data[i][off:off + w] = vals
+        self.used[i] += w
+        if self.used[i] < 4:
+            self.free[4 - self.used[i]].append(i)
+        slot = Slot(i, off, w, vals)
+        self.memo[key] = slot
+        return slot
+
+
+def schedule(lines: tuple[Line, ...] | list[Line], result: int) -> tuple[Line, ...]:
+    """The lines in the order of first need: the inputs first, then each line
+    right after the lines it reads, depth first from ``result``, left operand
+    first (unused lines last).  Any such order computes the same values; this
+    one keeps few values alive at once, so a fold of many children evaluates
+    each child just before it is folded in instead of all children first
+    (llvmpipe drew a 12-child smooth union 15% faster so: fewer spills of its
+    SIMD registers)."""
+    by_dst = {line.dst: line for line in lines}
+    out = [line for line in lines if line.op == "input"]
+    placed = {line.dst for line in out}
+    stack: list[tuple[int, bool]] = [(result, False)]
+    while stack:
+        dst, ready = stack.pop()
+        if dst in placed:
+            continue
+        line = by_dst[dst]
+        if ready:
+            placed.add(dst)
+            out.append(line)
+            continue
+        stack.append((dst, True))
+        stack.extend((a, False) for a in reversed(line.args) if a not in placed)
+    out.extend(line for line in lines if line.dst not in placed)
+    return tuple(out)
+
+
+def _finish(node: LNode, point: int, slots: tuple, kids: list[int], emit, packer) -> int:
+    """Emit the lines that combine a node's evaluated children; returns its value."""
+    if node.kind == "comb":
+        helper = ops.get(node.op).glsl
+        dst = kids[0]
+        for k in kids[1:]:
+            dst = emit("dist", node.op, (dst, k), slots, helper=helper)
+        return dst
+    if node.kind == "mod":
+        return emit("dist", node.op, (kids[0], point), slots, helper=ops.get(node.op).glsl)
+    if node.kind == "blend":
+        total = kids[0]
+        for k in kids[1:]:
+            total = emit("field", "add", (total, k), helper="sdc_field_add")
+        return emit("dist", node.op, (total,), slots, helper=ops.get(node.op).glsl,
+                    wrap="sdc_leaf")
+    if node.kind == "paint":
+        return emit("dist", "paint", (kids[0],), slots, helper="sdc_paint")
+    if node.kind == "warp":
+        post = ops.get(node.op).post
+        if post is None:
+            return kids[0]
+        bound = emit("scalar", node.op, (point,), slots, helper=post.glsl)
+        return emit("dist", post.mode, (kids[0], bound), helper=f"sdc_{post.mode}_dist")
+    if node.scale is not None:  # translate / affine that scales
+        factor = packer.put(node.digest, "scale", node.scale)
+        return emit("dist", "scale_dist", (kids[0],), (factor,), helper="sdc_scale_dist")
+    return kids[0]
+
+
+def linearize(lowered: Lowered, accel: str = "auto") -> Program:
+    """Turn the lowered DAG into SSA functions (pure).  ``accel`` is the
+    strategy for large unions (``accel.STRATEGIES``): ``auto`` puts those of
+    ``accel.GROUP_MIN`` or more primitives on a grid, ``grid`` every eligible
+    one, ``inline`` none."""
+    if accel not in accel_mod.STRATEGIES:
+        raise ValueError(f"unknown acceleration {accel!r}; expected one of "
+                         f"{', '.join(accel_mod.STRATEGIES)}")
+    groups: dict[bytes, accel_mod.Group] = {}
+    group_base = [0]
+    uses: Counter[bytes] = Counter()
+    stack, seen = [lowered.root], {lowered.root.digest}
+    while stack:
+        node = stack.pop()
+        for c in node.children:
+            uses[c.digest] += 1
+            if c.digest not in seen:
+                seen.add(c.digest)
+                stack.append(c)
+
+    packer = _Packer()
+    functions: list[Function] = []
+    names: dict[bytes, str] = {}
+    # Bodies are emitted callee-first: a node is queued as a function when first
+    # met, and its body compiled before any function that calls it is finished.
+    pending: list[LNode] = []
+
+    def is_function(node: LNode) -> bool:
+        # A primitive or a blob's field is one helper line: written again where
+        # it is used (a field's vec2 also has no place among the functions,
+        # which return distance values).
+        return uses[node.digest] > 1 and node.kind not in ("prim", "field")
+
+    def body(top: LNode, name: str) -> Function:
+        lines: list[Line] = [Line(0, "point", "input", ())]
+        memo: dict[tuple[bytes, int], int] = {}
+        counter = [1]
+
+        def emit(type_: str, op: str, args: tuple, slots: tuple = (), callee: str = "",
+                 helper: str = "", wrap: str = "") -> int:
+            dst = counter[0]
+            counter[0] += 1
+            lines.append(Line(dst, type_, op, args, slots, callee, helper, wrap))
+            return dst
+
+        results: list[int] = []
+        # Work items: ("eval", node, point, is_top) or ("finish", node, point, slots).
+        work: list[tuple] = [("eval", top, 0, True)]
+        while work:
+            item = work.pop()
+            if item[0] == "eval":
+                _, node, point, is_top = item
+                key = (node.digest, point)
+                if key in memo:
+                    results.append(memo[key])
+                    continue
+                builder = accel_mod.group_of(node, accel)
+                if builder is not None:
+                    if node.digest not in groups:
+                        g = builder(node, f"sdc_group{len(groups)}", group_base[0])
+                        group_base[0] += accel_mod.texels(g)
+                        groups[node.digest] = g
+                    g = groups[node.digest]
+                    if isinstance(g, accel_mod.BlendGroup):  # the group sums the fields
+                        slots = tuple(packer.put(node.digest, k, a)
+                                      for k, a in enumerate(node.args))
+                        total = emit("field", "group", (point,), callee=g.name)
+                        dst = _finish(node, point, slots, [total], emit, packer)
+                    else:
+                        dst = emit("dist", "group", (point,), callee=g.name)
+                    memo[key] = dst
+                    results.append(dst)
+                    continue
+                if not is_top and is_function(node):
+                    if node.digest not in names:
+                        names[node.digest] = f"sdc_node{len(names)}"
+                        pending.append(node)
+                    dst = emit("dist", "call", (point,), callee=names[node.digest])
+                    memo[key] = dst
+                    results.append(dst)
+                    continue
+                slots = tuple(packer.put(node.digest, k, a) for k, a in enumerate(node.args))
+                if node.kind in ("prim", "field"):
+                    spec = ops.get(node.op)
+                    dst = (emit("dist", node.op, (point,), slots, helper=spec.glsl,
+                                wrap="sdc_leaf") if node.kind == "prim" else
+                           emit("field", node.op, (point,), slots, helper=spec.glsl))
+                    memo[key] = dst
+                    results.append(dst)
+                    continue
+                work.append(("finish", node, point, slots))
+                if node.kind in ("translate", "affine", "warp"):
+                    helper = ops.get(node.op).glsl if node.kind == "warp" else f"sdc_{node.kind}"
+                    inner = emit("point", node.kind if node.kind != "warp" else node.op,
+                                 (point,), slots, helper=helper)
+                    work.append(("eval", node.children[0], inner, False))
+                else:  # comb, mod, blend, paint: children at the same point
+                    for c in reversed(node.children):
+                        work.append(("eval", c, point, False))
+            else:
+                _, node, point, slots = item
+                n = len(node.children)
+                kids = results[len(results) - n:]
+                del results[len(results) - n:]
+                dst = _finish(node, point, slots, kids, emit, packer)
+                memo[(node.digest, point)] = dst
+                results.append(dst)
+        return Function(name, schedule(lines, results[-1]), results[-1], f"{top.op}",
+                        top.digest)
+
+    main = body(lowered.root, "sdc_scene")
+    done: dict[str, Function] = {}
+    order: list[str] = []
+    while pending:
+        node = pending.pop(0)
+        name = names[node.digest]
+        done[name] = body(node, name)
+        order.append(name)
+    functions = [done[n] for n in callees_first(done, order)] + [main]
+
+    blends = {k: g for k, g in groups.items() if isinstance(g, accel_mod.BlendGroup)}
+    bound = bound_functions(lowered, packer.put, set(groups) - set(blends), blends)
+    values = np.array(packer.data, dtype=np.float64).reshape(-1, 4)
+    found = tuple(groups.values())
+    if len(values) > PARAM_VECTORS:
+        return Program(tuple(functions), len(packer.data), values, lowered, bound, found,
+                       accel_mod.table(list(found), values), group_base[0])
+    return Program(tuple(functions), len(packer.data), values, lowered, bound, found,
+                   accel_mod.table(list(found)) if found else None)

@@ -1,0 +1,154 @@
+"""Stage ``lower``: scene tree -> deduplicated DAG of lowered nodes.
+
+Lowering expands macro rows (a pyramid into half-spaces, a polyline into round
+cones), fuses every chain of affine transforms into one transform (a plain
+offset when the chain only translates, a 3x4 matrix otherwise, plus a distance
+factor, the smallest singular value, when it scales), turns node colours into
+``paint`` nodes, merges identical subtrees, and annotates each lowered node
+with its Lipschitz bound, exactness and bounding box from the operation table.
+It is a pure function of the tree and never recurses (expansions are lowered
+on their own, one level deep).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import struct
+
+import numpy as np
+
+from ..core import ops
+from ..core.errors import SceneError
+from ..core.ir import KIND_OF_CATEGORY, LNode, Lowered
+from ..core.nodes import Node, build
+from ..core.ops import Box
+
+
+class _Interner:
+    """Merges lowered nodes with the same content."""
+
+    def __init__(self) -> None:
+        self.nodes: dict[bytes, LNode] = {}
+
+    def __call__(self, node: LNode) -> LNode:
+        h = hashlib.blake2b(digest_size=16)
+        h.update(f"{node.kind}/{node.op}/{node.scale is not None}/{node.exact}".encode())
+        h.update(_pack(node.args) + _pack(node.scale or 0.0) + _pack(node.lipschitz))
+        h.update(np.asarray(node.bounds, dtype=np.float64).tobytes())
+        for c in node.children:
+            h.update(c.digest)
+        key = h.digest()
+        if key not in self.nodes:
+            object.__setattr__(node, "digest", key)
+            self.nodes[key] = node
+        return self.nodes[key]
+
+
+def lower(root: Node) -> Lowered:
+    """Lower a scene tree (pure; see the module docstring)."""
+    inexact: list[str] = []
+    low = _lower_tree(root, _Interner(), inexact, _first_paths(root))
+    return Lowered(low, root.count, len(root.unique()), _count(low), tuple(inexact))
+
+
+def lowered_nodes(root: Node) -> dict[bytes, LNode]:
+    """The lowered node of every distinct subtree of ``root``, by its digest."""
+    done: dict[bytes, LNode] = {}
+    _lower_tree(root, _Interner(), [], _first_paths(root), done)
+    return done
+
+
+def _lower_tree(root: Node, intern: _Interner, inexact: list[str],
+                paths: dict[bytes, str], done: dict[bytes, LNode] | None = None) -> LNode:
+    done = {} if done is None else done
+    for node in root.unique():
+        try:
+            low = _lower_node(node, [done[c.digest] for c in node.children], intern, inexact)
+        except SceneError as exc:  # a rule refused: name the node it belongs to
+            where = paths.get(node.digest, "")
+            raise SceneError(f"{where}/{exc.path.lstrip('/')}", exc.expected, exc.got,
+                             show_got=exc.show_got) from None
+        if node.color is not None:
+            low = intern(LNode("paint", "paint", (node.color,), (low,), lipschitz=low.lipschitz,
+                               exact=low.exact, bounds=low.bounds))
+        done[node.digest] = low
+    return done[root.digest]
+
+
+def _lower_node(node: Node, kids: list[LNode], intern: _Interner,
+                inexact: list[str]) -> LNode:
+    spec = node.spec
+    params = node.param_dict()
+    if spec.expand is not None:
+        sub = _lower_tree(build(spec.expand(params, node.children)), intern, inexact, {})
+        low = LNode(sub.kind, sub.op, sub.args, sub.children, sub.scale,
+                    lipschitz=spec.lipschitz(params, kids), exact=spec.exact(params, kids),
+                    bounds=spec.bounds(params, kids), forward=sub.forward)
+    elif spec.category == "transform":
+        low = _fuse(spec, params, kids[0])
+    else:
+        low = LNode(KIND_OF_CATEGORY[spec.category], node.op, spec.shader_args(params, kids),
+                    tuple(kids), lipschitz=spec.lipschitz(params, kids),
+                    exact=spec.exact(params, kids), bounds=spec.bounds(params, kids))
+    if (spec.category != "field" and not low.exact and all(k.exact for k in kids)
+            and node.op not in inexact):
+        inexact.append(node.op)
+    return intern(low)
+
+
+def _fuse(spec: ops.Op, params: dict, child: LNode) -> LNode:
+    """Transform ``spec`` applied over ``child``, fused with it if it is a transform."""
+    matrix = spec.affine(params)
+    translate_only = spec.name == "translate"
+    scales = spec.scales
+    if child.kind in ("translate", "affine"):
+        matrix = matrix @ child.forward
+        translate_only = translate_only and child.kind == "translate"
+        scales = scales or child.scale is not None
+        child = child.children[0]
+    sv = np.linalg.svd(matrix[:3, :3], compute_uv=False)
+    similar = sv[0] - sv[-1] <= 1e-12 * sv[0]
+    if translate_only:
+        kind, args = "translate", (tuple(matrix[:3, 3]),)
+    else:
+        kind, args = "affine", tuple(tuple(row) for row in np.linalg.inv(matrix)[:3])
+    return LNode(kind, kind, args, (child,), scale=float(sv[-1]) if scales else None,
+                 lipschitz=child.lipschitz, exact=child.exact and similar,
+                 bounds=_transform_box(matrix, child.bounds), forward=matrix)
+
+
+def _transform_box(matrix: np.ndarray, box: Box) -> Box:
+    if not ops.core.bounded(box):
+        return ops.INF_BOX
+    moved = ops.core.corners(box) @ matrix[:3, :3].T + matrix[:3, 3]
+    return moved.min(axis=0), moved.max(axis=0)
+
+
+def _first_paths(root: Node) -> dict[bytes, str]:
+    """JSON pointer of the first place each distinct subtree appears."""
+    paths = {root.digest: "/scene"}
+    stack = [root]
+    while stack:
+        node = stack.pop()
+        for i, c in enumerate(node.children):
+            if c.digest not in paths:
+                paths[c.digest] = f"{paths[node.digest]}/children/{i}"
+                stack.append(c)
+    return paths
+
+
+def _count(root: LNode) -> int:
+    seen = {root.digest}
+    stack = [root]
+    while stack:
+        for c in stack.pop().children:
+            if c.digest not in seen:
+                seen.add(c.digest)
+                stack.append(c)
+    return len(seen)
+
+
+def _pack(value) -> bytes:
+    if isinstance(value, tuple):
+        return b"(" + b"".join(_pack(v) for v in value) + b")"
+    return struct.pack("<d", float(value))

@@ -1,0 +1,96 @@
+"""Python builders, generated from the operation table.
+
+Rows without children become functions of their parameters
+(``sdfc.sphere(radius=1)``), rows with several children functions of the
+children (``sdfc.union(a, b, c)``, ``sdfc.smooth_union(a, b, radius=0.2)``), and
+rows with one child (transforms, warps, deformations, modifiers) both functions
+taking the child last and methods of ``Node`` (``node.translate((1, 0, 0))``,
+``node.twist(rate=2)``).  Every builder accepts ``color=(r, g, b)``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from ..core import ops
+from ..core.errors import describe
+from ..core.nodes import Node, make
+
+
+def _signature(op: ops.Op) -> str:
+    parts = [f"{p.name}={p.default!r}" if not p.required else p.name for p in op.params]
+    return ", ".join(parts)
+
+
+def _builder(op: ops.Op) -> Callable[..., Node]:
+    names = [p.name for p in op.params]
+
+    if op.max_children == 0:
+        def build(*args: Any, color=None, **kwargs: Any) -> Node:
+            params = _bind(op, names, args, kwargs)
+            if op.name in _CUBES and _is_number(params.get("size")):  # box(1.5): a cube
+                params["size"] = (params["size"],) * 3
+            return make(op.name, params, (), color)
+    elif op.max_children != 1:
+        def build(*children: Any, color=None, **kwargs: Any) -> Node:
+            children = list(children)
+            # smooth_union(a, b, 0.25): a trailing number is the radius
+            if (children and _is_number(children[-1]) and "radius" in names
+                    and "radius" not in kwargs):
+                kwargs["radius"] = children.pop()
+            for i, child in enumerate(children):
+                if not isinstance(child, Node):
+                    hint = (" (pass it as radius=..., or last)" if _is_number(child)
+                            and "radius" in names else "")
+                    raise TypeError(f"{op.name}(): child {i} must be an sdfc node, got "
+                                    f"{describe(child)}{hint}")
+            return make(op.name, kwargs, children, color)
+    else:
+        def build(*args: Any, color=None, **kwargs: Any) -> Node:
+            if not args or not isinstance(args[-1], Node):
+                raise TypeError(f"{op.name}() takes its child node as the last argument")
+            return make(op.name, _bind(op, names, args[:-1], kwargs), (args[-1],), color)
+
+    build.__name__ = op.name
+    build.__qualname__ = op.name
+    params = "\n".join(f"    {p.name}: {p.doc} ({p.expected()})" for p in op.params)
+    kids = "*children, " if op.max_children not in (0, 1) else ""
+    tail = ", child" if op.max_children == 1 else ""
+    build.__doc__ = (f"{op.name}({kids}{_signature(op)}{tail}, color=None) -> Node\n\n"
+                     f"{op.doc[0].upper() + op.doc[1:]}.\n\n{params}")
+    return build
+
+
+_CUBES = ("box", "rounded_box")  # ops whose ``size`` may be one number (a cube)
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _bind(op: ops.Op, names: list[str], args: tuple, kwargs: dict) -> dict:
+    if len(args) > len(names):
+        raise TypeError(f"{op.name}() takes at most {len(names)} positional parameters")
+    out = dict(zip(names, args, strict=False))
+    clash = set(out) & set(kwargs)
+    if clash:
+        raise TypeError(f"{op.name}() got {sorted(clash)[0]!r} twice")
+    out.update(kwargs)
+    return out
+
+
+def _method(op: ops.Op, build: Callable[..., Node]) -> Callable[..., Node]:
+    def method(self: Node, *args: Any, **kwargs: Any) -> Node:
+        return build(*args, self, **kwargs)
+
+    method.__name__ = op.name
+    method.__doc__ = f"This node, {op.doc.replace('the child', 'it')}; see sdfc.{op.name}."
+    return method
+
+
+BUILDERS: dict[str, Callable[..., Node]] = {}
+for _op in ops.OPS:
+    BUILDERS[_op.name] = _builder(_op)
+    if _op.max_children == 1:
+        setattr(Node, _op.name, _method(_op, BUILDERS[_op.name]))

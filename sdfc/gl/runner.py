@@ -1,0 +1,247 @@
+"""Stage ``run``: the only module that talks to OpenGL (through moderngl).
+
+It creates a headless EGL context (no window system: Mesa llvmpipe on a plain
+machine, the vendor driver on a GPU), compiles programs (cached by source, so
+frames that differ only in numbers reuse one program), sets the uniforms from
+``interface.frame_uniforms`` and reads the images back.
+
+Environment: ``SDFC_DEVICE`` picks the EGL device index on machines with
+several GPUs; ``SDFC_LIBEGL`` / ``SDFC_LIBGL`` name the libraries to load.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from collections import OrderedDict
+from collections.abc import Callable
+
+import moderngl
+import numpy as np
+
+from ..compiler.interface import (
+    Frame,
+    frame_modes,
+    frame_uniforms,
+    images,
+    subpixel_offsets,
+    supersample,
+    wants_curvature,
+)
+from ..compiler.linearize import Program
+from ..core.errors import GLContextError, ShaderError
+from ..frontend.settings import RenderSettings
+from ..glsl import codegen as glsl
+
+INSTALL_HINT = ("install Mesa's EGL (Debian/Ubuntu: apt-get install libegl1 libegl-mesa0 "
+                "libgl1-mesa-dri) or your GPU vendor's driver")
+
+_contexts: dict[int | None, moderngl.Context] = {}
+_programs: dict[bytes, moderngl.Program] = {}
+
+
+def context(device: int | None = None) -> moderngl.Context:
+    """The process's EGL context for ``device`` (default: $SDFC_DEVICE or the
+    driver's default), created on first use."""
+    if device is None and os.environ.get("SDFC_DEVICE", "").strip():
+        try:
+            device = int(os.environ["SDFC_DEVICE"])
+        except ValueError:
+            raise GLContextError(f"SDFC_DEVICE must be an integer, got "
+                                 f"{os.environ['SDFC_DEVICE']!r}") from None
+    if device in _contexts:
+        return _contexts[device]
+    kwargs: dict = {"backend": "egl", "require": 330}
+    if device is not None:
+        kwargs["device_index"] = device
+    for env, key in (("SDFC_LIBEGL", "libegl"), ("SDFC_LIBGL", "libgl")):
+        if os.environ.get(env):
+            kwargs[key] = os.environ[env]
+    try:
+        ctx = moderngl.create_standalone_context(**kwargs)
+    except Exception as exc:  # moderngl raises plain Exceptions for loader failures
+        detail = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise GLContextError(f"no usable OpenGL 3.3 context through EGL ({detail}); "
+                             f"{INSTALL_HINT}") from None
+    _contexts[device] = ctx
+    return ctx
+
+
+def info(device: int | None = None) -> dict[str, str]:
+    """Vendor, renderer and version strings of the context."""
+    ctx = context(device)
+    return {k: str(ctx.info.get(f"GL_{k.upper()}", "")) for k in ("vendor", "renderer",
+                                                                    "version")}
+
+
+def program(vertex: str, fragment: str | None = None, varyings: tuple[str, ...] = (),
+            ctx: moderngl.Context | None = None) -> moderngl.Program:
+    """A linked program for these sources, compiled once per process."""
+    ctx = ctx or context()
+    key = hashlib.sha256(f"{id(ctx)}\0{vertex}\0{fragment}\0{varyings}".encode()).digest()
+    if key not in _programs:
+        try:
+            _programs[key] = ctx.program(vertex_shader=vertex, fragment_shader=fragment,
+                                         varyings=list(varyings))
+        except moderngl.Error as exc:
+            raise ShaderError(f"the GL driver rejected a generated shader: {exc}") from None
+    return _programs[key]
+
+
+def program_count() -> int:
+    """Programs compiled and linked by this process so far (one per distinct source
+    and context): frames that differ only in numbers add none."""
+    return len(_programs)
+
+
+def _set_uniforms(prog: moderngl.Program, values: dict[str, object]) -> None:
+    for name, value in values.items():
+        if name not in prog:  # optimised away by the driver
+            continue
+        if isinstance(value, np.ndarray):
+            uniform = prog[name]
+            data = np.ascontiguousarray(value, dtype=np.float32)
+            if data.ndim > 1 and len(data) > uniform.array_length:
+                # Drivers drop the tail of an array no code reads.
+                data = data[:uniform.array_length]
+            uniform.write(data.tobytes())
+        else:
+            prog[name].value = value
+
+
+# Acceleration tables on the GPU, by context and content (shape and a hash of
+# the bytes): two scenes with the same numbers share a texture, and a table
+# never stands for another one that happened to live at the same address.
+# The least recently used textures beyond TABLE_CACHE are released.
+TABLE_CACHE = 8
+_tables: OrderedDict[tuple[int, tuple[int, ...], bytes], moderngl.Texture] = OrderedDict()
+
+
+def _table_texture(ctx: moderngl.Context, table: np.ndarray) -> moderngl.Texture:
+    data = np.ascontiguousarray(table, dtype=np.float32)
+    key = (id(ctx), data.shape, hashlib.sha256(data.tobytes()).digest())
+    if key in _tables:
+        _tables.move_to_end(key)
+        return _tables[key]
+    rows, width, _ = data.shape
+    tex = ctx.texture((width, rows), 4, data.tobytes(), dtype="f4")
+    tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+    _tables[key] = tex
+    while len(_tables) > TABLE_CACHE:
+        _, old = _tables.popitem(last=False)
+        old.release()
+    return tex
+
+
+def table_textures() -> int:
+    """Acceleration-table textures this process holds on the GPU now."""
+    return len(_tables)
+
+
+def _bind_table(ctx: moderngl.Context, prog: moderngl.Program, prog_ir: Program) -> None:
+    """Upload the program's acceleration table (once per content) and bind it to
+    unit 0."""
+    if prog_ir.table is None or "sdc_table" not in prog:
+        return
+    _table_texture(ctx, prog_ir.table).use(0)
+    prog["sdc_table"].value = 0
+
+
+def evaluate(prog_ir: Program, points: np.ndarray) -> np.ndarray:
+    """Distance and colour at each point, computed by the generated GLSL."""
+    ctx = context()
+    prog = program(glsl.points_vertex(prog_ir), varyings=("sdc_value",))
+    if prog_ir.slots:
+        _set_uniforms(prog, {"sdc_p": prog_ir.values.astype(np.float32)})
+    _bind_table(ctx, prog, prog_ir)
+    pts = np.ascontiguousarray(points, dtype=np.float32)
+    # A surfaceless context has no default framebuffer, and without a complete
+    # one bound some drivers (Mesa) skip the draw, transform feedback included.
+    _scratch_framebuffer(ctx).use()
+    # The points go up and the values come back without intermediate bytes
+    # objects (two copies of the data fewer).
+    src = ctx.buffer(pts)
+    dst = ctx.buffer(reserve=max(len(pts), 1) * 16)
+    vao = ctx.vertex_array(prog, [(src, "3f", "sdc_point")])
+    try:
+        vao.transform(dst, mode=moderngl.POINTS, vertices=len(pts))
+        out = np.empty((len(pts), 4), np.float32)
+        dst.read_into(out, size=out.nbytes)
+    finally:
+        vao.release()
+        src.release()
+        dst.release()
+    return out
+
+
+_scratch: dict[int, moderngl.Framebuffer] = {}
+
+
+def _scratch_framebuffer(ctx: moderngl.Context) -> moderngl.Framebuffer:
+    if id(ctx) not in _scratch:
+        _scratch[id(ctx)] = ctx.simple_framebuffer((1, 1), components=4)
+    return _scratch[id(ctx)]
+
+
+def render(scene: Frame, opts: RenderSettings,
+           progress: Callable[[int, int], None] | None = None, curvature: bool = False,
+           offset: tuple[float, float] | None = None,
+           structure: str | None = None) -> dict[str, np.ndarray]:
+    """Trace ``scene`` on the GPU; see ``Scene.render`` for the result.
+
+    ``opts.samples`` passes of one program, each with its sub-pixel offset
+    uniform (see ``interface.supersample``), or with ``offset`` the one pass
+    with the rays moved by that many pixels; ``curvature`` adds the mean and
+    Gaussian curvature at the hits.  ``progress(rows done, rows)`` counts the
+    rows of every pass.  ``structure`` forces the tracer's structure
+    (``glsl.STRUCTURES``; default: chosen by the scene function's size)."""
+    prog = program(glsl.vertex(), glsl.fragment(scene.program, len(scene.lights),
+                                                frame_modes(opts, curvature),
+                                                structure=structure))
+    if offset is not None:
+        return _trace(prog, scene, opts, curvature, offset, progress, 0, opts.height)
+    passes = 1 + (len(subpixel_offsets(opts.samples)) if opts.samples > 1 else 0)
+    done = [0]
+
+    def trace(off: tuple[float, float]) -> dict[str, np.ndarray]:
+        image = _trace(prog, scene, opts, curvature, off, progress, done[0] * opts.height,
+                       passes * opts.height)
+        done[0] += 1
+        return image
+
+    return supersample(trace, opts)
+
+
+def _trace(prog: moderngl.Program, scene: Frame, opts: RenderSettings, curvature: bool,
+           offset: tuple[float, float], progress: Callable[[int, int], None] | None,
+           rows_before: int, rows: int) -> dict[str, np.ndarray]:
+    """One pass of the tracer over the whole image."""
+    ctx = context()
+    _set_uniforms(prog, frame_uniforms(scene, opts, curvature, offset))
+    _bind_table(ctx, prog, scene.program)
+    w, h = opts.width, opts.height
+    textures = [ctx.texture((w, h), 4, dtype="f4") for _ in range(3)]
+    fbo = ctx.framebuffer(color_attachments=textures)
+    vao = ctx.vertex_array(prog, [])
+    try:
+        fbo.use()
+        ctx.viewport = (0, 0, w, h)
+        # Draw in bands so one draw call stays short (GPU watchdogs) and the
+        # caller can show progress on big frames.
+        band = max(1, min(h, 65536 // max(w, 1)))
+        ctx.scissor = None
+        for y0 in range(0, h, band):
+            ctx.scissor = (0, y0, w, min(band, h - y0))
+            vao.render(moderngl.TRIANGLES, vertices=3)
+            ctx.finish()
+            if progress:
+                progress(rows_before + min(y0 + band, h), rows)
+        ctx.scissor = None
+        layers = [np.frombuffer(fbo.read(components=4, attachment=i, dtype="f4"),
+                                dtype=np.float32).reshape(h, w, 4)[::-1] for i in range(3)]
+    finally:
+        vao.release()
+        fbo.release()
+        for t in textures:
+            t.release()
+    return images(*layers, curvature=wants_curvature(opts, curvature))

@@ -1,0 +1,533 @@
+"""Stage ``render``: SSA program + target -> GLSL source text (no GL here).
+
+Targets: ``glsl`` (desktop ``#version 330 core``) and ``webgl2`` (GLSL ES
+3.00), whose tracer inputs are the uniforms of ``TRACE_UNIFORMS``, and
+``shadertoy`` (the body of a Shadertoy Image tab: no ``#version``, every input
+a constant, a ``mainImage`` entry point).  All three share the tracer
+(``tracer_code``: ``shaders/trace.frag``, a loop per phase, or for very long
+scene functions ``shaders/trace_compact.frag``, one call site of the scene):
+only the declarations of its inputs and the small entry point differ.
+Numbers are read from the packed uniform array ``sdc_p`` unless
+``inline=True`` bakes them in as constants.  Every literal goes through
+``literal`` so that each has a decimal point and NaN/inf never reach GLSL.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+
+from ..compiler import accel
+from ..core.ir import Function, Line, Program, Slot
+from ..core.literals import literal32
+
+# An installed wheel carries the helpers as sdfc/shaders; a checkout has them in
+# shaders/ beside the package.
+SHADER_DIR = Path(__file__).resolve().parent.parent / "shaders"
+if not SHADER_DIR.is_dir():
+    SHADER_DIR = Path(__file__).resolve().parent.parent.parent / "shaders"
+
+TARGETS = ("glsl", "webgl2")
+
+HEADERS = {
+    "glsl": "#version 330 core\n",
+    "webgl2": "#version 300 es\nprecision highp float;\nprecision highp int;\n",
+}
+
+VERTEX_MAIN = """
+void main() {
+    // One triangle that covers the viewport; no vertex buffer needed.
+    vec2 corner = vec2(float((gl_VertexID & 1) << 2) - 1.0, float((gl_VertexID & 2) << 1) - 1.0);
+    gl_Position = vec4(corner, 0.0, 1.0);
+}
+"""
+
+POINTS_MAIN = """
+in vec3 sdc_point;
+out vec4 sdc_value;
+
+void main() {
+    sdc_value = sdc_scene(sdc_point);
+    gl_Position = vec4(0.0, 0.0, 0.0, 1.0);
+}
+"""
+
+# The uniform interface of the tracer (documented in the README).
+TRACE_UNIFORMS = """uniform vec2 sdc_resolution;
+uniform vec3 sdc_cam_pos;
+uniform vec3 sdc_cam_right;
+uniform vec3 sdc_cam_up;
+uniform vec3 sdc_cam_forward;
+uniform float sdc_inv_lipschitz;
+uniform float sdc_epsilon;
+uniform float sdc_max_distance;
+uniform int sdc_max_steps;
+uniform int sdc_shadow_steps;
+uniform int sdc_ao_samples;
+uniform float sdc_ambient;
+uniform vec3 sdc_default_color;
+uniform vec3 sdc_bg_top;
+uniform vec3 sdc_bg_bottom;
+uniform vec4 sdc_light_pos[SDC_LIGHT_SLOTS];
+uniform vec3 sdc_light_color[SDC_LIGHT_SLOTS];
+uniform float sdc_relaxation;
+uniform float sdc_march_step;
+uniform int sdc_refine_steps;
+uniform float sdc_growth;
+uniform float sdc_max_segment;
+uniform vec3 sdc_box_lo;
+uniform vec3 sdc_box_hi;
+uniform float sdc_hessian_step;
+uniform float sdc_curvature_scale;
+uniform vec2 sdc_subpixel;
+"""
+
+OUTPUTS = """layout(location = 0) out vec4 sdc_out_color;
+layout(location = 1) out vec4 sdc_out_geom;
+layout(location = 2) out vec4 sdc_out_stats;
+"""
+
+TRACE_MAIN = """
+void main() {
+    sdc_trace(gl_FragCoord.xy, sdc_out_color, sdc_out_geom, sdc_out_stats);
+}
+"""
+
+# Tracer inputs that choose which code runs: constants in every target, so
+# that the driver compiles the path taken alone (llvmpipe runs both sides of a
+# branch on a uniform: the showcase drew 2x slower with these as uniforms).
+# sdc_tracer: 0 march, 1 sphere, 2 enhanced, 3 segment (settings.TRACERS);
+# sdc_shading: 0 colour, 1 curvature (settings.SHADINGS); sdc_curvature:
+# whether the Hessian's taps are taken (curvature shading or AOVs).
+MODE_INPUTS = (("int", "sdc_tracer"), ("int", "sdc_shading"), ("bool", "sdc_curvature"))
+
+# Tracer inputs that change from frame to frame in a Shadertoy export (set by
+# sdc_setup() in shaders/shadertoy.frag); every other input is a constant.
+SHADERTOY_VARIABLES = ("sdc_resolution", "sdc_cam_pos", "sdc_cam_right", "sdc_cam_up",
+                       "sdc_cam_forward")
+
+_UNIFORM_RE = re.compile(r"^uniform (\w+) (\w+)(\[\w+\])?;$", re.M)
+
+
+@cache
+def shader_file(name: str) -> str:
+    """The text of a file in shaders/."""
+    return (SHADER_DIR / name).read_text()
+
+
+def _slot(slot: Slot, inline: bool, base: int | None = None) -> str:
+    if not inline and base is not None:  # numbers past the uniform limit: the table
+        return f"sdc_texel({base + slot.index}).{slot.swizzle()}"
+    if not inline:
+        return f"sdc_p[{slot.index}].{slot.swizzle()}"
+    if slot.width == 1:
+        return literal32(slot.value[0])
+    return f"vec{slot.width}(" + ", ".join(literal32(v) for v in slot.value) + ")"
+
+
+def dist_name(name: str) -> str:
+    """The name of the distance-only variant of the scene function ``name``."""
+    return "sdc_dist" if name == "sdc_scene" else f"{name}_dist"
+
+
+def _expr(line: Line, inline: bool, dist: bool = False, base: int | None = None) -> str:
+    a = [f"sdc_v{i}" for i in line.args]
+    s = [_slot(x, inline, base) for x in line.slots]
+    if line.op == "translate":
+        return f"{a[0]} - {s[0]}"
+    if line.op == "call":
+        return f"{dist_name(line.callee) if dist else line.callee}({', '.join(a)})"
+    if line.op == "group":
+        call = f"{line.callee}({', '.join(a)})"
+        return f"{call}.x" if dist and line.type == "dist" else call
+    if line.op == "group_bound":  # accel.glsl_blend writes it beside the group
+        return f"{line.callee}_bound({', '.join(a)})"
+    call = f"{line.helper}({', '.join(a + s)})"
+    # The distance-only variant leaves a primitive's distance bare (sdc_leaf
+    # adds the "no colour" of a distance value).
+    return f"{line.wrap}({call})" if line.wrap and not (dist and line.wrap == "sdc_leaf") \
+        else call
+
+
+GLSL_TYPES = {"point": "vec3", "dist": "vec4", "field": "vec2", "scalar": "float"}
+# The distance-only variant: distance values are floats (the float overloads
+# of the helpers in shaders/sdf.glsl).
+DIST_TYPES = {**GLSL_TYPES, "dist": "float"}
+
+# Helper files every scene function may use, in dependency order.
+HELPER_FILES = ("noise.glsl", "sdf.glsl", "curves.glsl", "segment.glsl")
+
+
+def trace_inputs() -> list[tuple[str, str, bool]]:
+    """(GLSL type, name, is an array) of each input of the tracer, in the
+    order of ``TRACE_UNIFORMS``."""
+    return [(m.group(1), m.group(2), bool(m.group(3)))
+            for m in _UNIFORM_RE.finditer(TRACE_UNIFORMS)]
+
+
+def value(type_: str, x: object) -> str:
+    """A GLSL constant expression of type ``type_`` (``int``, ``float``,
+    ``vec2``..``vec4``, or ``T[]`` for an array of T) holding ``x`` (floats
+    as 32-bit floats, see ``literal32``)."""
+    if type_.endswith("[]"):
+        inner = type_[:-2]
+        items = list(x)  # type: ignore[call-overload]
+        return f"{inner}[{len(items)}](" + ", ".join(value(inner, v) for v in items) + ")"
+    if type_ == "int":
+        return str(int(x))  # type: ignore[call-overload]
+    if type_ == "bool":
+        return "true" if x else "false"
+    if type_ == "float":
+        return literal32(float(x))  # type: ignore[arg-type]
+    if type_ in ("vec2", "vec3", "vec4"):
+        comps = np.asarray(x, dtype=np.float64).reshape(-1)
+        if len(comps) != int(type_[3]):
+            raise ValueError(f"{type_} needs {type_[3]} numbers, got {len(comps)}")
+        return f"{type_}(" + ", ".join(literal32(v) for v in comps) + ")"
+    raise ValueError(f"no GLSL constant of type {type_!r}")
+
+
+def _function(fn: Function, inline: bool, note: str = "", dist: bool = False,
+              base: int | None = None) -> str:
+    """The GLSL of ``fn``; with ``dist`` its distance-only variant
+    (``dist_name``), which returns the distance alone."""
+    glsl_types = DIST_TYPES if dist else GLSL_TYPES
+    types = {line.dst: glsl_types[line.type] for line in fn.lines}
+    inputs = ", ".join(f"{types[line.dst]} sdc_v{line.dst}" for line in fn.lines
+                       if line.op == "input")
+    name = dist_name(fn.name) if dist else fn.name
+    comment = f"{fn.comment}{note}" + (", the distance alone" if dist else "")
+    out = [f"// {name}: {comment}", f"{types[fn.result]} {name}({inputs}) {{"]
+    for line in fn.lines:
+        if line.op == "input":
+            continue
+        out.append(f"    {types[line.dst]} sdc_v{line.dst} = {_expr(line, inline, dist, base)};")
+    out.append(f"    return sdc_v{fn.result};")
+    out.append("}")
+    return "\n".join(out)
+
+
+def scene_code(program: Program, inline: bool = False,
+               notes: dict[str, str] | None = None, bound: bool = True,
+               dist: bool = False) -> str:
+    """Declarations and functions that define ``vec4 sdc_scene(vec3 p)``,
+    with ``bound`` ``float sdc_bound(vec3 a, vec3 d, float len)``, and with
+    ``dist`` the distance-only ``float sdc_dist(vec3 p)``.
+
+    ``notes`` maps a function name to text appended to the comment above it
+    (for example where in the scene file the node is)."""
+    notes = notes or {}
+    base = None if inline else program.params_base
+    functions = [accel.glsl(g) for g in program.groups]
+    functions += [_function(fn, inline, notes.get(fn.name, ""), base=base) + "\n"
+                  for fn in program.functions + (program.bound if bound else ())]
+    if dist:
+        functions += [_function(fn, inline, notes.get(fn.name, ""), dist=True, base=base)
+                      + "\n" for fn in program.functions]
+    parts = []
+    if program.slots and not inline and base is None:
+        parts.append(f"uniform vec4 sdc_p[{program.slots}];\n")
+    if program.groups or base is not None:
+        parts.append(accel.TABLE_DECL)
+    used = set(_IDENT_RE.findall("".join(functions)))
+    if bound:  # the tracer that follows clips its rays with it
+        used.add("sdc_box_span")
+    parts.extend(helpers(used))
+    parts.extend(functions)
+    return "\n".join(parts)
+
+
+_IDENT_RE = re.compile(r"\b[A-Za-z_]\w*")
+# The first line of a function definition in a helper file: type, name and
+# "(" (a ";" before any "{" makes it a prototype).  Anything else at the top
+# level is always kept.
+_FUNC_RE = re.compile(r"^[A-Za-z_][\w ]*?\b(\w+)\s*\([^;{]*(\{|$)")
+
+
+def _helper_chunks(name: str) -> list[tuple[str | None, str]]:
+    """A helper file cut into top-level pieces: (function name, its text with
+    the comment lines right above it), or (None, other text)."""
+    chunks: list[tuple[str | None, str]] = []
+    pending: list[str] = []
+    lines = shader_file(name).splitlines(keepends=True)
+    i = 0
+    while i < len(lines):
+        m = _FUNC_RE.match(lines[i])
+        if m is None:
+            pending.append(lines[i])
+            i += 1
+            continue
+        body: list[str] = []
+        depth, opened = 0, False
+        while i < len(lines):
+            code = lines[i].split("//")[0]
+            depth += code.count("{") - code.count("}")
+            opened = opened or "{" in code
+            body.append(lines[i])
+            i += 1
+            if opened and depth == 0:
+                break
+        k = len(pending)
+        while k > 0 and pending[k - 1].lstrip().startswith("//"):
+            k -= 1
+        chunks.append((None, "".join(pending[:k])))
+        chunks.append((m.group(1), "".join(pending[k:] + body)))
+        pending = []
+    chunks.append((None, "".join(pending)))
+    return chunks
+
+
+def helpers(used: set[str]) -> list[str]:
+    """The text of each helper file (``HELPER_FILES``, in order) cut down to
+    the functions that the identifiers ``used`` reach, directly or through
+    other helpers; a file none of whose functions is reached is left out
+    when the rest of it is only comments."""
+    files = [_helper_chunks(name) for name in HELPER_FILES]
+    bodies: dict[str, list[str]] = {}
+    for chunks in files:
+        for fn, text in chunks:
+            if fn is not None:
+                bodies.setdefault(fn, []).append(text)
+    reached: set[str] = set()
+    todo = [name for name in used if name in bodies]
+    while todo:
+        name = todo.pop()
+        if name in reached:
+            continue
+        reached.add(name)
+        for text in bodies[name]:
+            todo.extend(w for w in _IDENT_RE.findall(text) if w in bodies and w not in reached)
+    out = []
+    for chunks in files:
+        kept = [(fn, text) for fn, text in chunks if fn is None or fn in reached]
+        if not any(fn for fn, _ in kept) and not any(
+                line.strip() and not line.strip().startswith("//")
+                for _, text in kept for line in text.splitlines()):
+            continue
+        out.append(re.sub(r"\n{3,}", "\n\n", "".join(text for _, text in kept)))
+    return out
+
+
+# Tracer structures: "loops" (shaders/trace.frag) inlines the scene at each
+# phase's call site (march, normal taps, Hessian taps, each light's shadow
+# ray, occlusion, the colour at the hit) and draws like a hand-written shader;
+# "compact" (shaders/trace_compact.frag) inlines it once, in one loop whose
+# iterations are the phases, and draws 2-5x slower.  Mesa compiles every
+# inlined copy, so a scene whose functions are larger than COMPACT_SIZE once
+# inlined and unrolled (``scene_size``: 78 for the showcase, about 150 for
+# a noise displacement, 8,400 for a cubic Bezier, 18 a child of a smooth
+# union written out) gets the compact one: above it the loop structure took
+# more than twice as long to compile and no longer drew faster
+# (bench/bench_structure.py).
+STRUCTURES = ("loops", "compact")
+COMPACT_SIZE = 800
+TRACER_FILES = {"loops": "trace.frag", "compact": "trace_compact.frag"}
+
+
+_FOR_RE = re.compile(r"for \(int \w+ = (-?\d+); \w+ (<|<=|>|>=) (-?\d+);")
+
+
+def _trips(line: str) -> int:
+    """The trip count of a `for` loop with literal bounds on ``line`` (1 if
+    none, or if its bounds are not literals)."""
+    m = _FOR_RE.search(line)
+    if m is None:
+        return 1
+    a, op, b = int(m.group(1)), m.group(2), int(m.group(3))
+    return max(1, abs(b - a) + (1 if op in ("<=", ">=") else 0))
+
+
+@cache
+def _helper_bodies() -> dict[str, tuple[str, ...]]:
+    """Function name -> the text of each of its definitions (overloads) in the
+    helper files."""
+    bodies: dict[str, list[str]] = {}
+    for file in HELPER_FILES:
+        for fn, text in _helper_chunks(file):
+            if fn is not None:
+                bodies.setdefault(fn, []).append(text)
+    return {fn: tuple(texts) for fn, texts in bodies.items()}
+
+
+@cache
+def helper_size(name: str, caller: str = "") -> int:
+    """What a call of the helper function ``name`` adds to a shader once every
+    call is inlined and every loop of literal bounds unrolled (drivers such as
+    Mesa do both): its code lines, each times the trip counts of the loops
+    around it and plus the size of the helpers it calls (the largest of its
+    overloads; ``caller``: the overload being sized, whose calls of its own
+    name reach the others)."""
+    bodies = _helper_bodies()
+    sizes = [_body_size(text, name) for text in bodies.get(name, ()) if text != caller]
+    return max(sizes, default=0)
+
+
+def _body_size(text: str, name: str) -> int:
+    bodies = _helper_bodies()
+    lines = [line.split("//")[0].strip() for line in text.splitlines()]
+    size, trips, started = 0, [1], False
+    for i, (line, code) in enumerate(zip(text.splitlines(), lines, strict=True)):
+        if not started:  # the comment lines above the definition, then its first line
+            started = bool(_FUNC_RE.match(line))
+            if not started:
+                continue
+            code = code[code.find("("):]  # the name itself is no call
+        calls = sum(helper_size(w, text if w == name else "")
+                    for w in _IDENT_RE.findall(code) if w in bodies)
+        if code and code != "}":
+            size += trips[-1] * (1 + calls)
+        opened = code.count("{") - code.count("}")
+        if opened > 0:
+            trips.append(trips[-1] * _unrolled_trips(lines, i))
+        elif opened < 0:
+            trips = trips[:max(1, len(trips) + opened)]
+    return size
+
+
+def _unrolled_trips(lines: list[str], i: int) -> int:
+    """The trip count of the loop opened on ``lines[i]`` if a driver would
+    unroll it: literal bounds and no ``break`` in its body; else 1."""
+    trips = _trips(lines[i])
+    if trips == 1:
+        return 1
+    depth = 0
+    for code in lines[i:]:
+        depth += code.count("{") - code.count("}")
+        if "break" in _IDENT_RE.findall(code):
+            return 1
+        if depth <= 0:
+            break
+    return trips
+
+
+def scene_size(program: Program) -> int:
+    """The size of the scene's functions once inlined (``helper_size`` of each
+    line's helper plus the line; an acceleration group as its GLSL's lines):
+    what inlining the scene at one more call site costs."""
+    return (sum(1 + helper_size(line.helper) for fn in program.functions for line in fn.lines)
+            + sum(accel.glsl(g).count("\n") for g in program.groups))
+
+
+def structure_for(program: Program, structure: str | None = None) -> str:
+    """The tracer structure for ``program``: ``structure`` if given, else
+    "compact" for a scene function larger than COMPACT_SIZE (``scene_size``), else
+    "loops"."""
+    if structure is not None:
+        if structure not in STRUCTURES:
+            raise ValueError(f"unknown tracer structure {structure!r}; expected one of "
+                             f"{', '.join(STRUCTURES)}")
+        return structure
+    return "compact" if scene_size(program) > COMPACT_SIZE else "loops"
+
+
+def tracer_code(program: Program, lights: int, inline: bool = False,
+                notes: dict[str, str] | None = None, structure: str | None = None) -> str:
+    """The scene's code (``scene_code``; with the distance-only variant for the
+    loop-per-phase structure), the shading rules and the tracer for
+    ``program`` (see ``structure_for``)."""
+    chosen = structure_for(program, structure)
+    parts = [scene_code(program, inline, notes, dist=chosen == "loops"),
+             shader_file("shade.glsl"), shader_file(TRACER_FILES[chosen])]
+    if chosen == "loops":
+        parts.append(_lighting(lights))
+    return "\n".join(parts)
+
+
+def _lighting(lights: int) -> str:
+    """``sdc_lighting`` of shaders/trace.frag: a call of sdc_lit_by per light."""
+    terms = "".join(f"    lit += sdc_lit_by({k}, pos, spos, nrm, rd, base, evals);\n"
+                    for k in range(lights))
+    return ("vec3 sdc_lighting(vec3 pos, vec3 spos, vec3 nrm, vec3 rd, vec3 base, "
+            "inout int evals) {\n    vec3 lit = vec3(0.0);\n" + terms + "    return lit;\n}\n")
+
+
+def _light_defs(lights: int) -> str:
+    return (f"const int SDC_LIGHTS = {lights};\n"
+            f"#define SDC_LIGHT_SLOTS {max(lights, 1)}\n")
+
+
+def mode_code(modes: Mapping[str, object]) -> str:
+    """The declarations of ``MODE_INPUTS`` with their values in ``modes``
+    (``interface.frame_modes``)."""
+    missing = [name for _, name in MODE_INPUTS if name not in modes]
+    if missing:
+        raise ValueError(f"no value for the tracer mode {', '.join(missing)}")
+    return "".join(f"const {type_} {name} = {value(type_, modes[name])};\n"
+                   for type_, name in MODE_INPUTS)
+
+
+def fragment(program: Program, lights: int, modes: Mapping[str, object],
+             target: str = "glsl", inline: bool = False,
+             notes: dict[str, str] | None = None, structure: str | None = None) -> str:
+    """The tracing fragment shader for ``target`` (``glsl`` or ``webgl2``):
+    the uniforms of ``TRACE_UNIFORMS`` in, three colour outputs out; the
+    tracer, shading and curvature ``modes`` are constants of it
+    (``MODE_INPUTS``); ``structure`` picks the tracer's (default:
+    ``structure_for``)."""
+    _check_target(target)
+    return "\n".join([HEADERS[target] + "// Generated by sdfc: sphere tracing of a signed "
+                      "distance field.\n", _light_defs(lights), mode_code(modes),
+                      TRACE_UNIFORMS, OUTPUTS,
+                      tracer_code(program, lights, inline, notes, structure),
+                      TRACE_MAIN])
+
+
+def shadertoy(program: Program, lights: int, constants: dict[str, object],
+              notes: dict[str, str] | None = None, preamble: str = "",
+              structure: str | None = None) -> str:
+    """The text of a Shadertoy Image tab tracing ``program``.
+
+    ``constants`` holds the value of every tracer input that is not in
+    ``SHADERTOY_VARIABLES`` (names and types as in ``TRACE_UNIFORMS``) and of
+    the scene's camera for ``shaders/shadertoy.frag`` (``sdc_home_eye``,
+    ``sdc_home_target``, ``sdc_home_up``, ``sdc_home_right``,
+    ``sdc_home_cam_up``, ``sdc_home_forward``: vec3; ``sdc_tan_half_fov``:
+    float).  ``preamble`` is a comment put first; ``structure`` as for
+    ``fragment``."""
+    decls = ["// Render settings, background and lights of the scene, baked in.",
+             mode_code(constants)]
+    variables = ["// Set for each frame by sdc_setup() (see the end of the file)."]
+    for type_, name, is_array in trace_inputs():
+        if name in SHADERTOY_VARIABLES:
+            variables.append(f"{type_} {name};")
+            continue
+        if name not in constants:
+            raise ValueError(f"no value for the tracer input {name}")
+        if is_array:
+            decls.append(f"const {type_} {name}[SDC_LIGHT_SLOTS] = "
+                         f"{value(type_ + '[]', constants[name])};")
+        else:
+            decls.append(f"const {type_} {name} = {value(type_, constants[name])};")
+    decls.append("")
+    decls.append("// The scene's camera (what the view is with the mouse untouched).")
+    for name in ("sdc_home_eye", "sdc_home_target", "sdc_home_up", "sdc_home_right",
+                 "sdc_home_cam_up", "sdc_home_forward"):
+        decls.append(f"const vec3 {name} = {value('vec3', constants[name])};")
+    decls.append(f"const float sdc_tan_half_fov = "
+                 f"{value('float', constants['sdc_tan_half_fov'])};")
+    return "\n".join([preamble, _light_defs(lights), "\n".join(decls) + "\n",
+                      "\n".join(variables) + "\n",
+                      tracer_code(program, lights, True, notes, structure),
+                      shader_file("shadertoy.frag")])
+
+
+def vertex(target: str = "glsl") -> str:
+    """The full-screen vertex shader that goes with ``fragment``."""
+    _check_target(target)
+    return HEADERS[target] + VERTEX_MAIN
+
+
+def points_vertex(program: Program, target: str = "glsl") -> str:
+    """A vertex shader that writes ``sdc_scene(sdc_point)`` to ``sdc_value``
+    (read back with transform feedback)."""
+    _check_target(target)
+    return "\n".join([HEADERS[target], scene_code(program, bound=False), POINTS_MAIN])
+
+
+def _check_target(target: str) -> None:
+    if target not in TARGETS:
+        raise ValueError(f"unknown target {target!r}; expected one of {', '.join(TARGETS)}")
