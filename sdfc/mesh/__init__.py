@@ -19,11 +19,12 @@ from .grid import (
     MAX_CELLS,
     MAX_SIDE,
     Grid,
+    LocalBound,
     Stats,
     active_leaves,
-    clipped,
     leaf_values,
     make_grid,
+    support_bound,
 )
 
 if TYPE_CHECKING:
@@ -70,8 +71,8 @@ def mesh(scene: Scene, resolution: float | None = None, cells: int | None = None
     placed from the field's gradient); ``colors`` the scene's node colours at the
     vertices; ``backend`` "gl" (the compiled program) or "numpy" (the reference).
     ``prune=False`` evaluates the dense grid (the same mesh, slower);
-    ``lipschitz`` replaces the bound of the clipped field in the pruning test
-    (default max(scene.lipschitz, 1); for tests).
+    ``lipschitz`` replaces the bound of the field in the pruning test (default
+    scene.lipschitz, and local bounds where the scene has them; for tests).
     ``progress(leaves done, leaves)`` is called as blocks are meshed."""
     from ..scene import BACKENDS
 
@@ -81,17 +82,17 @@ def mesh(scene: Scene, resolution: float | None = None, cells: int | None = None
         raise UsageError(f"unknown backend {backend!r}; expected one of {', '.join(BACKENDS)}")
     start = time.perf_counter()
     grid = plan(scene, resolution, cells, bounds)
-    # The clip box is 1-Lipschitz, so g = max(f, box) is max(L, 1)-Lipschitz.
-    bound = max(scene.lipschitz, 1.0) if lipschitz is None else float(lipschitz)
+    # The bound of f; the clip box's (1) is taken apart (see grid.active_leaves).
+    bound = scene.lipschitz if lipschitz is None else float(lipschitz)
     if not (math.isfinite(bound) and bound > 0):
         raise UsageError(f"the Lipschitz bound must be a positive number, got {bound!r}")
 
     def f(points: np.ndarray) -> np.ndarray:
         return scene.distance(points, backend)
 
-    g = clipped(grid, f)
     stats = Stats(dense=grid.dense_evaluations)
-    leaves = active_leaves(grid, g, bound, stats, prune)
+    local = _local_bound(scene, grid) if lipschitz is None else None
+    leaves = active_leaves(grid, f, bound, stats, prune, local)
     stats.leaves = len(leaves)
     if not len(leaves) and stats.pruned_inside and stats.pruned_outside:
         raise UnsoundBound("pruning dropped every block, some inside the surface and some "
@@ -108,7 +109,7 @@ def mesh(scene: Scene, resolution: float | None = None, cells: int | None = None
         if progress:
             progress(done[0], len(leaves))
 
-    batches = leaf_values(grid, g, leaves, stats)
+    batches = leaf_values(grid, f, leaves, stats)
     if method == "marching-cubes":
         vertices, faces = marching_cubes(grid, batches, keys, advance)
     else:
@@ -121,6 +122,35 @@ def mesh(scene: Scene, resolution: float | None = None, cells: int | None = None
             "saved": stats.saved, "leaves": stats.leaves, "method": method,
             "backend": backend, "seconds": time.perf_counter() - start}
     return Mesh(vertices, faces, rgb, info)
+
+
+def _local_bound(scene: Scene, grid: Grid) -> LocalBound | None:
+    """Block-by-block bounds for a scene that is a blend of blobs, else None.
+
+    blend = (T - sum g_i) / sum L_i + w max(s, 0), with g_i the blob fields (g_i
+    is L_i-Lipschitz and 0 outside its support) and s the distance to the
+    nearest support (1-Lipschitz).  On a block, the g_i whose support misses it
+    are 0 and do not vary, so for p, q in the block
+    |blend(p) - blend(q)| <= (sum over the supports meeting it of L_i / sum L_i
+    + w) |p - q|.  A block that meets no support has the constant
+    T / sum L_i > 0 plus the far field: bound w, and no surface."""
+    root = scene.root
+    if root.op != "blend" or not all(c.spec.category == "field" for c in root.children):
+        return None
+    try:
+        params = [c.param_dict() for c in root.children]
+        slopes = np.array([c.spec.lipschitz(p, []) for c, p in
+                           zip(root.children, params, strict=True)], np.float64)
+        boxes = [c.spec.bounds(p, []) for c, p in zip(root.children, params, strict=True)]
+        lo = np.array([b[0] for b in boxes], np.float64).reshape(-1, 3)
+        hi = np.array([b[1] for b in boxes], np.float64).reshape(-1, 3)
+        far = float(root.param("far_field"))
+    except (TypeError, ValueError, KeyError):  # parameters that are not plain numbers
+        return None
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and slopes.sum() > 0):
+        return None
+    # Rounded up: the scene sums the same slopes in float32.
+    return support_bound(grid, lo, hi, slopes / slopes.sum() * (1 + 1e-6), far)
 
 
 def _clipped_gradient(scene: Scene, grid: Grid, backend: str

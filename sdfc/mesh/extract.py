@@ -43,6 +43,16 @@ def _cases(corners: np.ndarray) -> np.ndarray:
     return ((corners < 0) * weights).sum(axis=0)
 
 
+def _leaf_cases(values: np.ndarray) -> np.ndarray:
+    """(leaves, LEAF, LEAF, LEAF) uint8 case numbers, from shifted views of the
+    inside mask (no copy of the corner values)."""
+    inside = (values < 0).view(np.uint8)
+    case = np.zeros((len(values), LEAF, LEAF, LEAF), np.uint8)
+    for c, (x, y, z) in enumerate(CORNERS.tolist()):
+        case |= inside[:, x:x + LEAF, y:y + LEAF, z:z + LEAF] << np.uint8(c)
+    return case
+
+
 def _check_faces(grid: Grid, origins: np.ndarray, values: np.ndarray,
                  active: np.ndarray) -> None:
     """Raise UnsoundBound where the surface crosses a leaf's face into a leaf that
@@ -82,55 +92,70 @@ def _sample_ids(grid: Grid, ijk: np.ndarray) -> np.ndarray:
     return (ijk[..., 0] * ny + ijk[..., 1]) * nz + ijk[..., 2]
 
 
+def _edge_steps(grid: Grid) -> np.ndarray:
+    """Per local edge, its global id minus 3 x the sample id of its cell."""
+    start = CORNERS[EDGE_CORNERS[:, 0]]
+    return _sample_ids(grid, start) * 3 + EDGE_AXIS
+
+
 def marching_cubes(grid: Grid, batches: Iterable[tuple[np.ndarray, np.ndarray]],
                    active: np.ndarray | None = None,
                    progress: Callable[[int], None] | None = None
                    ) -> tuple[np.ndarray, np.ndarray]:
     """Vertices (float64) and triangles (int64, counter-clockwise seen from
-    outside) of the surface g = 0 over the leaves' cells."""
+    outside) of the surface g = 0 over the leaves' cells.
+
+    A vertex is the grid edge it lies on (id 3 x start sample + axis), made once
+    by the cell whose corner 0 is the edge's start: that cell is crossed, so it
+    lies in a surviving leaf (the face check makes sure of it)."""
     faces, ids, positions = [], [], []
     total = 0
+    steps = _edge_steps(grid)
     for origins, values in batches:
         if active is not None:
             _check_faces(grid, origins, values, active)
-        corners = _corner_values(values)
-        case = _cases(corners)
+        case = _leaf_cases(values)
         b, x, y, z = np.nonzero((case != 0) & (case != 255))
-        case = case[b, x, y, z]
+        case = case[b, x, y, z].astype(np.int64)
         count = COUNT[case]
-        cell = np.repeat(np.arange(len(case)), count)
-        slot = np.arange(len(cell)) - np.repeat(np.cumsum(count) - count, count)
-        local = TRIANGLES[case[cell], slot]  # (T, 3) local edges
-        total += len(local)
+        total += int(count.sum())
         if total > MAX_TRIANGLES:
             raise TooLarge(f"the mesh has more than the cap of {MAX_TRIANGLES:,} triangles; "
                            "use coarser cells or smaller bounds")
         cell_ijk = origins[b] + np.stack([x, y, z], axis=-1)
-        c0 = EDGE_CORNERS[local, 0]
-        c1 = EDGE_CORNERS[local, 1]
-        start = cell_ijk[cell][:, None, :] + CORNERS[c0]
-        edge_id = _sample_ids(grid, start) * 3 + EDGE_AXIS[local]
-        unique, first = np.unique(edge_id.ravel(), return_index=True)
-        t_cell = np.repeat(cell, 3)[first]
-        e0, e1 = c0.ravel()[first], c1.ravel()[first]
-        bb, xx, yy, zz = b[t_cell], x[t_cell], y[t_cell], z[t_cell]
-        v0 = corners[e0, bb, xx, yy, zz].astype(np.float64)
-        v1 = corners[e1, bb, xx, yy, zz].astype(np.float64)
-        t = np.clip(v0 / (v0 - v1), _END, 1 - _END)
-        p0 = start.reshape(-1, 3)[first]
-        pos = p0.astype(np.float64)
-        pos[np.arange(len(pos)), EDGE_AXIS[local].ravel()[first]] += t
-        faces.append(edge_id)
-        ids.append(unique)
-        positions.append(grid.lo + pos * grid.h)
+        cell_id = _sample_ids(grid, cell_ijk) * 3
+        cell = np.repeat(np.arange(len(case)), count)
+        slot = np.arange(len(cell)) - np.repeat(np.cumsum(count) - count, count)
+        faces.append(cell_id[cell][:, None] + steps[TRIANGLES[case[cell], slot]])
+        v0 = values[b, x, y, z].astype(np.float64)
+        inside0 = (case & 1).astype(bool)
+        for axis in range(3):
+            # The edge from corner 0 along axis: crossed where corner 1 << axis
+            # is on the other side.
+            e = np.flatnonzero(inside0 != ((case >> (1 << axis)) & 1).astype(bool))
+            d = CORNERS[1 << axis]
+            w0 = v0[e]
+            w1 = values[b[e], x[e] + d[0], y[e] + d[1], z[e] + d[2]].astype(np.float64)
+            t = np.clip(w0 / (w0 - w1), _END, 1 - _END)
+            pos = cell_ijk[e].astype(np.float64)
+            pos[:, axis] += t
+            ids.append(cell_id[e] + axis)
+            positions.append(grid.lo + pos * grid.h)
         if progress:
             progress(len(origins))
     if not faces:
         return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
     all_ids = np.concatenate(ids)
-    unique, first = np.unique(all_ids, return_index=True)
-    vertices = np.concatenate(positions)[first]
-    tri = np.searchsorted(unique, np.concatenate(faces))
+    order = np.argsort(all_ids)
+    unique = all_ids[order]
+    vertices = np.concatenate(positions)[order]
+    tri_ids = np.concatenate(faces)
+    tri = np.searchsorted(unique, tri_ids)
+    found = tri < len(unique)
+    found[found] = unique[tri[found]] == tri_ids[found]
+    if not found.all():
+        raise UnsoundBound("the surface runs into a block that the scene's Lipschitz bound "
+                           "proved empty: the bound is too small")
     return vertices, tri
 
 

@@ -132,10 +132,24 @@ def clipped(grid: Grid, f: Field) -> Field:
     return g
 
 
-def active_leaves(grid: Grid, g: Field, lipschitz: float, stats: Stats,
-                  prune: bool = True) -> np.ndarray:
+# The Lipschitz bound of f on each block: (origins in cells, side in cells) ->
+# one bound per block, never above the global one.
+LocalBound = Callable[[np.ndarray, int], np.ndarray]
+
+
+def active_leaves(grid: Grid, f: Field, lipschitz: float, stats: Stats,
+                  prune: bool = True, local: LocalBound | None = None) -> np.ndarray:
     """Integer origins (in cells) of the leaf blocks that may hold surface, in
-    x-major order; ``lipschitz`` bounds the slope of g."""
+    x-major order; ``lipschitz`` bounds the slope of f, ``local`` (optional) bounds
+    it block by block.
+
+    Soundness: a block lies within r (its half-diagonal) of its centre c, f is
+    L-Lipschitz on it and the clip box 1-Lipschitz, so over the block
+    f in [f(c) - L r, f(c) + L r] and box in [box(c) - r, box(c) + r], and
+    g = max(f, box) lies in [max of the lows, max of the highs].  A block whose
+    interval excludes 0 has every sample of one sign, so no cell of it is
+    crossed and dropping it changes nothing in the mesh.  With L the global
+    bound this prunes at least what |g(c)| > max(L, 1) r did."""
     n = np.array(grid.n)
     if not prune:
         axes = [np.arange(0, x, LEAF) for x in grid.n]
@@ -146,45 +160,154 @@ def active_leaves(grid: Grid, g: Field, lipschitz: float, stats: Stats,
         size //= 2
     axes = [np.arange(0, x, size) for x in grid.n]
     blocks = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    inherited = np.full(len(blocks), lip)
     while True:
         centres = grid.points(blocks) + size * grid.h / 2
-        values = g(centres).astype(np.float64)
+        fc = np.asarray(f(centres), dtype=np.float64) if len(centres) else np.zeros(0)
+        box = grid.clip(centres)
         stats.evaluated += len(blocks)
         radius = size * grid.h * math.sqrt(3) / 2
-        # A hair of slack for float32 rounding of the values.
-        keep = np.abs(values) <= lip * radius * (1 + 1e-4) + 1e-6 * grid.h
-        stats.pruned_inside |= bool(np.any(values[~keep] < 0))
-        stats.pruned_outside |= bool(np.any(values[~keep] > 0))
+        bound = inherited
+        if local is not None:
+            bound = np.minimum(bound, local(blocks, size))
+        # Slack for the float32 rounding of the values.
+        reach = bound * radius * (1 + 1e-4) + 1e-6 * grid.h + 1e-6 * np.abs(fc)
+        lo = np.maximum(fc - reach, box - radius)
+        hi = np.maximum(fc + reach, box + radius)
+        outside, inside = lo > 0, hi < 0
+        keep = ~(outside | inside)
+        stats.pruned_inside |= bool(inside.any())
+        stats.pruned_outside |= bool(outside.any())
         blocks = blocks[keep]
         if size == LEAF:
             break
+        # A child's bound is at most its parent's: it is a part of it.
+        inherited = np.repeat(bound[keep], len(CHILDREN))
         size //= 2
         offsets = CHILDREN * size
         blocks = (blocks[:, None, :] + offsets[None]).reshape(-1, 3)
-        blocks = blocks[np.all(blocks < n, axis=1)]
+        within = np.all(blocks < n, axis=1)
+        blocks, inherited = blocks[within], inherited[within]
     order = np.lexsort((blocks[:, 2], blocks[:, 1], blocks[:, 0]))
     return blocks[order]
 
 
+def support_bound(grid: Grid, box_lo: np.ndarray, box_hi: np.ndarray, slopes: np.ndarray,
+                  base: float, cap: int = 2 ** 25) -> LocalBound:
+    """A LocalBound for a field whose slope on a block is ``base`` plus the sum of
+    ``slopes[i]`` over the terms whose support (inside the box
+    [box_lo[i], box_hi[i]]) meets the block: the sums of a level are read off a
+    summed difference array over that level's blocks.  Levels whose array would
+    pass ``cap`` entries give +inf (the caller keeps the parent's bound)."""
+    slopes = np.asarray(slopes, np.float64)
+    # Rounding in the sums below is covered by a hair of extra slope.
+    hair = 1e-9 * float(slopes.sum()) + 1e-12
+    spread = 1e-6 * float(np.max(grid.h * np.array(grid.n)))
+    lo = (np.asarray(box_lo, np.float64) - spread - grid.lo) / grid.h
+    hi = (np.asarray(box_hi, np.float64) + spread - grid.lo) / grid.h
+
+    def local(origins: np.ndarray, size: int) -> np.ndarray:
+        m = np.array([-(-x // size) for x in grid.n])
+        if math.prod(int(x) + 1 for x in m) > cap:
+            return np.full(len(origins), np.inf)
+        # Block k spans cells [k size, (k + 1) size]: a support box [a, b] (in
+        # cells) meets blocks floor(a / size) - 1 .. floor(b / size), a superset.
+        k0 = np.floor(lo / size).astype(np.int64) - 1
+        k1 = np.floor(hi / size).astype(np.int64)
+        meets = np.all((k1 >= 0) & (k0 <= m - 1), axis=1)
+        k0 = np.clip(k0[meets], 0, m - 1)
+        k1 = np.clip(k1[meets], 0, m - 1) + 1
+        s = slopes[meets]
+        diff = np.zeros(tuple(int(x) + 1 for x in m))
+        for corner in CHILDREN:
+            at = np.where(corner, k1.T, k0.T)
+            sign = -1.0 if corner.sum() % 2 else 1.0
+            np.add.at(diff, (at[0], at[1], at[2]), sign * s)
+        for axis in range(3):
+            np.cumsum(diff, axis=axis, out=diff)
+        k = origins // size
+        return base + np.maximum(diff[k[:, 0], k[:, 1], k[:, 2]], 0.0) + hair
+
+    return local
+
+
 CHILDREN = np.array([(x, y, z) for x in (0, 1) for y in (0, 1) for z in (0, 1)],
                     dtype=np.int64)
-_LOCAL = np.stack(np.meshgrid(*[np.arange(LEAF + 1)] * 3, indexing="ij"),
-                  axis=-1).reshape(-1, 3)
+_SIDE = LEAF + 1
+# A leaf owns the samples at its origin + 0..LEAF-1 along each axis; the rest of
+# its (LEAF + 1)^3 corners belong to the seven leaves above it.  Bit
+# (i * LEAF + j) * LEAF + k of _REGION[d] marks the owned samples (i, j, k) that
+# the leaf at offset -d needs: all of them along axes where d is 0, the first
+# layer where d is 1.
+_OWN = np.stack(np.meshgrid(*[np.arange(LEAF)] * 3, indexing="ij"), axis=-1).reshape(-1, 3)
+_REGION = np.array([sum(1 << b for b, ijk in enumerate(_OWN.tolist())
+                        if all(x == 0 for x, dx in zip(ijk, d, strict=True) if dx))
+                    for d in CHILDREN.tolist()], dtype=np.uint64)
+_BITS = np.arange(LEAF ** 3, dtype=np.uint64)
 
 
-def leaf_values(grid: Grid, g: Field, leaves: np.ndarray, stats: Stats,
+def leaf_values(grid: Grid, f: Field, leaves: np.ndarray, stats: Stats,
                 batch: int = BATCH_LEAVES) -> Iterator[tuple[np.ndarray, np.ndarray]]:
-    """For batches of leaves: their origins and the values at their (LEAF + 1)^3
-    samples, shape (leaves, LEAF + 1, LEAF + 1, LEAF + 1).  Samples shared by
-    leaves of a batch are evaluated once."""
-    ny, nz = grid.samples[1], grid.samples[2]
+    """For batches of leaves (x-major, as ``active_leaves`` gives them): their
+    origins and g = max(f, clip box) at their (LEAF + 1)^3 samples, shape (leaves,
+    LEAF + 1, LEAF + 1, LEAF + 1).
+
+    Each sample is owned by one leaf (see _REGION), so a batch evaluates every
+    sample it needs once, without sorting sample indices: the owned samples of
+    its leaves, and those of the leaves above them that its faces reach."""
+    clip_axes = _clip_axes(grid)
+    leaf_dims = np.array(grid.n) // LEAF + 1  # one more: the neighbours above
+    strides = np.array([leaf_dims[1] * leaf_dims[2], leaf_dims[2], 1])
+    step = CHILDREN @ strides
     for start in range(0, len(leaves), batch):
         origins = leaves[start:start + batch]
-        index = origins[:, None, :] + _LOCAL[None]
-        linear = (index[..., 0] * ny + index[..., 1]) * nz + index[..., 2]
-        unique, inverse = np.unique(linear.ravel(), return_inverse=True)
-        ijk = np.stack([unique // (ny * nz), unique // nz % ny, unique % nz], axis=-1)
-        values = g(grid.points(ijk))
-        stats.evaluated += len(unique)
-        side = LEAF + 1
-        yield origins, values[inverse].reshape(len(origins), side, side, side)
+        keys = (origins // LEAF) @ strides
+        need = (keys[:, None] + step[None]).ravel()
+        owners, inverse = np.unique(need, return_inverse=True)
+        masks = np.zeros(len(owners), np.uint64)
+        np.bitwise_or.at(masks, inverse, np.tile(_REGION, len(origins)))
+        wanted = ((masks[:, None] >> _BITS) & np.uint64(1)).astype(bool)
+        which, local = np.nonzero(wanted)
+        owner_ijk = np.stack([owners // strides[0], owners // strides[1] % leaf_dims[1],
+                              owners % leaf_dims[2]], axis=-1) * LEAF
+        ijk = owner_ijk[which] + _OWN[local]
+        values = np.zeros((len(owners), LEAF ** 3), np.float32)
+        values[which, local] = _clipped_values(grid, f, ijk, clip_axes)
+        stats.evaluated += len(ijk)
+        values = values.reshape(-1, LEAF, LEAF, LEAF)
+        at = inverse.reshape(len(origins), len(CHILDREN))
+        out = np.empty((len(origins), _SIDE, _SIDE, _SIDE), np.float32)
+        for d, (dx, dy, dz) in enumerate(CHILDREN.tolist()):
+            # Offset d fills the block of corners with index LEAF along its axes.
+            src = values[at[:, d]]
+            sx = slice(0, 1) if dx else slice(0, LEAF)
+            sy = slice(0, 1) if dy else slice(0, LEAF)
+            sz = slice(0, 1) if dz else slice(0, LEAF)
+            tx = slice(LEAF, _SIDE) if dx else slice(0, LEAF)
+            ty = slice(LEAF, _SIDE) if dy else slice(0, LEAF)
+            tz = slice(LEAF, _SIDE) if dz else slice(0, LEAF)
+            out[:, tx, ty, tz] = src[:, sx, sy, sz]
+        yield origins, out
+
+
+def _clip_axes(grid: Grid) -> list[np.ndarray]:
+    """Per axis, |x - centre| - half extent at every sample index (the clip box's
+    distance is a function of these three)."""
+    centre = (grid.clip_lo + grid.clip_hi) / 2
+    half = (grid.clip_hi - grid.clip_lo) / 2
+    return [np.abs(grid.lo[a] + np.arange(grid.n[a] + 1) * grid.h - centre[a]) - half[a]
+            for a in range(3)]
+
+
+def _clipped_values(grid: Grid, f: Field, ijk: np.ndarray,
+                    clip_axes: list[np.ndarray]) -> np.ndarray:
+    """g at the samples with integer indices ``ijk``; the clip box's distance from
+    per-axis tables, as Grid.clip computes it."""
+    if len(ijk) == 0:
+        return np.zeros(0, np.float32)
+    q = [clip_axes[a][ijk[:, a]] for a in range(3)]
+    inside = np.minimum(np.maximum(np.maximum(q[0], q[1]), q[2]), 0.0)
+    out = [np.maximum(x, 0.0) for x in q]
+    box = np.sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2]) + inside
+    values = np.asarray(f(grid.points(ijk)), dtype=np.float32)
+    return np.maximum(values, box.astype(np.float32))
