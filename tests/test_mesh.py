@@ -172,6 +172,77 @@ def test_too_small_lipschitz_bound_is_caught(gl_ready):
     assert len(wrong.faces) != len(dense.faces)
 
 
+
+def _blobs(count: int, seed: int, far_field: float = 0.0) -> sdfc.Scene:
+    rng = np.random.default_rng(seed)
+    blobs = [sdfc.blob(centre=tuple(rng.uniform(-2, 2, 3)), radius=float(rng.uniform(0.3, 0.7)))
+             for _ in range(count)]
+    return sdfc.Scene(sdfc.blend(*blobs, threshold=0.5, far_field=far_field))
+
+
+@pytest.mark.parametrize("far_field", [0.0, 0.3])
+def test_blend_local_bounds_prune_and_keep_the_dense_mesh(far_field, gl_ready):
+    """Blocks away from every support are pruned by the blend's local bound (the
+    global one, 1, prunes nothing of a field this flat), and the mesh is the dense one."""
+    sc = _blobs(16, 3, far_field)
+    sparse = sc.mesh(cells=48)
+    dense = sc.mesh(cells=48, prune=False)
+    globally = sc.mesh(cells=48, lipschitz=sc.lipschitz)  # no local bounds
+    assert sparse.stats["evaluations"] < 0.7 * globally.stats["evaluations"]
+    assert np.array_equal(sparse.faces, dense.faces)
+    assert np.array_equal(sparse.vertices, dense.vertices)
+    assert np.array_equal(globally.faces, dense.faces)
+
+
+def test_blend_local_bound_holds_between_points_of_a_block(gl_ready):
+    """|f(p) - f(q)| <= L_block |p - q| for random pairs in random blocks, and a
+    block that meets no support gets the far field's slope alone."""
+    from sdfc.mesh import _local_bound, plan
+
+    sc = _blobs(40, 5, 0.5)
+    grid = plan(sc, cells=64)
+    local = _local_bound(sc, grid)
+    rng = np.random.default_rng(0)
+    for size in (4, 8, 16):
+        origins = rng.integers(0, np.array(grid.n) // size, (300, 3)) * size
+        bound = local(origins, size)
+        if size == 4:
+            assert np.any(np.isclose(bound, 0.5))
+        lo = grid.points(origins)
+        p = lo[:, None] + rng.uniform(0, size * grid.h, (300, 64, 3))
+        q = lo[:, None] + rng.uniform(0, size * grid.h, (300, 64, 3))
+        fp = sc.distance(p.reshape(-1, 3), "numpy").astype(np.float64).reshape(300, 64)
+        fq = sc.distance(q.reshape(-1, 3), "numpy").astype(np.float64).reshape(300, 64)
+        slope = np.abs(fp - fq) / np.linalg.norm(p - q, axis=-1)
+        assert np.all(slope <= bound[:, None] * 1.001 + 1e-6)
+
+
+def test_leaf_values_are_the_field_at_every_leaf_corner(gl_ready):
+    """Each sample is evaluated by the leaf owning it; a scattered set of leaves
+    (most neighbours missing, batches cutting between them) still gets g at all
+    its corners."""
+    from sdfc.mesh.grid import LEAF, Stats, clipped, leaf_values, make_grid
+
+    sc = _load(ROOT / "scenes" / "torus.json")
+    grid = make_grid(sc.bounds, cells=32, pad=True)
+    rng = np.random.default_rng(1)
+    axes = [np.arange(0, x, LEAF) for x in grid.n]
+    every = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    leaves = every[np.sort(rng.choice(len(every), len(every) // 3, replace=False))]
+    stats = Stats()
+    got = np.concatenate([v for _, v in leaf_values(grid, lambda p: sc.distance(p, "gl"),
+                                                      leaves, stats, batch=50)])
+    corner = np.stack(np.meshgrid(*[np.arange(LEAF + 1)] * 3, indexing="ij"), -1)
+    index = (leaves[:, None, None, None, :] + corner).reshape(-1, 3)
+    want = clipped(grid, lambda p: sc.distance(p, "gl"))(grid.points(index))
+    assert np.array_equal(got.ravel(), want)
+    # Each distinct sample of a batch once.
+    per_leaf = index.reshape(len(leaves), -1, 3)
+    distinct = sum(len(np.unique(per_leaf[i:i + 50].reshape(-1, 3), axis=0))
+                   for i in range(0, len(leaves), 50))
+    assert stats.evaluated == distinct
+
+
 # ---------------------------------------------------------------- sharp features
 
 def _point_triangle_distance(points: np.ndarray, tris: np.ndarray) -> np.ndarray:

@@ -220,7 +220,7 @@ def support_bound(grid: Grid, box_lo: np.ndarray, box_hi: np.ndarray, slopes: np
         s = slopes[meets]
         diff = np.zeros(tuple(int(x) + 1 for x in m))
         for corner in CHILDREN:
-            at = np.where(corner, k1.T, k0.T)
+            at = np.where(corner[:, None], k1.T, k0.T)
             sign = -1.0 if corner.sum() % 2 else 1.0
             np.add.at(diff, (at[0], at[1], at[2]), sign * s)
         for axis in range(3):
