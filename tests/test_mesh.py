@@ -359,6 +359,12 @@ def test_save_formats_round_trip(tmp_path, gl_ready):
         if ext in ("ply", "glb"):
             assert len(np.unique(back.visual.vertex_colors[:, :3], axis=0)) > 3, ext
     assert sorted(p.name for p in tmp_path.iterdir()) == ["m.glb", "m.obj", "m.ply", "m.stl"]
+    # sdfc writes STL itself: trimesh's writer gives the same triangles and normals.
+    ours = trimesh.load(tmp_path / "m.stl", force="mesh", process=False)
+    theirs = trimesh.load(trimesh.util.wrap_as_stream(m.to_trimesh().export(file_type="stl")),
+                          file_type="stl", force="mesh", process=False)
+    assert np.array_equal(ours.triangles, theirs.triangles)
+    assert np.allclose(ours.face_normals, theirs.face_normals, atol=1e-6)
 
 
 def test_cli_mesh_writes_what_the_api_makes(tmp_path, gl_ready):

@@ -87,8 +87,19 @@ def mesh(scene: Scene, resolution: float | None = None, cells: int | None = None
     if not (math.isfinite(bound) and bound > 0):
         raise UsageError(f"the Lipschitz bound must be a positive number, got {bound!r}")
 
+    program = scene.program
+
     def f(points: np.ndarray) -> np.ndarray:
-        return scene.distance(points, backend)
+        # The grid's points are finite by construction: straight to the program,
+        # in the float32 it reads them as.
+        pts = np.ascontiguousarray(points, dtype=np.float32)
+        if backend == "gl":
+            from .. import gl
+
+            return gl.evaluate(program, pts)[:, 0]
+        from .. import reference
+
+        return reference.evaluate(program, pts)[:, 0]
 
     stats = Stats(dense=grid.dense_evaluations)
     local = _local_bound(scene, grid) if lipschitz is None else None

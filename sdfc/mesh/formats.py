@@ -49,9 +49,10 @@ class Mesh:
     def normals(self) -> np.ndarray:
         p = self.vertices[self.faces]
         cross = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])  # length: twice the area
-        acc = np.zeros_like(self.vertices)
-        for k in range(3):
-            np.add.at(acc, self.faces[:, k], cross)
+        nv = len(self.vertices)
+        corner = self.faces.ravel()
+        acc = np.stack([np.bincount(corner, np.repeat(cross[:, a], 3), nv)
+                        for a in range(3)], axis=1)
         norm = np.linalg.norm(acc, axis=1, keepdims=True)
         return np.divide(acc, norm, out=np.zeros_like(acc), where=norm > 0)
 
@@ -140,6 +141,8 @@ class Mesh:
         if fmt not in FORMATS.values():
             raise UsageError(f"unknown mesh format {fmt!r}; expected one of "
                              f"{', '.join(FORMATS.values())}")
+        if fmt == "stl":
+            return self._stl()
         tm = self.to_trimesh()
         if fmt == "obj":
             data = tm.export(file_type="obj", include_normals=True,
@@ -147,6 +150,22 @@ class Mesh:
         else:
             data = tm.export(file_type=fmt)
         return data.encode("utf-8") if isinstance(data, str) else bytes(data)
+
+    def _stl(self) -> bytes:
+        """Binary STL: an 80-byte header, the count, then per triangle its unit
+        normal, three corners (float32) and a zero attribute word.  Written from
+        the arrays directly: trimesh's writer first builds normals per vertex,
+        which STL has no room for, and takes longer than the mesh itself."""
+        p = self.vertices[self.faces]
+        n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+        norm = np.linalg.norm(n, axis=1, keepdims=True)
+        n = np.divide(n, norm, out=np.zeros_like(n), where=norm > 0)
+        rec = np.zeros(len(p), np.dtype([("normal", "<f4", 3), ("corners", "<f4", (3, 3)),
+                                         ("attr", "<u2")]))
+        rec["normal"] = n
+        rec["corners"] = p
+        header = b"sdfc binary STL".ljust(80, b" ")
+        return header + np.uint32(len(p)).tobytes() + rec.tobytes()
 
     def save(self, path: str | os.PathLike) -> None:
         """Write the mesh to ``path``, in the format its extension names (.stl,

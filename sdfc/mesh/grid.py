@@ -256,6 +256,8 @@ def leaf_values(grid: Grid, f: Field, leaves: np.ndarray, stats: Stats,
     sample it needs once, without sorting sample indices: the owned samples of
     its leaves, and those of the leaves above them that its faces reach."""
     clip_axes = _clip_axes(grid)
+    coord_axes = [(grid.lo[a] + np.arange(grid.n[a] + 1) * grid.h).astype(np.float32)
+                  for a in range(3)]
     leaf_dims = np.array(grid.n) // LEAF + 1  # one more: the neighbours above
     strides = np.array([leaf_dims[1] * leaf_dims[2], leaf_dims[2], 1])
     step = CHILDREN @ strides
@@ -272,7 +274,7 @@ def leaf_values(grid: Grid, f: Field, leaves: np.ndarray, stats: Stats,
                               owners % leaf_dims[2]], axis=-1) * LEAF
         ijk = owner_ijk[which] + _OWN[local]
         values = np.zeros((len(owners), LEAF ** 3), np.float32)
-        values[which, local] = _clipped_values(grid, f, ijk, clip_axes)
+        values[which, local] = _clipped_values(grid, f, ijk, clip_axes, coord_axes)
         stats.evaluated += len(ijk)
         values = values.reshape(-1, LEAF, LEAF, LEAF)
         at = inverse.reshape(len(origins), len(CHILDREN))
@@ -299,8 +301,8 @@ def _clip_axes(grid: Grid) -> list[np.ndarray]:
             for a in range(3)]
 
 
-def _clipped_values(grid: Grid, f: Field, ijk: np.ndarray,
-                    clip_axes: list[np.ndarray]) -> np.ndarray:
+def _clipped_values(grid: Grid, f: Field, ijk: np.ndarray, clip_axes: list[np.ndarray],
+                    coord_axes: list[np.ndarray]) -> np.ndarray:
     """g at the samples with integer indices ``ijk``; the clip box's distance from
     per-axis tables, as Grid.clip computes it."""
     if len(ijk) == 0:
@@ -309,5 +311,9 @@ def _clipped_values(grid: Grid, f: Field, ijk: np.ndarray,
     inside = np.minimum(np.maximum(np.maximum(q[0], q[1]), q[2]), 0.0)
     out = [np.maximum(x, 0.0) for x in q]
     box = np.sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2]) + inside
-    values = np.asarray(f(grid.points(ijk)), dtype=np.float32)
+    # float32(lo + i h) per axis, the value grid.points rounds to.
+    points = np.empty((len(ijk), 3), np.float32)
+    for a in range(3):
+        points[:, a] = coord_axes[a][ijk[:, a]]
+    values = np.asarray(f(points), dtype=np.float32)
     return np.maximum(values, box.astype(np.float32))
