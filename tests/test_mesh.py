@@ -360,11 +360,13 @@ def test_save_formats_round_trip(tmp_path, gl_ready):
             assert len(np.unique(back.visual.vertex_colors[:, :3], axis=0)) > 3, ext
     assert sorted(p.name for p in tmp_path.iterdir()) == ["m.glb", "m.obj", "m.ply", "m.stl"]
     # sdfc writes STL itself: trimesh's writer gives the same triangles and normals.
-    ours = trimesh.load(tmp_path / "m.stl", force="mesh", process=False)
-    theirs = trimesh.load(trimesh.util.wrap_as_stream(m.to_trimesh().export(file_type="stl")),
-                          file_type="stl", force="mesh", process=False)
-    assert np.array_equal(ours.triangles, theirs.triangles)
-    assert np.allclose(ours.face_normals, theirs.face_normals, atol=1e-6)
+    record = np.dtype([("normal", "<f4", 3), ("corners", "<f4", (3, 3)), ("attr", "<u2")])
+    ours = (tmp_path / "m.stl").read_bytes()
+    theirs = m.to_trimesh().export(file_type="stl")
+    assert len(ours) == len(theirs) and ours[80:84] == theirs[80:84]
+    a, b = np.frombuffer(ours[84:], record), np.frombuffer(theirs[84:], record)
+    assert np.array_equal(a["corners"], b["corners"]) and not a["attr"].any()
+    assert np.allclose(a["normal"], b["normal"], atol=1e-6)
 
 
 def test_cli_mesh_writes_what_the_api_makes(tmp_path, gl_ready):
