@@ -25,7 +25,7 @@ from ..errors import UsageError
 
 LEAF = 4  # cells along a leaf block's side
 TOP = 64  # cells along a block's side at the first pruning level
-BATCH_LEAVES = 8192  # leaves evaluated together (about a million points)
+BATCH_LEAVES = 8192  # leaves evaluated together (under a million points)
 
 # Caps, checked before any evaluation (see the README's "Meshes").
 MAX_SIDE = 4096  # cells along any side of the grid
@@ -281,14 +281,13 @@ def leaf_values(grid: Grid, f: Field, leaves: np.ndarray, stats: Stats,
         out = np.empty((len(origins), _SIDE, _SIDE, _SIDE), np.float32)
         for d, (dx, dy, dz) in enumerate(CHILDREN.tolist()):
             # Offset d fills the block of corners with index LEAF along its axes.
-            src = values[at[:, d]]
             sx = slice(0, 1) if dx else slice(0, LEAF)
             sy = slice(0, 1) if dy else slice(0, LEAF)
             sz = slice(0, 1) if dz else slice(0, LEAF)
             tx = slice(LEAF, _SIDE) if dx else slice(0, LEAF)
             ty = slice(LEAF, _SIDE) if dy else slice(0, LEAF)
             tz = slice(LEAF, _SIDE) if dz else slice(0, LEAF)
-            out[:, tx, ty, tz] = src[:, sx, sy, sz]
+            out[:, tx, ty, tz] = values[at[:, d], sx, sy, sz]
         yield origins, out
 
 
