@@ -92,6 +92,13 @@ def _sample_ids(grid: Grid, ijk: np.ndarray) -> np.ndarray:
     return (ijk[..., 0] * ny + ijk[..., 1]) * nz + ijk[..., 2]
 
 
+_SIDE = LEAF + 1
+# A leaf's cells in C order: their (x, y, z) and their corner 0's flat position
+# among the leaf's (LEAF + 1)^3 samples.
+_CELL = np.stack(np.meshgrid(*[np.arange(LEAF)] * 3, indexing="ij"), axis=-1).reshape(-1, 3)
+_CELL_SAMPLE = (_CELL[:, 0] * _SIDE + _CELL[:, 1]) * _SIDE + _CELL[:, 2]
+
+
 def _edge_steps(grid: Grid) -> np.ndarray:
     """Per local edge, its global id minus 3 x the sample id of its cell."""
     start = CORNERS[EDGE_CORNERS[:, 0]]
@@ -114,28 +121,31 @@ def marching_cubes(grid: Grid, batches: Iterable[tuple[np.ndarray, np.ndarray]],
     for origins, values in batches:
         if active is not None:
             _check_faces(grid, origins, values, active)
-        case = _leaf_cases(values)
-        b, x, y, z = np.nonzero((case != 0) & (case != 255))
-        case = case[b, x, y, z].astype(np.int64)
+        case = _leaf_cases(values).ravel()
+        crossing = np.flatnonzero((case != 0) & (case != 255))
+        case = case[crossing].astype(np.int64)
+        b, local = np.divmod(crossing, LEAF ** 3)
+        # Flat positions in the batch's values, where neighbours are fixed steps.
+        sample = b * _SIDE ** 3 + _CELL_SAMPLE[local]
+        flat_values = values.reshape(-1)
         count = COUNT[case]
         total += int(count.sum())
         if total > MAX_TRIANGLES:
             raise TooLarge(f"the mesh has more than the cap of {MAX_TRIANGLES:,} triangles; "
                            "use coarser cells or smaller bounds")
-        cell_ijk = origins[b] + np.stack([x, y, z], axis=-1)
+        cell_ijk = origins[b] + _CELL[local]
         cell_id = _sample_ids(grid, cell_ijk) * 3
         cell = np.repeat(np.arange(len(case)), count)
         slot = np.arange(len(cell)) - np.repeat(np.cumsum(count) - count, count)
         faces.append(cell_id[cell][:, None] + steps[TRIANGLES[case[cell], slot]])
-        v0 = values[b, x, y, z].astype(np.float64)
+        v0 = flat_values[sample].astype(np.float64)
         inside0 = (case & 1).astype(bool)
         for axis in range(3):
             # The edge from corner 0 along axis: crossed where corner 1 << axis
             # is on the other side.
             e = np.flatnonzero(inside0 != ((case >> (1 << axis)) & 1).astype(bool))
-            d = CORNERS[1 << axis]
             w0 = v0[e]
-            w1 = values[b[e], x[e] + d[0], y[e] + d[1], z[e] + d[2]].astype(np.float64)
+            w1 = flat_values[sample[e] + _SIDE ** (2 - axis)].astype(np.float64)
             t = np.clip(w0 / (w0 - w1), _END, 1 - _END)
             pos = cell_ijk[e].astype(np.float64)
             pos[:, axis] += t
