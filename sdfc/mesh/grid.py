@@ -256,7 +256,8 @@ def leaf_values(grid: Grid, f: Field, leaves: np.ndarray, stats: Stats,
     sample it needs once, without sorting sample indices: the owned samples of
     its leaves, and those of the leaves above them that its faces reach."""
     clip_axes = _clip_axes(grid)
-    coord_axes = [(grid.lo[a] + np.arange(grid.n[a] + 1) * grid.h).astype(np.float32)
+    # Tables run a leaf past the grid: the owners above the last leaves.
+    coord_axes = [(grid.lo[a] + np.arange(grid.n[a] + LEAF + 1) * grid.h).astype(np.float32)
                   for a in range(3)]
     leaf_dims = np.array(grid.n) // LEAF + 1  # one more: the neighbours above
     strides = np.array([leaf_dims[1] * leaf_dims[2], leaf_dims[2], 1])
@@ -269,14 +270,12 @@ def leaf_values(grid: Grid, f: Field, leaves: np.ndarray, stats: Stats,
         masks = np.zeros(len(owners), np.uint64)
         np.bitwise_or.at(masks, inverse, np.tile(_REGION, len(origins)))
         wanted = ((masks[:, None] >> _BITS) & np.uint64(1)).astype(bool)
-        which, local = np.nonzero(wanted)
+        wanted = wanted.reshape(-1, LEAF, LEAF, LEAF)
         owner_ijk = np.stack([owners // strides[0], owners // strides[1] % leaf_dims[1],
                               owners % leaf_dims[2]], axis=-1) * LEAF
-        ijk = owner_ijk[which] + _OWN[local]
-        values = np.zeros((len(owners), LEAF ** 3), np.float32)
-        values[which, local] = _clipped_values(grid, f, ijk, clip_axes, coord_axes)
-        stats.evaluated += len(ijk)
-        values = values.reshape(-1, LEAF, LEAF, LEAF)
+        values = np.zeros(wanted.shape, np.float32)
+        values[wanted] = _owned_values(f, owner_ijk, wanted, clip_axes, coord_axes)
+        stats.evaluated += int(np.count_nonzero(wanted))
         at = inverse.reshape(len(origins), len(CHILDREN))
         out = np.empty((len(origins), _SIDE, _SIDE, _SIDE), np.float32)
         for d, (dx, dy, dz) in enumerate(CHILDREN.tolist()):
@@ -296,23 +295,27 @@ def _clip_axes(grid: Grid) -> list[np.ndarray]:
     distance is a function of these three)."""
     centre = (grid.clip_lo + grid.clip_hi) / 2
     half = (grid.clip_hi - grid.clip_lo) / 2
-    return [np.abs(grid.lo[a] + np.arange(grid.n[a] + 1) * grid.h - centre[a]) - half[a]
-            for a in range(3)]
+    return [np.abs(grid.lo[a] + np.arange(grid.n[a] + LEAF + 1) * grid.h - centre[a])
+            - half[a] for a in range(3)]
 
 
-def _clipped_values(grid: Grid, f: Field, ijk: np.ndarray, clip_axes: list[np.ndarray],
-                    coord_axes: list[np.ndarray]) -> np.ndarray:
-    """g at the samples with integer indices ``ijk``; the clip box's distance from
-    per-axis tables, as Grid.clip computes it."""
-    if len(ijk) == 0:
+def _owned_values(f: Field, owner_ijk: np.ndarray, wanted: np.ndarray,
+                  clip_axes: list[np.ndarray], coord_axes: list[np.ndarray]) -> np.ndarray:
+    """g at the wanted samples of leaves with origins ``owner_ijk``: points and the
+    clip box's distance built by broadcasting per-axis tables over each leaf's
+    LEAF^3 samples (no index arithmetic per sample), then the wanted ones kept."""
+    if not wanted.any():
         return np.zeros(0, np.float32)
-    q = [clip_axes[a][ijk[:, a]] for a in range(3)]
+    shapes = [(-1, LEAF, 1, 1), (-1, 1, LEAF, 1), (-1, 1, 1, LEAF)]
+    points = np.empty(wanted.shape + (3,), np.float32)
+    q = []
+    for a in range(3):
+        index = owner_ijk[:, a, None] + np.arange(LEAF)
+        # float32(lo + i h), the value grid.points rounds to.
+        points[..., a] = coord_axes[a][index].reshape(shapes[a])
+        q.append(clip_axes[a][index].reshape(shapes[a]))
     inside = np.minimum(np.maximum(np.maximum(q[0], q[1]), q[2]), 0.0)
     out = [np.maximum(x, 0.0) for x in q]
     box = np.sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2]) + inside
-    # float32(lo + i h) per axis, the value grid.points rounds to.
-    points = np.empty((len(ijk), 3), np.float32)
-    for a in range(3):
-        points[:, a] = coord_axes[a][ijk[:, a]]
-    values = np.asarray(f(points), dtype=np.float32)
-    return np.maximum(values, box.astype(np.float32))
+    values = np.asarray(f(points[wanted]), dtype=np.float32)
+    return np.maximum(values, box[wanted].astype(np.float32))
