@@ -4,13 +4,15 @@ The field sampled is the scene's field clipped to the bounds,
 g = max(f, box), with ``box`` the exact distance to the bounds shrunk by half a
 cell: the outermost samples are always outside, so the surface closes there.
 
-Pruning: g is L-Lipschitz with L = max(scene bound, 1), so a block of cells whose
-centre value exceeds L times the block's half-diagonal holds no sample of the
-other sign and no surface.  Blocks of 64 cells are tested, the survivors split
-in eight down to leaves of ``LEAF`` cells, and only the corners of the cells of
-surviving leaves are evaluated.  Every cell the surface crosses lies in a
-surviving leaf, and its corners get the values a dense grid would give it, so
-the pruned mesh is the dense one.
+Pruning (see ``active_leaves``): over a block, f stays within L r of its centre
+value and the box within r, which bounds g; a block whose bound excludes 0
+holds no sample of the other sign and no surface.  L is the scene's bound, or
+a smaller one per block where the scene gives one (a blend of blobs: only the
+blobs whose support meets the block vary there).  Blocks of 64 cells are tested,
+the survivors split in eight down to leaves of ``LEAF`` cells, and only the
+corners of the cells of surviving leaves are evaluated.  Every cell the surface
+crosses lies in a surviving leaf, and its corners get the values a dense grid
+would give it, so the pruned mesh is the dense one.
 """
 
 from __future__ import annotations
