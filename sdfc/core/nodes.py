@@ -3,8 +3,8 @@
 A ``Node`` is an operation name, its validated parameters, an optional colour
 and its children.  Nodes are built bottom-up, so each one computes its
 structural digest and depth from its children's at construction: equality,
-hashing and deduplication are O(1) and no stage ever recurses, whatever the
-depth of the tree.
+hashing and deduplication are O(1) and never recurse, whatever the depth of
+the tree.
 """
 
 from __future__ import annotations

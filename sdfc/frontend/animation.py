@@ -240,7 +240,7 @@ def _node_tracks(root: Any):
             continue
         try:
             params = ops.get(node.get("op")).param_index
-        except Exception:  # unknown op: the loader reports it
+        except (KeyError, TypeError):  # an unknown or malformed op: the loader reports it
             params = {}
         for key, value in node.items():
             if key == "color":
