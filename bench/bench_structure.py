@@ -30,6 +30,15 @@ from bench_scale import family  # noqa: E402
 from suite import ROOT  # noqa: E402
 
 import sdfc  # noqa: E402
+
+_RUNS = iter(range(1 << 30))
+
+
+def _fresh(source: str) -> str:
+    """``source`` made unique by a comment, so that the GL runner's program
+    cache (by source) never answers for the driver."""
+    return f"{source}\n// run {next(_RUNS)}\n"
+
 from sdfc.compiler.interface import frame_modes  # noqa: E402
 from sdfc.gl import runner as gl  # noqa: E402
 from sdfc.glsl import codegen as glsl  # noqa: E402
@@ -41,7 +50,7 @@ def measure(scene: sdfc.Scene, structure: str, size: int) -> tuple[float, float]
     t0 = time.perf_counter()
     source = glsl.fragment(scene.program, len(scene.lights), frame_modes(opts),
                            structure=structure)
-    prog = gl.program(glsl.vertex(), source)
+    prog = gl.program(glsl.vertex(), _fresh(source))
     one = opts.replace(width=1, height=1)
     gl._trace(prog, scene, one, False, (0.0, 0.0), None, 0, 1)
     compile_s = time.perf_counter() - t0
@@ -69,7 +78,7 @@ def main() -> None:
         base = family(n)
         cases.append((f"smooth union of {n}, inline",
                       base.replace(settings=base.settings.replace(accel="inline")), n))
-    print(f"| scene | lines | loops compile s | loops frame ms | compact compile s "
+    print(f"| scene | size | loops compile s | loops frame ms | compact compile s "
           f"| compact frame ms | rule picks (COMPACT_SIZE {glsl.COMPACT_SIZE}) |")
     print("| --- | ---: | ---: | ---: | ---: | ---: | --- |")
     for name, scene, n in cases:
@@ -86,10 +95,12 @@ def main() -> None:
 
 
 def compile_table(size: int) -> None:
-    """Compile times of every scene in scenes/ under both structures."""
-    print("| scene | lines | loops compile s | compact compile s | loops / compact |")
-    print("| --- | ---: | ---: | ---: | ---: |")
-    totals = {s: 0.0 for s in glsl.STRUCTURES}
+    """Compile times of every scene in scenes/ under both structures, and of
+    the one the rule picks against the compact one (the only structure before
+    the loop-per-phase one)."""
+    print("| scene | size | loops compile s | compact compile s | rule picks | picked / compact |")
+    print("| --- | ---: | ---: | ---: | --- | ---: |")
+    totals = {s: 0.0 for s in (*glsl.STRUCTURES, "picked")}
     for path in sorted((ROOT / "scenes").glob("*.json")):
         scene = sdfc.load(path)
         times = {}
@@ -98,14 +109,17 @@ def compile_table(size: int) -> None:
             t0 = time.perf_counter()
             source = glsl.fragment(scene.program, len(scene.lights), frame_modes(opts),
                                    structure=structure)
-            prog = gl.program(glsl.vertex(), source)
+            prog = gl.program(glsl.vertex(), _fresh(source))
             gl._trace(prog, scene, opts, False, (0.0, 0.0), None, 0, 1)
             times[structure] = time.perf_counter() - t0
             totals[structure] += times[structure]
+        picked = glsl.structure_for(scene.program)
+        totals["picked"] += times[picked]
         print(f"| {path.stem} | {glsl.scene_size(scene.program)} | {times['loops']:.2f} | "
-              f"{times['compact']:.2f} | {times['loops'] / times['compact']:.2f} |", flush=True)
-    print(f"| all | | {totals['loops']:.1f} | {totals['compact']:.1f} | "
-          f"{totals['loops'] / totals['compact']:.2f} |\n")
+              f"{times['compact']:.2f} | {picked} | {times[picked] / times['compact']:.2f} |",
+              flush=True)
+    print(f"| all | | {totals['loops']:.1f} | {totals['compact']:.1f} | | "
+          f"{totals['picked'] / totals['compact']:.2f} |\n")
 
 
 if __name__ == "__main__":
