@@ -181,6 +181,48 @@ def test_numeric_edit_updates_the_uniforms_without_a_relink(viewer, tmp_path):
     assert close_fraction(got, cli_render(viewer.path, tmp_path / "want.png")) >= 0.99
 
 
+def test_numeric_edit_shows_a_draft_then_the_full_picture(viewer, tmp_path):
+    # A tiny budget forces the smallest draft; a long idle delay keeps it on
+    # screen long enough to look at it.
+    viewer.page.evaluate("window.sdfcView.tune({draftMs: 0.01, idleMs: 3000})")
+    before = viewer.canvas()
+    version = viewer.write(SCENE.replace('"radius": 0.8', '"radius": 0.5'))
+    viewer.wait(f"Number(document.body.dataset.sdcDraftVersion) > {version}")
+    change = viewer.data("sdcDraftChange")
+    assert change == viewer.data("sdcChange")
+    assert float(viewer.data("sdcDraftScale")) == pytest.approx(1 / 8, abs=0.01)
+    assert int(viewer.data("sdcDrawnVersion")) == version  # the full frame waits
+    want = cli_render(viewer.path, tmp_path / "want.png")
+    draft = viewer.canvas()
+    assert close_fraction(draft, before) < 0.95  # the draft shows the edit...
+    assert close_fraction(draft, want) < 0.99  # ...in blocks of 8 x 8 pixels
+    assert close_fraction(draft, want, 64 / 255) >= 0.8
+    viewer.wait(f"document.body.dataset.sdcFullChange === '{change}' && "
+                f"Number(document.body.dataset.sdcDrawnVersion) > {version}")
+    assert float(viewer.data("sdcDrawnAt")) > float(viewer.data("sdcDraftAt"))
+    assert viewer.data("sdcLinks") == "1"
+    assert close_fraction(viewer.canvas(), want) >= 0.99
+
+
+def test_a_new_change_cancels_the_pending_full_frame(viewer):
+    viewer.page.evaluate("window.sdfcView.tune({draftMs: 0.01, idleMs: 500})")
+    frames = int(viewer.data("sdcFrames"))
+    box = viewer.page.locator("#sdc-canvas").bounding_box()
+    x, y = box["x"] + 80, box["y"] + 60
+    viewer.page.mouse.move(x, y)
+    viewer.page.mouse.down()
+    for i in range(1, 6):  # an orbit: a draft each step, no full frame between
+        change = int(viewer.data("sdcChange"))
+        viewer.page.mouse.move(x + 4 * i, y)
+        viewer.wait(f"Number(document.body.dataset.sdcDraftChange) > {change}")
+        time.sleep(0.2)  # shorter than the idle delay, 1 s in all
+    viewer.page.mouse.up()
+    assert int(viewer.data("sdcFrames")) == frames
+    viewer.wait("document.body.dataset.sdcFullChange === document.body.dataset.sdcChange")
+    assert int(viewer.data("sdcFrames")) == frames + 1
+    assert viewer.data("sdcView") != "0,0,1"
+
+
 def test_structural_edit_sends_a_new_shader_and_keeps_the_camera(viewer, tmp_path):
     # Turn the view first: the new shape must be seen from there too.
     box = viewer.page.locator("#sdc-canvas").bounding_box()
