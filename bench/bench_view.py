@@ -5,12 +5,15 @@
 Runs `sdfc view` on a copy of SCENE (default scenes/showcase.json) and opens
 its page in headless Chromium (the system's, through Playwright) with a canvas
 of --size.  Each numeric edit changes one radius; each structural edit swaps
-a sphere for a box and back.  A run's time goes from just before the file is
-written to the moment the page has the new picture (after a pixel read-back
-that waits for the frame), on one clock.  Printed, as a Markdown table, the
-median of --repeat runs of: the total, the part before the page received
-the update (watcher, sdfc's build, the event), the browser's shader link
-(structural only), the frame itself (tracing the picture) and the rest.
+a sphere for a box and back.  A run's times go from just before the file is
+written to the moments the page showed the draft and the full picture of
+that version (each after a pixel read-back that waits for the frame), on one
+clock.  Printed, as a Markdown table, the median of --repeat runs of: the
+time to the draft picture and to the full one, the part before the page
+received the update (watcher, sdfc's build, the event), the browser's shader
+link (structural only), the draft's tracing (with a structural edit it
+includes the driver compiling the new shader) and its scale (draft pixels per
+canvas pixel, a side), and the full frame's tracing (its bands together).
 Also the time sdfc takes to build the edited file (parse, load, compile).
 """
 
@@ -92,20 +95,24 @@ def main() -> None:
             def one(text: str) -> dict[str, float]:
                 version = int(data("sdcVersion"))
                 links = int(data("sdcLinks"))
-                time.sleep(0.3)  # the last frame's statistics read-back is done
+                time.sleep(0.5)  # the last frame's statistics read-back is done
                 t0 = time.time()
                 path.write_text(text)
                 page.wait_for_function(
+                    f"Number(document.body.dataset.sdcDraftVersion) > {version}",
+                    timeout=300_000, polling=5)
+                page.wait_for_function(
                     f"Number(document.body.dataset.sdcDrawnVersion) > {version}",
                     timeout=300_000, polling=5)
+                draft = float(data("sdcDraftAt")) / 1000
                 drawn = float(data("sdcDrawnAt")) / 1000
                 received = float(data("sdcReceivedAt")) / 1000
                 relinked = int(data("sdcLinks")) > links
                 link = float(data("sdcLinkMs")) / 1000 if relinked else 0.0
-                frame = float(data("sdcFrameMs")) / 1000
-                total = drawn - t0
-                return {"total": total, "server": received - t0, "link": link,
-                        "frame": frame, "rest": total - (received - t0) - link - frame}
+                return {"draft": draft - t0, "full": drawn - t0, "server": received - t0,
+                        "link": link, "draft_frame": float(data("sdcDraftMs")) / 1000,
+                        "scale": float(data("sdcDraftScale")),
+                        "frame": float(data("sdcFrameMs")) / 1000}
 
             for kind, texts in (("numeric", numeric), ("structural", structural)):
                 runs = [one(texts[i % len(texts)]) for i in range(args.repeat)]
@@ -124,12 +131,13 @@ def main() -> None:
         proc.wait()
         shutil.rmtree(folder, ignore_errors=True)
     print(f"{Path(args.scene).name}, canvas {w}x{h}, {renderer}; median of {args.repeat}\n")
-    print("| edit | sdfc build (s) | to new picture (s) | file to page (s) | link (s) "
-          "| frame (s) | rest (s) |")
-    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: |")
+    print("| edit | sdfc build (s) | to draft picture (s) | to full picture (s) "
+          "| file to page (s) | link (s) | draft frame (s) | draft scale | full frame (s) |")
+    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
     for kind, compile_s, m in rows:
-        print(f"| {kind} | {compile_s:.3f} | {m['total']:.3f} | {m['server']:.3f} | "
-              f"{m['link']:.3f} | {m['frame']:.3f} | {m['rest']:.3f} |")
+        print(f"| {kind} | {compile_s:.3f} | {m['draft']:.3f} | {m['full']:.3f} | "
+              f"{m['server']:.3f} | {m['link']:.3f} | {m['draft_frame']:.3f} | "
+              f"{m['scale']:.2f} | {m['frame']:.3f} |")
 
 
 if __name__ == "__main__":
