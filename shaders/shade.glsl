@@ -1,16 +1,10 @@
 // Shading rules shared by both tracer structures (trace.frag, a loop per
 // phase, and trace_compact.frag, one call site of the scene): the constants,
 // the light terms, the curvature from the taps and the ramp of curvature
-// shading.  sdfc/cpu/reference.py mirrors each of them.
-
-const int SDC_SHADING_CURVATURE = 1;
-const int SDC_TRACER_MARCH = 0;
-const int SDC_TRACER_SPHERE = 1;
-const int SDC_TRACER_ENHANCED = 2;
-const int SDC_TRACER_SEGMENT = 3;
-const float SDC_SHADOW_K = 8.0;
-const float SDC_SHADOW_REACH = 0.5;  // the longest step of a shadow ray
-const float SDC_SHADOW_START = 0.02;  // where a shadow ray's first sample is
+// shading.  sdfc/cpu/reference.py mirrors each of them.  The constants
+// (SDC_TRACER_*, SDC_SHADING_*, SDC_SHADOW_*, SDC_AO_*, SDC_SPECULAR*,
+// SDC_GAMMA, SDC_CURVATURE_*) are written before this file by
+// sdfc/glsl/codegen.py from sdfc/core/shading.py and sdfc/frontend/settings.py.
 
 vec3 sdc_light_dir(int k, vec3 pos) {
     vec4 l = sdc_light_pos[k];
@@ -26,7 +20,7 @@ vec3 sdc_light_term(int k, vec3 pos, vec3 nrm, vec3 rd, vec3 base, float shade) 
     vec3 l = sdc_light_dir(k, pos);
     float diffuse = max(dot(nrm, l), 0.0);
     vec3 hv = normalize(l - rd);
-    float spec = 0.3 * pow(max(dot(nrm, hv), 0.0), 32.0);
+    float spec = SDC_SPECULAR * pow(max(dot(nrm, hv), 0.0), SDC_SPECULAR_EXPONENT);
     return (base * diffuse + spec) * sdc_light_color[k] * shade;
 }
 
@@ -83,9 +77,8 @@ vec2 sdc_curvatures(vec3 grad, vec3 fsum, vec3 mixed, float f0, float hs) {
 vec3 sdc_curvature_color(float hm) {
     float u = hm * sdc_curvature_scale;
     u = u / (1.0 + abs(u));
-    vec3 flat_color = vec3(0.9, 0.9, 0.86);
-    return u >= 0.0 ? mix(flat_color, vec3(0.86, 0.16, 0.1), u)
-                    : mix(flat_color, vec3(0.1, 0.3, 0.9), -u);
+    return u >= 0.0 ? mix(SDC_CURVATURE_FLAT, SDC_CURVATURE_CONVEX, u)
+                    : mix(SDC_CURVATURE_FLAT, SDC_CURVATURE_CONCAVE, -u);
 }
 
 // The ray through pixel centre `frag` (window coordinates, origin at the
@@ -99,5 +92,5 @@ vec3 sdc_ray(vec2 frag) {
 // on a hit; the background gradient otherwise.
 vec3 sdc_pixel(bool hit, vec3 rd, vec3 base, float ao, vec3 lit) {
     if (!hit) return mix(sdc_bg_bottom, sdc_bg_top, 0.5 + 0.5 * rd.y);
-    return pow(clamp(base * sdc_ambient * ao + lit, 0.0, 1.0), vec3(1.0 / 2.2));
+    return pow(clamp(base * sdc_ambient * ao + lit, 0.0, 1.0), vec3(1.0 / SDC_GAMMA));
 }

@@ -163,7 +163,7 @@ float sdc_shadow(vec3 spos, vec3 ldir, float ldist, inout int evals) {
             stride = abs(est);
         }
         shade = min(shade, SDC_SHADOW_K * est / st);
-        st += clamp(stride, 0.01, SDC_SHADOW_REACH);
+        st += clamp(stride, SDC_SHADOW_MIN_STEP, SDC_SHADOW_REACH);
         if (est < sdc_epsilon * st) return 0.0;
         if (st > ldist) break;
     }
@@ -232,14 +232,14 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
         lit = sdc_lighting(pos, pos + nrm * (2.0 * h), nrm, rd, base, evals);
         if (sdc_ao_samples > 0) {
             float occ = 0.0;
-            float weight = 1.0;  // 0.75^k, a running product as in the reference
+            float weight = 1.0;  // SDC_AO_DECAY^k, a running product as in the reference
             for (int k = 0; k < sdc_ao_samples; k++) {
-                float hk = 0.01 + 0.12 * float(k) / float(max(sdc_ao_samples - 1, 1));
+                float hk = SDC_AO_START + SDC_AO_SPAN * float(k) / float(max(sdc_ao_samples - 1, 1));
                 occ += (hk - sdc_dist(pos + nrm * hk)) * weight;
-                weight *= 0.75;
+                weight *= SDC_AO_DECAY;
             }
             evals += sdc_ao_samples;
-            ao = clamp(1.0 - 3.0 * occ, 0.0, 1.0);
+            ao = clamp(1.0 - SDC_AO_STRENGTH * occ, 0.0, 1.0);
         }
     }
     out_color = vec4(sdc_pixel(m.hit, rd, base, ao, lit), m.hit ? 1.0 : 0.0);

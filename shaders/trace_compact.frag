@@ -65,7 +65,7 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
     vec3 ldir = vec3(0.0);
     float ldist = 0.0;
     float occ = 0.0;
-    float aow = 1.0;  // the weight 0.75^k of occlusion sample k
+    float aow = 1.0;  // the weight SDC_AO_DECAY^k of occlusion sample k
     float ao = 1.0;
     bool hit = false;
     // Tracer state: the previous march point and what was found there (the
@@ -101,7 +101,7 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
         else if (phase == SDC_NORMAL) q = pos + sdc_tap(k) * hs;
         else if (phase == SDC_HESSIAN) q = pos + sdc_mixed_tap(k) * hs;
         else if (phase == SDC_SHADOW) q = spos + ldir * st;
-        else q = pos + nrm * (0.01 + 0.12 * float(k) / float(max(sdc_ao_samples - 1, 1)));
+        else q = pos + nrm * (SDC_AO_START + SDC_AO_SPAN * float(k) / float(max(sdc_ao_samples - 1, 1)));
 
         vec4 r = sdc_scene(q);
         evals++;
@@ -228,7 +228,7 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
                 stride = abs(est);
             }
             shade = min(shade, SDC_SHADOW_K * est / st);
-            st += clamp(stride, 0.01, SDC_SHADOW_REACH);
+            st += clamp(stride, SDC_SHADOW_MIN_STEP, SDC_SHADOW_REACH);
             if (est < sdc_epsilon * st || st > ldist || sstep >= sdc_shadow_steps) {
                 if (est < sdc_epsilon * st) shade = 0.0;
                 lit += sdc_light_term(k, pos, nrm, rd, base, clamp(shade, 0.0, 1.0));
@@ -245,12 +245,12 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
                 }
             }
         } else {
-            float hk = 0.01 + 0.12 * float(k) / float(max(sdc_ao_samples - 1, 1));
+            float hk = SDC_AO_START + SDC_AO_SPAN * float(k) / float(max(sdc_ao_samples - 1, 1));
             occ += (hk - r.x) * aow;
-            aow *= 0.75;
+            aow *= SDC_AO_DECAY;
             k++;
             if (k >= sdc_ao_samples) {
-                ao = clamp(1.0 - 3.0 * occ, 0.0, 1.0);
+                ao = clamp(1.0 - SDC_AO_STRENGTH * occ, 0.0, 1.0);
                 phase = SDC_DONE;
             }
         }

@@ -23,6 +23,7 @@ import numpy as np
 from ..core.errors import SceneError, TracerWarning
 from ..core.ir import Program
 from ..core.nodes import Node
+from ..core.shading import GAMMA
 from ..frontend.settings import SHADINGS, TRACERS, Background, Camera, Light, RenderSettings
 from . import accel
 from .linearize import linearize
@@ -218,9 +219,6 @@ def _spread(rows: np.ndarray, n: int) -> np.ndarray:
     dx = (j - i)[None, :]
     dy = np.abs(rows[:, i] - rows[:, j])
     return np.min(np.minimum(dx, n - dx) ** 2 + np.minimum(dy, n - dy) ** 2, axis=1)
-
-
-GAMMA = 2.2  # the tracer's output encoding (shaders/trace.frag)
 
 
 def average_colors(colors: Sequence[np.ndarray]) -> np.ndarray:

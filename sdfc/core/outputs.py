@@ -24,6 +24,7 @@ import png as pypng
 from PIL import Image, ImageDraw, ImageFont
 
 from .errors import UsageError
+from .shading import CURVATURE_CONCAVE, CURVATURE_CONVEX, CURVATURE_FLAT
 
 AOVS = ("color", "depth", "depth_raw", "normal", "steps", "steps_heat", "evals", "mask",
         "curvature", "curvature_raw")
@@ -125,13 +126,13 @@ def heat_map(counts: np.ndarray) -> np.ndarray:
 
 def curvature_ramp(mean: np.ndarray, scale: float = 1.0) -> np.ndarray:
     """(H, W, 3) colours of the mean curvature on the ramp of curvature shading
-    (``sdc_curvature_color`` in shaders/trace.frag): u = H s / (1 + |H s|) from
+    (``sdc_curvature_color`` in shaders/shade.glsl): u = H s / (1 + |H s|) from
     grey (0) to red (1) or blue (-1); NaN gives the grey."""
     v = np.nan_to_num(np.asarray(mean, np.float64) * scale)
     v = (v / (1.0 + np.abs(v)))[..., None]
-    flat = np.array([0.9, 0.9, 0.86])
-    return np.where(v >= 0, flat + (np.array([0.86, 0.16, 0.1]) - flat) * v,
-                    flat + (np.array([0.1, 0.3, 0.9]) - flat) * -v)
+    flat = np.array(CURVATURE_FLAT)
+    return np.where(v >= 0, flat + (np.array(CURVATURE_CONVEX) - flat) * v,
+                    flat + (np.array(CURVATURE_CONCAVE) - flat) * -v)
 
 
 def png(rgb: np.ndarray, bits: int = 8, level: int = 6) -> bytes:

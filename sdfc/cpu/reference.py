@@ -19,7 +19,7 @@ import numpy as np
 from ..compiler import accel
 from ..compiler.interface import Frame, frame_uniforms, images, supersample, wants_curvature
 from ..compiler.lower import lowered_nodes
-from ..core import ops
+from ..core import ops, shading
 from ..core.helpers import HELPERS, np_box_span, np_max_dist, np_min_dist, np_paint, np_scale_dist
 from ..core.ir import Function, Program
 from ..core.nodes import Node, build
@@ -27,8 +27,7 @@ from ..core.ops.blobs import np_field_add
 from ..frontend.sceneio import deep_recursion
 from ..frontend.settings import SHADINGS, TRACERS, RenderSettings
 
-SHADOW_K = 8.0
-SHADOW_REACH = np.float32(0.5)
+SHADOW_REACH = np.float32(shading.SHADOW_REACH)
 
 
 # ------------------------------------------------------------ field evaluation
@@ -408,19 +407,19 @@ def _trace(scene: Frame, opts: RenderSettings, curvature: bool,
     samples = u["sdc_ao_samples"]
     if samples > 0:
         occ = np.zeros(len(hits), f32)
-        weight = f32(1.0)  # 0.75^k, a running product as in the shader
+        weight = f32(1.0)  # AO_DECAY^k, a running product as in the shader
         for k in range(samples):
-            hk = f32(0.01) + f32(0.12) * f32(k) / f32(max(samples - 1, 1))
+            hk = f32(shading.AO_START) + f32(shading.AO_SPAN) * f32(k) / f32(max(samples - 1, 1))
             r = field(pos + nrm * hk)
             occ += (hk - r[:, 0]) * weight
-            weight = f32(weight * f32(0.75))
+            weight = f32(weight * f32(shading.AO_DECAY))
         evals[hits] += samples
-        ao = np.clip(f32(1.0) - f32(3.0) * occ, 0, 1)
+        ao = np.clip(f32(1.0) - f32(shading.AO_STRENGTH) * occ, 0, 1)
 
     color = (u["sdc_bg_bottom"] + (u["sdc_bg_top"] - u["sdc_bg_bottom"])
              * (f32(0.5) + f32(0.5) * rd[:, 1:2])).astype(f32)
     c = base * u["sdc_ambient"] * ao[:, None] + lit
-    color[hits] = np.clip(c, 0, 1) ** f32(1.0 / 2.2)
+    color[hits] = np.clip(c, 0, 1) ** f32(1.0 / shading.GAMMA)
     normal = np.zeros((n, 3), f32)
     normal[hits] = nrm
 
@@ -480,9 +479,9 @@ def _curvature_color(hmean: np.ndarray, scale: np.float32) -> np.ndarray:
     f32 = np.float32
     v = hmean * scale
     v = (v / (f32(1.0) + np.abs(v)))[:, None]
-    flat = np.array([0.9, 0.9, 0.86], f32)
-    convex = flat + (np.array([0.86, 0.16, 0.1], f32) - flat) * v
-    concave = flat + (np.array([0.1, 0.3, 0.9], f32) - flat) * -v
+    flat = np.array(shading.CURVATURE_FLAT, f32)
+    convex = flat + (np.array(shading.CURVATURE_CONVEX, f32) - flat) * v
+    concave = flat + (np.array(shading.CURVATURE_CONCAVE, f32) - flat) * -v
     return np.where(v >= 0, convex, concave).astype(f32)
 
 
@@ -595,7 +594,7 @@ def _shadow(field, bound, spos, k, u, eps, tmax, inv_l):
     ldir = _normalize(lp[:3] - spos) if point else np.broadcast_to(_normalize(lp[:3]), spos.shape)
     ldist = np.sqrt(np.sum((lp[:3] - spos) ** 2, -1)) if point else np.full(len(spos), tmax)
     m = len(spos)
-    st = np.full(m, f32(0.02))
+    st = np.full(m, f32(shading.SHADOW_START))
     shade = np.ones(m, f32)
     used = np.zeros(m, np.int32)
     active = np.arange(m)
@@ -610,8 +609,8 @@ def _shadow(field, bound, spos, k, u, eps, tmax, inv_l):
                 est = np.where(kb * SHADOW_REACH > np.abs(r), r / kb,
                                SHADOW_REACH * np.sign(r)).astype(f32)
             stride = np.abs(est)
-        shade[active] = np.minimum(shade[active], f32(SHADOW_K) * est / st[active])
-        st[active] += np.clip(stride, f32(0.01), SHADOW_REACH)
+        shade[active] = np.minimum(shade[active], f32(shading.SHADOW_K) * est / st[active])
+        st[active] += np.clip(stride, f32(shading.SHADOW_MIN_STEP), SHADOW_REACH)
         blocked = est < eps * st[active]
         end = blocked | (st[active] > ldist[active]) | (used[active] >= u["sdc_shadow_steps"])
         shade[active[blocked]] = 0.0
@@ -625,7 +624,8 @@ def _light_term(u, k, pos, nrm, rd, base, shade):
     l = _normalize(lp[:3] - pos) if lp[3] > 0.5 else np.broadcast_to(_normalize(lp[:3]), pos.shape)
     diffuse = np.maximum(np.sum(nrm * l, -1), 0)
     hv = _normalize(l - rd)
-    spec = f32(0.3) * np.maximum(np.sum(nrm * hv, -1), 0) ** f32(32.0)
+    spec = (f32(shading.SPECULAR) * np.maximum(np.sum(nrm * hv, -1), 0)
+            ** f32(shading.SPECULAR_EXPONENT))
     return (base * diffuse[:, None] + spec[:, None]) * u["sdc_light_color"][k] * shade[:, None]
 
 

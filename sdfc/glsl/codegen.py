@@ -22,8 +22,10 @@ from pathlib import Path
 import numpy as np
 
 from ..compiler import accel
+from ..core import shading
 from ..core.ir import Function, Line, Program, Slot
 from ..core.literals import literal32
+from ..frontend.settings import SHADINGS, TRACERS
 
 # An installed wheel carries the helpers as sdfc/shaders; a checkout has them in
 # shaders/ beside the package.
@@ -431,7 +433,7 @@ def tracer_code(program: Program, lights: int, inline: bool = False,
     ``program`` (see ``structure_for``)."""
     chosen = structure_for(program, structure)
     parts = [scene_code(program, inline, notes, dist=chosen == "loops"),
-             shader_file("shade.glsl"), shader_file(TRACER_FILES[chosen])]
+             shading_code(), shader_file("shade.glsl"), shader_file(TRACER_FILES[chosen])]
     if chosen == "loops":
         parts.append(_lighting(lights))
     return "\n".join(parts)
@@ -458,6 +460,19 @@ def mode_code(modes: Mapping[str, object]) -> str:
         raise ValueError(f"no value for the tracer mode {', '.join(missing)}")
     return "".join(f"const {type_} {name} = {value(type_, modes[name])};\n"
                    for type_, name in MODE_INPUTS)
+
+
+def shading_code() -> str:
+    """The tracer's shared constants: the numbers of ``settings.TRACERS`` and
+    ``settings.SHADINGS`` (``SDC_TRACER_MARCH`` .., ``SDC_SHADING_COLOR`` ..)
+    and ``shading.GLSL_CONSTANTS``, the values the numpy reference reads."""
+    enums = [("TRACER", TRACERS), ("SHADING", SHADINGS)]
+    lines = [f"const int SDC_{kind}_{name.upper()} = {i};\n"
+             for kind, names in enums for i, name in enumerate(names)]
+    lines += [f"const {type_} {name} = {value(type_, x)};\n"
+              for type_, name, x in shading.GLSL_CONSTANTS]
+    return "// The tracer's constants (sdfc/core/shading.py, sdfc/frontend/settings.py).\n" \
+        + "".join(lines)
 
 
 def fragment(program: Program, lights: int, modes: Mapping[str, object],
