@@ -32,7 +32,7 @@ and kind, size and colour index), the data of each child copied into every
 list that holds it so that the loop reads consecutive texels of one row.  Its
 field is sdfc's: the distance to the children's hull outside sdfc's grid box,
 inside it the exact union stitched to that bound (``min(union, max(hull, c -
-e))``, sdfc/accel.py; soft shadows read the bound, so a different box would
+e))``, sdfc/compiler/accel/build.py; soft shadows read the bound, so a different box would
 change the penumbrae); the bench warns when sdfc's box, hull or stitch is no
 longer the one baked into grid1000.glsl.
 
@@ -212,7 +212,7 @@ def shader_constants(path: Path) -> dict[str, tuple[float, ...]]:
 
 
 # The hand-written grid's own numbers (22^3 cells) and sdfc's field for
-# grid_scene()'s union (sdfc/accel.py): the children's hull H, the box B of
+# grid_scene()'s union (sdfc/compiler/accel/build.py): the children's hull H, the box B of
 # sdfc's acceleration grid and the stitch c: |p - H| outside B, min(union,
 # max(|p - H|, c - e)) inside it (e: the signed distance to B).  Soft shadows
 # read that lower bound, so the hand-written field has the same one.

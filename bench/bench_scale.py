@@ -8,7 +8,7 @@ The family of issue 7 (``spheres``): N random spheres, boxes and capsules in a
 smooth union (radius 0.05) filling the view; ``mixed``: rounded boxes,
 cylinders, elongated cylinders and spheres under rotations and non-uniform
 scales, in a quadratic smooth union (the make-up of the Trees scene).  For
-each N and strategy (``grid``: the cell lists of sdfc/compiler/accel.py; ``inline``:
+each N and strategy (``grid``: the cell lists of sdfc/compiler/accel/build.py; ``inline``:
 every child written out, no culling) it prints the grid build time (scene to
 SSA, the grid included), the compile time (that, the GLSL text, GL compile and
 link with the first 1x1 draw, Mesa's shader cache off), the frame time at
@@ -35,7 +35,7 @@ import numpy as np  # noqa: E402
 from suite import ROOT  # noqa: E402,F401  (puts the checkout on sys.path)
 
 import sdfc  # noqa: E402
-from sdfc.compiler import accel  # noqa: E402
+from sdfc.compiler.accel import build as accel  # noqa: E402
 from sdfc.gl import runner as gl  # noqa: E402
 from sdfc.glsl import codegen as glsl  # noqa: E402
 

@@ -25,7 +25,7 @@ from . import compare
 from . import mesh as meshing
 from .batch import manifest, runner
 from .batch.manifest import check_report
-from .compiler import accel
+from .compiler.accel import build as accel
 from .core import files
 from .core.errors import (
     BatchError,

@@ -1,4 +1,4 @@
-"""Accelerated unions (sdfc/accel.py): the grid gives the pictures of the full
+"""Accelerated unions (sdfc/compiler/accel/build.py): the grid gives the pictures of the full
 evaluation, on the GPU and in numpy, and a wrong cell list is caught."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from conftest import ROOT
 from test_export import SIZE, chromium, close_fraction, write_page  # noqa: F401 (fixture)
 
 import sdfc
-from sdfc.compiler import accel
+from sdfc.compiler.accel import build as accel
 from sdfc.cpu import reference
 
 OPTS = dict(shadow_steps=0, ao_samples=0)
@@ -569,13 +569,13 @@ def test_cell_lists_are_those_of_every_pair(n):
     los = np.array([c.bounds[0] for c in accel.members(scene.program.lowered.root)])
     his = np.array([c.bounds[1] for c in accel.members(scene.program.lowered.root)])
     centres = 0.5 * (los + his)
-    at_centre = accel._child_distances(g.data, g.layout, g.kinds, g.widths, centres,
+    at_centre = accel.child_distances(g.data, g.layout, g.kinds, g.widths, centres,
                                        reference.HELPERS)
     slack = g.radius + 1e-6 * float(np.max(g.hull_hi - g.hull_lo))
     dims = np.array(g.dims)
     upper = accel._upper_bounds(g.lo, g.cell, dims, centres, at_centre)
     ix = np.stack(np.meshgrid(*[np.arange(d) for d in g.dims], indexing="ij"), -1).reshape(-1, 3)
-    ids = accel._cell_id(ix, g.dims)
+    ids = accel.cell_id(ix, g.dims)
     c_lo = g.lo + ix * g.cell
     gap = accel._box_gap(c_lo[:, None], c_lo[:, None] + g.cell, los[None], his[None])
     keep = gap <= np.maximum(upper[ids] + slack, 0)[:, None]

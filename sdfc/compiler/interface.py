@@ -25,7 +25,7 @@ from ..core.ir import Program
 from ..core.nodes import Node
 from ..core.shading import GAMMA
 from ..frontend.settings import SHADINGS, TRACERS, Background, Camera, Light, RenderSettings
-from . import accel
+from .accel import build as accel
 from .linearize import linearize
 from .lower import lower
 

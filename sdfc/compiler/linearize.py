@@ -15,7 +15,7 @@ import numpy as np
 
 from ..core import ops
 from ..core.ir import Function, Line, Program, Slot, callees_first
-from . import accel as accel_mod
+from .accel import build as accel_mod
 from .lower import LNode, Lowered
 from .segment import bound_functions
 

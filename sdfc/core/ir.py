@@ -82,7 +82,7 @@ class Line:
     ``helper`` is the GLSL function (numpy twin in the reference), except for
     the forms written inline: ``input``, ``translate`` (p - offset), ``call``
     (of ``callee``), ``group`` (an acceleration group ``callee``, see
-    sdfc/compiler/accel.py) and ``group_bound`` (that group's local bound).
+    sdfc/compiler/accel/build.py) and ``group_bound`` (that group's local bound).
     """
 
     dst: int

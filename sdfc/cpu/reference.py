@@ -16,7 +16,6 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from ..compiler import accel
 from ..compiler.interface import Frame, frame_uniforms, images, supersample, wants_curvature
 from ..compiler.lower import lowered_nodes
 from ..core import ops, shading
@@ -26,6 +25,7 @@ from ..core.nodes import Node, build
 from ..core.ops.blobs import np_field_add
 from ..frontend.sceneio import deep_recursion
 from ..frontend.settings import SHADINGS, TRACERS, RenderSettings
+from . import accel_numpy
 
 SHADOW_REACH = np.float32(shading.SHADOW_REACH)
 
@@ -145,12 +145,12 @@ class _Plan:
             group = self.callees[line.callee]
 
             def call(*args, group=group):
-                return accel.evaluate_blend_bound(group, *args, HELPERS)
+                return accel_numpy.evaluate_blend_bound(group, *args, HELPERS)
         elif line.op == "group":
             group = self.callees[line.callee]
 
             def call(p, group=group):
-                return accel.evaluate(group, p, HELPERS)
+                return accel_numpy.evaluate(group, p, HELPERS)
         elif line.op == "translate":
             call, consts, wrap = _RowVector(consts[0]).subtract_from, (), None
         elif line.helper == "sdc_affine" and not wrap:
@@ -228,9 +228,9 @@ def _run(fns: dict[str, Function], fn: Function, *inputs: np.ndarray) -> np.ndar
         if line.op == "call":
             out = _run(fns, fns[line.callee], *args)
         elif line.op == "group_bound":
-            out = accel.evaluate_blend_bound(fns[line.callee], *args, HELPERS)
+            out = accel_numpy.evaluate_blend_bound(fns[line.callee], *args, HELPERS)
         elif line.op == "group":
-            out = accel.evaluate(fns[line.callee], args[0], HELPERS)
+            out = accel_numpy.evaluate(fns[line.callee], args[0], HELPERS)
         elif line.op == "translate":
             out = args[0] - consts[0]
         else:

@@ -21,11 +21,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..compiler import accel
 from ..core import shading
 from ..core.ir import Function, Line, Program, Slot
 from ..core.literals import literal32
 from ..frontend.settings import SHADINGS, TRACERS
+from . import accel_glsl
 
 # An installed wheel carries the helpers as sdfc/shaders; a checkout has them in
 # shaders/ beside the package.
@@ -146,7 +146,7 @@ def _expr(line: Line, inline: bool, dist: bool = False, base: int | None = None)
     if line.op == "group":
         call = f"{line.callee}({', '.join(a)})"
         return f"{call}.x" if dist and line.type == "dist" else call
-    if line.op == "group_bound":  # accel.glsl_blend writes it beside the group
+    if line.op == "group_bound":  # accel_glsl.glsl_blend writes it beside the group
         return f"{line.callee}_bound({', '.join(a)})"
     call = f"{line.helper}({', '.join(a + s)})"
     # The distance-only variant leaves a primitive's distance bare (sdc_leaf
@@ -224,7 +224,7 @@ def scene_code(program: Program, inline: bool = False,
     (for example where in the scene file the node is)."""
     notes = notes or {}
     base = None if inline else program.params_base
-    functions = [accel.glsl(g) for g in program.groups]
+    functions = [accel_glsl.glsl(g) for g in program.groups]
     functions += [_function(fn, inline, notes.get(fn.name, ""), base=base) + "\n"
                   for fn in program.functions + (program.bound if bound else ())]
     if dist:
@@ -234,7 +234,7 @@ def scene_code(program: Program, inline: bool = False,
     if program.slots and not inline and base is None:
         parts.append(f"uniform vec4 sdc_p[{program.slots}];\n")
     if program.groups or base is not None:
-        parts.append(accel.TABLE_DECL)
+        parts.append(accel_glsl.TABLE_DECL)
     used = set(_IDENT_RE.findall("".join(functions)))
     if bound:  # the tracer that follows clips its rays with it
         used.add("sdc_box_span")
@@ -411,7 +411,7 @@ def scene_size(program: Program) -> int:
     line's helper plus the line; an acceleration group as its GLSL's lines):
     what inlining the scene at one more call site costs."""
     return (sum(1 + helper_size(line.helper) for fn in program.functions for line in fn.lines)
-            + sum(accel.glsl(g).count("\n") for g in program.groups))
+            + sum(accel_glsl.glsl(g).count("\n") for g in program.groups))
 
 
 def structure_for(program: Program, structure: str | None = None) -> str:

@@ -1,7 +1,7 @@
 """Primitives: exact distances (or a bound, for the ellipsoid) to shapes at the
 origin.  Each numpy function mirrors the GLSL helper of the same name in
 shaders/sdf.glsl.  The twins of the kinds an acceleration group packs
-(sdfc/compiler/accel.py ``KINDS``) also take one set of numbers per point: floats as
+(sdfc/compiler/accel/build.py ``KINDS``) also take one set of numbers per point: floats as
 (N,) arrays, vectors as (N, w), against points (N, 3)."""
 
 from __future__ import annotations

@@ -60,7 +60,7 @@ hold child indices into one record per child instead.
 A ``blend`` of many point blobs becomes a ``BlendGroup``: each cell lists the
 blobs whose support meets it, so the summed field is the full one, and the
 local bound of segment tracing walks the cells along the segment (see
-``glsl_blend``).
+``sdfc.glsl.accel_glsl.glsl_blend``).
 
 Code size then grows with the number of distinct primitive kinds in the group,
 not with its children, and each evaluation costs the length of one cell list.
@@ -74,10 +74,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core import ops
-from ..core.helpers import HELPERS
-from ..core.literals import literal32
-from .lower import LNode
+from ...core import ops
+from ...core.helpers import HELPERS
+from ..lower import LNode
 
 STRATEGIES = ("auto", "inline", "grid")
 # Children from which "auto" builds a grid: where the grid costs less than the
@@ -284,7 +283,7 @@ def eligible(node: LNode, strategy: str) -> bool:
     return all(_instance(c) is not None for c in kids)
 
 
-def _cell_id(ix: np.ndarray, dims) -> np.ndarray:
+def cell_id(ix: np.ndarray, dims) -> np.ndarray:
     """Flat index of grid cells ix (..., 3), x fastest (as in the shaders)."""
     return ix[..., 0] + dims[0] * (ix[..., 1] + dims[1] * ix[..., 2])
 
@@ -362,7 +361,7 @@ def build(node: LNode, name: str, base: int) -> Group:
     # Each child's distance at its box centre x bounds it above everywhere:
     # d(p) <= |p - x| + d(x) (an exact distance is 1-Lipschitz).
     centres = 0.5 * (los + his)
-    at_centre = _child_distances(data, layout, kinds, widths, centres, HELPERS)
+    at_centre = child_distances(data, layout, kinds, widths, centres, HELPERS)
     cells, lists = _cell_lists(lo, cell, dims, los, his, centres, at_centre,
                                radius + 1e-6 * extent, lams)
     copied = len(lists) * layout.texels <= COPY_TEXELS
@@ -374,7 +373,7 @@ def build(node: LNode, name: str, base: int) -> Group:
                  float(kernel), hull_lo, hull_hi, data, colors, cells, lists, lower)
 
 
-def _child_distances(records: np.ndarray, layout: Layout, kinds, widths, x: np.ndarray,
+def child_distances(records: np.ndarray, layout: Layout, kinds, widths, x: np.ndarray,
                      helpers: dict) -> np.ndarray:
     """Each child's distance (times its factor) at its point x (n, 3), from its
     records (n, texels, 4), in the records' dtype, as the group's loop
@@ -436,7 +435,7 @@ def _cell_lists(lo, cell, dims, los, his, centres, at_centre, slack, lower=None
         breach = _block_reach(reach, dims, side, bdims)
         b_lo = lo + block * (side * cell)
         keep = _box_gap(b_lo, b_lo + side * cell, los[child], his[child]) <= breach[
-            _cell_id(block, bdims)] * inv[child]
+            cell_id(block, bdims)] * inv[child]
         child, block = child[keep], block[keep]
         if side <= 2:
             break
@@ -446,7 +445,7 @@ def _cell_lists(lo, cell, dims, los, his, centres, at_centre, slack, lower=None
         inside = np.all(sub < -(-dims_a // side), -1)
         child, block = child[inside], sub[inside]
     # Each pair's cells: the block's, within the block's reach of the box.
-    grow = (breach[_cell_id(block, bdims)] * inv[child])[:, None]
+    grow = (breach[cell_id(block, bdims)] * inv[child])[:, None]
     a, b = _ranges(lo, cell, dims_a, los[child] - grow, his[child] + grow)
     a = np.maximum(a, block * side)
     b = np.minimum(b, block * side + side - 1)
@@ -476,7 +475,7 @@ def _upper_bounds(lo, cell, dims_a, centres, at_centre) -> np.ndarray:
         ok = np.all((ix >= 0) & (ix < dims_a), -1)
         c_lo = lo + ix[ok] * cell
         far = np.maximum(np.abs(c_lo + cell - centres[ok]), np.abs(centres[ok] - c_lo))
-        np.minimum.at(upper, _cell_id(ix[ok], dims),
+        np.minimum.at(upper, cell_id(ix[ok], dims),
                       np.sqrt(np.sum(far * far, -1)) + at_centre[ok])
     u = upper.reshape(dims[::-1])  # (z, y, x)
     # The 26 neighbours, as offsets of the (z, y, x) array.
@@ -532,7 +531,7 @@ def _gather(lo, cell, dims, a, b, owner_of, keep) -> tuple[np.ndarray, np.ndarra
     dims_a = np.array(dims)
     cells_of, children_of = [], []
     for k, ix in _expand(a, b):
-        ids = _cell_id(ix, dims)
+        ids = cell_id(ix, dims)
         child = owner_of[k]
         ok = keep(child, lo + ix * cell, ids)
         cells_of.append(ids[ok])
@@ -619,156 +618,6 @@ def texels(group: Group | BlendGroup) -> int:
     return group.colors_base + colors - group.base
 
 
-# ------------------------------------------------------------------ GLSL
-
-def _vec(v) -> str:
-    return "vec3(" + ", ".join(literal32(x) for x in v) + ")"
-
-
-def glsl(g: Group | BlendGroup) -> str:
-    """The GLSL of a group (see ``glsl_union`` and ``glsl_blend``)."""
-    return glsl_blend(g) if isinstance(g, BlendGroup) else glsl_union(g)
-
-
-def _floats(lay: Layout, at: int, width: int) -> str:
-    """GLSL of the record's floats at..at + width (texels in sdc_t0, sdc_t1, ...)."""
-    comps = [(k // 4, "xyzw"[k % 4]) for k in range(at, at + width)]
-    if len({t for t, _ in comps}) == 1:
-        return f"sdc_t{comps[0][0]}." + "".join(c for _, c in comps)
-    return f"vec{width}(" + ", ".join(f"sdc_t{t}.{c}" for t, c in comps) + ")"
-
-
-def glsl_union(g: Group) -> str:
-    """``vec4 <name>(vec3 p)``: the group's value at p."""
-    lay = g.layout
-    code = _floats(lay, lay.code, 1)
-    branches = []
-    for k, (kind, widths) in enumerate(zip(g.kinds, g.widths, strict=True)):
-        args = ", ".join(_floats(lay, a, w) for a, w in zip(lay.args[k], widths, strict=True))
-        test = ("" if k == len(g.kinds) - 1 else
-                f"if ({code} < {literal32((k + 1) * CODE_SCALE)}) ")
-        branches.append(f"{'else ' if k else ''}{test}d = {ops.get(kind).glsl}(q, {args});")
-    body = "".join(f"        {b}\n" for b in branches)
-    fetch = "".join(f"        vec4 sdc_t{j} = sdc_texel(i + {j});\n" if j else
-                    "        vec4 sdc_t0 = sdc_texel(i);\n" for j in range(lay.texels))
-    point = ("sdc_affine(p, sdc_t0, sdc_t1, sdc_t2)" if lay.affine else "p - sdc_t0.xyz")
-    scale = f"        d *= {_floats(lay, lay.factor, 1)};\n" if lay.affine else ""
-    if lay.round is not None:
-        scale = f"        d -= {_floats(lay, lay.round, 1)};\n" + scale
-    if lay.elong is not None:
-        point = f"sdc_elongate({point}, {_floats(lay, lay.elong, 3)})"
-    entry = (f"first + {lay.texels} * n" if g.copied else
-             f"{g.records_base} + {lay.texels} * int(sdc_texel(first + n).x)")
-    stitch = f"max(h0, {literal32(g.lower * g.margin - g.radius)} - e)"
-    if g.op == "union":
-        # The distance alone in the loop (the march reads only it) and the
-        # nearest child's code, its colour fetched once after the loop.
-        start = f"""    float best = {literal32(BIG)};
-    float code = 0.0;
-"""
-        fold = f"""        if (d <= best) code = {code};
-        best = min(best, d);
-"""
-        result = f"""    vec4 color = sdc_texel({g.colors_base} + (int(code) & {CODE_SCALE - 1}));
-    return vec4(min(best, {stitch}), color.xyz);
-"""
-    else:
-        start = "    vec4 acc = vec4(0.0);\n"
-        smooth = f"sdc_smooth_union(acc, v, {literal32(g.radius)}, {literal32(g.kernel)})"
-        fold = f"""        vec4 v = vec4(d, {_floats(lay, lay.color, 3)});
-        acc = n == 0 ? v : {smooth};
-"""
-        result = f"    return vec4(min(acc.x, {stitch}), acc.yzw);\n"
-    slope = "" if g.lower == 1.0 else f"{literal32(g.lower)} * "
-    nx, ny, nz = g.dims
-    return f"""// {g.name}: a {g.op} of {g.data.shape[0]} children on a {nx}x{ny}x{nz} grid
-vec4 {g.name}(vec3 p) {{
-    vec3 lo = {_vec(g.lo)};
-    vec3 hi = lo + {literal32(g.cell)} * vec3({nx}.0, {ny}.0, {nz}.0);
-    // h: distance to the children's hull less the radius, e: signed distance
-    // to the grid; h outside, min(fold, max(h, c - e)) inside (continuous on
-    // the walls, see sdfc/compiler/accel.py).
-    vec3 hull_lo = {_vec(g.hull_lo)};
-    vec3 hull_hi = {_vec(g.hull_hi)};
-    float h0 = {slope}length(max(max(hull_lo - p, p - hull_hi), 0.0)) - {literal32(g.radius)};
-    float e = sdc_box(p - 0.5 * (lo + hi), 0.5 * (hi - lo));
-    if (e > 0.0) return sdc_leaf(h0);
-    ivec3 c = clamp(ivec3(floor((p - lo) / {literal32(g.cell)})), ivec3(0),
-                    ivec3({nx - 1}, {ny - 1}, {nz - 1}));
-    vec4 span = sdc_texel({g.cells_base} + c.x + {nx} * (c.y + {ny} * c.z));
-    int first = int(span.x);
-    int count = int(span.y);
-{start}    for (int n = 0; n < count; n++) {{
-        int i = {entry};
-{fetch}        vec3 q = {point};
-        float d;
-{body}{scale}{fold}    }}
-{result}}}
-"""
-
-
-TABLE_DECL = f"""uniform highp sampler2D sdc_table;
-
-vec4 sdc_texel(int i) {{
-    return texelFetch(sdc_table, ivec2(i & {TEX_WIDTH - 1}, i >> {TEX_WIDTH.bit_length() - 1}), 0);
-}}
-"""
-
-
-# ------------------------------------------------------------------ numpy twin
-
-def evaluate(g: Group | BlendGroup, p: np.ndarray, helpers: dict) -> np.ndarray:
-    """The group's value at points p (N, 3), as the generated function computes it."""
-    if isinstance(g, BlendGroup):
-        return evaluate_blend(g, p, helpers)
-    dtype = p.dtype
-    f = dtype.type
-    lo = g.lo.astype(dtype)
-    hi = (lo + f(g.cell) * np.array(g.dims, dtype)).astype(dtype)
-    e = np.asarray(helpers["sdc_box"](p - f(0.5) * (lo + hi), f(0.5) * (hi - lo)), dtype)
-    gap = np.maximum(np.maximum(g.hull_lo.astype(dtype) - p, p - g.hull_hi.astype(dtype)), 0)
-    dist = np.sqrt(np.sum(gap * gap, -1)).astype(dtype)
-    h0 = ((dist if g.lower == 1.0 else f(g.lower) * dist) - f(g.radius)).astype(dtype)
-    edge = f(g.lower * g.margin - g.radius)
-    out = ops.leaf(h0).astype(dtype)
-    inside = np.flatnonzero(e <= 0)
-    c = np.clip(np.floor((p[inside] - lo) / f(g.cell)).astype(np.int64), 0,
-                np.array(g.dims) - 1)
-    q0 = p[inside]
-    first, count, _ = _span(g, c)
-    data = g.data.astype(dtype)
-    lay = g.layout
-    hard = g.op == "union"
-    if hard:
-        best = np.full(len(inside), BIG, dtype)
-        code = np.zeros(len(inside), dtype)
-    else:
-        acc = np.zeros((len(inside), 4), dtype)
-    smooth = helpers["sdc_smooth_union"]
-    for n in range(int(count.max(initial=0))):
-        live = np.flatnonzero(n < count)
-        rows = data[g.lists[first[live] + n].astype(np.int64)]
-        d = _child_distances(rows, lay, g.kinds, g.widths, q0[live], helpers)
-        flat = rows.reshape(len(rows), -1)
-        if hard:
-            take = d <= best[live]
-            code[live] = np.where(take, flat[:, lay.code], code[live])
-            best[live] = np.minimum(best[live], d)
-            continue
-        v = np.empty((len(live), 4), dtype)
-        v[:, 0] = d
-        v[:, 1:] = flat[:, lay.color:lay.color + 3]
-        acc[live] = v if n == 0 else smooth(acc[live], v, f(g.radius), f(g.kernel))
-    stitch = np.maximum(h0[inside], edge - e[inside])
-    if hard:
-        child = code.astype(np.int64) & (CODE_SCALE - 1)
-        out[inside, 0] = np.minimum(best, stitch)
-        out[inside, 1:] = g.colors[child, :3].astype(dtype)
-    else:
-        acc[:, 0] = np.minimum(acc[:, 0], stitch)
-        out[inside] = acc
-    return out
-
 
 # ------------------------------------------------------------------ blends
 
@@ -842,192 +691,3 @@ def build_blend(node: LNode, name: str, base: int) -> BlendGroup:
     cells_base = base + BlendGroup.stride * len(centres)
     return BlendGroup(name, base, cells_base, cells_base + ncells, lo, cell, dims, margin,
                       slope, data, cells, lists)
-
-
-def glsl_blend(g: BlendGroup) -> str:
-    """``vec2 <name>(vec3 p)``, the summed fields and a support distance bound,
-    and ``vec2 <name>_bound(vec3 a, vec3 d, float len)``, the summed local
-    slopes along the segment (each blob counted in the cell holding the point
-    of the segment nearest its centre) and how far the segment surely stays in
-    a support."""
-    nx, ny, nz = g.dims
-    head = f"""    vec3 lo = {_vec(g.lo)};
-    vec3 hi = lo + {literal32(g.cell)} * vec3({nx}.0, {ny}.0, {nz}.0);
-"""
-    cell_of = f"{g.cells_base} + c.x + {nx} * (c.y + {ny} * c.z)"
-    top = f"ivec3({nx - 1}, {ny - 1}, {nz - 1})"
-    return f"""// {g.name}: a blend of {g.data.shape[0]} blobs on a {nx}x{ny}x{nz} grid
-vec2 {g.name}(vec3 p) {{
-{head}    vec3 gap = max(max(lo - p, p - hi), 0.0);
-    if (dot(gap, gap) > 0.0) return vec2(0.0, length(gap) + {literal32(g.margin)});
-    ivec3 c = clamp(ivec3(floor((p - lo) / {literal32(g.cell)})), ivec3(0), {top});
-    vec3 clo = lo + vec3(c) * {literal32(g.cell)};
-    vec3 inner = min(p - clo, clo + {literal32(g.cell)} - p);
-    vec4 span = sdc_texel({cell_of});
-    // Supports not listed lie beyond the cell's walls and its clearance.
-    vec2 acc = vec2(0.0, max(min(inner.x, min(inner.y, inner.z)), span.z));
-    int first = int(span.x);
-    int count = int(span.y);
-    for (int n = 0; n < count; n++) {{
-        int i = {g.base} + {g.stride} * int(sdc_texel({g.lists_base} + first + n).x);
-        vec4 b = sdc_texel(i);
-        acc = sdc_field_add(acc, sdc_blob(p, b.xyz, b.w, sdc_texel(i + 1).x));
-    }}
-    return acc;
-}}
-
-vec2 {g.name}_bound(vec3 a, vec3 d, float len) {{
-{head}    ivec3 top = {top};
-    vec2 span = sdc_box_span(a, d, len, lo, hi);
-    float u0 = span.x;
-    float u1 = span.y;
-    if (u0 > u1) return vec2(0.0);
-    vec3 ds = sdc_nonzero(d);
-    vec3 inv = 1.0 / ds;
-    ivec3 c = clamp(ivec3(floor((a + d * u0 - lo) / {literal32(g.cell)})), ivec3(0), top);
-    ivec3 dir = ivec3(ds.x > 0.0 ? 1 : -1, ds.y > 0.0 ? 1 : -1, ds.z > 0.0 ? 1 : -1);
-    vec3 wall = lo + (vec3(c) + vec3(greaterThan(vec3(dir), vec3(0.0)))) * {literal32(g.cell)};
-    vec3 next = (wall - a) * inv;
-    vec3 delta = {literal32(g.cell)} * abs(inv);
-    float dd = max(dot(d, d), 1e-30);
-    float u_in = u0;
-    float sum = 0.0;
-    float cover = 0.0;
-    for (int m = 0; m < {DDA_CELLS}; m++) {{
-        float u_out = min(next.x, min(next.y, next.z));
-        bool last = u_out >= u1;
-        vec4 span = sdc_texel({cell_of});
-        int first = int(span.x);
-        int count = int(span.y);
-        for (int n = 0; n < count; n++) {{
-            int i = {g.base} + {g.stride} * int(sdc_texel({g.lists_base} + first + n).x);
-            vec4 b = sdc_texel(i);
-            float us = clamp(dot(b.xyz - a, d) / dd, 0.0, len);
-            // The slope only where the blob is counted (the walk meets a blob
-            // in every cell its support spans), the exit only in the first cell.
-            if ((m == 0 || us >= u_in) && (last || us < u_out))
-                sum += sdc_seg_blob_slope(a, d, len, b.xyz, b.w, sdc_texel(i + 1).x);
-            if (m == 0) cover = max(cover, sdc_seg_exit(a, d, b.xyz, b.w));
-        }}
-        if (last) return vec2(sum, cover);
-        int axis = next.x <= next.y && next.x <= next.z ? 0 : (next.y <= next.z ? 1 : 2);
-        c[axis] += dir[axis];
-        if (c[axis] < 0 || c[axis] > top[axis]) return vec2(sum, cover);
-        next[axis] += delta[axis];
-        u_in = u_out;
-    }}
-    // A segment across more cells: every blob may count.
-    return vec2({literal32(g.total_slope)} * length(d), cover);
-}}
-"""
-
-
-def evaluate_blend(g: BlendGroup, p: np.ndarray, helpers: dict) -> np.ndarray:
-    """The numpy twin of ``<name>(p)``: (N, 2) summed fields, support bound."""
-    dtype = p.dtype
-    f = dtype.type
-    outside, inside, c = _locate(g, p)
-    out = np.stack([np.zeros(len(p), dtype), outside + f(g.margin)], -1)
-    q = p[inside]
-    cell = f(g.cell)
-    clo = g.lo.astype(dtype) + c.astype(dtype) * cell
-    inner = np.minimum(q - clo, clo + cell - q)
-    first, count, clear = _span(g, c)
-    acc = np.stack([np.zeros(len(q), dtype), np.maximum(inner.min(-1), clear.astype(dtype))],
-                   -1)
-    data = g.data.astype(dtype)
-    blob, add = helpers["sdc_blob"], helpers["sdc_field_add"]
-    for n in range(int(count.max(initial=0))):
-        live = np.flatnonzero(n < count)
-        rows = data[g.lists[first[live] + n].astype(np.int64)]
-        acc[live] = add(acc[live], blob(q[live], rows[:, 0, :3], rows[:, 0, 3], rows[:, 1, 0]))
-    out[inside] = acc
-    return out
-
-
-def _locate(g: Group | BlendGroup, p: np.ndarray):
-    """For points p: the distance to the grid (0 inside), the indices of the
-    points inside it and their cells (as the generated functions find them)."""
-    f = p.dtype.type
-    lo = g.lo.astype(p.dtype)
-    hi = (lo + f(g.cell) * np.array(g.dims, p.dtype)).astype(p.dtype)
-    gap = np.maximum(np.maximum(lo - p, p - hi), 0)
-    g2 = np.sum(gap * gap, -1)
-    inside = np.flatnonzero(g2 <= 0)
-    c = np.clip(np.floor((p[inside] - lo) / f(g.cell)).astype(np.int64), 0,
-                np.array(g.dims) - 1)
-    return np.sqrt(g2), inside, c
-
-
-def _span(g: Group | BlendGroup, c: np.ndarray):
-    """The list offset, list length and clearance of cells c."""
-    row = g.cells[_cell_id(c, g.dims)]
-    return row[:, 0].astype(np.int64), row[:, 1].astype(np.int64), row[:, 2]
-
-
-def evaluate_blend_bound(g: BlendGroup, a: np.ndarray, d: np.ndarray, length: np.ndarray,
-                         helpers: dict) -> np.ndarray:
-    """The numpy twin of ``<name>_bound``: the same cell walk for every segment."""
-    dtype = a.dtype
-    f = dtype.type
-    n_seg = len(a)
-    length = np.broadcast_to(np.asarray(length, dtype), (n_seg,))
-    lo = g.lo.astype(dtype)
-    cell = f(g.cell)
-    dims = np.array(g.dims)
-    hi = (lo + cell * dims.astype(dtype)).astype(dtype)
-    u0, u1 = helpers["sdc_box_span"](a, d, length, lo, hi)
-    ds = helpers["sdc_nonzero"](d)
-    inv = (f(1) / ds).astype(dtype)
-    out = np.zeros((n_seg, 2), dtype)
-    act = np.flatnonzero(u0 <= u1)
-    c = np.clip(np.floor((a[act] + d[act] * u0[act, None] - lo) / cell).astype(np.int64), 0,
-                dims - 1)
-    direction = np.where(ds[act] > 0, 1, -1)
-    wall = lo + (c + (direction > 0)).astype(dtype) * cell
-    nxt = ((wall - a[act]) * inv[act]).astype(dtype)
-    delta = (cell * np.abs(inv[act])).astype(dtype)
-    dd = np.maximum(np.sum(d * d, -1), f(1e-30)).astype(dtype)
-    u_in = u0[act].copy()
-    total = np.zeros(len(act), dtype)
-    cover = np.zeros(len(act), dtype)
-    data = g.data.astype(dtype)
-    seg_blob = helpers["sdc_seg_blob"]
-    live = np.arange(len(act))  # positions in act still walking
-    for m in range(DDA_CELLS):
-        if not len(live):
-            break
-        s = act[live]
-        u_out = nxt[live].min(-1)
-        last = u_out >= u1[s]
-        first, count, _ = _span(g, c[live])
-        for n in range(int(count.max(initial=0))):
-            k = np.flatnonzero(n < count)
-            rows = data[g.lists[first[k] + n].astype(np.int64)]
-            seg = s[k]
-            centre = rows[:, 0, :3]
-            us = np.clip(np.sum((centre - a[seg]) * d[seg], -1) / dd[seg], 0, length[seg])
-            take = np.flatnonzero(((m == 0) | (us >= u_in[live[k]]))
-                                  & (last[k] | (us < u_out[k])))
-            if m == 0:  # every entry of the first cell: the exits too
-                v = seg_blob(a[seg], d[seg], length[seg], centre, rows[:, 0, 3], rows[:, 1, 0])
-                np.maximum.at(cover, live[k], v[:, 1].astype(dtype))
-                v = v[take]
-            else:
-                st = seg[take]
-                v = seg_blob(a[st], d[st], length[st], centre[take], rows[take, 0, 3],
-                             rows[take, 1, 0])
-            np.add.at(total, live[k[take]], v[:, 0].astype(dtype))
-        step = live[~last]
-        axis = np.where((nxt[step, 0] <= nxt[step, 1]) & (nxt[step, 0] <= nxt[step, 2]), 0,
-                        np.where(nxt[step, 1] <= nxt[step, 2], 1, 2))
-        c[step, axis] += direction[step, axis]
-        out_of = (c[step, axis] < 0) | (c[step, axis] > dims[axis] - 1)
-        nxt[step, axis] += delta[step, axis]
-        u_in[step] = u_out[~last]
-        live = step[~out_of]
-        if m == DDA_CELLS - 1 and len(live):
-            total[live] = f(g.total_slope) * np.sqrt(np.sum(d[act[live]] ** 2, -1))
-    out[act, 0] = total
-    out[act, 1] = cover
-    return out

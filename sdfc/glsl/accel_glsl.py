@@ -1,0 +1,183 @@
+"""The GLSL of the acceleration groups built by ``sdfc.compiler.accel.build``:
+per group one function reading its cell's list from ``sdc_table`` (see that
+module for the grid, the stitching and the table layout); the numpy twin is
+``sdfc.cpu.accel_numpy``."""
+
+from __future__ import annotations
+
+from ..compiler.accel.build import BIG, CODE_SCALE, DDA_CELLS, TEX_WIDTH, BlendGroup, Group, Layout
+from ..core import ops
+from ..core.literals import literal32
+
+
+def _vec(v) -> str:
+    return "vec3(" + ", ".join(literal32(x) for x in v) + ")"
+
+
+def glsl(g: Group | BlendGroup) -> str:
+    """The GLSL of a group (see ``glsl_union`` and ``glsl_blend``)."""
+    return glsl_blend(g) if isinstance(g, BlendGroup) else glsl_union(g)
+
+
+def _floats(lay: Layout, at: int, width: int) -> str:
+    """GLSL of the record's floats at..at + width (texels in sdc_t0, sdc_t1, ...)."""
+    comps = [(k // 4, "xyzw"[k % 4]) for k in range(at, at + width)]
+    if len({t for t, _ in comps}) == 1:
+        return f"sdc_t{comps[0][0]}." + "".join(c for _, c in comps)
+    return f"vec{width}(" + ", ".join(f"sdc_t{t}.{c}" for t, c in comps) + ")"
+
+
+def glsl_union(g: Group) -> str:
+    """``vec4 <name>(vec3 p)``: the group's value at p."""
+    lay = g.layout
+    code = _floats(lay, lay.code, 1)
+    branches = []
+    for k, (kind, widths) in enumerate(zip(g.kinds, g.widths, strict=True)):
+        args = ", ".join(_floats(lay, a, w) for a, w in zip(lay.args[k], widths, strict=True))
+        test = ("" if k == len(g.kinds) - 1 else
+                f"if ({code} < {literal32((k + 1) * CODE_SCALE)}) ")
+        branches.append(f"{'else ' if k else ''}{test}d = {ops.get(kind).glsl}(q, {args});")
+    body = "".join(f"        {b}\n" for b in branches)
+    fetch = "".join(f"        vec4 sdc_t{j} = sdc_texel(i + {j});\n" if j else
+                    "        vec4 sdc_t0 = sdc_texel(i);\n" for j in range(lay.texels))
+    point = ("sdc_affine(p, sdc_t0, sdc_t1, sdc_t2)" if lay.affine else "p - sdc_t0.xyz")
+    scale = f"        d *= {_floats(lay, lay.factor, 1)};\n" if lay.affine else ""
+    if lay.round is not None:
+        scale = f"        d -= {_floats(lay, lay.round, 1)};\n" + scale
+    if lay.elong is not None:
+        point = f"sdc_elongate({point}, {_floats(lay, lay.elong, 3)})"
+    entry = (f"first + {lay.texels} * n" if g.copied else
+             f"{g.records_base} + {lay.texels} * int(sdc_texel(first + n).x)")
+    stitch = f"max(h0, {literal32(g.lower * g.margin - g.radius)} - e)"
+    if g.op == "union":
+        # The distance alone in the loop (the march reads only it) and the
+        # nearest child's code, its colour fetched once after the loop.
+        start = f"""    float best = {literal32(BIG)};
+    float code = 0.0;
+"""
+        fold = f"""        if (d <= best) code = {code};
+        best = min(best, d);
+"""
+        result = f"""    vec4 color = sdc_texel({g.colors_base} + (int(code) & {CODE_SCALE - 1}));
+    return vec4(min(best, {stitch}), color.xyz);
+"""
+    else:
+        start = "    vec4 acc = vec4(0.0);\n"
+        smooth = f"sdc_smooth_union(acc, v, {literal32(g.radius)}, {literal32(g.kernel)})"
+        fold = f"""        vec4 v = vec4(d, {_floats(lay, lay.color, 3)});
+        acc = n == 0 ? v : {smooth};
+"""
+        result = f"    return vec4(min(acc.x, {stitch}), acc.yzw);\n"
+    slope = "" if g.lower == 1.0 else f"{literal32(g.lower)} * "
+    nx, ny, nz = g.dims
+    return f"""// {g.name}: a {g.op} of {g.data.shape[0]} children on a {nx}x{ny}x{nz} grid
+vec4 {g.name}(vec3 p) {{
+    vec3 lo = {_vec(g.lo)};
+    vec3 hi = lo + {literal32(g.cell)} * vec3({nx}.0, {ny}.0, {nz}.0);
+    // h: distance to the children's hull less the radius, e: signed distance
+    // to the grid; h outside, min(fold, max(h, c - e)) inside (continuous on
+    // the walls, see sdfc/compiler/accel/build.py).
+    vec3 hull_lo = {_vec(g.hull_lo)};
+    vec3 hull_hi = {_vec(g.hull_hi)};
+    float h0 = {slope}length(max(max(hull_lo - p, p - hull_hi), 0.0)) - {literal32(g.radius)};
+    float e = sdc_box(p - 0.5 * (lo + hi), 0.5 * (hi - lo));
+    if (e > 0.0) return sdc_leaf(h0);
+    ivec3 c = clamp(ivec3(floor((p - lo) / {literal32(g.cell)})), ivec3(0),
+                    ivec3({nx - 1}, {ny - 1}, {nz - 1}));
+    vec4 span = sdc_texel({g.cells_base} + c.x + {nx} * (c.y + {ny} * c.z));
+    int first = int(span.x);
+    int count = int(span.y);
+{start}    for (int n = 0; n < count; n++) {{
+        int i = {entry};
+{fetch}        vec3 q = {point};
+        float d;
+{body}{scale}{fold}    }}
+{result}}}
+"""
+
+
+TABLE_DECL = f"""uniform highp sampler2D sdc_table;
+
+vec4 sdc_texel(int i) {{
+    return texelFetch(sdc_table, ivec2(i & {TEX_WIDTH - 1}, i >> {TEX_WIDTH.bit_length() - 1}), 0);
+}}
+"""
+
+
+
+def glsl_blend(g: BlendGroup) -> str:
+    """``vec2 <name>(vec3 p)``, the summed fields and a support distance bound,
+    and ``vec2 <name>_bound(vec3 a, vec3 d, float len)``, the summed local
+    slopes along the segment (each blob counted in the cell holding the point
+    of the segment nearest its centre) and how far the segment surely stays in
+    a support."""
+    nx, ny, nz = g.dims
+    head = f"""    vec3 lo = {_vec(g.lo)};
+    vec3 hi = lo + {literal32(g.cell)} * vec3({nx}.0, {ny}.0, {nz}.0);
+"""
+    cell_of = f"{g.cells_base} + c.x + {nx} * (c.y + {ny} * c.z)"
+    top = f"ivec3({nx - 1}, {ny - 1}, {nz - 1})"
+    return f"""// {g.name}: a blend of {g.data.shape[0]} blobs on a {nx}x{ny}x{nz} grid
+vec2 {g.name}(vec3 p) {{
+{head}    vec3 gap = max(max(lo - p, p - hi), 0.0);
+    if (dot(gap, gap) > 0.0) return vec2(0.0, length(gap) + {literal32(g.margin)});
+    ivec3 c = clamp(ivec3(floor((p - lo) / {literal32(g.cell)})), ivec3(0), {top});
+    vec3 clo = lo + vec3(c) * {literal32(g.cell)};
+    vec3 inner = min(p - clo, clo + {literal32(g.cell)} - p);
+    vec4 span = sdc_texel({cell_of});
+    // Supports not listed lie beyond the cell's walls and its clearance.
+    vec2 acc = vec2(0.0, max(min(inner.x, min(inner.y, inner.z)), span.z));
+    int first = int(span.x);
+    int count = int(span.y);
+    for (int n = 0; n < count; n++) {{
+        int i = {g.base} + {g.stride} * int(sdc_texel({g.lists_base} + first + n).x);
+        vec4 b = sdc_texel(i);
+        acc = sdc_field_add(acc, sdc_blob(p, b.xyz, b.w, sdc_texel(i + 1).x));
+    }}
+    return acc;
+}}
+
+vec2 {g.name}_bound(vec3 a, vec3 d, float len) {{
+{head}    ivec3 top = {top};
+    vec2 span = sdc_box_span(a, d, len, lo, hi);
+    float u0 = span.x;
+    float u1 = span.y;
+    if (u0 > u1) return vec2(0.0);
+    vec3 ds = sdc_nonzero(d);
+    vec3 inv = 1.0 / ds;
+    ivec3 c = clamp(ivec3(floor((a + d * u0 - lo) / {literal32(g.cell)})), ivec3(0), top);
+    ivec3 dir = ivec3(ds.x > 0.0 ? 1 : -1, ds.y > 0.0 ? 1 : -1, ds.z > 0.0 ? 1 : -1);
+    vec3 wall = lo + (vec3(c) + vec3(greaterThan(vec3(dir), vec3(0.0)))) * {literal32(g.cell)};
+    vec3 next = (wall - a) * inv;
+    vec3 delta = {literal32(g.cell)} * abs(inv);
+    float dd = max(dot(d, d), 1e-30);
+    float u_in = u0;
+    float sum = 0.0;
+    float cover = 0.0;
+    for (int m = 0; m < {DDA_CELLS}; m++) {{
+        float u_out = min(next.x, min(next.y, next.z));
+        bool last = u_out >= u1;
+        vec4 span = sdc_texel({cell_of});
+        int first = int(span.x);
+        int count = int(span.y);
+        for (int n = 0; n < count; n++) {{
+            int i = {g.base} + {g.stride} * int(sdc_texel({g.lists_base} + first + n).x);
+            vec4 b = sdc_texel(i);
+            float us = clamp(dot(b.xyz - a, d) / dd, 0.0, len);
+            // The slope only where the blob is counted (the walk meets a blob
+            // in every cell its support spans), the exit only in the first cell.
+            if ((m == 0 || us >= u_in) && (last || us < u_out))
+                sum += sdc_seg_blob_slope(a, d, len, b.xyz, b.w, sdc_texel(i + 1).x);
+            if (m == 0) cover = max(cover, sdc_seg_exit(a, d, b.xyz, b.w));
+        }}
+        if (last) return vec2(sum, cover);
+        int axis = next.x <= next.y && next.x <= next.z ? 0 : (next.y <= next.z ? 1 : 2);
+        c[axis] += dir[axis];
+        if (c[axis] < 0 || c[axis] > top[axis]) return vec2(sum, cover);
+        next[axis] += delta[axis];
+        u_in = u_out;
+    }}
+    // A segment across more cells: every blob may count.
+    return vec2({literal32(g.total_slope)} * length(d), cover);
+}}
+"""
