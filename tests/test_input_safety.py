@@ -90,8 +90,6 @@ NUMBERS = [
     ("info",),
 ])
 def test_numbers_out_of_float32_range_are_refused(tmp_path, text, path, command):
-    if command == ("info",) and "[[" in text:
-        pytest.skip("sdfc info reads still scenes only")
     scene = write_scene(tmp_path, text)
     out = tmp_path / "out.glsl"
     args = [*command, scene] + (["-o", out] if command[0] == "compile" else [])
