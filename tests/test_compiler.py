@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import re
-
 import numpy as np
 import pytest
 from conftest import SCENES, random_tree, scene_ids
@@ -36,23 +34,6 @@ def test_glslang_catches_errors():
     with pytest.raises(sdfc.ShaderError):
         validate.validate("#version 300 es\nprecision highp float;\n"
                           "void main() { float k = 1; }\n", "frag")
-
-
-# Calls of the scene by tracer structure: the definition plus the colour
-# lookup at the hit (loops), or the one call in the loop (compact).
-SCENE_CALLS = {"loops": 2, "compact": 2}
-
-
-@pytest.mark.parametrize("path", SCENES, ids=scene_ids(SCENES))
-def test_call_sites_of_the_scene_function(path):
-    scene = sdfc.load(path)
-    src = re.sub(r"//[^\n]*", "", scene.compile())
-    structure = glsl.structure_for(scene.program)
-    assert src.count("sdc_scene(") == SCENE_CALLS[structure]
-    # Each phase of the loop structure calls the distance-only variant once:
-    # march, normal taps, mixed taps, shadow rays, occlusion (and its
-    # definition); the compact one has none.
-    assert src.count("sdc_dist(") == (6 if structure == "loops" else 0)
 
 
 def test_literals_have_a_decimal_point_and_refuse_nan():

@@ -250,7 +250,8 @@ _IDENT_RE = re.compile(r"\b[A-Za-z_]\w*")
 _FUNC_RE = re.compile(r"^[A-Za-z_][\w ]*?\b(\w+)\s*\([^;{]*(\{|$)")
 
 
-def _helper_chunks(name: str) -> list[tuple[str | None, str]]:
+@cache
+def _helper_chunks(name: str) -> tuple[tuple[str | None, str], ...]:
     """A helper file cut into top-level pieces: (function name, its text with
     the comment lines right above it), or (None, other text)."""
     chunks: list[tuple[str | None, str]] = []
@@ -280,7 +281,7 @@ def _helper_chunks(name: str) -> list[tuple[str | None, str]]:
         chunks.append((m.group(1), "".join(pending[k:] + body)))
         pending = []
     chunks.append((None, "".join(pending)))
-    return chunks
+    return tuple(chunks)
 
 
 def helpers(used: set[str]) -> list[str]:
@@ -289,11 +290,7 @@ def helpers(used: set[str]) -> list[str]:
     other helpers; a file none of whose functions is reached is left out
     when the rest of it is only comments."""
     files = [_helper_chunks(name) for name in HELPER_FILES]
-    bodies: dict[str, list[str]] = {}
-    for chunks in files:
-        for fn, text in chunks:
-            if fn is not None:
-                bodies.setdefault(fn, []).append(text)
+    bodies = _helper_bodies()
     reached: set[str] = set()
     todo = [name for name in used if name in bodies]
     while todo:
