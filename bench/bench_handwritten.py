@@ -87,6 +87,7 @@ import sdfc  # noqa: E402
 from sdfc.glsl import export  # noqa: E402
 
 HANDWRITTEN = Path(__file__).resolve().parent / "handwritten"
+SHAPES = HANDWRITTEN / "shapes.glsl"  # the primitives the twins share, put before each
 TRACER = HANDWRITTEN / "tracer.glsl"  # the loops every twin shares, appended to each
 DATA = Path(__file__).resolve().parent / "data"
 TARGETS = ("egl", "chromium")
@@ -153,7 +154,7 @@ def generated(scene: sdfc.Scene) -> Program:
 
 
 def handwritten(case: Case) -> Program:
-    code = (HANDWRITTEN / f"{case.name}.glsl").read_text() + "\n" + TRACER.read_text()
+    code = "\n".join(f.read_text() for f in (SHAPES, HANDWRITTEN / f"{case.name}.glsl", TRACER))
     channel = case.channel() if case.channel else None
     return Program("hand-written", shadertoy(code), dict(SHADERTOY_INPUTS), texture=channel)
 

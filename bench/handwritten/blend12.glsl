@@ -1,44 +1,12 @@
 // blend12, by hand: a smooth union of twelve primitives on a ground plane.
 // Scene: bench/data/blend12.json.  Tracing and shading: sdfc's rules.
 
-const float EPS = 0.001;
-const float TMAX = 100.0;
-const int STEPS = 256;
-const int SHADOW_STEPS = 48;
 const float INV_L = 1.0;  // 1 / Lipschitz bound of map()
-const float AMBIENT = 0.25;
 
 const vec3 EYE = vec3(2.6, 1.6, 3.4);
 const vec3 TARGET = vec3(0.0, 0.0, 0.0);
-const float TAN_HALF_FOV = 0.41421356;  // 45 degrees
-
-const vec3 SUN_DIR = normalize(vec3(0.6, 0.9, 0.4));
-const vec3 SUN_COL = vec3(1.0, 0.95, 0.85);
-const vec3 LAMP_POS = vec3(-3.0, 2.5, 2.0);
-const vec3 LAMP_COL = vec3(0.225, 0.275, 0.45);
 
 const float BLEND = 0.25;  // smooth-union radius
-
-float sdBox(vec3 p, vec3 b) {
-    vec3 q = abs(p) - b;
-    return min(max(q.x, max(q.y, q.z)), 0.0) + length(max(q, 0.0));
-}
-
-float sdRoundBox(vec3 p, vec3 b, float r) {
-    vec3 q = abs(p) - b + r;
-    return min(max(q.x, max(q.y, q.z)), 0.0) + length(max(q, 0.0)) - r;
-}
-
-float sdCapsule(vec3 p, vec3 a, vec3 b, float r) {
-    vec3 pa = p - a, ba = b - a;
-    float h = clamp(dot(pa, ba) / dot(ba, ba), 0.0, 1.0);
-    return length(pa - ba * h) - r;
-}
-
-float sdCylinder(vec3 p, float r, float hh) {
-    vec2 d = abs(vec2(length(p.xz), p.y)) - vec2(r, hh);
-    return min(max(d.x, d.y), 0.0) + length(max(d, 0.0));
-}
 
 float sdTorus(vec3 p, float R, float r) { return length(vec2(length(p.xz) - R, p.y)) - r; }
 

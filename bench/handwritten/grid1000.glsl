@@ -7,21 +7,10 @@
 //   and (radius or half size, palette index).
 // Tracing and shading: sdfc's rules.
 
-const float EPS = 0.001;
-const float TMAX = 100.0;
-const int STEPS = 256;
-const int SHADOW_STEPS = 48;
 const float INV_L = 1.0;  // 1 / Lipschitz bound of map()
-const float AMBIENT = 0.25;
 
 const vec3 EYE = vec3(0.0, 2.5, 7.5);
 const vec3 TARGET = vec3(0.0, 0.0, 0.0);
-const float TAN_HALF_FOV = 0.41421356;  // 45 degrees
-
-const vec3 SUN_DIR = normalize(vec3(0.6, 0.9, 0.4));
-const vec3 SUN_COL = vec3(1.0, 0.95, 0.85);
-const vec3 LAMP_POS = vec3(-3.0, 2.5, 2.0);
-const vec3 LAMP_COL = vec3(0.225, 0.275, 0.45);
 
 const float GRID_LO = -2.72;
 const float CELL = 0.2473;
@@ -40,11 +29,6 @@ const float STITCH = 0.5;
 const vec3 PALETTE[5] = vec3[5](vec3(0.9, 0.35, 0.3), vec3(0.95, 0.75, 0.25),
                                 vec3(0.35, 0.6, 0.9), vec3(0.4, 0.8, 0.45),
                                 vec3(0.8, 0.5, 0.85));
-
-float sdBox(vec3 p, vec3 b) {
-    vec3 q = abs(p) - b;
-    return min(max(q.x, max(q.y, q.z)), 0.0) + length(max(q, 0.0));
-}
 
 // The bound max(|p - H|, STITCH - e) inside B (where `list` is then the
 // entry of the point's cell: first texel x, row, count), or -|p - H| - 1

@@ -3,23 +3,12 @@
 // Scene: scenes/noisy_rock.json.  Tracing and shading: sdfc's rules; the
 // noise is sdfc's (an integer hash of the lattice point, 12 gradients).
 
-const float EPS = 0.001;
-const float TMAX = 100.0;
-const int STEPS = 256;
-const int SHADOW_STEPS = 48;
 // 1 / Lipschitz bound: 1 + amplitude * frequency * (noise bound) summed over
 // the octaves, as sdfc declares it for this displacement.
 const float INV_L = 0.19948931;
-const float AMBIENT = 0.25;
 
 const vec3 EYE = vec3(2.4, 1.3, 3.0);
 const vec3 TARGET = vec3(0.0, 0.0, 0.0);
-const float TAN_HALF_FOV = 0.41421356;  // 45 degrees
-
-const vec3 SUN_DIR = normalize(vec3(0.6, 0.9, 0.4));
-const vec3 SUN_COL = vec3(1.0, 0.95, 0.85);
-const vec3 LAMP_POS = vec3(-3.0, 2.5, 2.0);
-const vec3 LAMP_COL = vec3(0.225, 0.275, 0.45);
 
 const float AMPLITUDE = 0.12;
 const float FREQUENCY = 2.2;

@@ -1,47 +1,15 @@
 // showcase, by hand: CSG primitives on a ground plane.
 // Scene: scenes/showcase.json.  Tracing and shading: sdfc's rules.
 
-const float EPS = 0.001;
-const float TMAX = 100.0;
-const int STEPS = 256;
-const int SHADOW_STEPS = 48;
 const float INV_L = 1.0;  // 1 / Lipschitz bound of map()
-const float AMBIENT = 0.25;
 
 const vec3 EYE = vec3(3.2, 2.2, 4.6);
 const vec3 TARGET = vec3(0.0, -0.3, 0.0);
-const float TAN_HALF_FOV = 0.41421356;  // 45 degrees
-
-const vec3 SUN_DIR = normalize(vec3(0.6, 0.9, 0.4));
-const vec3 SUN_COL = vec3(1.0, 0.95, 0.85);
-const vec3 LAMP_POS = vec3(-3.0, 2.5, 2.0);
-const vec3 LAMP_COL = vec3(0.225, 0.275, 0.45);
 
 // Inverse rotation of the torus (60 degrees about (1, 0, 0.3)), by rows.
 const mat3 TORUS_ROT = mat3(0.9587156, 0.24885057, 0.13761468,
                             -0.24885057, 0.5, 0.8295019,
                             0.13761468, -0.8295019, 0.5412844);
-
-float sdBox(vec3 p, vec3 b) {
-    vec3 q = abs(p) - b;
-    return min(max(q.x, max(q.y, q.z)), 0.0) + length(max(q, 0.0));
-}
-
-float sdRoundBox(vec3 p, vec3 b, float r) {
-    vec3 q = abs(p) - b + r;
-    return min(max(q.x, max(q.y, q.z)), 0.0) + length(max(q, 0.0)) - r;
-}
-
-float sdCapsule(vec3 p, vec3 a, vec3 b, float r) {
-    vec3 pa = p - a, ba = b - a;
-    float h = clamp(dot(pa, ba) / dot(ba, ba), 0.0, 1.0);
-    return length(pa - ba * h) - r;
-}
-
-float sdCylinder(vec3 p, float r, float hh) {
-    vec2 d = abs(vec2(length(p.xz), p.y)) - vec2(r, hh);
-    return min(max(d.x, d.y), 0.0) + length(max(d, 0.0));
-}
 
 // The seven parts, in the scene's order.
 float dGround(vec3 p) { return p.y + 1.0; }

@@ -1,7 +1,18 @@
 // The tracing and shading every hand-written twin shares, appended to each
-// (bench_handwritten.py): the twin defines the constants (EPS, TMAX, STEPS,
-// SHADOW_STEPS, INV_L, AMBIENT, EYE, TARGET, TAN_HALF_FOV, SUN_DIR, SUN_COL,
-// LAMP_POS, LAMP_COL), map() and material().
+// (bench_handwritten.py): the twin defines INV_L (1 / its Lipschitz bound),
+// EYE, TARGET, map() and material(); these are the tracer's settings and the
+// lights, which every benchmark scene shares.
+
+const float EPS = 0.001;
+const float TMAX = 100.0;
+const int STEPS = 256;
+const int SHADOW_STEPS = 48;
+const float AMBIENT = 0.25;
+const float TAN_HALF_FOV = 0.41421356;  // 45 degrees
+const vec3 SUN_DIR = normalize(vec3(0.6, 0.9, 0.4));
+const vec3 SUN_COL = vec3(1.0, 0.95, 0.85);
+const vec3 LAMP_POS = vec3(-3.0, 2.5, 2.0);
+const vec3 LAMP_COL = vec3(0.225, 0.275, 0.45);
 
 vec3 calcNormal(vec3 p, float h) {
     vec3 g = vec3(map(p + vec3(h, 0.0, 0.0)) - map(p - vec3(h, 0.0, 0.0)),

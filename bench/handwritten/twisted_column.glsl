@@ -1,33 +1,17 @@
 // twisted_column, by hand: a twisted pair of rounded bars between two slabs.
 // Scene: scenes/twisted_column.json.  Tracing and shading: sdfc's rules.
 
-const float EPS = 0.001;
-const float TMAX = 100.0;
-const int STEPS = 256;
-const int SHADOW_STEPS = 48;
 // 1 / Lipschitz bound of the twist, k r / 2 + sqrt(1 + (k r / 2)^2) with
 // k = 90 degrees (pi / 2 rad) per unit and r = 0.55 (the column's radius
 // about the axis).
 const float INV_L = 0.65734144;
-const float AMBIENT = 0.25;
 
 const vec3 EYE = vec3(2.6, 1.2, 3.4);
 const vec3 TARGET = vec3(0.0, 0.1, 0.0);
-const float TAN_HALF_FOV = 0.41421356;  // 45 degrees
-
-const vec3 SUN_DIR = normalize(vec3(0.6, 0.9, 0.4));
-const vec3 SUN_COL = vec3(1.0, 0.95, 0.85);
-const vec3 LAMP_POS = vec3(-3.0, 2.5, 2.0);
-const vec3 LAMP_COL = vec3(0.225, 0.275, 0.45);
 
 const float TWIST = 1.5707964;  // radians per unit
 const float RADIUS = 0.55;
 const float R45 = 0.70710677;
-
-float sdRoundBox(vec3 p, vec3 b, float r) {
-    vec3 q = abs(p) - b + r;
-    return min(max(q.x, max(q.y, q.z)), 0.0) + length(max(q, 0.0)) - r;
-}
 
 float smin(float a, float b, float r) {
     float h = max(r - abs(a - b), 0.0) / r;
