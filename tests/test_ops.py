@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 from conftest import ROOT
@@ -96,11 +98,17 @@ def surface_samples(scene, n=12000, seed=4, steps=12):
     return pts[(np.abs(f) < 1e-9 * size) & (np.sum(g * g, 1) > 1e-6)], size
 
 
+@functools.cache
+def row_surface(name: str) -> tuple[np.ndarray, float]:
+    """surface_samples of op_scene(name), once per row (two tests read them)."""
+    return surface_samples(op_scene(name))
+
+
 @pytest.mark.parametrize("name", ROWS)
 def test_field_against_brute_force_distance(name):
     """Exact rows equal the distance to their surface; bound rows never exceed it."""
     scene = op_scene(name)
-    surface, size = surface_samples(scene)
+    surface, size = row_surface(name)
     assert len(surface) > 1000
     probes, _ = compare.sample_points(scene, 300, seed=5)
     f = np.abs(reference.evaluate(scene.program, probes)[:, 0]) / scene.lipschitz
@@ -214,7 +222,7 @@ def test_field_inside_the_shape(gl_ready, name):
     b = reference.evaluate(scene.program, inside + d * step)[:, 0]
     slopes = np.abs(b - f) / step
     assert slopes.max() <= scene.lipschitz * (1 + 1e-6), (slopes.max(), scene.lipschitz)
-    surface, _ = surface_samples(scene)
+    surface, _ = row_surface(name)
     probes = inside[:: max(1, len(inside) // 300)]
     fp = np.abs(reference.evaluate(scene.program, probes)[:, 0]) / scene.lipschitz
     brute = np.array([np.min(np.linalg.norm(surface - p, axis=1)) for p in probes])

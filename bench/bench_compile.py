@@ -1,0 +1,124 @@
+"""Benchmark: compile time of every scene against an earlier revision of sdfc.
+
+    python bench/bench_compile.py [--before REV] [--repeats 3] [--scenes a,b]
+
+The desktop GLSL shader of each scene in scenes/ (``sdfc.compile(scene,
+"glsl")``, what ``sdfc render`` compiles) is written twice: by this checkout
+and by sdfc at git revision REV (default: the last revision before the tracer
+got a loop per phase), which is exported with ``git archive`` into a temporary
+folder and run in a subprocess.  Both sources are then compiled and linked in
+this process on one EGL context, alternated, with Mesa's shader cache off, and
+each timed through its first 1x1 draw (where llvmpipe turns the shader into
+machine code).  The table gives the median of --repeats compiles of each, the
+ratio now / before, and the tracer structure this checkout picked
+(``sdfc.glsl.codegen.structure_for``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tarfile
+import tempfile
+import time
+from pathlib import Path
+
+os.environ["MESA_SHADER_CACHE_DISABLE"] = "true"  # before any context: real compiles
+
+import moderngl  # noqa: E402
+from suite import ROOT  # noqa: E402
+
+import sdfc  # noqa: E402
+from sdfc.gl import runner as gl  # noqa: E402
+from sdfc.glsl import codegen  # noqa: E402
+
+# The revision whose tracer was one loop with one call site of the scene.
+BEFORE = "fa56289"
+
+# Run by the earlier revision's own package: {scene file name: its shader}.
+DUMP = """
+import glob, json, os, sys
+sys.path.insert(0, sys.argv[1])
+import sdfc
+out = {}
+for path in sorted(glob.glob(os.path.join(sys.argv[2], "*.json"))):
+    try:
+        out[os.path.basename(path)] = sdfc.compile(sdfc.load(path), target="glsl")
+    except Exception as exc:  # a scene that revision cannot read: left out
+        print(f"{os.path.basename(path)}: {exc}", file=sys.stderr)
+json.dump(out, sys.stdout)
+"""
+
+VERTEX = ("\nvoid main() {\n"
+          "    vec2 p = vec2(float((gl_VertexID & 1) * 4), float((gl_VertexID & 2) * 2)) - 1.0;\n"
+          "    gl_Position = vec4(p, 0.0, 1.0);\n}\n")
+
+
+def sources_at(rev: str, scenes: Path) -> dict[str, str]:
+    """The shader of every scene file in ``scenes`` as sdfc at ``rev`` writes it."""
+    with tempfile.TemporaryDirectory() as tmp:
+        archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev, "sdfc", "shaders"],
+                                 check=True, capture_output=True).stdout
+        tar = Path(tmp) / "rev.tar"
+        tar.write_bytes(archive)
+        with tarfile.open(tar) as t:
+            t.extractall(tmp, filter="data")
+        out = subprocess.run([sys.executable, "-c", DUMP, tmp, str(scenes)], check=True,
+                             capture_output=True, text=True)
+        return json.loads(out.stdout)
+
+
+def compile_seconds(ctx, fbo, source: str) -> float:
+    """Compile, link and a first 1x1 draw of ``source``."""
+    t0 = time.perf_counter()
+    prog = ctx.program(vertex_shader=source.split("\n", 1)[0] + VERTEX, fragment_shader=source)
+    fbo.use()
+    vao = ctx.vertex_array(prog, [])
+    vao.render(moderngl.TRIANGLES, vertices=3)
+    ctx.finish()
+    seconds = time.perf_counter() - t0
+    vao.release()
+    prog.release()
+    return seconds
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--before", default=BEFORE, help=f"git revision (default {BEFORE})")
+    ap.add_argument("--repeats", type=int, default=3, help="compiles of each (default 3)")
+    ap.add_argument("--scenes", default="", help="comma-separated scene names (default all)")
+    args = ap.parse_args()
+    scenes = ROOT / "scenes"
+    before = sources_at(args.before, scenes)
+    wanted = {f"{s}.json" for s in args.scenes.split(",") if s}
+    names = sorted(n for n in before if not wanted or n in wanted)
+    ctx = gl.context()
+    fbo = ctx.simple_framebuffer((1, 1), components=4)
+    print(f"sdfc at {args.before} and now, {ctx.info.get('GL_RENDERER', '?')}, "
+          f"{os.cpu_count()} CPUs, median of {args.repeats} compiles\n")
+    print("| scene | structure | before s | now s | now / before |")
+    print("| --- | --- | ---: | ---: | ---: |")
+    ratios = []
+    for name in names:
+        scene = sdfc.load(scenes / name)
+        now = sdfc.compile(scene, target="glsl")
+        a, b = [], []
+        for _ in range(args.repeats):
+            a.append(compile_seconds(ctx, fbo, before[name]))
+            b.append(compile_seconds(ctx, fbo, now))
+        ratio = statistics.median(b) / statistics.median(a)
+        ratios.append(ratio)
+        print(f"| {name[:-5]} | {codegen.structure_for(scene.program)} | "
+              f"{statistics.median(a):.3f} | {statistics.median(b):.3f} | {ratio:.2f} |",
+              flush=True)
+    geo = statistics.geometric_mean(ratios)
+    print(f"\n{len(ratios)} scenes, geometric mean now / before {geo:.2f}, "
+          f"{sum(r > 1.0 for r in ratios)} slower")
+
+
+if __name__ == "__main__":
+    main()
