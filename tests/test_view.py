@@ -192,8 +192,9 @@ def test_numeric_edit_shows_a_draft_then_the_full_picture(viewer, tmp_path):
     assert change == viewer.data("sdcChange")
     assert float(viewer.data("sdcDraftScale")) == pytest.approx(1 / 8, abs=0.01)
     assert int(viewer.data("sdcDrawnVersion")) == version  # the full frame waits
+    draft = viewer.canvas()  # before the render below lets the idle delay pass
+    assert int(viewer.data("sdcDrawnVersion")) == version
     want = cli_render(viewer.path, tmp_path / "want.png")
-    draft = viewer.canvas()
     assert close_fraction(draft, before) < 0.95  # the draft shows the edit...
     assert close_fraction(draft, want) < 0.99  # ...in blocks of 8 x 8 pixels
     assert close_fraction(draft, want, 64 / 255) >= 0.8
