@@ -122,7 +122,7 @@ sdc_march_result sdc_march(vec3 ro, vec3 rd) {
             relax = 1.0;
             if (t > tprev) {
                 float c = clamp((fprev - rad) / (t - tprev), 0.0, 1.0);
-                relax = min(sdc_relaxation, floor(32.0 / (1.0 + c)) * 0.0625);
+                relax = min(sdc_relaxation, floor(SDC_RELAX_STEPS / (1.0 + c)) * SDC_RELAX_GRAIN);
             }
             tprev = t;
             fprev = rad;

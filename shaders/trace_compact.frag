@@ -184,7 +184,7 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
                 relax = 1.0;
                 if (t > tprev) {
                     float c = clamp((fprev - rad) / (t - tprev), 0.0, 1.0);
-                    relax = min(sdc_relaxation, floor(32.0 / (1.0 + c)) * 0.0625);
+                    relax = min(sdc_relaxation, floor(SDC_RELAX_STEPS / (1.0 + c)) * SDC_RELAX_GRAIN);
                 }
                 tprev = t;
                 fprev = rad;

@@ -13,7 +13,7 @@ import re
 import moderngl
 import numpy as np
 
-from sdfc.core import outputs
+from sdfc.core import outputs, shading
 from sdfc.core.ops.core import rotation
 from sdfc.cpu import reference
 from sdfc.frontend import animation
@@ -126,3 +126,19 @@ def test_curvature_ramp_copies_agree(gl_ready):
     np.testing.assert_allclose(ref, gpu, atol=2e-6)
     np.testing.assert_allclose(out, ref, atol=2e-6)
     assert math.isclose(float(out[-2, 0]), 0.86, abs_tol=1e-5)  # convex end
+
+
+def test_relaxation_constants_are_declared_once():
+    """The enhanced tracer's over-relaxation grain and limit come from
+    sdfc/core/shading.py in both GLSL tracers and the numpy reference."""
+    code = codegen.shading_code()
+    steps = shading.RELAX_LIMIT / shading.RELAX_GRAIN
+    assert f"const float SDC_RELAX_STEPS = {codegen.value('float', steps)};" in code
+    assert f"const float SDC_RELAX_GRAIN = {codegen.value('float', shading.RELAX_GRAIN)};" in code
+    for name in codegen.TRACER_FILES.values():
+        text = codegen.shader_file(name)
+        rule = [line for line in text.splitlines() if "relax = min(sdc_relaxation" in line]
+        assert len(rule) == 1 and "SDC_RELAX_STEPS" in rule[0] and "SDC_RELAX_GRAIN" in rule[0]
+        assert not re.search(r"\b(32\.0|0\.0625)\b", re.sub(r"//[^\n]*", "", text)), name
+    assert reference.RELAX_STEPS == np.float32(steps)
+    assert reference.RELAX_GRAIN == np.float32(shading.RELAX_GRAIN)

@@ -26,6 +26,14 @@ AO_STRENGTH = 3.0
 # The tracer's output encoding: colour^(1 / GAMMA).
 GAMMA = 2.2
 
+# Over-relaxation of the enhanced tracer: the step factor 2 / (1 + c) (the
+# largest that keeps the next unbounding sphere overlapping this one when f
+# falls at the rate c), rounded down to a multiple of RELAX_GRAIN so that
+# rounding differences between devices rarely change it.  Both are powers of
+# two, so RELAX_LIMIT / RELAX_GRAIN and the products are exact in float32.
+RELAX_LIMIT = 2.0
+RELAX_GRAIN = 0.0625
+
 # The ramp of curvature shading: flat (H = 0) to convex (red) or concave (blue).
 CURVATURE_FLAT = (0.9, 0.9, 0.86)
 CURVATURE_CONVEX = (0.86, 0.16, 0.1)
@@ -44,6 +52,8 @@ GLSL_CONSTANTS: tuple[tuple[str, str, object], ...] = (
     ("float", "SDC_AO_DECAY", AO_DECAY),
     ("float", "SDC_AO_STRENGTH", AO_STRENGTH),
     ("float", "SDC_GAMMA", GAMMA),
+    ("float", "SDC_RELAX_STEPS", RELAX_LIMIT / RELAX_GRAIN),
+    ("float", "SDC_RELAX_GRAIN", RELAX_GRAIN),
     ("vec3", "SDC_CURVATURE_FLAT", CURVATURE_FLAT),
     ("vec3", "SDC_CURVATURE_CONVEX", CURVATURE_CONVEX),
     ("vec3", "SDC_CURVATURE_CONCAVE", CURVATURE_CONCAVE),

@@ -28,6 +28,8 @@ from ..frontend.settings import SHADINGS, TRACERS, RenderSettings
 from . import accel_numpy
 
 SHADOW_REACH = np.float32(shading.SHADOW_REACH)
+RELAX_STEPS = np.float32(shading.RELAX_LIMIT / shading.RELAX_GRAIN)
+RELAX_GRAIN = np.float32(shading.RELAX_GRAIN)
 
 
 # ------------------------------------------------------------ field evaluation
@@ -566,7 +568,7 @@ def _march(field, bound, ro, rd, u):
             moved = gap > 0
             with np.errstate(divide="ignore", invalid="ignore"):
                 c = np.clip((fprev[m] - rad[sel]) / np.where(moved, gap, f32(1)), f32(0), f32(1))
-            w = np.minimum(u["sdc_relaxation"], np.floor(f32(32) / (f32(1) + c)) * f32(0.0625))
+            w = np.minimum(u["sdc_relaxation"], np.floor(RELAX_STEPS / (f32(1) + c)) * RELAX_GRAIN)
             relax[m] = np.where(moved, w, f32(1)).astype(f32)
             tprev[m] = t[m]
             fprev[m] = rad[sel]
