@@ -22,14 +22,14 @@ from PIL import Image, ImageDraw  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
 import sdfc  # noqa: E402
-from sdfc.core import files  # noqa: E402
+from sdfc.core import files, outputs  # noqa: E402
 
 SHOWCASES = ("twisted_column", "blob_creature", "noisy_rock", "colonnade")
 TILE = (160, 120)
 
 
 def _png(path: Path, rgb: np.ndarray) -> None:
-    files.write_bytes(path, files.png_bytes(rgb))
+    files.write_bytes(path, outputs.png(rgb))
 
 
 def curvature(gallery: Path) -> None:
@@ -96,7 +96,7 @@ def main() -> None:
         r, c = divmod(i, cols)
         sheet.paste(tile, (c * TILE[0], r * TILE[1]))
         draw.text((c * TILE[0] + 4, r * TILE[1] + 3), path.stem, fill=(20, 20, 20))
-    sheet.save(gallery / "operations.png")
+    files.write_bytes(gallery / "operations.png", outputs.png_uint(np.asarray(sheet)))
     curvature(gallery)
     print(f"wrote docs/showcase.png and {len(SHOWCASES) + 2} pictures in docs/gallery/")
 

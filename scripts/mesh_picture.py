@@ -17,12 +17,12 @@ from pathlib import Path
 import moderngl
 import numpy as np
 import trimesh
-from PIL import Image
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import sdfc  # noqa: E402
+from sdfc.core import files, outputs  # noqa: E402
 from sdfc.gl import runner as gl  # noqa: E402
 
 BOUNDS = (-2.6, -1.25, -2.2, 2.31, 0.81, 1.85)  # a base 0.25 thick under the objects
@@ -108,7 +108,7 @@ def main() -> None:
     drawn = draw_mesh(mesh, scene.camera, w, h)
     traced = np.round(np.clip(scene.render(w, h)["color"], 0, 1) * 255).astype(np.uint8)
     gap = np.full((h, 8, 3), 255, np.uint8)
-    Image.fromarray(np.hstack([traced, gap, drawn])).save(args.output)
+    files.write_bytes(args.output, outputs.png_uint(np.hstack([traced, gap, drawn])))
     print(f"wrote {args.output}: {len(mesh.faces):,} triangles "
           f"({math.prod(scene.mesh(cells=args.cells, bounds=BOUNDS).stats['cells']):,} cells)")
 

@@ -26,7 +26,7 @@ from . import mesh as meshing
 from .batch import manifest, runner
 from .batch.manifest import check_report
 from .compiler.accel import build as accel
-from .core import files
+from .core import files, outputs
 from .core.errors import (
     BatchError,
     GLContextError,
@@ -275,7 +275,7 @@ def _render_one(scene: str, output: str | None, wh: tuple[int, int] | None, back
             bar.close()
     else:
         img = sc.render(w, h, backend="numpy")
-    files.write_bytes(out, files.png_bytes(img["color"]))
+    files.write_bytes(out, outputs.png(img["color"]))
     if not quiet:
         click.echo(f"wrote {out} ({w}x{h}, {time.perf_counter() - start:.2f} s, "
                    f"{img['hit'].mean() * 100:.1f}% hit, "

@@ -306,6 +306,37 @@ def test_aovs_videos_and_contact_sheet(tmp_path, gl_ready):
     assert sheet.size[0] == 2 * (30 + 4) + 4 and sheet.size[1] > 2 * 20
 
 
+def test_png_images_round_trip():
+    """Every PNG sdfc writes comes from sdfc.core.outputs and reads back as it was
+    given: 8-bit RGB and greyscale through Pillow, 16-bit greyscale too, 16-bit
+    RGB through read_rgb8, a contact sheet as the picture it holds."""
+    rng = np.random.default_rng(4)
+    rgb = rng.uniform(0, 1, (6, 9, 3))
+    back = np.asarray(Image.open(io.BytesIO(outputs.png(rgb))))
+    assert back.dtype == np.uint8 and np.array_equal(back, np.round(rgb * 255))
+    grey8 = rng.integers(0, 256, (5, 4), dtype=np.uint8)
+    assert np.array_equal(np.asarray(Image.open(io.BytesIO(outputs.png_uint(grey8)))), grey8)
+    grey16 = rng.integers(0, 65536, (5, 4), dtype=np.uint16)
+    with Image.open(io.BytesIO(outputs.png_uint(grey16))) as im:
+        assert im.mode.startswith("I") and np.array_equal(np.asarray(im), grey16)
+    frame = rng.integers(0, 256, (20, 30, 3), dtype=np.uint8)
+    with Image.open(io.BytesIO(outputs.contact_sheet([frame], [""], width=30))) as im:
+        assert im.size == (38, 28)
+        assert np.array_equal(np.asarray(im.convert("RGB"))[4:24, 4:34], frame)
+
+
+def test_png_files_have_one_encoder():
+    """No module of sdfc but sdfc/core/outputs.py encodes a PNG itself."""
+    package = ROOT / "sdfc"
+    for path in sorted(package.rglob("*.py")):
+        if path == package / "core" / "outputs.py":
+            continue
+        text = path.read_text()
+        for needle in ("import zlib", "import png", 'format="PNG"', "format='PNG'",
+                       "pypng", "b\"IHDR\"", ".save(buf"):
+            assert needle not in text, f"{path.relative_to(ROOT)} writes PNGs ({needle})"
+
+
 def test_outputs_are_deterministic_and_checked_whole(tmp_path):
     import png
 

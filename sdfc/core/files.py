@@ -7,7 +7,6 @@ is removed and an existing target is left as it was.
 
 from __future__ import annotations
 
-import io
 import json
 import os
 import re
@@ -15,9 +14,6 @@ import socket
 import stat
 import tempfile
 from pathlib import Path
-
-import numpy as np
-from PIL import Image
 
 from .errors import BigNumber, UsageError, one_line
 
@@ -113,14 +109,6 @@ def _alive(pid: int) -> bool:
     except PermissionError:
         return True
     return True
-
-
-def png_bytes(rgb: np.ndarray) -> bytes:
-    """8-bit PNG of an (H, W, 3) float image in [0, 1]."""
-    image = Image.fromarray(np.round(np.clip(rgb, 0.0, 1.0) * 255).astype(np.uint8), "RGB")
-    buf = io.BytesIO()
-    image.save(buf, format="PNG")
-    return buf.getvalue()
 
 
 def _read_umask() -> int:

@@ -237,9 +237,7 @@ def contact_sheet(frames: Sequence[np.ndarray], labels: Sequence[str], columns: 
         sheet.paste(thumb, (x, y))
         if label:
             draw.text((x + 2, y + th + 1), label, fill=(230, 230, 230), font=font)
-    buf = io.BytesIO()
-    sheet.save(buf, format="PNG")
-    return buf.getvalue()
+    return png_uint(np.asarray(sheet))
 
 
 def is_complete(path: str | os.PathLike) -> bool:
