@@ -45,7 +45,7 @@ from .gl import runner as gl
 from .glsl import codegen as glsl
 from .glsl import export, validate
 from .mesh import MAX_SIDE
-from .scene import Animation
+from .scene import Animation, Scene
 from .view import server as view_server
 
 SIZE_RE = re.compile(r"^(\d+)x(\d+)$")
@@ -519,9 +519,11 @@ def compile_cmd(scene: str, output: str | None, target: str, inline: bool, verte
     for path in (output, table):  # before the work, and none written if one cannot be
         if path:
             files.check_output(path)
-    sc = anim.scene(0.0)
-    if accel:
-        sc = sc.replace(settings=sc.settings.replace(accel=accel))
+
+    def with_accel(sc: Scene) -> Scene:
+        return sc.replace(settings=sc.settings.replace(accel=accel)) if accel else sc
+
+    sc = with_accel(anim.scene(0.0))
     grids = target in glsl.TARGETS and not inline and not vertex and sc.program.table is not None
     if table and not grids:
         raise UsageError("--table: this shader reads no acceleration table (no grid, or a "
@@ -529,12 +531,16 @@ def compile_cmd(scene: str, output: str | None, target: str, inline: bool, verte
     if grids and not table:
         click.echo("sdfc: warning: the shader reads its grids from the texture sdc_table; "
                    "write it with --table FILE, or use --accel inline", err=True)
-    if anim.animated and not vertex:
+    if anim.animated and not vertex and target != "html":
         click.echo(f"sdfc: warning: {scene} is animated; the {target} export shows it at "
-                   "t = 0 (exports do not animate yet)", err=True)
+                   "t = 0 (the html export plays it)", err=True)
     if vertex:
         source = glsl.vertex(target)
         checks = [("vert", source)]
+    elif target == "html":  # a page plays the animation from a table of its frames
+        source = export.html(sc.frame, inline, Path(scene).stem,
+                             animation=anim.page_frames(with_accel))
+        checks = export.shaders(sc, target, inline)
     else:
         source = export.compile(sc, target, inline, name=Path(scene).stem)
         checks = export.shaders(sc, target, inline)

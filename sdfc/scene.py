@@ -6,7 +6,9 @@ build it.  This facade sits above every stage: the stages below take a
 
 from __future__ import annotations
 
+import math
 import os
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
@@ -269,23 +271,15 @@ class Animation(Timeline):
 
     def uniform_table(self, frames: range | None = None, width: int | None = None,
                       height: int | None = None) -> dict[str, Any]:
-        """Every uniform of the tracer at each frame, for an export that plays the
-        animation from a table (shader code is the same for every frame: only
-        numbers move).  Returns ``{"time": (F,) array, "source": the GLSL,
-        name: (F, ...) array}``; raises ``SceneError`` if the scene's shape (and
-        so its GLSL) changes during the animation."""
+        """Every uniform of the tracer at each frame (shader code is the same for
+        every frame: only numbers move).  Returns ``{"time": (F,) array,
+        "source": the GLSL, name: (F, ...) array}``; raises ``SceneError`` if
+        the scene's shape (its GLSL or its grids) changes during the animation."""
         frames = self.frames if frames is None else frames
         rows: dict[str, list] = {}
         source = None
-        for f in frames:
-            scene = self.frame(f)
-            glsl = scene.compile()
-            if source is None:
-                source = glsl
-            elif glsl != source:
-                raise SceneError("/", "a scene whose shape stays the same in every frame "
-                                 f"(frame {f} compiles to other code than frame "
-                                 f"{frames[0]})", source=self.source, show_got=False)
+        for _, scene in self._scenes(frames, None, "glsl"):
+            source = source or scene.compile()
             opts = scene.settings.replace(width=width, height=height)
             for name, value in frame_uniforms(scene.frame, opts).items():
                 rows.setdefault(name, []).append(value)
@@ -294,7 +288,42 @@ class Animation(Timeline):
         table["source"] = source
         return table
 
+    def page_frames(self, adjust: Callable[[Scene], Scene] | None = None,
+                    limit: int = export.PAGE_FRAMES) -> dict[str, Any] | None:
+        """What the html export and the live view play (``export.animation_table``):
+        the moving uniforms and the camera of every frame, of every k-th frame
+        when there are more than ``limit`` (played at fps / k), each frame's
+        scene passed through ``adjust``; None for a still scene.  Raises
+        ``SceneError`` if the scene's shape changes during the animation."""
+        if not self.animated:
+            return None
+        step = max(1, math.ceil(self.frame_count / limit))
+        rows = [(self.time_of(f), scene.frame)
+                for f, scene in self._scenes(self.frames[::step], adjust, "webgl2")]
+        return export.animation_table(rows, self.fps / step, self.duration)
 
+    def _scenes(self, frames: range, adjust: Callable[[Scene], Scene] | None,
+                target: str) -> Iterator[tuple[int, Scene]]:
+        """(frame, scene) of each of ``frames``, checked to compile to the code
+        (for ``target``) and the acceleration table of the first: a table of
+        numbers plays such an animation."""
+        first: tuple[str, np.ndarray | None] | None = None
+        for f in frames:
+            scene = self.frame(f) if adjust is None else adjust(self.frame(f))
+            here = (scene.compile(target), scene.program.table)
+            if first is None:
+                first = here
+            elif here[0] != first[0] or not _same_table(here[1], first[1]):
+                what = "other code" if here[0] != first[0] else "other acceleration grids"
+                raise SceneError("/", "a scene whose shape stays the same in every frame "
+                                 f"(frame {f} compiles to {what} than frame {frames[0]})",
+                                 source=self.source, show_got=False)
+            yield f, scene
+
+
+def _same_table(a: np.ndarray | None, b: np.ndarray | None) -> bool:
+    return (a is None and b is None) or (a is not None and b is not None
+                                         and np.array_equal(a, b))
 
 
 def _node_field(node: Node, points: Any) -> np.ndarray:

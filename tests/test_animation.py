@@ -246,6 +246,18 @@ def test_uniform_table_for_exports():
         Animation(twins).uniform_table(range(0, 25, 24))
 
 
+def test_page_frames_refuse_grids_that_change():
+    """A colour keyframed in a union on a grid changes the grid's table, not the
+    code: a page playing frame 0's table would show the wrong colours."""
+    kids = [{"op": "translate", "offset": [float(i), 0, 0], "children": [
+        {"op": "sphere", "radius": 0.3, "color": [0.5, 0.5, 0.5]}]} for i in range(60)]
+    kids[5]["children"][0]["color"] = [[0, [0.5, 0.5, 0.5]], [1, [0.9, 0.1, 0.1]]]
+    data = {"scene": {"op": "union", "children": kids}, "animation": {"duration": 1, "fps": 2}}
+    with pytest.raises(sdfc.SceneError, match="other acceleration grids"):
+        Animation(data).page_frames()
+    assert Animation({"scene": {"op": "sphere"}}).page_frames() is None
+
+
 @pytest.mark.parametrize("path", SCENES, ids=[p.stem for p in SCENES])
 def test_every_scene_file_loads_as_an_animation(path):
     """`sdfc render` reads scene files through the animation loader: lists of

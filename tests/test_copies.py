@@ -2,8 +2,8 @@
 random inputs: the orbit camera (Python, GLSL), the axis-angle rotation
 (animation, transforms, exports' Python and GLSL), the curvature ramp
 (reference, outputs, GLSL).  The GLSL runs in a vertex shader on the EGL
-context and comes back by transform feedback; the page's JavaScript orbit is
-checked in chromium by tests/test_export.py."""
+context and comes back by transform feedback; the pages' JavaScript orbit
+(shaders/common.js) is checked in chromium by tests/test_export.py."""
 
 from __future__ import annotations
 
@@ -87,7 +87,7 @@ def test_orbit_camera_python_and_glsl_agree(gl_ready):
     rng = np.random.default_rng(RNG_SEED + 1)
     shadertoy = codegen.shader_file("shadertoy.frag")
     body = ("uniform vec3 sdc_home_eye;\nuniform vec3 sdc_home_target;\n"
-            "uniform vec3 sdc_home_up;\n"
+            "uniform vec3 sdc_home_up;\nuniform float sdc_orbit_limit;\n"
             + glsl_function(shadertoy, "vec3 sdc_rotate(")
             + glsl_function(shadertoy, "vec3 sdc_orbit(")
             + "in vec4 sdc_view;\n"
@@ -103,7 +103,8 @@ def test_orbit_camera_python_and_glsl_agree(gl_ready):
                       rng.uniform(0.2, 3, 64), np.zeros(64)]
         got = run_vertex(body, {"sdc_view": views}, {"sdc_home_eye": tuple(eye),
                                        "sdc_home_target": tuple(target),
-                                       "sdc_home_up": tuple(up)})
+                                       "sdc_home_up": tuple(up),
+                                       "sdc_orbit_limit": export.ORBIT_LIMIT})
         for view, gpu in zip(views, got, strict=True):
             want = np.array(export.orbit_camera(camera, *view[:3]).eye)
             # llvmpipe's asin, sin and cos in float32 are good to about 1e-4

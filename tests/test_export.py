@@ -24,10 +24,13 @@ from conftest import ROOT, SCENES, run_cli, scene_ids
 from PIL import Image
 
 import sdfc
+from sdfc.compiler.interface import frame_uniforms
 from sdfc.core import files
 from sdfc.gl import runner as gl
 from sdfc.glsl import codegen as glsl
 from sdfc.glsl import export, validate
+from sdfc.scene import Animation
+from sdfc.view import notebook
 
 SIZE = (96, 72)
 SHOWCASE = next(p for p in SCENES if p.stem == "showcase")
@@ -208,6 +211,9 @@ def test_shadertoy_code_keeps_the_tracer(gl_ready, name, tracer):
 def test_shadertoy_mouse_orbits_the_camera(gl_ready):
     scene = sdfc.load(SHOWCASE)
     code = sdfc.compile(scene, target="shadertoy")
+    for name in ("limit", "turn", "tilt"):  # the orbit's numbers are Python's
+        number = getattr(export, f"ORBIT_{name.upper()}")
+        assert f"const float sdc_orbit_{name} = {glsl.value('float', number)};" in code
     w, h = SIZE
     home = scene.render(*SIZE)["color"]
     for fx, fy in ((0.5, 0.5), (0.7, 0.65), (0.2, 0.3)):
@@ -403,10 +409,107 @@ def test_html_page_in_chromium_renders_like_sdfc(chromium, tmp_path):
         "window.location.hash = 'yaw=0.8&pitch=0.3&zoom=1.3'"))
     expect(export.orbit_camera(cam, 0.8, 0.3, 1.3), other)
     assert close_fraction(chromium.screenshot(), scene.render(*other)["color"], 3 / 255) < 0.5
-    # The animation hook: with SDC.animated unset, an idle page draws nothing more.
+    # A still scene: an idle page draws nothing more.
     frames = chromium.frames()
     time.sleep(0.3)
     assert chromium.frames() == frames
+
+
+SPIN = ROOT / "examples" / "spin.json"
+
+
+def page_uniform(browser: Chromium, name: str) -> np.ndarray:
+    return np.array(browser.evaluate(f"window.sdfcPage.uniform({name!r})"), np.float32)
+
+
+def test_html_page_plays_an_animation(chromium, tmp_path):
+    """The page of an animated scene file shows at each time the frame `sdfc
+    render --frames` draws there: its uniforms are Python's for that frame."""
+    out = tmp_path / "spin.html"
+    res = run_cli("compile", SPIN, "--target", "html", "-o", out)  # validates the shaders
+    assert res.returncode == 0, res.stderr
+    assert "is animated" not in res.stderr
+    anim = Animation.load(SPIN)
+    table = anim.page_frames()
+    assert len(table["frames"]) == anim.frame_count and table["fps"] == anim.fps
+    assert {"sdc_p", "sdc_box_lo"} <= set(table["frames"][0]["uniforms"])
+    page = out.read_text()
+    assert export.html(anim.scene(0.0).frame, name="spin", animation=table) == page
+    for stage, source in export.shaders(anim.scene(0.0), "html"):
+        validate.validate(source, stage)
+    with pytest.raises(sdfc.UsageError, match="inline"):  # its moving numbers baked in
+        export.html(anim.scene(0.0).frame, inline=True, animation=table)
+    url = out.as_uri()
+    chromium.open(url + "#time=0", SIZE)
+    assert chromium.error_text() is None
+    # (the box of the segment tracer moves too, but this shader does not read it)
+    names = ("sdc_p", "sdc_cam_pos", "sdc_cam_right", "sdc_cam_up", "sdc_cam_forward",
+             "sdc_light_pos", "sdc_epsilon")
+    for seconds in (0.3, 1.72, 2.95, 5.1, -0.5):
+        index = export.frame_index(table, seconds)
+        assert index == math.floor(seconds * anim.fps) % anim.frame_count  # the render's frame
+        chromium.evaluate(f"window.location.hash = 'time={seconds}'")
+        chromium.wait(f"document.body.dataset.sdcFrame === '{index}'")
+        shape = json.dumps({"fps": table["fps"], "frames": [0] * len(table["frames"])})
+        assert chromium.evaluate(f"window.sdfcPage.frameIndex({shape}, {seconds})") == index
+        scene = anim.frame(index)
+        want = frame_uniforms(scene.frame, scene.settings)
+        for name in names:
+            np.testing.assert_array_equal(page_uniform(chromium, name),
+                                          np.asarray(want[name], np.float32).ravel(),
+                                          err_msg=f"{name} at t={seconds}")
+    # The picture of a held instant is the render of its frame.
+    assert close_fraction(chromium.screenshot(), anim.frame(index).render(*SIZE)["color"],
+                          3 / 255) >= 0.98
+    # Without a time it plays: the frames shown move on by themselves.
+    chromium.evaluate("window.location.hash = ''")
+    seen = set()
+    end = time.monotonic() + 60
+    while len(seen) < 3 and time.monotonic() < end:
+        seen.add(chromium.evaluate("document.body.dataset.sdcFrame"))
+        time.sleep(0.05)
+    assert len(seen) >= 3, seen
+
+
+def test_page_orbit_is_pythons(chromium, tmp_path):
+    """The orbit of shaders/common.js (both pages) against export.orbit_camera
+    and Camera.basis on random cameras and views; its numbers are Python's."""
+    scene = sdfc.Scene(sdfc.sphere(radius=1.0))
+    chromium.open(write_page(tmp_path, "orbit.html", sdfc.compile(scene, target="html")), SIZE)
+    rng = np.random.default_rng(17)
+    cases = []
+    while len(cases) < 200:
+        target = rng.uniform(-2, 2, 3)
+        eye = target + rng.normal(size=3) * rng.uniform(0.5, 4)
+        up = rng.normal(size=3)
+        offset = eye - target
+        if abs(np.dot(up, offset)) > 0.99 * np.linalg.norm(up) * np.linalg.norm(offset):
+            continue  # up along the view: no orbit axis
+        view = {"yaw": rng.uniform(-7, 7), "pitch": rng.uniform(-4, 4),
+                "zoom": rng.uniform(0.2, 3)}
+        cases.append((sdfc.Camera(eye=tuple(eye), target=tuple(target), up=tuple(up),
+                                  fov=rng.uniform(20, 90)), view))
+    js = [{"eye": list(c.eye), "target": list(c.target), "up": list(c.up),
+           "tan_half_fov": math.tan(math.radians(c.fov) / 2)} for c, _ in cases]
+    got = chromium.evaluate(f"{json.dumps(js)}.map((c, i) => window.sdfcPage.orbit(c, "
+                            f"{json.dumps([v for _, v in cases])}[i]))")
+    for (camera, view), out in zip(cases, got, strict=True):
+        moved = export.orbit_camera(camera, view["yaw"], view["pitch"], view["zoom"])
+        right, up, forward = moved.basis()
+        for key, want in (("sdc_cam_pos", moved.eye), ("sdc_cam_right", right),
+                          ("sdc_cam_up", up), ("sdc_cam_forward", forward)):
+            np.testing.assert_allclose(out[key], want, rtol=0, atol=1e-9, err_msg=key)
+    common = export.common_script()
+    numbers = json.loads(re.search(r"const ORBIT = (\{.*?\});", common).group(1))
+    assert numbers == export.orbit_numbers()
+    assert numbers["limit"] == export.ORBIT_LIMIT and numbers["turn"] == 2 * math.pi
+    # Both pages carry the one script, and neither writes an orbit number itself.
+    standalone = notebook.standalone_page(scene)
+    for text in (sdfc.compile(scene, target="html"), standalone):
+        assert common in text
+        rest = text.replace(common, "")
+        for needle in ("1.55", "Math.PI", "Math.exp", "function rotate", "1e-3"):
+            assert needle not in rest, needle
 
 
 def test_html_page_shows_compile_errors(chromium, tmp_path):

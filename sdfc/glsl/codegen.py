@@ -498,7 +498,8 @@ def shadertoy(program: Program, lights: int, constants: dict[str, object],
     the scene's camera for ``shaders/shadertoy.frag`` (``sdc_home_eye``,
     ``sdc_home_target``, ``sdc_home_up``, ``sdc_home_right``,
     ``sdc_home_cam_up``, ``sdc_home_forward``: vec3; ``sdc_tan_half_fov``:
-    float).  ``preamble`` is a comment put first; ``structure`` as for
+    float) and the mouse's orbit (``sdc_orbit_limit``, ``sdc_orbit_turn``,
+    ``sdc_orbit_tilt``: float).  ``preamble`` is a comment put first; ``structure`` as for
     ``fragment``."""
     decls = ["// Render settings, background and lights of the scene, baked in.",
              mode_code(constants)]
@@ -521,6 +522,9 @@ def shadertoy(program: Program, lights: int, constants: dict[str, object],
         decls.append(f"const vec3 {name} = {value('vec3', constants[name])};")
     decls.append(f"const float sdc_tan_half_fov = "
                  f"{value('float', constants['sdc_tan_half_fov'])};")
+    decls.append("// The mouse's orbit (sdfc.glsl.export.ORBIT_LIMIT, ORBIT_TURN, ORBIT_TILT).")
+    for name in ("sdc_orbit_limit", "sdc_orbit_turn", "sdc_orbit_tilt"):
+        decls.append(f"const float {name} = {value('float', constants[name])};")
     return "\n".join([preamble, _light_defs(lights), "\n".join(decls) + "\n",
                       "\n".join(variables) + "\n",
                       tracer_code(program, lights, True, notes, structure),

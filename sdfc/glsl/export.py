@@ -10,7 +10,9 @@ Targets of ``compile`` (and of ``sdfc compile --target``):
   constant; the only inputs are Shadertoy's iResolution, iTime and iMouse;
   the mouse orbits the camera about the scene's target.
 - ``html``: one self-contained page running the ``webgl2`` shader on a WebGL2
-  canvas, with mouse orbit, wheel zoom, resizing and a frame loop.
+  canvas, with mouse orbit, wheel zoom, resizing and a frame loop; given an
+  animation's table (``animation_table``, ``sdfc.scene.Animation.page_frames``)
+  it plays the animation.
 
 All targets share the tracer of ``shaders/trace.frag``, so they draw the same
 picture as ``Scene.render``.  ``shaders`` gives the complete shaders a target
@@ -25,7 +27,9 @@ import html as html_text
 import json
 import math
 import re
+from collections.abc import Sequence
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 
@@ -42,7 +46,8 @@ TARGET_HELP = {
     "glsl": "desktop GLSL 3.30 fragment shader with sdfc's uniform interface",
     "webgl2": "GLSL ES 3.00 fragment shader with sdfc's uniform interface",
     "shadertoy": "paste-ready code for Shadertoy's Image tab, every number baked in",
-    "html": "self-contained web page with a WebGL2 canvas (mouse orbit, wheel zoom)",
+    "html": "self-contained web page with a WebGL2 canvas (mouse orbit, wheel zoom; plays "
+            "animations)",
 }
 
 # What Shadertoy puts around the code of an Image tab, as far as a shader can
@@ -78,7 +83,23 @@ void main() {
 }
 """
 
+# The orbit of the pages and of the Shadertoy export, declared once: the
+# pages' JavaScript (shaders/common.js) and the Shadertoy code get these.
+ORBIT_LIMIT = 1.55  # radians: the eye stays within this of the horizon
+ORBIT_TURN = 2 * math.pi  # yaw of a drag across the view's height (Shadertoy: its width)
+ORBIT_TILT = math.pi  # pitch of a drag across the view's height
+ZOOM_RATE = 0.001  # the wheel: the distance times exp(ZOOM_RATE * deltaY)
+ZOOM_RANGE = (1e-3, 1e3)  # the page's zoom factor stays in this range
+
+# The uniforms a page sets itself (window size, orbit camera).
+PAGE_UNIFORMS = frozenset({"sdc_resolution", "sdc_cam_pos", "sdc_cam_right", "sdc_cam_up",
+                           "sdc_cam_forward"})
+# An animation longer than this is played from every k-th frame: a page
+# carries the uniforms of every frame it plays.
+PAGE_FRAMES = 240
+
 _UNSAFE_IN_COMMENT = re.compile(r"[^ -\[\]-~]")  # printable ASCII but the backslash
+_PLACEHOLDER = re.compile(r"@SDC_[A-Z_]+@")
 
 
 def comment_text(text: object, limit: int = 120) -> str:
@@ -138,6 +159,8 @@ def shadertoy(scene: Frame, name: str | None = None) -> str:
         "sdc_home_up": np.asarray(scene.camera.up, np.float32),
         "sdc_home_right": right, "sdc_home_cam_up": up, "sdc_home_forward": forward,
         "sdc_tan_half_fov": np.float32(math.tan(math.radians(scene.camera.fov) / 2)),
+        "sdc_orbit_limit": ORBIT_LIMIT, "sdc_orbit_turn": ORBIT_TURN,
+        "sdc_orbit_tilt": ORBIT_TILT,
     })
     for key, val in constants.items():  # through float32, as the uniforms would be
         if isinstance(val, np.ndarray | np.floating):
@@ -161,33 +184,30 @@ def shadertoy_harness(source: str) -> str:
 
 
 def html(scene: Frame, inline: bool = False, name: str | None = None,
-         fragment: str | None = None) -> str:
+         fragment: str | None = None, animation: dict[str, Any] | None = None) -> str:
     """One self-contained HTML page drawing ``scene`` with WebGL2.
 
     ``fragment`` replaces the page's fragment shader (default: the scene's
     ``webgl2`` shader); the page shows the compiler's log if it fails.  A
     scene with acceleration grids carries their table in the page (base64
-    float32), unless ``inline`` writes every child out."""
+    float32), unless ``inline`` writes every child out.  ``animation`` (an
+    ``animation_table`` of the frames of ``scene``'s animation) makes the
+    page play it in a loop."""
     if inline:
         scene = standalone(scene)
     fragment = compile(scene, "webgl2", inline) if fragment is None else fragment
     vertex = glsl.vertex("webgl2")
     u = frame_uniforms(scene, scene.settings)
-    cam = scene.camera
-    dynamic = {"sdc_resolution", "sdc_cam_pos", "sdc_cam_right", "sdc_cam_up",
-               "sdc_cam_forward"}
+    dynamic = set(PAGE_UNIFORMS)
     if inline:
         dynamic.add("sdc_p")
+        if animation and any("sdc_p" in f["uniforms"] for f in animation["frames"]):
+            raise UsageError("an animation that moves the scene's numbers cannot play with "
+                             "them baked in (inline): export it without --inline")
     config = {
-        "uniforms": {k: _json_value(v) for k, v in u.items() if k not in dynamic},
-        "camera": {
-            "eye": _json_value(u["sdc_cam_pos"]), "target": _json_value(cam.target),
-            "up": _json_value(cam.up), "right": _json_value(u["sdc_cam_right"]),
-            "cam_up": _json_value(u["sdc_cam_up"]),
-            "forward": _json_value(u["sdc_cam_forward"]),
-            "tan_half_fov": math.tan(math.radians(cam.fov) / 2),
-        },
-        "animated": False,
+        "uniforms": {k: json_value(v) for k, v in u.items() if k not in dynamic},
+        "camera": page_camera(scene, u),
+        "animation": animation,
     }
     if scene.program.table is not None:
         rows, width, _ = scene.program.table.shape
@@ -197,12 +217,64 @@ def html(scene: Frame, inline: bool = False, name: str | None = None,
         if "</" in text:
             raise UsageError(f"the {label} shader cannot go in a page: it contains '</'")
     title = f"{comment_text(name)} (sdfc)" if name else "sdfc scene"
-    page = glsl.shader_file("page.html")
-    for key, text in (("@SDC_TITLE@", html_text.escape(title)), ("@SDC_VERTEX@", vertex.strip()),
-                      ("@SDC_FRAGMENT@", fragment.strip()),
-                      ("@SDC_CONFIG@", json.dumps(config, separators=(",", ":")))):
-        page = page.replace(key, text)
-    return page
+    return fill(glsl.shader_file("page.html"), {
+        "@SDC_TITLE@": html_text.escape(title), "@SDC_VERTEX@": vertex.strip(),
+        "@SDC_FRAGMENT@": fragment.strip(), "@SDC_COMMON_JS@": common_script(),
+        "@SDC_CONFIG@": json.dumps(config, separators=(",", ":"), allow_nan=False)})
+
+
+def fill(template: str, values: dict[str, str]) -> str:
+    """``template`` with each ``@SDC_NAME@`` in ``values`` replaced, in one
+    pass (so a value holding a placeholder's name stays as it is)."""
+    return _PLACEHOLDER.sub(lambda m: values.get(m.group(0), m.group(0)), template)
+
+
+def orbit_numbers() -> dict[str, float]:
+    """The orbit's numbers as shaders/common.js reads them (its ``ORBIT``)."""
+    return {"limit": ORBIT_LIMIT, "turn": ORBIT_TURN, "tilt": ORBIT_TILT,
+            "zoom_rate": ZOOM_RATE, "zoom_min": ZOOM_RANGE[0], "zoom_max": ZOOM_RANGE[1]}
+
+
+def common_script() -> str:
+    """The JavaScript both pages share (shaders/common.js: the orbit camera
+    and the frame an animation shows), its numbers filled in from here."""
+    return fill(glsl.shader_file("common.js"),
+                {"@SDC_ORBIT@": json.dumps(orbit_numbers())}).rstrip("\n")
+
+
+def page_camera(scene: Frame, u: dict[str, Any]) -> dict[str, Any]:
+    """The camera of ``scene`` as a page orbits it: eye, target and up, the
+    camera uniforms ``u`` (``frame_uniforms``) hold for it, tan(fov / 2)."""
+    cam = scene.camera
+    return {"eye": json_value(u["sdc_cam_pos"]), "target": json_value(cam.target),
+            "up": json_value(cam.up), "right": json_value(u["sdc_cam_right"]),
+            "cam_up": json_value(u["sdc_cam_up"]), "forward": json_value(u["sdc_cam_forward"]),
+            "tan_half_fov": math.tan(math.radians(cam.fov) / 2)}
+
+
+def animation_table(rows: Sequence[tuple[float, Frame]], fps: float,
+                    duration: float) -> dict[str, Any]:
+    """What a page plays: ``rows`` (time, frame) of an animation whose frames
+    all compile to the same code, shown ``fps`` a second in a loop (see
+    ``frame_index``).  Each frame carries the uniforms that move during the
+    animation and its camera (``page_camera``)."""
+    if not rows:
+        raise ValueError("an animation table needs at least one frame")
+    values = [(t, frame, frame_uniforms(frame, frame.settings)) for t, frame in rows]
+    first = values[0][2]
+    moving = sorted(k for k in first if k not in PAGE_UNIFORMS
+                    and any(not np.array_equal(np.asarray(u[k]), np.asarray(first[k]))
+                            for _, _, u in values))
+    return {"fps": float(fps), "duration": float(duration),
+            "frames": [{"time": float(t), "uniforms": {k: json_value(u[k]) for k in moving},
+                        "camera": page_camera(frame, u)} for t, frame, u in values]}
+
+
+def frame_index(table: dict[str, Any], seconds: float) -> int:
+    """The index in ``table["frames"]`` a page shows ``seconds`` after the
+    animation started (``frameIndex`` of shaders/common.js): each frame for
+    1 / fps seconds, in a loop; a frame's own time shows it despite rounding."""
+    return math.floor(seconds * table["fps"] + 1e-6) % len(table["frames"])
 
 
 def shaders(scene: Frame, target: str, inline: bool = False) -> list[tuple[str, str]]:
@@ -220,8 +292,8 @@ def shaders(scene: Frame, target: str, inline: bool = False) -> list[tuple[str, 
 
 def orbit_camera(camera: Camera, yaw: float, pitch: float, zoom: float = 1.0) -> Camera:
     """``camera`` turned ``yaw`` radians about its up vector around its target,
-    tilted ``pitch`` radians up (the elevation stays within about 89 degrees
-    of the horizon) and moved to ``zoom`` times its distance: the orbit of the
+    tilted ``pitch`` radians up (the elevation stays within ``ORBIT_LIMIT``,
+    about 89 degrees, of the horizon) and moved to ``zoom`` times its distance: the orbit of the
     ``shadertoy`` and ``html`` exports."""
     target = np.asarray(camera.target, np.float64)
     up = np.asarray(camera.up, np.float64)
@@ -229,7 +301,8 @@ def orbit_camera(camera: Camera, yaw: float, pitch: float, zoom: float = 1.0) ->
     offset = np.asarray(camera.eye, np.float64) - target
     elevation = math.asin(min(max(float(offset @ up) / float(np.linalg.norm(offset)), -1.0),
                               1.0))
-    tilt = min(max(elevation + pitch, min(-1.55, elevation)), max(1.55, elevation)) - elevation
+    tilt = min(max(elevation + pitch, min(-ORBIT_LIMIT, elevation)),
+               max(ORBIT_LIMIT, elevation)) - elevation
     axis = np.cross(offset, up)
     offset = _rotate(offset, axis / np.linalg.norm(axis), tilt)
     offset = _rotate(offset, up, yaw)
@@ -285,9 +358,10 @@ def _shared_paths(root: Node) -> dict[bytes, str]:
     return out
 
 
-def _json_value(x: object) -> object:
-    """Numbers as float32 would hold them (what the uniforms receive)."""
-    if isinstance(x, int | np.integer) and not isinstance(x, bool):
+def json_value(x: object) -> object:
+    """Numbers as float32 holds them (what the uniforms receive), integers
+    (and booleans) as integers: the JSON a page sets its uniforms from."""
+    if isinstance(x, bool | int | np.integer):
         return int(x)
     arr = np.asarray(x, np.float32).astype(np.float64)
     return arr.tolist() if arr.ndim else float(arr)

@@ -18,21 +18,14 @@ import warnings
 from functools import cache
 from typing import Any
 
-import numpy as np
-
 from ..compiler.interface import frame_uniforms
 from ..core.errors import SdfcError, one_line
 from ..frontend.sceneio import parse
 from ..frontend.schema import schema as scene_schema
+from ..glsl import export
 from ..scene import Animation, Scene
 from . import jsontext
 
-# The uniforms the page sets itself (window size, orbit camera).
-PAGE_UNIFORMS = frozenset({"sdc_resolution", "sdc_cam_pos", "sdc_cam_right", "sdc_cam_up",
-                           "sdc_cam_forward"})
-# An animation longer than this is played from every k-th frame: the page
-# carries every frame's uniforms.
-MAX_FRAMES = 240
 TRACERS = ("march", "sphere", "enhanced", "segment")
 SHADINGS = ("color", "curvature")
 # Render fields the view itself decides (size, sampling) or offers as view options.
@@ -73,7 +66,7 @@ def build(text: str, source: str, edits: dict[str, Any] | None = None,
         anim = Animation(doc, source)
         scene = _with_options(anim.scene(0.0), options)
         fragment = scene.compile("webgl2")
-        frames = _frames(anim, options, fragment) if anim.animated else None
+        frames = anim.page_frames(lambda sc: _with_options(sc, options))
     out = scene_build(scene, fragment)
     out["animation"] = frames
     out["warnings"] = [one_line(str(w.message)) for w in caught][:5]
@@ -88,8 +81,9 @@ def scene_build(scene: Scene, fragment: str | None = None) -> dict[str, Any]:
     out: dict[str, Any] = {
         "hash": hashlib.sha256(fragment.encode()).hexdigest()[:20],
         "fragment": fragment,
-        "uniforms": {k: _plain(v) for k, v in u.items() if k not in PAGE_UNIFORMS},
-        "camera": _camera(scene, u),
+        "uniforms": {k: export.json_value(v) for k, v in u.items()
+                     if k not in export.PAGE_UNIFORMS},
+        "camera": export.page_camera(scene.frame, u),
         "table": None, "table_hash": None,
         "animation": None,
         "options": {"tracer": scene.settings.tracer, "shading": scene.settings.shading},
@@ -113,45 +107,6 @@ def _with_options(scene: Scene, options: dict[str, str]) -> Scene:
     if not changes:
         return scene
     return scene.replace(settings=scene.settings.replace(**changes))
-
-
-def _frames(anim: Animation, options: dict[str, str], fragment: str) -> dict[str, Any]:
-    """The uniforms and camera of each frame (those that change only)."""
-    numbers = list(anim.frames)
-    step = max(1, math.ceil(len(numbers) / MAX_FRAMES))
-    rows = []
-    for f in numbers[::step]:
-        scene = _with_options(anim.frame(f), options)
-        if scene.compile("webgl2") != fragment:
-            raise BuildError(f"{one_line(anim.source)}: frame {f} compiles to other code than "
-                             "frame 0 (sdfc view plays animations whose shape stays the same)")
-        u = frame_uniforms(scene, scene.settings)
-        rows.append((anim.time_of(f), u, _camera(scene, u)))
-    first = rows[0][1]
-    moving = sorted(k for k in first if k not in PAGE_UNIFORMS
-                    and any(not np.array_equal(np.asarray(r[1][k]), np.asarray(first[k]))
-                            for r in rows))
-    return {"fps": anim.fps / step, "duration": anim.duration,
-            "frames": [{"time": t, "uniforms": {k: _plain(u[k]) for k in moving},
-                        "camera": cam} for t, u, cam in rows]}
-
-
-def _camera(scene: Scene, u: dict[str, Any]) -> dict[str, Any]:
-    cam = scene.camera
-    return {"eye": _plain(u["sdc_cam_pos"]), "target": _plain(cam.target),
-            "up": _plain(cam.up), "right": _plain(u["sdc_cam_right"]),
-            "cam_up": _plain(u["sdc_cam_up"]), "forward": _plain(u["sdc_cam_forward"]),
-            "tan_half_fov": math.tan(math.radians(cam.fov) / 2)}
-
-
-def _plain(x: Any) -> Any:
-    """Numbers as float32 holds them (what the uniforms receive), ints as ints."""
-    if isinstance(x, bool):
-        return int(x)
-    if isinstance(x, int | np.integer):
-        return int(x)
-    arr = np.asarray(x, np.float32).astype(np.float64)
-    return arr.tolist() if arr.ndim else float(arr)
 
 
 # ------------------------------------------------------------ the panel's controls

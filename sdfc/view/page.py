@@ -1,5 +1,6 @@
 """The live view's page: one self-contained HTML file (shaders/view.html)
-with the scene's build and the panel's controls in its script."""
+with the scene's build and the panel's controls in its script, and the
+JavaScript it shares with the html export (shaders/common.js)."""
 
 from __future__ import annotations
 
@@ -7,6 +8,8 @@ import html as html_text
 import json
 from pathlib import Path
 from typing import Any
+
+from ..glsl.export import common_script, fill
 
 # Where sdfc's shaders are: sdfc/shaders in a wheel, shaders/ in the repository.
 _HERE = Path(__file__).resolve().parent.parent
@@ -29,9 +32,8 @@ def page(state: dict[str, Any], title: str, token: str | None = None,
     ``error``): served by ``sdfc view`` when ``token`` is given (it then
     follows the server's updates), standalone otherwise."""
     config = {"live": token is not None, "token": token, "state": state, "panel": panel}
-    text = (SHADER_DIR / TEMPLATE).read_text()
     # No network: a standalone page may connect nowhere, a served one only home.
     csp = CSP.replace("@CONNECT@", "'self'" if token is not None else "'none'")
-    text = text.replace("@SDC_CSP@", html_text.escape(csp, quote=False))
-    text = text.replace("@SDC_TITLE@", html_text.escape(title))
-    return text.replace("@SDC_CONFIG@", script_json(config))
+    return fill((SHADER_DIR / TEMPLATE).read_text(), {
+        "@SDC_CSP@": html_text.escape(csp, quote=False), "@SDC_TITLE@": html_text.escape(title),
+        "@SDC_COMMON_JS@": common_script(), "@SDC_CONFIG@": script_json(config)})
