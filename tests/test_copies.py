@@ -2,8 +2,8 @@
 random inputs: the orbit camera (Python, GLSL), the axis-angle rotation
 (animation, transforms, exports' Python and GLSL), the curvature ramp
 (reference, outputs, GLSL).  The GLSL runs in a vertex shader on the EGL
-context and comes back by transform feedback; the page's JavaScript orbit is
-checked in chromium by tests/test_export.py."""
+context and comes back by transform feedback; the pages' JavaScript orbit
+(shaders/common.js) is checked in chromium by tests/test_export.py."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ import re
 import moderngl
 import numpy as np
 
-from sdfc.core import outputs
+from sdfc.core import outputs, shading
 from sdfc.core.ops.core import rotation
 from sdfc.cpu import reference
 from sdfc.frontend import animation
@@ -87,7 +87,7 @@ def test_orbit_camera_python_and_glsl_agree(gl_ready):
     rng = np.random.default_rng(RNG_SEED + 1)
     shadertoy = codegen.shader_file("shadertoy.frag")
     body = ("uniform vec3 sdc_home_eye;\nuniform vec3 sdc_home_target;\n"
-            "uniform vec3 sdc_home_up;\n"
+            "uniform vec3 sdc_home_up;\nuniform float sdc_orbit_limit;\n"
             + glsl_function(shadertoy, "vec3 sdc_rotate(")
             + glsl_function(shadertoy, "vec3 sdc_orbit(")
             + "in vec4 sdc_view;\n"
@@ -103,7 +103,8 @@ def test_orbit_camera_python_and_glsl_agree(gl_ready):
                       rng.uniform(0.2, 3, 64), np.zeros(64)]
         got = run_vertex(body, {"sdc_view": views}, {"sdc_home_eye": tuple(eye),
                                        "sdc_home_target": tuple(target),
-                                       "sdc_home_up": tuple(up)})
+                                       "sdc_home_up": tuple(up),
+                                       "sdc_orbit_limit": export.ORBIT_LIMIT})
         for view, gpu in zip(views, got, strict=True):
             want = np.array(export.orbit_camera(camera, *view[:3]).eye)
             # llvmpipe's asin, sin and cos in float32 are good to about 1e-4
@@ -126,3 +127,19 @@ def test_curvature_ramp_copies_agree(gl_ready):
     np.testing.assert_allclose(ref, gpu, atol=2e-6)
     np.testing.assert_allclose(out, ref, atol=2e-6)
     assert math.isclose(float(out[-2, 0]), 0.86, abs_tol=1e-5)  # convex end
+
+
+def test_relaxation_constants_are_declared_once():
+    """The enhanced tracer's over-relaxation grain and limit come from
+    sdfc/core/shading.py in both GLSL tracers and the numpy reference."""
+    code = codegen.shading_code()
+    steps = shading.RELAX_LIMIT / shading.RELAX_GRAIN
+    assert f"const float SDC_RELAX_STEPS = {codegen.value('float', steps)};" in code
+    assert f"const float SDC_RELAX_GRAIN = {codegen.value('float', shading.RELAX_GRAIN)};" in code
+    for name in codegen.TRACER_FILES.values():
+        text = codegen.shader_file(name)
+        rule = [line for line in text.splitlines() if "relax = min(sdc_relaxation" in line]
+        assert len(rule) == 1 and "SDC_RELAX_STEPS" in rule[0] and "SDC_RELAX_GRAIN" in rule[0]
+        assert not re.search(r"\b(32\.0|0\.0625)\b", re.sub(r"//[^\n]*", "", text)), name
+    assert reference.RELAX_STEPS == np.float32(steps)
+    assert reference.RELAX_GRAIN == np.float32(shading.RELAX_GRAIN)
