@@ -218,9 +218,9 @@ def test_blend_local_bound_holds_between_points_of_a_block(gl_ready):
 
 
 def test_leaf_values_are_the_field_at_every_leaf_corner(gl_ready):
-    """Each sample is evaluated by the leaf owning it; a scattered set of leaves
-    (most neighbours missing, batches cutting between them) still gets g at all
-    its corners."""
+    """Each sample is evaluated once, by the leaf owning it; a scattered set of
+    leaves (most neighbours missing, batches cutting between them) still gets g
+    at all its corners."""
     from sdfc.mesh.grid import LEAF, Stats, clipped, leaf_values, make_grid
 
     sc = _load(ROOT / "scenes" / "torus.json")
@@ -236,11 +236,8 @@ def test_leaf_values_are_the_field_at_every_leaf_corner(gl_ready):
     index = (leaves[:, None, None, None, :] + corner).reshape(-1, 3)
     want = clipped(grid, lambda p: sc.distance(p, "gl"))(grid.points(index))
     assert np.array_equal(got.ravel(), want)
-    # Each distinct sample of a batch once.
-    per_leaf = index.reshape(len(leaves), -1, 3)
-    distinct = sum(len(np.unique(per_leaf[i:i + 50].reshape(-1, 3), axis=0))
-                   for i in range(0, len(leaves), 50))
-    assert stats.evaluated == distinct
+    # Each distinct sample once, whatever the batches.
+    assert stats.evaluated == len(np.unique(index, axis=0))
 
 
 # ---------------------------------------------------------------- sharp features

@@ -36,6 +36,7 @@ from .grid import (
     active_leaves,
     leaf_values,
     make_grid,
+    sample_leaves,
     support_bound,
 )
 
@@ -129,9 +130,6 @@ def mesh(scene: Scene, resolution: float | None = None, cells: int | None = None
     if not len(leaves) and stats.pruned_inside and stats.pruned_outside:
         raise UnsoundBound("pruning dropped every block, some inside the surface and some "
                            "outside: the Lipschitz bound is too small")
-    keys = None
-    if prune:
-        keys = leaf_keys(grid, leaves)
     done = [0]
 
     def advance(n: int) -> None:
@@ -139,12 +137,13 @@ def mesh(scene: Scene, resolution: float | None = None, cells: int | None = None
         if progress:
             progress(done[0], len(leaves))
 
-    batches = leaf_values(grid, f, leaves, stats)
     if method == "marching-cubes":
-        vertices, faces = marching_cubes(grid, batches, keys, advance)
+        samples = sample_leaves(grid, f, leaves, stats)
+        vertices, faces = marching_cubes(grid, samples, prune, advance)
     else:
-        vertices, faces = dual_contouring(grid, batches, _clipped_gradient(scene, grid,
-                                                                            backend),
+        keys = leaf_keys(grid, leaves) if prune else None
+        vertices, faces = dual_contouring(grid, leaf_values(grid, f, leaves, stats),
+                                          _clipped_gradient(scene, grid, backend),
                                           keys, advance)
     rgb = _colors(scene, vertices, backend) if colors else None
     info = {"cells": tuple(int(x) for x in grid.n), "cell_size": grid.h,

@@ -9,12 +9,13 @@ dual-contouring vertex the cell it lies in.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
+from functools import cache
 
 import numpy as np
 
 from ..core.errors import SdfcError
 from . import tables
-from .grid import LEAF, Grid
+from .grid import BATCH_LEAVES, LEAF, Grid, Samples
 from .tables import CORNERS, EDGE_AXIS, EDGE_CORNERS
 
 # A crossing is kept this far (in edges) from the edge's ends, so that two crossings
@@ -42,16 +43,6 @@ def _corner_values(values: np.ndarray) -> np.ndarray:
 def _cases(corners: np.ndarray) -> np.ndarray:
     weights = (1 << np.arange(8, dtype=np.int64)).reshape(8, 1, 1, 1, 1)
     return ((corners < 0) * weights).sum(axis=0)
-
-
-def _leaf_cases(values: np.ndarray) -> np.ndarray:
-    """(leaves, LEAF, LEAF, LEAF) uint8 case numbers, from shifted views of the
-    inside mask (no copy of the corner values)."""
-    inside = (values < 0).view(np.uint8)
-    case = np.zeros((len(values), LEAF, LEAF, LEAF), np.uint8)
-    for c, (x, y, z) in enumerate(CORNERS.tolist()):
-        case |= inside[:, x:x + LEAF, y:y + LEAF, z:z + LEAF] << np.uint8(c)
-    return case
 
 
 def _check_faces(grid: Grid, origins: np.ndarray, values: np.ndarray,
@@ -100,74 +91,174 @@ _CELL = np.stack(np.meshgrid(*[np.arange(LEAF)] * 3, indexing="ij"), axis=-1).re
 _CELL_SAMPLE = (_CELL[:, 0] * _SIDE + _CELL[:, 1]) * _SIDE + _CELL[:, 2]
 
 
-def _edge_steps(grid: Grid) -> np.ndarray:
-    """Per local edge, its global id minus 3 x the sample id of its cell."""
-    start = CORNERS[EDGE_CORNERS[:, 0]]
-    return _sample_ids(grid, start) * 3 + EDGE_AXIS
+_CELLS = LEAF ** 3
+_CELL_BITS = _CELLS.bit_length() - 1  # a leaf's cells: a power of two
+_OWNED = _CELLS * 3  # edges a leaf owns: from each cell's corner 0 along each axis
 
 
-def marching_cubes(grid: Grid, batches: Iterable[tuple[np.ndarray, np.ndarray]],
-                   active: np.ndarray | None = None,
-                   progress: Callable[[int], None] | None = None
-                   ) -> tuple[np.ndarray, np.ndarray]:
+def _locate(offset: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For sample offsets (..., 3) from a leaf's origin, each in 0..LEAF: the
+    leaf owning the sample (an index into CHILDREN, the leaf itself or one
+    above it) and the sample's place among that leaf's LEAF^3 (C order)."""
+    return (offset // LEAF) @ np.array([4, 2, 1]), \
+        (offset % LEAF) @ np.array([LEAF * LEAF, LEAF, 1])
+
+
+# Local edge e of cell c starts at the cell's corner CORNERS[EDGE_CORNERS[e, 0]]
+# and is owned (numbered) by the cell there, in this leaf or one above it.
+_leaf, _place = _locate(_CELL[:, None, :] + CORNERS[EDGE_CORNERS[:, 0]][None])
+_EDGE_LEAF = _leaf.ravel()  # index c * 12 + e
+_EDGE_OWNED = (_place * 3 + EDGE_AXIS[None]).ravel()
+# The far end of the edge from cell c's corner 0 along axis a: index c * 3 + a.
+_END_LEAF, _END_PLACE = (x.ravel() for x in _locate(_CELL[:, None, :] + np.eye(3, dtype=int)))
+del _leaf, _place
+
+
+_SLOTS = 5  # triangles of a case at most (tables.COUNT.max())
+_LOW = [sum(1 << c for c in range(8) if not c >> a & 1) for a in range(3)]
+
+
+@cache
+def _case_tables() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Per case: its triangle count (uint8); which of the edges from corner 0
+    along x, y, z it crosses (corner 1 << axis on the other side of corner 0).
+    Per (case, cell), the leaf faces it shows mixed (see below).  And per (case, slot, cell)
+    the three corners of the triangle as (owning leaf's index in CHILDREN) << 8
+    | (the edge's place among that leaf's owned edges)."""
+    case = np.arange(256)
+    crossed = np.stack([((case >> (1 << a)) ^ case) & 1 for a in range(3)], axis=1)
+    # Bit a: the cell lies on its leaf's lower face along axis a and the case's
+    # face there is mixed; indexed by case * _CELLS + the cell's place.
+    low = sum(((case[:, None] & m != 0) & (case[:, None] & m != m)
+               & (_CELL[None, :, a] == 0)).astype(np.uint8) << a
+              for a, m in enumerate(_LOW)).reshape(-1)
+    tri = tables.TRIANGLES
+    assert tri.shape[1] == _SLOTS
+    edge = np.maximum(tri, 0)[:, :, None, :] + (np.arange(_CELLS) * 12)[None, None, :, None]
+    code = (_EDGE_LEAF[edge] << 8 | _EDGE_OWNED[edge]).astype(np.int16)
+    return (tables.COUNT.astype(np.uint8), crossed.astype(bool), low,
+            code.reshape(-1, 3))
+
+
+def _unsound(grid: Grid, origin: np.ndarray | None = None) -> UnsoundBound:
+    near = "" if origin is None else \
+        f" (near {', '.join(f'{x:.4g}' for x in grid.points(origin))})"
+    return UnsoundBound("the surface runs into a block that the scene's Lipschitz bound "
+                        f"proved empty{near}: the bound is too small")
+
+
+def _check_lower_faces(grid: Grid, samples: Samples, leaf: np.ndarray,
+                       low: np.ndarray) -> None:
+    """Raise UnsoundBound where the surface crosses a leaf's lower face into a leaf
+    that pruning dropped: a pruned leaf has one sign at all its samples, its
+    upper faces included.  (Crossing an upper face shows as a triangle with a
+    vertex owned by an inactive leaf.)  A leaf's face is mixed where the face
+    of one of its crossed cells on it is: ``leaf`` and ``low`` (bit a: such a
+    face along axis a) of the crossed cells."""
+    keys = samples.keys
+    for axis in range(3):
+        mixed = leaf[(low & np.uint8(1 << axis)) != 0]
+        if not len(mixed):
+            continue
+        below = keys[mixed] - samples.strides[axis]
+        pos = np.searchsorted(keys, below).clip(0, len(keys) - 1)
+        missing = (samples.leaves[mixed, axis] == 0) | (keys[pos] != below)
+        if missing.any():
+            raise _unsound(grid, samples.leaves[mixed[np.argmax(missing)]])
+
+
+def _leaf_cases(inside: np.ndarray) -> np.ndarray:
+    """(leaves, LEAF, LEAF, LEAF) uint8 case numbers from (leaves, LEAF + 1, ...)
+    inside flags: bit x + 2y + 4z is the corner at (x, y, z).  Combined along z,
+    y, then x on the flat array, where each is a fixed shift."""
+    flat = inside.reshape(-1)
+    t = flat[:-1] | flat[1:] << np.uint8(4)
+    t = t[:-_SIDE] | t[_SIDE:] << np.uint8(2)
+    out = np.empty(len(flat), np.uint8)
+    step = _SIDE * _SIDE
+    np.bitwise_or(t[:-step], t[step:] << np.uint8(1), out=out[:len(t) - step])
+    return out.reshape(inside.shape)[:, :LEAF, :LEAF, :LEAF]
+
+
+def marching_cubes(grid: Grid, samples: Samples, check: bool = True,
+                   progress: Callable[[int], None] | None = None,
+                   batch: int = BATCH_LEAVES) -> tuple[np.ndarray, np.ndarray]:
     """Vertices (float64) and triangles (int64, counter-clockwise seen from
-    outside) of the surface g = 0 over the leaves' cells.
+    outside) of the surface g = 0 over the cells of ``samples``' leaves.
 
-    A vertex is the grid edge it lies on (id 3 x start sample + axis), made once
-    by the cell whose corner 0 is the edge's start: that cell is crossed, so it
-    lies in a surviving leaf (the face check makes sure of it)."""
-    faces, ids, positions = [], [], []
-    total = 0
-    steps = _edge_steps(grid)
-    for origins, values in batches:
-        if active is not None:
-            _check_faces(grid, origins, values, active)
-        case = _leaf_cases(values).ravel()
-        crossing = np.flatnonzero((case != 0) & (case != 255))
-        case = case[crossing].astype(np.int64)
-        b, local = np.divmod(crossing, LEAF ** 3)
-        # Flat positions in the batch's values, where neighbours are fixed steps.
-        sample = b * _SIDE ** 3 + _CELL_SAMPLE[local]
-        flat_values = values.reshape(-1)
-        count = tables.COUNT[case]
-        total += int(count.sum())
-        if total > MAX_TRIANGLES:
+    A vertex is made once, by the cell whose corner 0 is the start of the grid
+    edge it lies on (that cell is crossed, so it lies in an active leaf).
+    Vertices are numbered leaf by leaf (in the leaves' order), then by cell and
+    axis, in a table over the edges the leaves own, so a triangle finds its
+    corners by arithmetic on its leaf's and the upper neighbours' places in the
+    table, without a search; triangles come leaf by leaf and cell by cell.
+    ``check``: raise UnsoundBound where the surface runs into a leaf that
+    pruning dropped."""
+    leaves, owners = samples.leaves, samples.owners
+    n = len(leaves)
+    count_of, crossed_of, low_of, corner_code = _case_tables()
+    inside = (samples.values < 0).view(np.uint8)
+    values = samples.values.reshape(-1)
+    # Per axis (1-D gathers are numpy's fast ones).
+    origins = [leaves[:, a].astype(np.float64) for a in range(3)]
+    cell_xyz = [_CELL[:, a].astype(np.float64) for a in range(3)]
+    # Vertex number of each owned edge the surface crosses (the rest unset).
+    number = np.empty(n * _OWNED, np.int32)
+    positions, crossing = [], []
+    vertices = triangles = 0
+    for start in range(0, n, batch):
+        case = _leaf_cases(samples.blocks(start, start + batch, inside)).reshape(-1)
+        cell = np.flatnonzero(count_of[case])
+        case = case[cell]
+        cell += start * _CELLS  # the leaf's index * _CELLS + the cell's place
+        leaf, place = cell >> _CELL_BITS, cell & (_CELLS - 1)
+        if check:
+            _check_lower_faces(grid, samples, leaf, low_of[(case.astype(np.int64) << _CELL_BITS)
+                                                           | place])
+        triangles += int(count_of[case].sum(dtype=np.int64))
+        if triangles > MAX_TRIANGLES:
             raise TooLarge(f"the mesh has more than the cap of {MAX_TRIANGLES:,} triangles; "
                            "use coarser cells or smaller bounds")
-        cell_ijk = origins[b] + _CELL[local]
-        cell_id = _sample_ids(grid, cell_ijk) * 3
-        cell = np.repeat(np.arange(len(case)), count)
-        slot = np.arange(len(cell)) - np.repeat(np.cumsum(count) - count, count)
-        faces.append(cell_id[cell][:, None] + steps[tables.TRIANGLES[case[cell], slot]])
-        v0 = flat_values[sample].astype(np.float64)
-        inside0 = (case & 1).astype(bool)
-        for axis in range(3):
-            # The edge from corner 0 along axis: crossed where corner 1 << axis
-            # is on the other side.
-            e = np.flatnonzero(inside0 != ((case >> (1 << axis)) & 1).astype(bool))
-            w0 = v0[e]
-            w1 = flat_values[sample[e] + _SIDE ** (2 - axis)].astype(np.float64)
-            t = np.clip(w0 / (w0 - w1), _END, 1 - _END)
-            pos = cell_ijk[e].astype(np.float64)
-            pos[:, axis] += t
-            ids.append(cell_id[e] + axis)
-            positions.append(grid.lo + pos * grid.h)
+        crossing.append((min(batch, n - start), leaf, place, case))
+        owned = np.flatnonzero(crossed_of[case])
+        owner, axis = owned // 3, owned % 3
+        edge = cell[owner] * 3 + axis
+        number[edge] = np.arange(vertices, vertices + len(edge), dtype=np.int32)
+        vertices += len(edge)
+        leaf, place = leaf[owner], place[owner]
+        end = place * 3 + axis
+        w0 = values[cell[owner]].astype(np.float64)
+        w1 = values[owners[leaf, _END_LEAF[end]] * _CELLS + _END_PLACE[end]].astype(np.float64)
+        t = np.clip(w0 / (w0 - w1), _END, 1 - _END)
+        pos = np.empty((len(edge), 3))
+        for a in range(3):
+            np.add(origins[a].take(leaf), cell_xyz[a].take(place), out=pos[:, a])
+        pos.reshape(-1)[np.arange(0, 3 * len(edge), 3) + axis] += t
+        pos *= grid.h
+        pos += grid.lo
+        positions.append(pos)
+    # Where each leaf's neighbours' owned edges start in ``number``.
+    base = owners.reshape(-1) * _OWNED
+    faces = []
+    for done, leaf, place, case in crossing:
+        count = count_of[case]
+        first = np.cumsum(count, dtype=np.int64) - count
+        # Row (case * _SLOTS + slot) * _CELLS + place of corner_code.
+        row = np.repeat(case.astype(np.int64) * (_SLOTS * _CELLS) + place - first * _CELLS,
+                        count)
+        row += np.arange(0, len(row) * _CELLS, _CELLS)
+        code = corner_code[row]
+        at = base[np.repeat(leaf * 8, count)[:, None] + (code >> 8)]
+        if at.size and at.max() >= n * _OWNED:  # a vertex in a leaf pruning dropped
+            bad = np.repeat(leaf, count)[np.argmax((at >= n * _OWNED).any(axis=1))]
+            raise _unsound(grid, leaves[bad] if check else None)
+        at += code & 0xFF
+        faces.append(number[at])
         if progress:
-            progress(len(origins))
-    if not faces:
+            progress(done)
+    if not vertices:
         return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
-    all_ids = np.concatenate(ids)
-    order = np.argsort(all_ids)
-    unique = all_ids[order]
-    vertices = np.concatenate(positions)[order]
-    tri_ids = np.concatenate(faces)
-    tri = np.searchsorted(unique, tri_ids)
-    found = tri < len(unique)
-    found[found] = unique[tri[found]] == tri_ids[found]
-    if not found.all():
-        raise UnsoundBound("the surface runs into a block that the scene's Lipschitz bound "
-                           "proved empty: the bound is too small")
-    return vertices, tri
+    return np.concatenate(positions), np.concatenate(faces, dtype=np.int64)
 
 
 # Quad around an edge along axis a: the cells at these offsets (in the two other

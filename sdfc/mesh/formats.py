@@ -152,7 +152,7 @@ class Mesh:
             raise UsageError(f"unknown mesh format {fmt!r}; expected one of "
                              f"{', '.join(FORMATS.values())}")
         if fmt == "stl":
-            return self._stl()
+            return self._stl().tobytes()
         tm = self.to_trimesh()
         if fmt == "obj":
             data = tm.export(file_type="obj", include_normals=True,
@@ -161,25 +161,40 @@ class Mesh:
             data = tm.export(file_type=fmt)
         return data.encode("utf-8") if isinstance(data, str) else bytes(data)
 
-    def _stl(self) -> bytes:
-        """Binary STL: an 80-byte header, the count, then per triangle its unit
-        normal, three corners (float32) and a zero attribute word.  Written from
-        the arrays directly: trimesh's writer first builds normals per vertex,
-        which STL has no room for, and takes longer than the mesh itself."""
-        p = self.vertices[self.faces]
-        n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
-        norm = np.linalg.norm(n, axis=1, keepdims=True)
-        n = np.divide(n, norm, out=np.zeros_like(n), where=norm > 0)
-        rec = np.zeros(len(p), np.dtype([("normal", "<f4", 3), ("corners", "<f4", (3, 3)),
-                                         ("attr", "<u2")]))
-        rec["normal"] = n
-        rec["corners"] = p
-        header = b"sdfc binary STL".ljust(80, b" ")
-        return header + np.uint32(len(p)).tobytes() + rec.tobytes()
+    def _stl(self) -> np.ndarray:
+        """Binary STL as one uint8 array: an 80-byte header, the count, then per
+        triangle its unit normal, three corners (float32) and a zero attribute
+        word.  Written from the arrays directly: trimesh's writer first builds
+        normals per vertex, which STL has no room for, and takes longer than the
+        mesh itself.  Gathers and arithmetic go column by column (1-D, numpy's
+        fast paths), into an aligned body copied once into the 50-byte records."""
+        count = len(self.faces)
+        out = np.empty(84 + 50 * count, np.uint8)
+        out[:80] = np.frombuffer(b"sdfc binary STL".ljust(80, b" "), np.uint8)
+        out[80:84] = np.frombuffer(np.uint32(count).tobytes(), np.uint8)
+        body = np.empty((count, 12), np.float32)  # normal, then the three corners
+        columns = [np.ascontiguousarray(x) for x in self.vertices.T]
+        corner = [self.faces[:, k] for k in range(3)]
+        p = [[columns[a].take(corner[k]) for a in range(3)] for k in range(3)]
+        for k in range(3):
+            for a in range(3):
+                body[:, 3 + 3 * k + a] = p[k][a]
+        u = [p[1][a] - p[0][a] for a in range(3)]
+        w = [p[2][a] - p[0][a] for a in range(3)]
+        n = [u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]]
+        norm = np.sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2])
+        scale = np.divide(1.0, norm, out=np.zeros_like(norm), where=norm > 0)
+        for a in range(3):
+            body[:, a] = n[a] * scale
+        records = out[84:].reshape(count, 50)
+        records[:, :48] = body.view(np.uint8)
+        records[:, 48:] = 0
+        return out
 
     def save(self, path: str | os.PathLike) -> None:
         """Write the mesh to ``path``, in the format its extension names (.stl,
         .obj, .ply, .glb), atomically."""
         fmt = file_format(path)
         files.check_output(path)
-        files.write_bytes(path, self.encode(fmt))
+        # STL straight from its array: no bytes copy of the whole file.
+        files.write_bytes(path, memoryview(self._stl()) if fmt == "stl" else self.encode(fmt))

@@ -27,7 +27,7 @@ from ..core.errors import UsageError
 
 LEAF = 4  # cells along a leaf block's side
 TOP = 64  # cells along a block's side at the first pruning level
-BATCH_LEAVES = 8192  # leaves evaluated together (under a million points)
+BATCH_LEAVES = 2 ** 19 // LEAF ** 3  # leaves evaluated together (under a million points)
 
 # Caps, checked before any evaluation (see the README's "Meshes").
 MAX_SIDE = 4096  # cells along any side of the grid
@@ -248,76 +248,166 @@ _REGION = np.array([sum(1 << b for b, ijk in enumerate(_OWN.tolist())
 _BITS = np.arange(LEAF ** 3, dtype=np.uint64)
 
 
-def leaf_values(grid: Grid, f: Field, leaves: np.ndarray, stats: Stats,
-                batch: int = BATCH_LEAVES) -> Iterator[tuple[np.ndarray, np.ndarray]]:
-    """For batches of leaves (x-major, as ``active_leaves`` gives them): their
-    origins and g = max(f, clip box) at their (LEAF + 1)^3 samples, shape (leaves,
-    LEAF + 1, LEAF + 1, LEAF + 1).
+# _WANTED[code]: the owned samples of a leaf that the leaves at offsets -CHILDREN[d]
+# need, for the d set in ``code`` (an upper neighbour of active leaves that is
+# not active itself needs only some of its first layers).
+_WANTED = ((np.array([np.bitwise_or.reduce(_REGION[[d for d in range(8) if code >> d & 1]])
+                       for code in range(256)], dtype=np.uint64)[:, None] >> _BITS)
+           & np.uint64(1)).astype(bool)
+CHUNK = 2 ** 20  # points per call of the field (bounds the GL buffers)
 
-    Each sample is owned by one leaf (see _REGION), so a batch evaluates every
-    sample it needs once, without sorting sample indices: the owned samples of
-    its leaves, and those of the leaves above them that its faces reach."""
-    clip_axes = _clip_axes(grid)
-    # Tables run a leaf past the grid: the owners above the last leaves.
-    coord_axes = [(grid.lo[a] + np.arange(grid.n[a] + LEAF + 1) * grid.h).astype(np.float32)
-                  for a in range(3)]
-    leaf_dims = np.array(grid.n) // LEAF + 1  # one more: the neighbours above
-    strides = np.array([leaf_dims[1] * leaf_dims[2], leaf_dims[2], 1])
-    step = CHILDREN @ strides
-    for start in range(0, len(leaves), batch):
-        origins = leaves[start:start + batch]
-        keys = (origins // LEAF) @ strides
-        need = (keys[:, None] + step[None]).ravel()
-        owners, inverse = np.unique(need, return_inverse=True)
-        masks = np.zeros(len(owners), np.uint64)
-        np.bitwise_or.at(masks, inverse, np.tile(_REGION, len(origins)))
-        wanted = ((masks[:, None] >> _BITS) & np.uint64(1)).astype(bool)
-        wanted = wanted.reshape(-1, LEAF, LEAF, LEAF)
-        owner_ijk = np.stack([owners // strides[0], owners // strides[1] % leaf_dims[1],
-                              owners % leaf_dims[2]], axis=-1) * LEAF
-        values = np.zeros(wanted.shape, np.float32)
-        values[wanted] = _owned_values(f, owner_ijk, wanted, clip_axes, coord_axes)
-        stats.evaluated += int(np.count_nonzero(wanted))
-        at = inverse.reshape(len(origins), len(CHILDREN))
-        out = np.empty((len(origins), _SIDE, _SIDE, _SIDE), np.float32)
-        for d, (dx, dy, dz) in enumerate(CHILDREN.tolist()):
-            # Offset d fills the block of corners with index LEAF along its axes.
+
+@dataclass(frozen=True)
+class Samples:
+    """g = max(f, clip box) at every corner of the cells of a set of leaves, each
+    sample evaluated once.  ``values[k]`` are the LEAF^3 samples owner k owns
+    (its origin + 0..LEAF-1 along each axis): owners 0..len(leaves)-1 are the
+    leaves themselves, in order, the rest the inactive leaves above them that
+    they reach into (only the samples those need are set).  ``owners[i, d]`` is
+    the owner at ``leaves[i] + CHILDREN[d] * LEAF``; ``keys`` the leaves' linear
+    ids (sorted)."""
+
+    leaves: np.ndarray
+    keys: np.ndarray
+    owners: np.ndarray
+    values: np.ndarray
+    strides: np.ndarray
+
+    def blocks(self, start: int, stop: int, data: np.ndarray | None = None) -> np.ndarray:
+        """g at the (LEAF + 1)^3 corners of leaves start..stop-1, or whatever
+        ``data`` (shaped and ordered like ``values``) holds there."""
+        data = self.values if data is None else data
+        stop = min(stop, len(self.leaves))
+        own = self.owners[start:stop]
+        out = np.empty((len(own), _SIDE, _SIDE, _SIDE), data.dtype)
+        out[:, :LEAF, :LEAF, :LEAF] = data[start:stop]
+        for d, (dx, dy, dz) in enumerate(CHILDREN.tolist()[1:], start=1):
+            # Offset d fills the corners with index LEAF along its axes.
             sx = slice(0, 1) if dx else slice(0, LEAF)
             sy = slice(0, 1) if dy else slice(0, LEAF)
             sz = slice(0, 1) if dz else slice(0, LEAF)
             tx = slice(LEAF, _SIDE) if dx else slice(0, LEAF)
             ty = slice(LEAF, _SIDE) if dy else slice(0, LEAF)
             tz = slice(LEAF, _SIDE) if dz else slice(0, LEAF)
-            out[:, tx, ty, tz] = values[at[:, d], sx, sy, sz]
-        yield origins, out
+            out[:, tx, ty, tz] = data[own[:, d], sx, sy, sz]
+        return out
 
 
-def _clip_axes(grid: Grid) -> list[np.ndarray]:
-    """Per axis, |x - centre| - half extent at every sample index (the clip box's
-    distance is a function of these three)."""
-    centre = (grid.clip_lo + grid.clip_hi) / 2
-    half = (grid.clip_hi - grid.clip_lo) / 2
-    return [np.abs(grid.lo[a] + np.arange(grid.n[a] + LEAF + 1) * grid.h - centre[a])
-            - half[a] for a in range(3)]
+def sample_leaves(grid: Grid, f: Field, leaves: np.ndarray, stats: Stats) -> Samples:
+    """Evaluate g at the samples of ``leaves`` (x-major, as ``active_leaves`` gives
+    them): each sample is owned by one leaf (see _REGION), so every sample
+    needed is evaluated once, and without sorting sample indices: all owned
+    samples of the leaves, and those of the inactive leaves above them that
+    their faces reach."""
+    leaf_dims = np.array(grid.n) // LEAF + 1  # one more: the neighbours above
+    strides = np.array([leaf_dims[1] * leaf_dims[2], leaf_dims[2], 1])
+    n = len(leaves)
+    keys = (leaves // LEAF) @ strides  # sorted: leaves are x-major
+    need = keys[:, None] + CHILDREN @ strides  # (n, 8)
+    pos = np.searchsorted(keys, need).clip(0, max(n - 1, 0))
+    found = keys[pos] == need if n else np.zeros(need.shape, bool)
+    owners = pos
+    missing = ~found
+    extra, inverse = np.unique(need[missing], return_inverse=True)
+    owners[missing] = n + inverse
+    # Which offsets reach each extra owner: one leaf per offset, so the sum of
+    # the distinct bits is their OR.
+    reach = np.broadcast_to(1 << np.arange(8), need.shape)[missing]
+    code = np.bincount(inverse, reach, len(extra)).astype(np.uint8)
+    wanted = _WANTED[code].reshape(-1, LEAF, LEAF, LEAF)
+    extra_ijk = np.stack([extra // strides[0], extra // strides[1] % leaf_dims[1],
+                          extra % leaf_dims[2]], axis=-1) * LEAF
+
+    tables = _Tables(grid)
+    values = np.empty((n + len(extra), LEAF, LEAF, LEAF), np.float32)
+    values[:n] = _evaluate(f, tables.points(leaves).reshape(-1, 3)).reshape(-1, LEAF, LEAF,
+                                                                            LEAF)
+    # Samples no leaf needs: +inf, so they take no part in the clip test below.
+    rest = values[n:].reshape(-1)
+    rest[...] = np.inf
+    at = np.flatnonzero(wanted)
+    rest[at] = _evaluate(f, tables.sample_points(extra_ijk, at))
+    tables.clip(values, np.concatenate([leaves, extra_ijk]))
+    stats.evaluated += n * LEAF ** 3 + len(at)
+    return Samples(leaves, keys, owners, values, strides)
 
 
-def _owned_values(f: Field, owner_ijk: np.ndarray, wanted: np.ndarray,
-                  clip_axes: list[np.ndarray], coord_axes: list[np.ndarray]) -> np.ndarray:
-    """g at the wanted samples of leaves with origins ``owner_ijk``: points and the
-    clip box's distance built by broadcasting per-axis tables over each leaf's
-    LEAF^3 samples (no index arithmetic per sample), then the wanted ones kept."""
-    if not wanted.any():
-        return np.zeros(0, np.float32)
-    shapes = [(-1, LEAF, 1, 1), (-1, 1, LEAF, 1), (-1, 1, 1, LEAF)]
-    points = np.empty(wanted.shape + (3,), np.float32)
-    q = []
-    for a in range(3):
-        index = owner_ijk[:, a, None] + np.arange(LEAF)
-        # float32(lo + i h), the value grid.points rounds to.
-        points[..., a] = coord_axes[a][index].reshape(shapes[a])
-        q.append(clip_axes[a][index].reshape(shapes[a]))
-    inside = np.minimum(np.maximum(np.maximum(q[0], q[1]), q[2]), 0.0)
-    out = [np.maximum(x, 0.0) for x in q]
-    box = np.sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2]) + inside
-    values = np.asarray(f(points[wanted]), dtype=np.float32)
-    return np.maximum(values, box[wanted].astype(np.float32))
+def leaf_values(grid: Grid, f: Field, leaves: np.ndarray, stats: Stats,
+                batch: int = BATCH_LEAVES) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+    """For batches of leaves (x-major, as ``active_leaves`` gives them): their
+    origins and g = max(f, clip box) at their (LEAF + 1)^3 samples, shape (leaves,
+    LEAF + 1, LEAF + 1, LEAF + 1); the field is evaluated (by ``sample_leaves``)
+    when the first batch is asked for."""
+    samples = sample_leaves(grid, f, leaves, stats)
+    for start in range(0, len(leaves), batch):
+        yield leaves[start:start + batch], samples.blocks(start, start + batch)
+
+
+def _evaluate(f: Field, points: np.ndarray) -> np.ndarray:
+    out = np.empty(len(points), np.float32)
+    for start in range(0, len(points), CHUNK):
+        out[start:start + CHUNK] = f(points[start:start + CHUNK])
+    return out
+
+
+class _Tables:
+    """Per-axis tables over every sample index (a leaf past the grid: the owners
+    above the last leaves), from which points and the clip box's distance are
+    built by broadcasting over each leaf's LEAF^3 samples."""
+
+    _SHAPES = ((-1, LEAF, 1, 1), (-1, 1, LEAF, 1), (-1, 1, 1, LEAF))
+
+    def __init__(self, grid: Grid):
+        centre = (grid.clip_lo + grid.clip_hi) / 2
+        half = (grid.clip_hi - grid.clip_lo) / 2
+        self.coord, self.q = [], []
+        for a in range(3):
+            x = grid.lo[a] + np.arange(grid.n[a] + LEAF + 1) * grid.h
+            # float32(lo + i h), the value grid.points rounds to.
+            self.coord.append(x.astype(np.float32))
+            # |x - centre| - half extent: the clip box's distance is a function of
+            # these three (as grid.clip computes it).
+            self.q.append(np.abs(x - centre[a]) - half[a])
+
+    def points(self, origins: np.ndarray) -> np.ndarray:
+        """(leaves, LEAF, LEAF, LEAF, 3) float32 sample positions."""
+        out = np.empty((len(origins), LEAF, LEAF, LEAF, 3), np.float32)
+        for a in range(3):
+            index = origins[:, a, None] + np.arange(LEAF)
+            out[..., a] = self.coord[a][index].reshape(self._SHAPES[a])
+        return out
+
+    def sample_points(self, origins: np.ndarray, at: np.ndarray) -> np.ndarray:
+        """(len(at), 3) float32 positions of the samples ``at`` (flat indices into
+        (leaves, LEAF^3))."""
+        leaf, place = np.divmod(at, LEAF ** 3)
+        out = np.empty((len(at), 3), np.float32)
+        for a in range(3):
+            index = np.ascontiguousarray(origins[:, a]).take(leaf) + _OWN[:, a].take(place)
+            out[:, a] = self.coord[a].take(index)
+        return out
+
+    def clip(self, values: np.ndarray, origins: np.ndarray) -> None:
+        """values = max(values, clip box), in place, for leaves with these origins.
+
+        Inside the box its distance is max(qx, qy, qz), whose largest over a leaf is
+        at the leaf's corners (each q is convex).  Only leaves where that reaches
+        the smallest value, or with a sample outside the box, can change: those
+        take the exact distance (float64, as grid.clip), the rest are left alone."""
+        if not len(values):
+            return
+        first = [origins[:, a] for a in range(3)]
+        last = [x + LEAF - 1 for x in first]
+        top = np.maximum.reduce([np.maximum(self.q[a][first[a]], self.q[a][last[a]])
+                                 for a in range(3)])
+        low = values.reshape(len(values), LEAF ** 3).min(axis=1)
+        # float32 rounding keeps the order, so top below the float32 values is enough.
+        touch = np.flatnonzero((top >= 0) | (top.astype(np.float32) >= low))
+        if not len(touch):
+            return
+        q = [self.q[a][first[a][touch, None] + np.arange(LEAF)].reshape(self._SHAPES[a])
+             for a in range(3)]
+        inside = np.minimum(np.maximum(np.maximum(q[0], q[1]), q[2]), 0.0)
+        out = [np.maximum(x, 0.0) for x in q]
+        box = np.sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2]) + inside
+        values[touch] = np.maximum(values[touch], box.astype(np.float32))
