@@ -3,6 +3,7 @@ README example, and on sdfc's showcase and the 1,001-blob molecule.
 
     pip install sdf-fork          # or: pip install -e '.[bench]'
     python bench/bench_mesh.py [--runs 3] [--showcase-cells 1024] [--molecule-cells 512]
+    python bench/bench_mesh.py --readme-only    # the README example's rows alone
 
 Rows, all in one run:
 
@@ -164,6 +165,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--runs", type=int, default=3, help="timed runs of the README example")
     ap.add_argument("--showcase-cells", type=int, default=1024)
     ap.add_argument("--molecule-cells", type=int, default=512)
+    ap.add_argument("--readme-only", action="store_true",
+                    help="only the README example against fogleman/sdf (no showcase, molecule)")
     ap.add_argument("--case", help=argparse.SUPPRESS)
     ap.add_argument("--cells", type=int, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
@@ -176,8 +179,9 @@ def main(argv: list[str] | None = None) -> None:
     print(f"GL: {info['renderer']} ({info['version']}), {os.cpu_count()} CPUs"
           + ("" if fogleman else "; sdf-fork not installed: no fogleman/sdf rows"))
     rows = readme_rows(args.runs)
-    rows.append(case_row("showcase", args.showcase_cells))
-    rows.append(case_row("molecule", args.molecule_cells))
+    if not args.readme_only:
+        rows.append(case_row("showcase", args.showcase_cells))
+        rows.append(case_row("molecule", args.molecule_cells))
     print()
     print(table(rows))
     if fogleman:

@@ -173,6 +173,32 @@ def test_too_small_lipschitz_bound_is_caught(gl_ready):
 
 
 
+def test_marching_cubes_refuses_a_vertex_in_a_dropped_leaf(gl_ready):
+    """A triangle whose corner is owned by a leaf missing from the set (the surface
+    crossing an upper face into it) is refused, not joined to a wrong vertex;
+    with the face check on, the error says where."""
+    from sdfc.mesh.extract import marching_cubes
+    from sdfc.mesh.grid import LEAF, Stats, make_grid, sample_leaves
+
+    sc = sdfc.Scene(sdfc.sphere(1.0))
+    grid = make_grid(sc.bounds, cells=32, pad=True)
+    axes = [np.arange(0, x, LEAF) for x in grid.n]
+    every = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    def f(p):
+        return sc.distance(p, "gl")
+    full = marching_cubes(grid, sample_leaves(grid, f, every, Stats()), check=False)
+    assert len(full[1])
+    # Drop the leaf holding the surface point (1, 0, 0): the surface runs through it
+    # along y and z.
+    cell = np.floor((np.array([1.0, 0.0, 0.0]) - grid.lo) / grid.h).astype(int)
+    keep = ~np.all(every == cell // LEAF * LEAF, axis=1)
+    samples = sample_leaves(grid, f, every[keep], Stats())
+    with pytest.raises(UnsoundBound, match="too small"):
+        marching_cubes(grid, samples, check=False)
+    with pytest.raises(UnsoundBound, match="near"):
+        marching_cubes(grid, samples, check=True)
+
+
 def _blobs(count: int, seed: int, far_field: float = 0.0) -> sdfc.Scene:
     rng = np.random.default_rng(seed)
     blobs = [sdfc.blob(centre=tuple(rng.uniform(-2, 2, 3)), radius=float(rng.uniform(0.3, 0.7)))

@@ -122,20 +122,19 @@ _LOW = [sum(1 << c for c in range(8) if not c >> a & 1) for a in range(3)]
 def _case_tables() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Per case: its triangle count (uint8); which of the edges from corner 0
     along x, y, z it crosses (corner 1 << axis on the other side of corner 0).
-    Per (case, cell), the leaf faces it shows mixed (see below).  And per (case, slot, cell)
+    Per (case, cell), bit a: the cell lies on its leaf's lower face along axis a,
+    and the case's face there is mixed (so the leaf's face is).  And per (case, slot, cell)
     the three corners of the triangle as (owning leaf's index in CHILDREN) << 8
     | (the edge's place among that leaf's owned edges)."""
     case = np.arange(256)
     crossed = np.stack([((case >> (1 << a)) ^ case) & 1 for a in range(3)], axis=1)
-    # Bit a: the cell lies on its leaf's lower face along axis a and the case's
-    # face there is mixed; indexed by case * _CELLS + the cell's place.
     low = sum(((case[:, None] & m != 0) & (case[:, None] & m != m)
                & (_CELL[None, :, a] == 0)).astype(np.uint8) << a
               for a, m in enumerate(_LOW)).reshape(-1)
     tri = tables.TRIANGLES
     assert tri.shape[1] == _SLOTS
     edge = np.maximum(tri, 0)[:, :, None, :] + (np.arange(_CELLS) * 12)[None, None, :, None]
-    code = (_EDGE_LEAF[edge] << 8 | _EDGE_OWNED[edge]).astype(np.int16)
+    code = (_EDGE_LEAF[edge] << 8 | _EDGE_OWNED[edge]).astype(np.int32)
     return (tables.COUNT.astype(np.uint8), crossed.astype(bool), low,
             code.reshape(-1, 3))
 
@@ -147,24 +146,17 @@ def _unsound(grid: Grid, origin: np.ndarray | None = None) -> UnsoundBound:
                         f"proved empty{near}: the bound is too small")
 
 
-def _check_lower_faces(grid: Grid, samples: Samples, leaf: np.ndarray,
-                       low: np.ndarray) -> None:
-    """Raise UnsoundBound where the surface crosses a leaf's lower face into a leaf
-    that pruning dropped: a pruned leaf has one sign at all its samples, its
-    upper faces included.  (Crossing an upper face shows as a triangle with a
-    vertex owned by an inactive leaf.)  A leaf's face is mixed where the face
-    of one of its crossed cells on it is: ``leaf`` and ``low`` (bit a: such a
-    face along axis a) of the crossed cells."""
-    keys = samples.keys
+def _missing_below(samples: Samples) -> np.ndarray:
+    """Per leaf, bit a set where the leaf below it along axis a is not active
+    (pruned, or past the grid)."""
+    keys, n = samples.keys, len(samples.keys)
+    out = np.zeros(n, np.uint8)
     for axis in range(3):
-        mixed = leaf[(low & np.uint8(1 << axis)) != 0]
-        if not len(mixed):
-            continue
-        below = keys[mixed] - samples.strides[axis]
-        pos = np.searchsorted(keys, below).clip(0, len(keys) - 1)
-        missing = (samples.leaves[mixed, axis] == 0) | (keys[pos] != below)
-        if missing.any():
-            raise _unsound(grid, samples.leaves[mixed[np.argmax(missing)]])
+        below = keys - samples.strides[axis]
+        pos = np.searchsorted(keys, below).clip(0, max(n - 1, 0))
+        missing = (samples.leaves[:, axis] == 0) | (keys[pos] != below)
+        out |= missing.astype(np.uint8) << np.uint8(axis)
+    return out
 
 
 def _leaf_cases(inside: np.ndarray) -> np.ndarray:
@@ -202,6 +194,7 @@ def marching_cubes(grid: Grid, samples: Samples, check: bool = True,
     # Per axis (1-D gathers are numpy's fast ones).
     origins = [leaves[:, a].astype(np.float64) for a in range(3)]
     cell_xyz = [_CELL[:, a].astype(np.float64) for a in range(3)]
+    missing_below = _missing_below(samples) if check else None
     # Vertex number of each owned edge the surface crosses (the rest unset).
     number = np.empty(n * _OWNED, np.int32)
     positions, crossing = [], []
@@ -212,9 +205,14 @@ def marching_cubes(grid: Grid, samples: Samples, check: bool = True,
         case = case[cell]
         cell += start * _CELLS  # the leaf's index * _CELLS + the cell's place
         leaf, place = cell >> _CELL_BITS, cell & (_CELLS - 1)
-        if check:
-            _check_lower_faces(grid, samples, leaf, low_of[(case.astype(np.int64) << _CELL_BITS)
-                                                           | place])
+        # The surface crossing a leaf's lower face into a leaf that pruning
+        # dropped (a pruned leaf has one sign at all its samples, its upper faces
+        # included; crossing an upper face shows as a triangle with a vertex owned
+        # by an inactive leaf, below).
+        if check and len(cell):
+            bad = low_of[(case.astype(np.int64) << _CELL_BITS) | place] & missing_below[leaf]
+            if bad.any():
+                raise _unsound(grid, leaves[leaf[np.argmax(bad != 0)]])
         triangles += int(count_of[case].sum(dtype=np.int64))
         if triangles > MAX_TRIANGLES:
             raise TooLarge(f"the mesh has more than the cap of {MAX_TRIANGLES:,} triangles; "
@@ -248,7 +246,8 @@ def marching_cubes(grid: Grid, samples: Samples, check: bool = True,
                         count)
         row += np.arange(0, len(row) * _CELLS, _CELLS)
         code = corner_code[row]
-        at = base[np.repeat(leaf * 8, count)[:, None] + (code >> 8)]
+        at = np.repeat((leaf * 8).astype(np.int32), count)[:, None] + (code >> 8)
+        at = base[at]
         if at.size and at.max() >= n * _OWNED:  # a vertex in a leaf pruning dropped
             bad = np.repeat(leaf, count)[np.argmax((at >= n * _OWNED).any(axis=1))]
             raise _unsound(grid, leaves[bad] if check else None)

@@ -166,29 +166,36 @@ class Mesh:
         triangle its unit normal, three corners (float32) and a zero attribute
         word.  Written from the arrays directly: trimesh's writer first builds
         normals per vertex, which STL has no room for, and takes longer than the
-        mesh itself.  Gathers and arithmetic go column by column (1-D, numpy's
-        fast paths), into an aligned body copied once into the 50-byte records."""
+        mesh itself.  The normals are computed per coordinate (1-D gathers and
+        arithmetic, numpy's fast paths) in float64, as trimesh does."""
         count = len(self.faces)
-        out = np.empty(84 + 50 * count, np.uint8)
+        out = np.zeros(84 + 50 * count, np.uint8)  # fresh zero pages: the attribute words
         out[:80] = np.frombuffer(b"sdfc binary STL".ljust(80, b" "), np.uint8)
         out[80:84] = np.frombuffer(np.uint32(count).tobytes(), np.uint8)
-        body = np.empty((count, 12), np.float32)  # normal, then the three corners
-        columns = [np.ascontiguousarray(x) for x in self.vertices.T]
-        corner = [self.faces[:, k] for k in range(3)]
-        p = [[columns[a].take(corner[k]) for a in range(3)] for k in range(3)]
-        for k in range(3):
-            for a in range(3):
-                body[:, 3 + 3 * k + a] = p[k][a]
-        u = [p[1][a] - p[0][a] for a in range(3)]
-        w = [p[2][a] - p[0][a] for a in range(3)]
-        n = [u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]]
-        norm = np.sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2])
-        scale = np.divide(1.0, norm, out=np.zeros_like(norm), where=norm > 0)
-        for a in range(3):
-            body[:, a] = n[a] * scale
         records = out[84:].reshape(count, 50)
-        records[:, :48] = body.view(np.uint8)
-        records[:, 48:] = 0
+        vertices = np.ascontiguousarray(self.vertices, np.float64)
+        corners = np.take(vertices.astype(np.float32), self.faces.reshape(-1), axis=0)
+        records[:, 12:48] = corners.view(np.uint8).reshape(count, 36)
+        columns = np.ascontiguousarray(vertices.T)
+        faces = np.ascontiguousarray(self.faces.T)
+        # In place, in two (3, count) buffers and one (count,), reused: u, w, then n.
+        u, w = np.empty((2, 3, count))
+        tmp = np.empty(count)
+        for a in range(3):
+            p0 = columns[a].take(faces[0])
+            np.subtract(columns[a].take(faces[1]), p0, out=u[a])
+            np.subtract(columns[a].take(faces[2]), p0, out=w[a])
+        n = np.empty((3, count))
+        for a in range(3):  # n = u x w
+            b, c = (a + 1) % 3, (a + 2) % 3
+            np.multiply(u[b], w[c], out=n[a])
+            n[a] -= np.multiply(u[c], w[b], out=tmp)
+        norm = np.multiply(n[0], n[0], out=u[0])
+        norm += np.multiply(n[1], n[1], out=tmp)
+        norm += np.multiply(n[2], n[2], out=tmp)
+        np.sqrt(norm, out=norm)
+        np.divide(n, norm, out=n, where=norm > 0)
+        records[:, :12] = np.ascontiguousarray(n.T, np.float32).view(np.uint8)
         return out
 
     def save(self, path: str | os.PathLike) -> None:
