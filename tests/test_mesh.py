@@ -173,6 +173,32 @@ def test_too_small_lipschitz_bound_is_caught(gl_ready):
 
 
 
+def test_marching_cubes_refuses_a_vertex_in_a_dropped_leaf(gl_ready):
+    """A triangle whose corner is owned by a leaf missing from the set (the surface
+    crossing an upper face into it) is refused, not joined to a wrong vertex;
+    with the face check on, the error says where."""
+    from sdfc.mesh.extract import marching_cubes
+    from sdfc.mesh.grid import LEAF, Stats, make_grid, sample_leaves
+
+    sc = sdfc.Scene(sdfc.sphere(1.0))
+    grid = make_grid(sc.bounds, cells=32, pad=True)
+    axes = [np.arange(0, x, LEAF) for x in grid.n]
+    every = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    def f(p):
+        return sc.distance(p, "gl")
+    full = marching_cubes(grid, sample_leaves(grid, f, every, Stats()), check=False)
+    assert len(full[1])
+    # Drop the leaf holding the surface point (1, 0, 0): the surface runs through it
+    # along y and z.
+    cell = np.floor((np.array([1.0, 0.0, 0.0]) - grid.lo) / grid.h).astype(int)
+    keep = ~np.all(every == cell // LEAF * LEAF, axis=1)
+    samples = sample_leaves(grid, f, every[keep], Stats())
+    with pytest.raises(UnsoundBound, match="too small"):
+        marching_cubes(grid, samples, check=False)
+    with pytest.raises(UnsoundBound, match="near"):
+        marching_cubes(grid, samples, check=True)
+
+
 def _blobs(count: int, seed: int, far_field: float = 0.0) -> sdfc.Scene:
     rng = np.random.default_rng(seed)
     blobs = [sdfc.blob(centre=tuple(rng.uniform(-2, 2, 3)), radius=float(rng.uniform(0.3, 0.7)))
@@ -218,9 +244,9 @@ def test_blend_local_bound_holds_between_points_of_a_block(gl_ready):
 
 
 def test_leaf_values_are_the_field_at_every_leaf_corner(gl_ready):
-    """Each sample is evaluated by the leaf owning it; a scattered set of leaves
-    (most neighbours missing, batches cutting between them) still gets g at all
-    its corners."""
+    """Each sample is evaluated once, by the leaf owning it; a scattered set of
+    leaves (most neighbours missing, batches cutting between them) still gets g
+    at all its corners."""
     from sdfc.mesh.grid import LEAF, Stats, clipped, leaf_values, make_grid
 
     sc = _load(ROOT / "scenes" / "torus.json")
@@ -236,11 +262,8 @@ def test_leaf_values_are_the_field_at_every_leaf_corner(gl_ready):
     index = (leaves[:, None, None, None, :] + corner).reshape(-1, 3)
     want = clipped(grid, lambda p: sc.distance(p, "gl"))(grid.points(index))
     assert np.array_equal(got.ravel(), want)
-    # Each distinct sample of a batch once.
-    per_leaf = index.reshape(len(leaves), -1, 3)
-    distinct = sum(len(np.unique(per_leaf[i:i + 50].reshape(-1, 3), axis=0))
-                   for i in range(0, len(leaves), 50))
-    assert stats.evaluated == distinct
+    # Each distinct sample once, whatever the batches.
+    assert stats.evaluated == len(np.unique(index, axis=0))
 
 
 # ---------------------------------------------------------------- sharp features

@@ -152,7 +152,7 @@ class Mesh:
             raise UsageError(f"unknown mesh format {fmt!r}; expected one of "
                              f"{', '.join(FORMATS.values())}")
         if fmt == "stl":
-            return self._stl()
+            return self._stl().tobytes()
         tm = self.to_trimesh()
         if fmt == "obj":
             data = tm.export(file_type="obj", include_normals=True,
@@ -161,25 +161,47 @@ class Mesh:
             data = tm.export(file_type=fmt)
         return data.encode("utf-8") if isinstance(data, str) else bytes(data)
 
-    def _stl(self) -> bytes:
-        """Binary STL: an 80-byte header, the count, then per triangle its unit
-        normal, three corners (float32) and a zero attribute word.  Written from
-        the arrays directly: trimesh's writer first builds normals per vertex,
-        which STL has no room for, and takes longer than the mesh itself."""
-        p = self.vertices[self.faces]
-        n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
-        norm = np.linalg.norm(n, axis=1, keepdims=True)
-        n = np.divide(n, norm, out=np.zeros_like(n), where=norm > 0)
-        rec = np.zeros(len(p), np.dtype([("normal", "<f4", 3), ("corners", "<f4", (3, 3)),
-                                         ("attr", "<u2")]))
-        rec["normal"] = n
-        rec["corners"] = p
-        header = b"sdfc binary STL".ljust(80, b" ")
-        return header + np.uint32(len(p)).tobytes() + rec.tobytes()
+    def _stl(self) -> np.ndarray:
+        """Binary STL as one uint8 array: an 80-byte header, the count, then per
+        triangle its unit normal, three corners (float32) and a zero attribute
+        word.  Written from the arrays directly: trimesh's writer first builds
+        normals per vertex, which STL has no room for, and takes longer than the
+        mesh itself.  The normals are computed per coordinate (1-D gathers and
+        arithmetic, numpy's fast paths) in float64, as trimesh does."""
+        count = len(self.faces)
+        out = np.zeros(84 + 50 * count, np.uint8)  # fresh zero pages: the attribute words
+        out[:80] = np.frombuffer(b"sdfc binary STL".ljust(80, b" "), np.uint8)
+        out[80:84] = np.frombuffer(np.uint32(count).tobytes(), np.uint8)
+        records = out[84:].reshape(count, 50)
+        vertices = np.ascontiguousarray(self.vertices, np.float64)
+        corners = np.take(vertices.astype(np.float32), self.faces.reshape(-1), axis=0)
+        records[:, 12:48] = corners.view(np.uint8).reshape(count, 36)
+        columns = np.ascontiguousarray(vertices.T)
+        faces = np.ascontiguousarray(self.faces.T)
+        # In place, in two (3, count) buffers and one (count,), reused: u, w, then n.
+        u, w = np.empty((2, 3, count))
+        tmp = np.empty(count)
+        for a in range(3):
+            p0 = columns[a].take(faces[0])
+            np.subtract(columns[a].take(faces[1]), p0, out=u[a])
+            np.subtract(columns[a].take(faces[2]), p0, out=w[a])
+        n = np.empty((3, count))
+        for a in range(3):  # n = u x w
+            b, c = (a + 1) % 3, (a + 2) % 3
+            np.multiply(u[b], w[c], out=n[a])
+            n[a] -= np.multiply(u[c], w[b], out=tmp)
+        norm = np.multiply(n[0], n[0], out=u[0])
+        norm += np.multiply(n[1], n[1], out=tmp)
+        norm += np.multiply(n[2], n[2], out=tmp)
+        np.sqrt(norm, out=norm)
+        np.divide(n, norm, out=n, where=norm > 0)
+        records[:, :12] = np.ascontiguousarray(n.T, np.float32).view(np.uint8)
+        return out
 
     def save(self, path: str | os.PathLike) -> None:
         """Write the mesh to ``path``, in the format its extension names (.stl,
         .obj, .ply, .glb), atomically."""
         fmt = file_format(path)
         files.check_output(path)
-        files.write_bytes(path, self.encode(fmt))
+        # STL straight from its array: no bytes copy of the whole file.
+        files.write_bytes(path, memoryview(self._stl()) if fmt == "stl" else self.encode(fmt))
