@@ -147,11 +147,12 @@ def _bind_table(ctx: moderngl.Context, prog: moderngl.Program, prog_ir: Program)
     prog["sdc_table"].value = 0
 
 
-def evaluate(prog_ir: Program, points: np.ndarray) -> np.ndarray:
-    """Distance and colour at each point, computed by the generated GLSL."""
+def evaluate(prog_ir: Program, points: np.ndarray, inline: bool = False) -> np.ndarray:
+    """Distance and colour at each point, computed by the generated GLSL (with
+    ``inline``, the GLSL with the numbers baked in, as the exports write it)."""
     ctx = context()
-    prog = program(glsl.points_vertex(prog_ir), varyings=("sdc_value",))
-    if prog_ir.slots:
+    prog = program(glsl.points_vertex(prog_ir, inline=inline), varyings=("sdc_value",))
+    if prog_ir.slots and not inline:
         _set_uniforms(prog, {"sdc_p": prog_ir.values.astype(np.float32)})
     _bind_table(ctx, prog, prog_ir)
     pts = np.ascontiguousarray(points, dtype=np.float32)

@@ -25,7 +25,7 @@ from ..core import shading
 from ..core.ir import Function, Line, Program, Slot
 from ..core.literals import literal32
 from ..frontend.settings import SHADINGS, TRACERS
-from . import accel_glsl
+from . import accel_glsl, literal_forms
 
 # An installed wheel carries the helpers as sdfc/shaders; a checkout has them in
 # shaders/ beside the package.
@@ -148,7 +148,8 @@ def _expr(line: Line, inline: bool, dist: bool = False, base: int | None = None)
         return f"{call}.x" if dist and line.type == "dist" else call
     if line.op == "group_bound":  # accel_glsl.glsl_blend writes it beside the group
         return f"{line.callee}_bound({', '.join(a)})"
-    call = f"{line.helper}({', '.join(a + s)})"
+    call = (inline and literal_forms.form(line.helper, a, [x.value for x in line.slots])
+            or f"{line.helper}({', '.join(a + s)})")
     # The distance-only variant leaves a primitive's distance bare (sdc_leaf
     # adds the "no colour" of a distance value).
     return f"{line.wrap}({call})" if line.wrap and not (dist and line.wrap == "sdc_leaf") \
@@ -244,6 +245,7 @@ def scene_code(program: Program, inline: bool = False,
 
 
 _IDENT_RE = re.compile(r"\b[A-Za-z_]\w*")
+_COMMENT_RE = re.compile(r"//[^\n]*")
 # The first line of a function definition in a helper file: type, name and
 # "(" (a ";" before any "{" makes it a prototype).  Anything else at the top
 # level is always kept.
@@ -298,8 +300,9 @@ def helpers(used: set[str]) -> list[str]:
         if name in reached:
             continue
         reached.add(name)
-        for text in bodies[name]:
-            todo.extend(w for w in _IDENT_RE.findall(text) if w in bodies and w not in reached)
+        for text in bodies[name]:  # the code, not the comments above or in it
+            code = _COMMENT_RE.sub("", text)
+            todo.extend(w for w in _IDENT_RE.findall(code) if w in bodies and w not in reached)
     out = []
     for chunks in files:
         kept = [(fn, text) for fn, text in chunks if fn is None or fn in reached]
@@ -537,11 +540,11 @@ def vertex(target: str = "glsl") -> str:
     return HEADERS[target] + VERTEX_MAIN
 
 
-def points_vertex(program: Program, target: str = "glsl") -> str:
+def points_vertex(program: Program, target: str = "glsl", inline: bool = False) -> str:
     """A vertex shader that writes ``sdc_scene(sdc_point)`` to ``sdc_value``
-    (read back with transform feedback)."""
+    (read back with transform feedback); ``inline`` bakes the numbers in."""
     _check_target(target)
-    return "\n".join([HEADERS[target], scene_code(program, bound=False), POINTS_MAIN])
+    return "\n".join([HEADERS[target], scene_code(program, inline, bound=False), POINTS_MAIN])
 
 
 def _check_target(target: str) -> None:

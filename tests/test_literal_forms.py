@@ -1,0 +1,67 @@
+"""The literal forms of baked-in numbers (sdfc/glsl/literal_forms.py): the
+GLSL they write, and the field of a baked program against the uniform one
+and against numpy at the same points."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import SCENES, scene_ids
+
+import sdfc
+from sdfc import compare
+from sdfc.gl import runner as gl
+from sdfc.glsl import literal_forms
+
+
+def test_uniform_scale_is_one_multiply_and_add():
+    rows = [(2.0, 0.0, 0.0, 1.0), (0.0, 2.0, 0.0, -0.5), (0.0, 0.0, 2.0, 0.0)]
+    assert literal_forms.affine(["p"], rows) == "p * 2.0 + vec3(1.0, -0.5, 0.0)"
+
+
+def test_zero_entries_and_unit_factors_are_dropped():
+    rows = [(0.5, 0.0, -0.5, 0.0), (0.0, 1.0, 0.0, 0.25), (0.0, 0.0, -1.0, -3.0)]
+    assert literal_forms.affine(["q"], rows) == \
+        "vec3(0.5 * q.x - 0.5 * q.z, q.y + 0.25, -q.z - 3.0)"
+
+
+def test_full_matrix_keeps_the_helper():
+    rows = [(0.9, 0.1, 0.2, 0.0), (0.1, 0.8, 0.3, 0.0), (0.2, 0.3, 0.7, 1.0)]
+    assert literal_forms.affine(["p"], rows) is None
+    assert literal_forms.form("sdc_sphere", ["p"], [(1.0,)]) is None
+
+
+def test_planes_along_an_axis_read_one_component():
+    assert literal_forms.plane(["p"], [(0.0, 1.0, 0.0), (-1.0,)]) == "p.y + 1.0"
+    assert literal_forms.plane(["p"], [(0.0, 0.0, -1.0), (2.0,)]) == "-p.z - 2.0"
+    assert literal_forms.plane(["p"], [(0.6, 0.8, 0.0), (0.0,)]) is None
+
+
+def _uses_a_form(scene: sdfc.Scene) -> bool:
+    return any(line.helper in literal_forms.FORMS and line.slots
+               for fn in scene.program.functions for line in fn.lines)
+
+
+FORM_SCENES = [p for p in SCENES if _uses_a_form(sdfc.load(p))]
+
+
+def test_scene_files_exercise_every_form():
+    helpers = {line.helper for p in FORM_SCENES for fn in sdfc.load(p).program.functions
+               for line in fn.lines}
+    assert set(literal_forms.FORMS) <= helpers
+    shadertoy = sdfc.compile(sdfc.load(next(p for p in SCENES if p.stem == "showcase")),
+                             target="shadertoy")
+    assert "sdc_plane(" not in shadertoy.split("float sdc_dist(")[1].split("\n}\n")[0]
+
+
+@pytest.mark.parametrize("path", FORM_SCENES, ids=scene_ids(FORM_SCENES))
+def test_baked_field_equals_the_uniform_one(gl_ready, path):
+    scene = sdfc.load(path)
+    pts, size = compare.sample_points(scene, 4000, seed=3)
+    pts = pts.astype(np.float32)
+    baked = gl.evaluate(scene.program, pts, inline=True)[:, 0]
+    uniform = gl.evaluate(scene.program, pts)[:, 0]
+    ref = scene.evaluate(pts, backend="numpy")[:, 0]
+    # Only the order of a sum differs: a few float32 ulps of the scene's size.
+    assert np.max(np.abs(baked - uniform)) <= 4e-7 * max(size, 1.0) * 8
+    assert compare.compare_fields(baked, ref, size).ok
