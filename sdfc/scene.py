@@ -45,6 +45,9 @@ class Scene:
     settings: RenderSettings = field(default_factory=RenderSettings)
     # The file the scene came from (errors of rules checked while compiling name it).
     source: str | None = field(default=None, compare=False, repr=False)
+    # Digests of the nodes whose numbers an animation moves: the compiler folds no
+    # constant of theirs, so every frame has the same program (``Animation.scene``).
+    animated: frozenset[bytes] = field(default=frozenset(), compare=False, repr=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.root, Node):
@@ -64,13 +67,13 @@ class Scene:
     def program(self) -> Program:
         """The lowered, linearized scene (cached), large unions accelerated as
         the ``accel`` setting says."""
-        return compile_program(self.root, self.settings.accel, self.source)
+        return compile_program(self.root, self.settings.accel, self.source, self.animated)
 
     @property
     def frame(self) -> Frame:
         """What the runners and exports read: the tree, the program, the view."""
         return Frame(self.root, self.program, self.camera, self.lights, self.background,
-                     self.settings, self.source)
+                     self.settings, self.source, self.animated)
 
     @property
     def lipschitz(self) -> float:
@@ -205,7 +208,7 @@ class Scene:
     def replace(self, **changes: Any) -> Scene:
         """A copy with some of root, camera, lights, background, settings changed."""
         values = {k: getattr(self, k) for k in ("root", "camera", "lights", "background",
-                                                 "settings", "source")}
+                                                 "settings", "source", "animated")}
         values.update(changes)
         return Scene(**values)
 
@@ -259,9 +262,12 @@ class Animation(Timeline):
     def scene(self, time: float = 0.0) -> Scene:
         """The validated ``Scene`` at ``time``; errors name the file and the time."""
         try:
-            return _build(self.at(time), self.where(time))  # warnings name the file too
+            scene = _build(self.at(time), self.where(time))  # warnings name the file too
         except SceneError as exc:
             raise self.renamed(exc, time) from None
+        if not self.animated:
+            return scene
+        return scene.replace(animated=self.animated_nodes(scene.root))
 
     def frame(self, frame: int) -> Scene:
         """The validated ``Scene`` of frame number ``frame``."""

@@ -246,6 +246,20 @@ def test_structural_edit_sends_a_new_shader_and_keeps_the_camera(viewer, tmp_pat
     assert close_fraction(viewer.canvas(), before) < 0.95
 
 
+def test_numeric_edit_that_folds_a_node_relinks(viewer, tmp_path):
+    # A translation set to 0 folds away: another shader with its numbers in other
+    # slots, so the page must link it, not set the new numbers on the old one.
+    hash_before = viewer.data("sdcHash")
+    version = viewer.write(SCENE.replace('"offset": [1.2, 0, 0]', '"offset": [0, 0, 0]'))
+    viewer.wait_version(version)
+    assert viewer.data("sdcLinks") == "2" and viewer.data("sdcHash") != hash_before
+    assert close_fraction(viewer.canvas(), cli_render(viewer.path, tmp_path / "home.png")) >= 0.99
+    version = viewer.write(SCENE.replace('"offset": [1.2, 0, 0]', '"offset": [0.5, 0.3, 0]'))
+    viewer.wait_version(version)
+    assert viewer.data("sdcLinks") == "3" and viewer.data("sdcHash") == hash_before
+    assert close_fraction(viewer.canvas(), cli_render(viewer.path, tmp_path / "back.png")) >= 0.99
+
+
 def test_bad_edit_shows_the_located_error_over_the_last_picture(viewer):
     before = viewer.canvas()
     broken = SCENE.replace('"radius": 0.8,', '"radius": 0.8')

@@ -43,6 +43,7 @@ class Frame:
     background: Background
     settings: RenderSettings
     source: str | None = None
+    animated: frozenset[bytes] = frozenset()  # nodes whose numbers move (see fold.py)
 
     @property
     def lipschitz(self) -> float:
@@ -57,16 +58,17 @@ class Frame:
         out = dataclasses.replace(self, **changes)
         if "program" not in changes and out.settings.accel != self.settings.accel:
             out = dataclasses.replace(out, program=compile_program(out.root, out.settings.accel,
-                                                                   out.source))
+                                                                   out.source, out.animated))
         return out
 
 
-def compile_program(root: Node, accel_strategy: str = "auto",
-                    source: str | None = None) -> Program:
+def compile_program(root: Node, accel_strategy: str = "auto", source: str | None = None,
+                    animated: frozenset[bytes] = frozenset()) -> Program:
     """The lowered, linearized ``root``, large unions accelerated as
-    ``accel_strategy`` says; errors name ``source`` (the scene file)."""
+    ``accel_strategy`` says; errors name ``source`` (the scene file); no
+    constant of the ``animated`` nodes is folded."""
     try:
-        return linearize(lower(root), accel_strategy)
+        return linearize(lower(root, animated), accel_strategy)
     except SceneError as exc:
         if source and not exc.source:
             raise exc.with_source(source) from None

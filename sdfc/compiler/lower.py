@@ -3,9 +3,10 @@
 Lowering expands macro rows (a pyramid into half-spaces, a polyline into round
 cones), fuses every chain of affine transforms into one transform (a plain
 offset when the chain only translates, a 3x4 matrix otherwise, plus a distance
-factor, the smallest singular value, when it scales), turns node colours into
-``paint`` nodes, merges identical subtrees, and annotates each lowered node
-with its Lipschitz bound, exactness and bounding box from the operation table.
+factor, the smallest singular value, when it scales), folds constants (see
+``fold``: identity nodes, nested unions), turns node colours into ``paint``
+nodes, merges identical subtrees, and annotates each lowered node with its
+Lipschitz bound, exactness and bounding box from the operation table.
 It is a pure function of the tree and never recurses (expansions are lowered
 on their own, one level deep).
 """
@@ -14,6 +15,7 @@ from __future__ import annotations
 
 import hashlib
 import struct
+from collections.abc import Collection
 
 import numpy as np
 
@@ -22,6 +24,7 @@ from ..core.errors import SceneError
 from ..core.ir import KIND_OF_CATEGORY, LNode, Lowered
 from ..core.nodes import Node, build
 from ..core.ops import Box
+from .fold import Folder
 
 
 class _Interner:
@@ -44,43 +47,46 @@ class _Interner:
         return self.nodes[key]
 
 
-def lower(root: Node) -> Lowered:
-    """Lower a scene tree (pure; see the module docstring)."""
+def lower(root: Node, held: Collection[bytes] = frozenset(), fold: bool = True) -> Lowered:
+    """Lower a scene tree (pure; see the module docstring).  ``held``: digests of
+    the nodes whose numbers change over time, which no fold reads; ``fold``
+    False lowers without constant folding."""
     inexact: list[str] = []
-    low = _lower_tree(root, _Interner(), inexact, _first_paths(root))
+    low = _lower_tree(root, Folder(_Interner(), root, held, fold), inexact, _first_paths(root))
     return Lowered(low, root.count, len(root.unique()), _count(low), tuple(inexact))
 
 
 def lowered_nodes(root: Node) -> dict[bytes, LNode]:
     """The lowered node of every distinct subtree of ``root``, by its digest."""
     done: dict[bytes, LNode] = {}
-    _lower_tree(root, _Interner(), [], _first_paths(root), done)
+    _lower_tree(root, Folder(_Interner(), root), [], _first_paths(root), done)
     return done
 
 
-def _lower_tree(root: Node, intern: _Interner, inexact: list[str],
+def _lower_tree(root: Node, folder: Folder, inexact: list[str],
                 paths: dict[bytes, str], done: dict[bytes, LNode] | None = None) -> LNode:
     done = {} if done is None else done
     for node in root.unique():
         try:
-            low = _lower_node(node, [done[c.digest] for c in node.children], intern, inexact)
+            low = _lower_node(node, [done[c.digest] for c in node.children], folder, inexact)
         except SceneError as exc:  # a rule refused: name the node it belongs to
             where = paths.get(node.digest, "")
             raise SceneError(f"{where}/{exc.path.lstrip('/')}", exc.expected, exc.got,
                              show_got=exc.show_got) from None
         if node.color is not None:
-            low = intern(LNode("paint", "paint", (node.color,), (low,), lipschitz=low.lipschitz,
-                               exact=low.exact, bounds=low.bounds))
+            low = folder.intern(LNode("paint", "paint", (node.color,), (low,),
+                                      lipschitz=low.lipschitz, exact=low.exact,
+                                      bounds=low.bounds))
         done[node.digest] = low
     return done[root.digest]
 
 
-def _lower_node(node: Node, kids: list[LNode], intern: _Interner,
+def _lower_node(node: Node, kids: list[LNode], folder: Folder,
                 inexact: list[str]) -> LNode:
     spec = node.spec
     params = node.param_dict()
     if spec.expand is not None:
-        sub = _lower_tree(build(spec.expand(params, node.children)), intern, inexact, {})
+        sub = _lower_tree(build(spec.expand(params, node.children)), folder, inexact, {})
         low = LNode(sub.kind, sub.op, sub.args, sub.children, sub.scale,
                     lipschitz=spec.lipschitz(params, kids), exact=spec.exact(params, kids),
                     bounds=spec.bounds(params, kids), forward=sub.forward)
@@ -90,10 +96,11 @@ def _lower_node(node: Node, kids: list[LNode], intern: _Interner,
         low = LNode(KIND_OF_CATEGORY[spec.category], node.op, spec.shader_args(params, kids),
                     tuple(kids), lipschitz=spec.lipschitz(params, kids),
                     exact=spec.exact(params, kids), bounds=spec.bounds(params, kids))
+    low = folder(node, kids, low)
     if (spec.category != "field" and not low.exact and all(k.exact for k in kids)
             and node.op not in inexact):
         inexact.append(node.op)
-    return intern(low)
+    return low
 
 
 def _fuse(spec: ops.Op, params: dict, child: LNode) -> LNode:

@@ -34,6 +34,7 @@ from typing import Any
 from ..core import files, ops
 from ..core.errors import SceneError, UsageError
 from ..core.errors import escape as _escape
+from ..core.nodes import Node
 from ..core.params import Param, finite_number
 from . import sceneio
 from .settings import (
@@ -187,6 +188,26 @@ class Timeline:
         except SceneError as exc:
             raise exc.with_source(self.source) from None
         return out
+
+    def animated_nodes(self, root: Node) -> frozenset[bytes]:
+        """Digests of the nodes of ``root`` (the scene tree at any time) whose
+        numbers change over time: the compiler folds no constant of theirs, so
+        that every frame compiles to the same program (see sdfc/compiler/fold.py)."""
+        out: set[bytes] = set()
+        top = root
+        if self.path is not None and self.path.type == "turntable":
+            # The wrapper turns (and follows the camera's target): held, all three.
+            out.update((root.digest, root.children[0].digest,
+                        root.children[0].children[0].digest))
+            top = root.children[0].children[0].children[0]
+        for track in self.tracks:
+            if track.where[0] != "scene":
+                continue
+            node, rest = top, track.where[1:]
+            while len(rest) > 2 and rest[0] == "children":
+                node, rest = node.children[rest[1]], rest[2:]
+            out.add(node.digest)
+        return frozenset(out)
 
     def where(self, time: float) -> str:
         """How errors name the scene at ``time``: the file, and the time if animated."""

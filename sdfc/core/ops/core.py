@@ -132,12 +132,20 @@ class Op:
     gradient: Callable | None = None  # analytic gradient rule (see the module docstring)
     expand: Callable[[dict, tuple], tuple] | None = None  # -> (op, params, children)
     check: Callable[[dict], tuple[str, str] | None] = lambda p: None
+    # Constant folding (sdfc/compiler/fold.py): the index of the child whose field
+    # this node's is, exactly, at these parameters (an offset by 0), else None.
+    identity: Callable[[dict], int | None] | None = None
+    # Combinators: "any" where a nested node of the same op anywhere among the
+    # children may give it its children (an associative fold), "first" where a
+    # first child of the same op and arguments may (the left fold linearize emits).
+    flatten: str = ""
     exact_doc: str = "exact"
     lipschitz_doc: str = "1"
     param_index: dict = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         assert self.category in CATEGORIES, self.category
+        assert self.flatten in ("", "any", "first"), self.flatten
         object.__setattr__(self, "param_index", {p.name: p for p in self.params})
 
     def shader_args(self, params: dict, kids: Sequence[Info] = ()) -> tuple:

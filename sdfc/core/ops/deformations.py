@@ -174,11 +174,13 @@ def taper_factor(k: float, radius: float, s_min: float) -> float:
     return max(1.0, 1 / s_min) + abs(k) * radius / (s_min * s_min)
 
 
-def _deform(name, doc, params, glsl, numpy, post, prepare, lipschitz, bounds, ldoc) -> Op:
+def _deform(name, doc, params, glsl, numpy, post, prepare, lipschitz, bounds, ldoc,
+            identity=None) -> Op:
     return Op(name, "warp", doc, params, min_children=1, max_children=1, glsl=glsl,
               numpy=numpy, post=Post(post[0], post[1], "max") if post else None,
               prepare=prepare, lipschitz=lipschitz, bounds=bounds,
-              exact=lambda p, kids: False, exact_doc="bound", lipschitz_doc=ldoc)
+              exact=lambda p, kids: False, exact_doc="bound", lipschitz_doc=ldoc,
+              identity=identity)
 
 
 RATE = Param("rate", "float", "degrees per unit length along the axis")
@@ -219,5 +221,5 @@ DEFORMATIONS: tuple[Op, ...] = (
                                                  * noise.fbm_slope(p, with_region=True)),
             lambda p, kids: grow(kids[0].bounds, math.sqrt(3) * p["amplitude"]
                                  * noise.fbm_max(p)),
-            "L (1 + sqrt(3) a sum(gain^o f lac^o) Ln (+ region))"),
+            "L (1 + sqrt(3) a sum(gain^o f lac^o) Ln (+ region))", identity=noise.still),
 )

@@ -135,6 +135,12 @@ def noise_args(p: dict, kids=()) -> tuple:
             float(REGIONS.index(p["region"])))
 
 
+def still(p: dict) -> int | None:
+    """The identity rule of the noise rows: with amplitude 0 the noise moves
+    nothing (a * m * n is 0 for the finite n and m in [0, 1]), so the node is its child."""
+    return 0 if p["amplitude"] == 0 else None
+
+
 def fbm_max(p: dict) -> float:
     """Bound of |fBm|."""
     return NOISE_MAX * sum(p["gain"] ** o for o in range(p["octaves"]))

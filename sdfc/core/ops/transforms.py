@@ -340,5 +340,6 @@ WARPS: tuple[Op, ...] = (
           "sdc_elongate", np_elongate, prepare=lambda p, kids: (tuple(s / 2 for s in p["size"]),),
           exact=_never, bounds=lambda p, kids: (kids[0].bounds[0] - np.asarray(p["size"]) / 2,
                                                 kids[0].bounds[1] + np.asarray(p["size"]) / 2),
-          exact_doc="bound (exact outside for an exact child)", gradient=jac_elongate),
+          exact_doc="bound (exact outside for an exact child)", gradient=jac_elongate,
+          identity=lambda p: 0 if not any(p["size"]) else None),
 )

@@ -1,0 +1,151 @@
+"""Constant folding, the step of ``lower`` that replaces a lowered node by a
+simpler one computing exactly the same field.
+
+The rules come from the operation table (``Op.identity``, ``Op.flatten``):
+
+- a node whose row says it is one of its children at its parameters (an offset
+  by 0, a displacement or a noise warp of amplitude 0, an elongation by 0) is
+  that child;
+- a transform that is the identity (a translation by 0, a rotation by 0
+  degrees, a scale by 1) is its child, and so is one that closes a chain whose
+  fused matrix is exactly the identity with no distance factor other than 1;
+- a plain, unpainted child of the same op gives an ``any`` combinator (union,
+  intersection) its children in its place: min and max are associative, and the
+  last of equal children wins in either grouping, colour included; a ``first``
+  one (difference, the smooth blends) takes the children of a first child of the
+  same op and the same arguments, since linearize folds children left to right.
+  A child reached from several places (a definition used twice) stays whole, so
+  that it still becomes one function.
+
+Not folded, because the field would change: twist, bend and taper at rate 0
+still clamp the point to their region and take the max with its distance; the
+smooth blends refuse radius 0 (their formula divides by it); a shell is never
+of thickness 0; a morph at t = 0 or 1 would tighten the bounds that parents
+derive numbers from.
+
+Every fold keeps the bounding box and the Lipschitz bound the node had (so the
+numbers parents derive from them, and the tracer's step, do not change): one
+that would change them is not made.  The exactness becomes the folded node's
+own, which is the truth about the field.  (A union or intersection of one child
+cannot be built, so there is no rule for it.)
+
+Folding on a number makes the program's shape depend on that number.  An
+animation must compile every frame to the same program, so ``held`` names the
+nodes whose numbers change over time (``Timeline.animated_nodes``): no fold
+reads a number of theirs, nor of a transform fused with theirs.  The nesting
+of plain unions and intersections depends on no number and always folds.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Callable, Collection, Sequence
+
+import numpy as np
+
+from ..core.ir import LNode
+from ..core.nodes import Node
+
+_TRANSFORMS = ("translate", "affine")
+_IDENTITY_ROWS = tuple(tuple(row) for row in np.eye(4)[:3])
+
+
+class Folder:
+    """Folds and interns each node as ``lower`` makes it; ``enabled`` False
+    interns only (the unfolded lowering, for comparisons)."""
+
+    def __init__(self, intern: Callable[[LNode], LNode], root: Node,
+                 held: Collection[bytes] = (), enabled: bool = True) -> None:
+        self.intern = intern
+        self.held = frozenset(held)  # digests of the scene's nodes whose numbers move
+        self.enabled = enabled
+        self.live: set[bytes] = set()  # lowered nodes holding numbers that move
+        # Subtrees reached from several places stay whole: each becomes one function.
+        uses: Counter[bytes] = Counter()
+        for node in root.unique():
+            uses.update(c.digest for c in node.children)
+        self.shared = frozenset(d for d, n in uses.items() if n > 1)
+
+    def __call__(self, node: Node, kids: Sequence[LNode], low: LNode) -> LNode:
+        """The interned, folded form of ``low``, the lowering of ``node`` over ``kids``."""
+        own = node.digest in self.held
+        folded = fold(node, kids, low, own, self.live, self.shared) if self.enabled else low
+        out = self.intern(folded)
+        if own or _fused_live(kids, low, self.live):
+            self.live.add(out.digest)
+        return out
+
+
+def fold(node: Node, kids: Sequence[LNode], low: LNode, held: bool = False,
+         live: Collection[bytes] = (), shared: Collection[bytes] = ()) -> LNode:
+    """``low`` (the lowering of ``node`` over ``kids``) folded one step: its
+    children are folded already.  ``held``: fold on none of the node's numbers;
+    ``live``: lowered nodes whose numbers must not be read either; ``shared``:
+    children (scene nodes) not to flatten."""
+    spec = node.spec
+    if spec.expand is not None:  # its expansion was folded as it was lowered
+        return low
+    if not held:
+        child = None
+        if spec.category == "transform":
+            if np.array_equal(spec.affine(node.param_dict()), np.eye(4)):
+                child = kids[0]  # the node alone moves nothing (and scales by 1)
+            elif not _fused_live(kids, low, live) and _is_identity(low):
+                child = low.children[0]  # the chain it closes comes back home
+        elif spec.identity is not None:
+            index = spec.identity(node.param_dict())
+            child = kids[index] if index is not None else None
+        if child is not None and _same_bounds(low, child):
+            return child
+    if spec.flatten:
+        return _flatten(node, low, held, live, shared)
+    return low
+
+
+def _fused_live(kids: Sequence[LNode], low: LNode, live: Collection[bytes]) -> bool:
+    """Whether ``low`` is a transform fused with one whose numbers move."""
+    return (low.kind in _TRANSFORMS and bool(kids) and kids[0].kind in _TRANSFORMS
+            and kids[0].digest in live)
+
+
+def _is_identity(low: LNode) -> bool:
+    """Whether a lowered transform maps every point to itself, distance unscaled."""
+    if low.kind not in _TRANSFORMS or low.scale not in (None, 1.0):
+        return False
+    if low.forward is None or not np.array_equal(low.forward, np.eye(4)):
+        return False
+    if low.kind == "translate":
+        return not any(low.args[0])
+    return low.args == _IDENTITY_ROWS
+
+
+def _same_bounds(low: LNode, child: LNode) -> bool:
+    """Whether the child carries the node's box and Lipschitz bound: the numbers
+    parents derive from them, and the tracer's step, stay the same."""
+    return (low.lipschitz == child.lipschitz and np.array_equal(low.bounds[0], child.bounds[0])
+            and np.array_equal(low.bounds[1], child.bounds[1]))
+
+
+def _flatten(node: Node, low: LNode, held: bool, live: Collection[bytes],
+             shared: Collection[bytes]) -> LNode:
+    spec = node.spec
+    out: list[LNode] = []
+    changed = False
+    for i, (written, child) in enumerate(zip(node.children, low.children, strict=True)):
+        # ``written``: a macro row lowered to a union (a polyline) keeps its own bounds.
+        same = (written.op == node.op and child.kind == "comb" and child.op == node.op
+                and written.digest not in shared)
+        if same and (spec.flatten == "any" or (
+                i == 0 and child.args == low.args
+                and not (low.args and (held or child.digest in live)))):
+            out.extend(child.children)
+            changed = True
+        else:
+            out.append(child)
+    if not changed:
+        return low
+    params = node.param_dict()
+    folded = LNode(low.kind, low.op, low.args, tuple(out),
+                   lipschitz=spec.lipschitz(params, out), exact=spec.exact(params, out),
+                   bounds=spec.bounds(params, out))
+    return folded if _same_bounds(low, folded) else low
