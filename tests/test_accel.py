@@ -710,3 +710,32 @@ def test_numbers_past_the_uniform_limit_come_from_the_table(gl_ready, monkeypatc
     image, again = scene.render(48, 36, **OPTS), uniform.render(48, 36, **OPTS)
     assert image["hit"].mean() > 0.1
     np.testing.assert_array_equal(image["color"], again["color"])
+
+
+
+@pytest.mark.parametrize("kind", ["union", "blend"])
+def test_moving_a_child_keeps_the_program(gl_ready, kind):
+    """The grid's numbers (origin, cell, dimensions, hull, table offsets) are
+    uniforms: moving a child far changes them and the table, not the shader,
+    and the program compiled for the first scene draws the second right."""
+    rng = np.random.default_rng(5)
+    centres = rng.uniform(-1.5, 1.5, (100 if kind == "union" else 60, 3))
+
+    def scene_with(first: tuple[float, float, float]) -> sdfc.Scene:
+        at = [first] + [tuple(c) for c in centres[1:]]
+        if kind == "union":
+            return sdfc.Scene(sdfc.union(*[sdfc.sphere(radius=0.15).translate(c) for c in at]))
+        return sdfc.Scene(sdfc.blend(*[sdfc.blob(centre=c, radius=0.6) for c in at],
+                                     threshold=0.5))
+
+    scene = scene_with(tuple(centres[0]))
+    moved = scene_with(tuple(centres[0] + (5.0, 0.0, 0.0)))
+    assert scene.program.groups and moved.program.groups
+    assert not np.array_equal(scene.program.values, moved.program.values)
+    for target in ("glsl", "webgl2"):
+        assert sdfc.compile(moved, target=target) == sdfc.compile(scene, target=target)
+    scene.render(32, 24)  # the program, compiled once and cached by its source
+    got, want = moved.render(64, 48), moved.render(64, 48, backend="numpy")
+    assert want["hit"].mean() > 0.05
+    assert np.mean(got["hit"] == want["hit"]) >= 0.999
+    assert np.mean(np.abs(got["color"] - want["color"]) <= 8 / 255) >= 0.99

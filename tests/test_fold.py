@@ -116,13 +116,6 @@ def blue(n):
 PLANE = sdfc.plane(normal=(0, 1, 0), offset=0.0)
 # (name, node, children of the folded root, its op)
 NESTS = [
-    ("union right", sdfc.union(SPHERE, sdfc.union(BOX.translate((1, 0, 0)), TORUS)), 3),
-    ("union left and right",
-     sdfc.union(sdfc.union(SPHERE, TORUS), sdfc.union(BOX, sdfc.union(SPHERE.translate(
-         (0, 1, 0)), BOX.translate((0, -1, 0))))), 5),
-    # Three copies of one plane: ties everywhere, so the colour tells which child won.
-    ("union ties", sdfc.union(red(PLANE), sdfc.union(green(PLANE), blue(PLANE))), 3),
-    ("union ties left", sdfc.union(sdfc.union(red(PLANE), green(PLANE)), blue(PLANE)), 3),
     ("intersection ties",
      sdfc.intersection(red(PLANE), sdfc.intersection(green(PLANE), blue(PLANE))), 3),
     ("intersection", sdfc.intersection(sdfc.intersection(SPHERE, BOX), TORUS), 3),
@@ -136,6 +129,13 @@ NESTS = [
         sdfc.smooth_difference(SPHERE, BOX, radius=0.1), TORUS, radius=0.1), 3),
 ]
 NOT_NESTED = [
+    # Hard unions stay nested: a grid groups the inner union by itself.
+    ("union right", sdfc.union(SPHERE, sdfc.union(BOX.translate((1, 0, 0)), TORUS))),
+    ("union left and right",
+     sdfc.union(sdfc.union(SPHERE, TORUS), sdfc.union(BOX, sdfc.union(SPHERE.translate(
+         (0, 1, 0)), BOX.translate((0, -1, 0)))))),
+    ("union ties", sdfc.union(red(PLANE), sdfc.union(green(PLANE), blue(PLANE)))),
+    ("union ties left", sdfc.union(sdfc.union(red(PLANE), green(PLANE)), blue(PLANE))),
     ("painted inner union", sdfc.union(SPHERE, red(sdfc.union(BOX, TORUS)))),
     ("difference second", sdfc.difference(SPHERE, sdfc.difference(BOX, TORUS))),
     ("smooth union second",
@@ -175,7 +175,8 @@ def test_combinators_that_are_not_nested_stay(name, node):
 
 
 def test_union_ties_keep_the_last_colour():
-    prog = linearize(lower(NESTS[2][1]))
+    # Three copies of one plane: ties everywhere, so the colour tells which child won.
+    prog = linearize(lower(dict((n, t) for n, t in NOT_NESTED)["union ties"]))
     np.testing.assert_array_equal(reference.evaluate(prog, POINTS)[:, 1:],
                                   np.tile([0.0, 0.0, 1.0], (len(POINTS), 1)))
 
@@ -318,3 +319,10 @@ def test_an_edit_that_folds_is_a_new_shader_for_the_view():
     # And back: the shader of the file as it was.
     back = view.build(VIEWED, "v.json", {OFFSET_X: 1.2})
     assert back["hash"] == first["hash"] and back["uniforms"] == first["uniforms"]
+
+
+def test_a_ground_plane_beside_a_large_union_keeps_its_grid():
+    rng = np.random.default_rng(2)
+    kids = [SPHERE.scale(0.1).translate(tuple(rng.uniform(-2, 2, 3))) for _ in range(40)]
+    scene = sdfc.Scene(sdfc.union(PLANE.translate((0, -3, 0)), sdfc.union(*kids)))
+    assert len(scene.program.groups) == 1

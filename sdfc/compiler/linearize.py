@@ -16,6 +16,7 @@ import numpy as np
 from ..core import ops
 from ..core.ir import Function, Line, Program, Slot, callees_first
 from .accel import build as accel_mod
+from .accel.header import header
 from .lower import LNode, Lowered
 from .segment import bound_functions
 
@@ -127,6 +128,7 @@ def linearize(lowered: Lowered, accel: str = "auto") -> Program:
         raise ValueError(f"unknown acceleration {accel!r}; expected one of "
                          f"{', '.join(accel_mod.STRATEGIES)}")
     groups: dict[bytes, accel_mod.Group] = {}
+    headers: dict[str, tuple[tuple[str, Slot], ...]] = {}  # accel/header.py, per group
     group_base = [0]
     uses: Counter[bytes] = Counter()
     stack, seen = [lowered.root], {lowered.root.digest}
@@ -180,6 +182,8 @@ def linearize(lowered: Lowered, accel: str = "auto") -> Program:
                         g = builder(node, f"sdc_group{len(groups)}", group_base[0])
                         group_base[0] += accel_mod.texels(g)
                         groups[node.digest] = g
+                        headers[g.name] = tuple(
+                            (f, packer.put(node.digest, ("grid", f), v)) for f, v in header(g))
                     g = groups[node.digest]
                     if isinstance(g, accel_mod.BlendGroup):  # the group sums the fields
                         slots = tuple(packer.put(node.digest, k, a)
@@ -242,8 +246,9 @@ def linearize(lowered: Lowered, accel: str = "auto") -> Program:
     bound = bound_functions(lowered, packer.put, set(groups) - set(blends), blends)
     values = np.array(packer.data, dtype=np.float64).reshape(-1, 4)
     found = tuple(groups.values())
+    heads = tuple(headers[g.name] for g in found)
     if len(values) > PARAM_VECTORS:
         return Program(tuple(functions), len(packer.data), values, lowered, bound, found,
-                       accel_mod.table(list(found), values), group_base[0])
+                       accel_mod.table(list(found), values), group_base[0], heads)
     return Program(tuple(functions), len(packer.data), values, lowered, bound, found,
-                   accel_mod.table(list(found)) if found else None)
+                   accel_mod.table(list(found)) if found else None, headers=heads)

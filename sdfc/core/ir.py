@@ -119,6 +119,8 @@ class Program:
     # Where the numbers start in ``table`` when there are more of them than a
     # uniform array may hold (``PARAM_VECTORS``); None: the uniform ``sdc_p``.
     params_base: int | None = None
+    # Per group, (field, slot) of the numbers its GLSL reads (compiler/accel/header.py).
+    headers: tuple = ()
 
     @property
     def lipschitz(self) -> float:

@@ -1,22 +1,24 @@
 """The GLSL of the acceleration groups built by ``sdfc.compiler.accel.build``:
 per group one function reading its cell's list from ``sdc_table`` (see that
 module for the grid, the stitching and the table layout); the numpy twin is
-``sdfc.cpu.accel_numpy``."""
+``sdfc.cpu.accel_numpy``.  The group's own numbers (grid, bound, table
+offsets: ``sdfc.compiler.accel.header``) come in as GLSL expressions ``h``,
+uniform reads or literals, so that the code depends only on the shape.
+"""
 
 from __future__ import annotations
+
+from collections.abc import Mapping
 
 from ..compiler.accel.build import BIG, CODE_SCALE, DDA_CELLS, TEX_WIDTH, BlendGroup, Group, Layout
 from ..core import ops
 from ..core.literals import literal32
 
 
-def _vec(v) -> str:
-    return "vec3(" + ", ".join(literal32(x) for x in v) + ")"
-
-
-def glsl(g: Group | BlendGroup) -> str:
-    """The GLSL of a group (see ``glsl_union`` and ``glsl_blend``)."""
-    return glsl_blend(g) if isinstance(g, BlendGroup) else glsl_union(g)
+def glsl(g: Group | BlendGroup, h: Mapping[str, str]) -> str:
+    """The GLSL of a group (see ``glsl_union`` and ``glsl_blend``); ``h``:
+    the GLSL expression of each of its header's fields."""
+    return glsl_blend(g, h) if isinstance(g, BlendGroup) else glsl_union(g, h)
 
 
 def _floats(lay: Layout, at: int, width: int) -> str:
@@ -27,7 +29,7 @@ def _floats(lay: Layout, at: int, width: int) -> str:
     return f"vec{width}(" + ", ".join(f"sdc_t{t}.{c}" for t, c in comps) + ")"
 
 
-def glsl_union(g: Group) -> str:
+def glsl_union(g: Group, h: Mapping[str, str]) -> str:
     """``vec4 <name>(vec3 p)``: the group's value at p."""
     lay = g.layout
     code = _floats(lay, lay.code, 1)
@@ -47,8 +49,8 @@ def glsl_union(g: Group) -> str:
     if lay.elong is not None:
         point = f"sdc_elongate({point}, {_floats(lay, lay.elong, 3)})"
     entry = (f"first + {lay.texels} * n" if g.copied else
-             f"{g.records_base} + {lay.texels} * int(sdc_texel(first + n).x)")
-    stitch = f"max(h0, {literal32(g.lower * g.margin - g.radius)} - e)"
+             f"int({h['records']}) + {lay.texels} * int(sdc_texel(first + n).x)")
+    stitch = f"max(h0, {h['stitch']} - e)"
     if g.op == "union":
         # The distance alone in the loop (the march reads only it) and the
         # nearest child's code, its colour fetched once after the loop.
@@ -58,33 +60,33 @@ def glsl_union(g: Group) -> str:
         fold = f"""        if (d <= best) code = {code};
         best = min(best, d);
 """
-        result = f"""    vec4 color = sdc_texel({g.colors_base} + (int(code) & {CODE_SCALE - 1}));
+        colors = f"int({h['colors']})"
+        result = f"""    vec4 color = sdc_texel({colors} + (int(code) & {CODE_SCALE - 1}));
     return vec4(min(best, {stitch}), color.xyz);
 """
     else:
         start = "    vec4 acc = vec4(0.0);\n"
-        smooth = f"sdc_smooth_union(acc, v, {literal32(g.radius)}, {literal32(g.kernel)})"
+        smooth = f"sdc_smooth_union(acc, v, {h['radius']}, {literal32(g.kernel)})"
         fold = f"""        vec4 v = vec4(d, {_floats(lay, lay.color, 3)});
         acc = n == 0 ? v : {smooth};
 """
         result = f"    return vec4(min(acc.x, {stitch}), acc.yzw);\n"
-    slope = "" if g.lower == 1.0 else f"{literal32(g.lower)} * "
-    nx, ny, nz = g.dims
-    return f"""// {g.name}: a {g.op} of {g.data.shape[0]} children on a {nx}x{ny}x{nz} grid
+    return f"""// {g.name}: a {g.op} of {g.data.shape[0]} children on a grid
 vec4 {g.name}(vec3 p) {{
-    vec3 lo = {_vec(g.lo)};
-    vec3 hi = lo + {literal32(g.cell)} * vec3({nx}.0, {ny}.0, {nz}.0);
+    vec3 lo = {h['lo']};
+    float cell = {h['cell']};
+    ivec3 dims = ivec3({h['dims']});
+    vec3 hi = lo + cell * vec3(dims);
     // h: distance to the children's hull less the radius, e: signed distance
     // to the grid; h outside, min(fold, max(h, c - e)) inside (continuous on
     // the walls, see sdfc/compiler/accel/build.py).
-    vec3 hull_lo = {_vec(g.hull_lo)};
-    vec3 hull_hi = {_vec(g.hull_hi)};
-    float h0 = {slope}length(max(max(hull_lo - p, p - hull_hi), 0.0)) - {literal32(g.radius)};
+    vec3 hull_lo = {h['hull_lo']};
+    vec3 hull_hi = {h['hull_hi']};
+    float h0 = {h['slope']} * length(max(max(hull_lo - p, p - hull_hi), 0.0)) - {h['radius']};
     float e = sdc_box(p - 0.5 * (lo + hi), 0.5 * (hi - lo));
     if (e > 0.0) return sdc_leaf(h0);
-    ivec3 c = clamp(ivec3(floor((p - lo) / {literal32(g.cell)})), ivec3(0),
-                    ivec3({nx - 1}, {ny - 1}, {nz - 1}));
-    vec4 span = sdc_texel({g.cells_base} + c.x + {nx} * (c.y + {ny} * c.z));
+    ivec3 c = clamp(ivec3(floor((p - lo) / cell)), ivec3(0), dims - 1);
+    vec4 span = sdc_texel(int({h['cells']}) + c.x + dims.x * (c.y + dims.y * c.z));
     int first = int(span.x);
     int count = int(span.y);
 {start}    for (int n = 0; n < count; n++) {{
@@ -105,32 +107,33 @@ vec4 sdc_texel(int i) {{
 
 
 
-def glsl_blend(g: BlendGroup) -> str:
+def glsl_blend(g: BlendGroup, h: Mapping[str, str]) -> str:
     """``vec2 <name>(vec3 p)``, the summed fields and a support distance bound,
     and ``vec2 <name>_bound(vec3 a, vec3 d, float len)``, the summed local
     slopes along the segment (each blob counted in the cell holding the point
     of the segment nearest its centre) and how far the segment surely stays in
     a support."""
-    nx, ny, nz = g.dims
-    head = f"""    vec3 lo = {_vec(g.lo)};
-    vec3 hi = lo + {literal32(g.cell)} * vec3({nx}.0, {ny}.0, {nz}.0);
+    head = f"""    vec3 lo = {h['lo']};
+    float cell = {h['cell']};
+    ivec3 dims = ivec3({h['dims']});
+    vec3 hi = lo + cell * vec3(dims);
 """
-    cell_of = f"{g.cells_base} + c.x + {nx} * (c.y + {ny} * c.z)"
-    top = f"ivec3({nx - 1}, {ny - 1}, {nz - 1})"
-    return f"""// {g.name}: a blend of {g.data.shape[0]} blobs on a {nx}x{ny}x{nz} grid
+    cell_of = f"int({h['cells']}) + c.x + dims.x * (c.y + dims.y * c.z)"
+    entry = f"int({h['base']}) + {g.stride} * int(sdc_texel(int({h['lists']}) + first + n).x)"
+    return f"""// {g.name}: a blend of {g.data.shape[0]} blobs on a grid
 vec2 {g.name}(vec3 p) {{
 {head}    vec3 gap = max(max(lo - p, p - hi), 0.0);
-    if (dot(gap, gap) > 0.0) return vec2(0.0, length(gap) + {literal32(g.margin)});
-    ivec3 c = clamp(ivec3(floor((p - lo) / {literal32(g.cell)})), ivec3(0), {top});
-    vec3 clo = lo + vec3(c) * {literal32(g.cell)};
-    vec3 inner = min(p - clo, clo + {literal32(g.cell)} - p);
+    if (dot(gap, gap) > 0.0) return vec2(0.0, length(gap) + {h['margin']});
+    ivec3 c = clamp(ivec3(floor((p - lo) / cell)), ivec3(0), dims - 1);
+    vec3 clo = lo + vec3(c) * cell;
+    vec3 inner = min(p - clo, clo + cell - p);
     vec4 span = sdc_texel({cell_of});
     // Supports not listed lie beyond the cell's walls and its clearance.
     vec2 acc = vec2(0.0, max(min(inner.x, min(inner.y, inner.z)), span.z));
     int first = int(span.x);
     int count = int(span.y);
     for (int n = 0; n < count; n++) {{
-        int i = {g.base} + {g.stride} * int(sdc_texel({g.lists_base} + first + n).x);
+        int i = {entry};
         vec4 b = sdc_texel(i);
         acc = sdc_field_add(acc, sdc_blob(p, b.xyz, b.w, sdc_texel(i + 1).x));
     }}
@@ -138,18 +141,18 @@ vec2 {g.name}(vec3 p) {{
 }}
 
 vec2 {g.name}_bound(vec3 a, vec3 d, float len) {{
-{head}    ivec3 top = {top};
+{head}    ivec3 top = dims - 1;
     vec2 span = sdc_box_span(a, d, len, lo, hi);
     float u0 = span.x;
     float u1 = span.y;
     if (u0 > u1) return vec2(0.0);
     vec3 ds = sdc_nonzero(d);
     vec3 inv = 1.0 / ds;
-    ivec3 c = clamp(ivec3(floor((a + d * u0 - lo) / {literal32(g.cell)})), ivec3(0), top);
+    ivec3 c = clamp(ivec3(floor((a + d * u0 - lo) / cell)), ivec3(0), top);
     ivec3 dir = ivec3(ds.x > 0.0 ? 1 : -1, ds.y > 0.0 ? 1 : -1, ds.z > 0.0 ? 1 : -1);
-    vec3 wall = lo + (vec3(c) + vec3(greaterThan(vec3(dir), vec3(0.0)))) * {literal32(g.cell)};
+    vec3 wall = lo + (vec3(c) + vec3(greaterThan(vec3(dir), vec3(0.0)))) * cell;
     vec3 next = (wall - a) * inv;
-    vec3 delta = {literal32(g.cell)} * abs(inv);
+    vec3 delta = cell * abs(inv);
     float dd = max(dot(d, d), 1e-30);
     float u_in = u0;
     float sum = 0.0;
@@ -161,7 +164,7 @@ vec2 {g.name}_bound(vec3 a, vec3 d, float len) {{
         int first = int(span.x);
         int count = int(span.y);
         for (int n = 0; n < count; n++) {{
-            int i = {g.base} + {g.stride} * int(sdc_texel({g.lists_base} + first + n).x);
+            int i = {entry};
             vec4 b = sdc_texel(i);
             float us = clamp(dot(b.xyz - a, d) / dd, 0.0, len);
             // The slope only where the blob is counted (the walk meets a blob
@@ -178,6 +181,6 @@ vec2 {g.name}_bound(vec3 a, vec3 d, float len) {{
         u_in = u_out;
     }}
     // A segment across more cells: every blob may count.
-    return vec2({literal32(g.total_slope)} * length(d), cover);
+    return vec2({h['total_slope']} * length(d), cover);
 }}
 """

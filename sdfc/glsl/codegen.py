@@ -131,6 +131,12 @@ def _slot(slot: Slot, inline: bool, base: int | None = None) -> str:
     return f"vec{slot.width}(" + ", ".join(literal32(v) for v in slot.value) + ")"
 
 
+def _header(head: tuple[tuple[str, Slot], ...], inline: bool,
+            base: int | None = None) -> dict[str, str]:
+    """GLSL of each field of an acceleration group's header (``Program.headers``)."""
+    return {field: _slot(slot, inline, base) for field, slot in head}
+
+
 def dist_name(name: str) -> str:
     """The name of the distance-only variant of the scene function ``name``."""
     return "sdc_dist" if name == "sdc_scene" else f"{name}_dist"
@@ -225,7 +231,8 @@ def scene_code(program: Program, inline: bool = False,
     (for example where in the scene file the node is)."""
     notes = notes or {}
     base = None if inline else program.params_base
-    functions = [accel_glsl.glsl(g) for g in program.groups]
+    functions = [accel_glsl.glsl(g, _header(head, inline, base))
+                 for g, head in zip(program.groups, program.headers, strict=True)]
     functions += [_function(fn, inline, notes.get(fn.name, ""), base=base) + "\n"
                   for fn in program.functions + (program.bound if bound else ())]
     if dist:
@@ -411,7 +418,8 @@ def scene_size(program: Program) -> int:
     line's helper plus the line; an acceleration group as its GLSL's lines):
     what inlining the scene at one more call site costs."""
     return (sum(1 + helper_size(line.helper) for fn in program.functions for line in fn.lines)
-            + sum(accel_glsl.glsl(g).count("\n") for g in program.groups))
+            + sum(accel_glsl.glsl(g, _header(head, False)).count("\n")
+                  for g, head in zip(program.groups, program.headers, strict=True)))
 
 
 def structure_for(program: Program, structure: str | None = None) -> str:

@@ -167,7 +167,10 @@ def _never(p, kids) -> bool:
 COMBINATORS: tuple[Op, ...] = (
     _comb("union", "min of the children; keeps the nearest child's colour", "sdc_union",
           np_union, lambda p, kids: hull([k.bounds for k in kids]),
-          exact_doc="exact outside if the children are", gradient=grad_union, flatten="any"),
+          # Not flattened by the folder: an acceleration grid groups a nested
+          # union of primitives on its own (accel.build.members flattens for
+          # it), which a union merged with a plane beside it could not be.
+          exact_doc="exact outside if the children are", gradient=grad_union),
     _comb("intersection", "max of the children", "sdc_intersection", np_intersection,
           lambda p, kids: meet([k.bounds for k in kids]), exact=_never, exact_doc="bound",
           gradient=grad_intersection, flatten="any"),
