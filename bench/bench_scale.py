@@ -3,6 +3,7 @@
     python bench/bench_scale.py [--size 256] [--counts 10,100,1000,10000]
                                 [--inline-max 1000] [--family spheres|mixed]
     python bench/bench_scale.py --threshold [--size 128] [--counts 8,16,24,32,48,64]
+    python bench/bench_scale.py --targets [--size 256] [--rounds 3]
 
 The family of issue 7 (``spheres``): N random spheres, boxes and capsules in a
 smooth union (radius 0.05) filling the view; ``mixed``: rounded boxes,
@@ -20,6 +21,15 @@ render where both ran.
 and prints, per N, which costs less for compile + one frame and for frames
 alone: the smallest N from which the grid wins both is what
 ``accel.GROUP_MIN`` should be on this machine.
+
+``--targets`` checks the targets of large scenes on the ``mixed`` family
+(every child rotated, a quarter non-uniformly scaled): for 1,000 children the
+grid's compile (the scene to the grid and SSA, the GLSL text, GL compile and
+link and the first 1x1 draw) and its frame against the frame of the
+written-out shader with every number baked in as a constant (``inline=True``,
+``accel: inline``), the two frames interleaved ROUNDS times in one process
+(one pass, shadows and AO on; the ratio is the median of the rounds'
+ratios); for 10,000 the grid's compile.
 """
 
 from __future__ import annotations
@@ -36,6 +46,7 @@ from suite import ROOT  # noqa: E402,F401  (puts the checkout on sys.path)
 
 import sdfc  # noqa: E402
 from sdfc.compiler.accel import build as accel  # noqa: E402
+from sdfc.compiler.interface import frame_modes  # noqa: E402
 from sdfc.gl import runner as gl  # noqa: E402
 from sdfc.glsl import codegen as glsl  # noqa: E402
 
@@ -119,6 +130,58 @@ def threshold(counts: list[int], size: int) -> None:
           f"{accel.GROUP_MIN})" if first else "\nthe grid does not win at these N")
 
 
+_RUNS = iter(range(1 << 30))
+
+
+def compiled(scene: sdfc.Scene, size: int, baked: bool = False):
+    """(compile seconds, frame, program, settings) of ``scene`` as it is
+    rendered: with ``baked`` the written-out shader with its numbers as
+    constants.  The source is made unique so that no cache answers."""
+    opts = scene.settings.replace(width=size, height=size)
+    t0 = time.perf_counter()
+    frame = scene.frame
+    source = glsl.fragment(frame.program, len(frame.lights), frame_modes(opts), inline=baked)
+    prog = gl.program(glsl.vertex(), f"{source}\n// run {next(_RUNS)}\n")
+    gl._trace(prog, frame, opts.replace(width=1, height=1), False, (0.0, 0.0), None, 0, 1)
+    return time.perf_counter() - t0, frame, prog, opts
+
+
+def _frame(case) -> float:
+    _, frame, prog, opts = case
+    t0 = time.perf_counter()
+    gl._trace(prog, frame, opts, False, (0.0, 0.0), None, 0, opts.height)
+    return time.perf_counter() - t0
+
+
+def targets(size: int, rounds: int) -> None:
+    """The large-scene targets (see the module docstring)."""
+    def with_accel(n: int, how: str) -> sdfc.Scene:
+        base = mixed(n)
+        return base.replace(settings=base.settings.replace(accel=how))
+
+    grid = compiled(with_accel(1000, "grid"), size)
+    baked = compiled(with_accel(1000, "inline"), size, baked=True)
+    _frame(grid), _frame(baked)  # warm-up
+    g_times, b_times = [], []
+    for _ in range(rounds):
+        g_times.append(_frame(grid))
+        b_times.append(_frame(baked))
+    ratio = statistics.median(g / b for g, b in zip(g_times, b_times, strict=True))
+    big = compiled(with_accel(10000, "grid"), size)
+    big_frame = _frame(big)
+    print(f"\nmixed smooth union (rotated, a quarter non-uniformly scaled), {size}x{size}, "
+          f"{gl.context().info['GL_RENDERER']}\n")
+    print("| N | shader | compile (s) | frame (s) | grid frame / baked frame | target |")
+    print("| ---: | --- | ---: | ---: | ---: | --- |")
+    print(f"| 1000 | grid | {grid[0]:.2f} | {statistics.median(g_times):.3f} | {ratio:.3f} | "
+          f"frame <= 0.25x: {'met' if ratio <= 0.25 else 'missed'}; compile <= 2 s: "
+          f"{'met' if grid[0] <= 2 else 'missed'} |")
+    print(f"| 1000 | written out, constants baked | {baked[0]:.2f} | "
+          f"{statistics.median(b_times):.3f} | - | - |")
+    print(f"| 10000 | grid | {big[0]:.2f} | {big_frame:.3f} | - | compile <= 5 s: "
+          f"{'met' if big[0] <= 5 else 'missed'} |")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=int, default=256)
@@ -127,7 +190,13 @@ def main() -> None:
     ap.add_argument("--family", choices=sorted(FAMILIES), default="spheres")
     ap.add_argument("--threshold", action="store_true",
                     help="compare the strategies on small mixed unions (choosing GROUP_MIN)")
+    ap.add_argument("--targets", action="store_true",
+                    help="the large-scene targets: 1,000 and 10,000 mixed primitives")
+    ap.add_argument("--rounds", type=int, default=3, help="interleaved frames of --targets")
     args = ap.parse_args()
+    if args.targets:
+        targets(args.size, args.rounds)
+        return
     if args.threshold:
         threshold([int(x) for x in args.counts.split(",")] if args.counts != COUNTS
                   else [8, 16, 24, 32, 48, 64], args.size)
@@ -140,7 +209,11 @@ def main() -> None:
         print(f"  N={n} grid: {grid['build_s']:.2f} s build, {grid['compile_s']:.2f} s compile, "
               f"{grid['frame_s']:.2f} s frame", flush=True)
         if n <= args.inline_max:
-            full = measure(n, "inline", args.size, make)
+            try:
+                full = measure(n, "inline", args.size, make)
+            except sdfc.SceneError as exc:  # too large to write out (linearize.MAX_LINES)
+                print(f"  N={n} inline: refused ({exc})", flush=True)
+                continue
             full["agree"] = grid["agree"] = float(np.mean(full["hit"] == grid["hit"]))
             rows.append(full)
             print(f"  N={n} inline: {full['compile_s']:.2f} s compile, "

@@ -14,6 +14,7 @@ from collections import Counter
 import numpy as np
 
 from ..core import ops
+from ..core.errors import SceneError
 from ..core.ir import Function, Line, Program, Slot, callees_first
 from .accel import build as accel_mod
 from .lower import LNode, Lowered
@@ -26,6 +27,14 @@ from .segment import bound_functions
 # a large written-out scene still links ("too many fragment shader default
 # uniform block components" otherwise).
 PARAM_VECTORS = 160
+# The most SSA lines a scene may write out.  GL drivers compile a shader in
+# time and memory that grow faster than its size: on llvmpipe (2 busy cores)
+# the written-out smooth union of bench_scale.py's 300 spheres, boxes and capsules
+# (900 lines) took 15 s to compile and link, of 1,000 (3,000 lines) 99 s, and
+# 3,000 twisted boxes (9,000 lines) were still compiling after 3 minutes with
+# 14 GB of memory.  A larger scene is refused before anything compiles, with
+# what to do (tests/test_scale.py).
+MAX_LINES = 4096
 
 
 class _Packer:
@@ -237,6 +246,12 @@ def linearize(lowered: Lowered, accel: str = "auto") -> Program:
         done[name] = body(node, name)
         order.append(name)
     functions = [done[n] for n in callees_first(done, order)] + [main]
+    written = sum(len(f.lines) for f in functions)
+    if written > MAX_LINES:
+        raise SceneError("/scene", f"a scene of at most {MAX_LINES} lines of shader code "
+                         f"written out (this one has {written}; GL drivers take minutes and "
+                         f"gigabytes to compile that): {accel_mod.refusal(lowered.root)}",
+                         show_got=False)
 
     blends = {k: g for k, g in groups.items() if isinstance(g, accel_mod.BlendGroup)}
     bound = bound_functions(lowered, packer.put, set(groups) - set(blends), blends)

@@ -23,6 +23,8 @@ from ..core.ir import KIND_OF_CATEGORY, LNode, Lowered
 from ..core.nodes import Node, build
 from ..core.ops import Box
 
+_EYE3 = np.eye(3)
+
 
 class _Interner:
     """Merges lowered nodes with the same content."""
@@ -106,8 +108,15 @@ def _fuse(spec: ops.Op, params: dict, child: LNode) -> LNode:
         translate_only = translate_only and child.kind == "translate"
         scales = scales or child.scale is not None
         child = child.children[0]
-    sv = np.linalg.svd(matrix[:3, :3], compute_uv=False)
-    similar = sv[0] - sv[-1] <= 1e-12 * sv[0]
+    linear = matrix[:3, :3]
+    # Rotations and offsets only: an orthogonal matrix is a similarity and has
+    # no factor, so the SVD (most of the lowering of large scenes) is skipped;
+    # the test passes only where the SVD's would.
+    if not scales and np.abs(linear.T @ linear - _EYE3).max() <= 1e-13:
+        sv, similar = None, True
+    else:
+        sv = np.linalg.svd(linear, compute_uv=False)
+        similar = sv[0] - sv[-1] <= 1e-12 * sv[0]
     if translate_only:
         kind, args = "translate", (tuple(matrix[:3, 3]),)
     else:

@@ -94,6 +94,7 @@ CODE_SCALE = 1 << 20
 # Texels of a union group's lists with each entry's record copied in place
 # (16 MiB of RGBA32F); longer lists hold child indices instead.
 COPY_TEXELS = 1 << 20
+KEY_SHIFT = 21  # a (cell, child) sort key: cell << KEY_SHIFT | child, child <= CODE_SCALE
 BIG = 1e30  # the hard fold's start: above any child's distance
 # A union grid's cell, in units of the box's volume per child: finer cells
 # make shorter lists (each entry costs a whole record) for more table texels.
@@ -192,9 +193,8 @@ class Group:
 @dataclass(frozen=True)
 class _Inst:
     """An eligible child: its primitive, the inverse rows and distance factor
-    of its transform, its colour, an elongation's half sizes, a rounding, and
-    ``lower``: its value is at least ``lower`` times its distance to its box
-    (1 for exact distances, s_min / s_max under a non-uniform scale)."""
+    of its transform (``linear``: whether it has a matrix, not only an
+    offset), its colour, an elongation's half sizes and a rounding."""
 
     prim: LNode
     rows: tuple
@@ -202,29 +202,28 @@ class _Inst:
     color: tuple | None
     half: tuple | None
     round: float
-    lower: float
+    linear: bool = False
+
+
+_IDENTITY_ROWS = tuple(tuple(float(x) for x in r) for r in np.eye(3, 4))
 
 
 def _instance(child: LNode) -> _Inst | None:
     """How a child is evaluated in a group, or None if it cannot be: a
     primitive of ``KINDS``, possibly elongated and rounded (``offset`` by a
-    radius >= 0), painted or not, under at most one affine map."""
+    radius >= 0), painted or not, under at most one affine map.  Its box must
+    also be bounded (``eligible`` checks all children's at once)."""
     node, color = child, None
     if node.kind == "paint":
         node, color = node.children[0], node.args[0]
-    rows, factor, lower = tuple(tuple(r) for r in np.eye(3, 4)), 1.0, 1.0
+    rows, factor, linear = _IDENTITY_ROWS, 1.0, False
     if node.kind in ("translate", "affine"):
         if node.kind == "translate":
             off = node.args[0]
-            rows = tuple((*np.eye(3)[i], -off[i]) for i in range(3))
+            rows = ((1.0, 0.0, 0.0, -off[0]), (0.0, 1.0, 0.0, -off[1]),
+                    (0.0, 0.0, 1.0, -off[2]))
         else:
-            rows = node.args
-            sv = np.linalg.svd(np.array(rows)[:, :3], compute_uv=False)
-            # The child's distance in its own space is at least its distance
-            # to its box there, which is at least the world distance over
-            # s_max; times the factor s_min.
-            lower = float(sv[-1] / sv[0])
-            lower = 1.0 if lower > 1 - 1e-9 else lower  # a rotation
+            rows, linear = node.args, True
         factor = 1.0 if node.scale is None else node.scale
         node = node.children[0]
     half, rounding = None, 0.0
@@ -239,9 +238,23 @@ def _instance(child: LNode) -> _Inst | None:
             break
     if node.kind != "prim" or node.op not in KINDS or not node.exact:
         return None
-    if not ops.core.bounded(child.bounds):
-        return None
-    return _Inst(node, rows, factor, color, half, rounding, lower)
+    return _Inst(node, rows, factor, color, half, rounding, linear)
+
+
+def _lowers(inst: list[_Inst], rows: np.ndarray) -> np.ndarray:
+    """Per child, ``lower``: its value is at least that times its distance to
+    its box (1 for exact distances, s_min / s_max under a non-uniform scale).
+    The child's distance in its own space is at least its distance to its box
+    there, which is at least the world distance over s_max; times the factor
+    s_min.  One batched SVD for all matrices (the same numbers as one call
+    each: LAPACK runs on each matrix alike)."""
+    lower = np.ones(len(inst))
+    m = np.flatnonzero([c.linear for c in inst])
+    if len(m):
+        sv = np.linalg.svd(rows.reshape(-1, 3, 4)[m, :, :3], compute_uv=False)
+        ratio = sv[:, -1] / sv[:, 0]
+        lower[m] = np.where(ratio > 1 - 1e-9, 1.0, ratio)  # 1: a rotation
+    return lower
 
 
 def members(node: LNode) -> list[LNode]:
@@ -280,7 +293,41 @@ def eligible(node: LNode, strategy: str) -> bool:
     kids = members(node)
     if not (2 if strategy == "grid" else GROUP_MIN) <= len(kids) <= CODE_SCALE:
         return False
-    return all(_instance(c) is not None for c in kids)
+    if not all(_instance(c) is not None for c in kids):
+        return False
+    return bool(np.isfinite([(c.bounds[0], c.bounds[1]) for c in kids]).all())
+
+
+def refusal(root: LNode) -> str:
+    """What to do about a scene whose written-out code is too large: the
+    largest union's children and why they are not on a grid."""
+    best, size = None, 0
+    stack, seen = [root], {root.digest}
+    while stack:
+        node = stack.pop()
+        if node.kind == "comb" and node.op in ("union", "smooth_union"):
+            k = len(members(node))
+            if k > size:
+                best, size = node, k
+        for c in node.children:
+            if c.digest not in seen:
+                seen.add(c.digest)
+                stack.append(c)
+    if best is None or size < 2:
+        return "split the scene into smaller ones"
+    if eligible(best, "grid"):
+        return (f"its {best.op} of {size} children goes on an acceleration grid with accel "
+                f"auto or grid, which reads a texture: render it, or export it with its "
+                f"table (glsl, webgl2 or html, not inline), not as a standalone shader")
+    kids = members(best)
+    bad = next((c for c in kids if _instance(c) is None), kids[0])
+    while bad.kind in ("paint", "translate", "affine") or (bad.kind, bad.op) in (
+            ("mod", "offset"), ("warp", "elongate")):
+        bad = bad.children[0]
+    return (f"its {best.op} of {size} children is written out child by child, since a "
+            f"grid takes only primitives ({', '.join(KINDS)}) under transforms, elongate, "
+            f"offset and colours, and one child holds {bad.op}: apply {bad.op} to the "
+            f"whole union instead of to each child, or split the scene into smaller ones")
 
 
 def cell_id(ix: np.ndarray, dims) -> np.ndarray:
@@ -349,7 +396,7 @@ def build(node: LNode, name: str, base: int) -> Group:
     # module docstring).
     # Under non-uniform scales the children's values grow more slowly than
     # their distance to the hull (``lower``), and the margin with them.
-    lams = np.array([c.lower for c in inst])
+    lams = _lowers(inst, rows)
     lower = float(lams.min())
     margin = max(2.0 * radius, 0.02 * extent, (SHADE_BAND + radius) / lower)
     hull_lo, hull_hi = lo, hi
@@ -406,8 +453,9 @@ def _cell_lists(lo, cell, dims, los, his, centres, at_centre, slack, lower=None
     """Per cell (x fastest), the children that may matter there (see the module
     docstring), in the children's order.  Linear in the children and the
     entries: an upper bound per cell, then candidate (child, block of cells)
-    pairs, then their cells, all vectorised."""
+    pairs refined down an octree, then their cells, all vectorised."""
     dims_a = np.array(dims)
+    n = len(los)
     upper = _upper_bounds(lo, cell, dims_a, centres, at_centre)
     # A child can only matter in cells within U + slack of its box; where U +
     # slack < 0 (a cell deep inside a child) every child whose box meets the
@@ -415,41 +463,137 @@ def _cell_lists(lo, cell, dims, los, his, centres, at_centre, slack, lower=None
     reach = np.maximum(upper + slack, 0.0)
     # A child's value is at least lower times its distance to its box: it is
     # out of reach r farther than r / lower from the box.
-    inv = 1.0 / (np.ones(len(los)) if lower is None else np.asarray(lower, dtype=np.float64))
-
-    def near(i: np.ndarray, c_lo: np.ndarray, ids: np.ndarray) -> np.ndarray:
-        return _box_gap(c_lo, c_lo + cell, los[i], his[i]) <= reach[ids] * inv[i]
-
+    inv = 1.0 / (np.ones(n) if lower is None else np.asarray(lower, dtype=np.float64))
     # An octree over the grid, each block with the largest reach of its
     # cells: a child whose box is farther from a block than that matters
     # nowhere in it; the pairs kept at one level are split in eight below.
     levels = max(0, int(np.ceil(np.log2(max(dims)))) - 2)
     side = 1 << levels
-    top = -(-dims_a // side)
-    _, block = next(_expand(np.zeros((1, 3), np.int64), top[None] - 1, 1 << 62))
-    child = np.repeat(np.arange(len(los)), len(block))
-    block = np.tile(block, (len(los), 1))
-    octants = np.array(list(np.ndindex(2, 2, 2)))
-    while True:
+    bdims = -(-dims_a // side)
+    breach = _block_reach(reach, dims, side, bdims)
+    # The top level: every child against every block, axis by axis.
+    g2 = [_axis_gap2(lo[k], side * cell, np.arange(bdims[k])[None], los[:, k, None],
+                     his[:, k, None]) for k in range(3)]
+    gap = np.sqrt((g2[0][:, None, None, :] + g2[1][:, None, :, None]) + g2[2][:, :, None, None])
+    keep = gap <= breach.reshape(tuple(bdims[::-1]))[None] * inv[:, None, None, None]
+    child, bz, by, bx = np.nonzero(keep)
+    block = [bx, by, bz]
+    while side > 2:
+        side //= 2
         bdims = -(-dims_a // side)
         breach = _block_reach(reach, dims, side, bdims)
-        b_lo = lo + block * (side * cell)
-        keep = _box_gap(b_lo, b_lo + side * cell, los[child], his[child]) <= breach[
-            cell_id(block, bdims)] * inv[child]
-        child, block = child[keep], block[keep]
-        if side <= 2:
-            break
-        side //= 2
-        sub = (2 * block[:, None, :] + octants).reshape(-1, 3)
-        child = np.repeat(child, 8)
-        inside = np.all(sub < -(-dims_a // side), -1)
-        child, block = child[inside], sub[inside]
-    # Each pair's cells: the block's, within the block's reach of the box.
-    grow = (breach[cell_id(block, bdims)] * inv[child])[:, None]
-    a, b = _ranges(lo, cell, dims_a, los[child] - grow, his[child] + grow)
-    a = np.maximum(a, block * side)
-    b = np.minimum(b, block * side + side - 1)
-    return _gather(lo, cell, dims, a, b, child, near)
+        child, block = _split(lo, side * cell, bdims, child, block, 2, breach, inv, los, his)
+    key = _cells_of(lo, cell, dims_a, child, block, side, bdims, breach, reach, inv, los, his)
+    # One sort of the int64 keys (cell, child) puts each list in the children's
+    # order (the pairs are distinct).
+    key.sort()
+    ncells = int(np.prod(dims_a))
+    starts = np.searchsorted(key, np.arange(ncells + 1, dtype=np.int64) << KEY_SHIFT)
+    cells = np.zeros((ncells, 4))
+    cells[:, 0] = starts[:-1]
+    cells[:, 1] = np.diff(starts)
+    return cells, (key & ((1 << KEY_SHIFT) - 1)).astype(np.float64)
+
+
+def _axis_gap2(lo: float, step: float, coords: np.ndarray, box_lo: np.ndarray,
+               box_hi: np.ndarray) -> np.ndarray:
+    """Squared gap along one axis between blocks lo + coords * step .. + step
+    and boxes box_lo..box_hi, in the arithmetic of ``_box_gap`` (so that the
+    sums of the three axes are its squares to the bit)."""
+    b_lo = lo + coords * step
+    gap = np.maximum(0, np.maximum(b_lo - box_hi, box_lo - (b_lo + step)))
+    return gap * gap
+
+
+def _gap_tables(lo, step: float, bdims, los: np.ndarray, his: np.ndarray) -> list:
+    """Per axis, the squared gap of every child's box to every block
+    coordinate of side ``step`` (flat, a row of bdims[k] + 1 per child: the
+    last column, past the grid, is inf and never kept, the limits being
+    finite).  A row per child: smaller than its pairs."""
+    tables = []
+    for k in range(3):
+        table = np.full((len(los), int(bdims[k]) + 1), np.inf)
+        table[:, :-1] = _axis_gap2(lo[k], step, np.arange(int(bdims[k]))[None],
+                                   los[:, k, None], his[:, k, None])
+        tables.append(table.ravel())
+    return tables
+
+
+def _octants(coords: list, g2: list, bdims, limit: np.ndarray, scaled: np.ndarray):
+    """For each of the sub-blocks (ox, oy, oz) of a chunk of pairs, given per
+    axis their coordinates (ways, m) and squared gaps: the flat ids (m,) and
+    whether each pair is kept there."""
+    ways = len(coords[0])
+    xs = coords[0]
+    ys = coords[1] * bdims[0]  # x + X (y + Y z) = x + X y + X Y z, exact in int64
+    zs = coords[2] * (bdims[0] * bdims[1])
+    for ox in range(ways):
+        for oy in range(ways):
+            # (x + y) + z: the order of np.sum over the last axis in _box_gap.
+            gxy = g2[0][ox] + g2[1][oy]
+            ixy = xs[ox] + ys[oy]
+            for oz in range(ways):
+                ids = ixy + zs[oz]
+                yield ids, np.sqrt(gxy + g2[2][oz]) <= limit.take(ids) * scaled
+
+
+def _split(lo, step: float, bdims: np.ndarray, child: np.ndarray, block: list, ways: int,
+           limit: np.ndarray, inv: np.ndarray, los: np.ndarray, his: np.ndarray,
+           chunk: int = 1 << 16) -> tuple[np.ndarray, list]:
+    """Pairs (child, block) split into ``ways``**3 sub-blocks of side ``step``
+    each, kept where the child's box is within limit[sub-block] * inv[child]
+    of it: the kept children and sub-block coordinates [x, y, z].
+    Separable: a squared gap is looked up per axis, then the three are summed
+    per sub-block."""
+    tables = _gap_tables(lo, step, bdims, los, his)
+    offsets = np.arange(ways)[:, None]
+    out_child, out_ids = [], []
+    for s in range(0, len(child), chunk):
+        c = child[s:s + chunk]
+        coords, g2 = [], []
+        for k in range(3):
+            sub = ways * block[k][None, s:s + chunk] + offsets
+            g2.append(tables[k].take(c * (int(bdims[k]) + 1) + sub))
+            coords.append(np.minimum(sub, bdims[k] - 1))
+        for ids, ok in _octants(coords, g2, bdims, limit, inv.take(c)):
+            out_ids.append(ids.compress(ok))  # compress: much faster than a mask index
+            out_child.append(c.compress(ok))
+    ids = np.concatenate(out_ids) if out_ids else np.zeros(0, np.int64)
+    cat = [ids % bdims[0], ids // bdims[0] % bdims[1], ids // (bdims[0] * bdims[1])]
+    return (np.concatenate(out_child) if out_child else np.zeros(0, np.int64)), cat
+
+
+def _cells_of(lo, cell: float, dims_a: np.ndarray, child: np.ndarray, block: list, side: int,
+              bdims: np.ndarray, breach: np.ndarray, reach: np.ndarray, inv: np.ndarray,
+              los: np.ndarray, his: np.ndarray, chunk: int = 1 << 16) -> np.ndarray:
+    """The kept (cell, child) pairs of pairs (child, block of side**3 cells),
+    as keys cell << KEY_SHIFT | child: the block's cells within the block's
+    reach of the box (per axis, as whole cells), then each against the reach
+    of its own."""
+    tables = _gap_tables(lo, cell, dims_a, los, his)
+    offsets = np.arange(side)[:, None]
+    los_t, his_t = np.ascontiguousarray(los.T), np.ascontiguousarray(his.T)
+    out = []
+    for s in range(0, len(child), chunk):
+        c = child[s:s + chunk]
+        b = [x[s:s + chunk] for x in block]
+        grow = breach.take(b[0] + bdims[0] * (b[1] + bdims[1] * b[2])) * inv.take(c)
+        coords, g2 = [], []
+        for k in range(3):
+            top = dims_a[k] - 1
+            first = np.clip(np.floor((los_t[k].take(c) - grow - lo[k]) / cell), 0, top)
+            last = np.clip(np.floor((his_t[k].take(c) + grow - lo[k]) / cell), 0, top)
+            first, last = first.astype(np.int64), last.astype(np.int64)
+            sub = side * b[k][None] + offsets
+            g = tables[k].take(c * (int(dims_a[k]) + 1) + sub)
+            np.putmask(g, (sub < first) | (sub > last), np.inf)
+            g2.append(g)
+            coords.append(np.minimum(sub, top))
+        for ids, ok in _octants(coords, g2, dims_a, reach, inv.take(c)):
+            ids <<= KEY_SHIFT
+            ids |= c
+            out.append(ids.compress(ok))
+    return np.concatenate(out) if out else np.zeros(0, np.int64)
 
 
 def _block_reach(reach: np.ndarray, dims, side: int, bdims: np.ndarray) -> np.ndarray:
@@ -538,12 +682,13 @@ def _gather(lo, cell, dims, a, b, owner_of, keep) -> tuple[np.ndarray, np.ndarra
         children_of.append(child[ok])
     cell_of = np.concatenate(cells_of) if cells_of else np.zeros(0, np.int64)
     child_of = np.concatenate(children_of) if children_of else np.zeros(0, np.int64)
-    order = np.lexsort((child_of, cell_of))
+    # One sort of int64 keys, not a lexsort of two arrays (the pairs are distinct).
+    key = np.sort((cell_of << KEY_SHIFT) | child_of)
     counts = np.bincount(cell_of, minlength=int(np.prod(dims_a)))
     cells = np.zeros((len(counts), 4))
     cells[:, 1] = counts
     cells[1:, 0] = np.cumsum(counts)[:-1]
-    return cells, child_of[order].astype(np.float64)
+    return cells, (key & ((1 << KEY_SHIFT) - 1)).astype(np.float64)
 
 
 def _lists(lo, cell, dims, box_lo, box_hi, keep) -> tuple[np.ndarray, np.ndarray]:
@@ -575,16 +720,15 @@ def group_of(node: LNode, strategy: str):
 
 
 def _union_texels(g: Group) -> list[np.ndarray]:
-    """A union group's texels, from ``g.base`` on (see ``Group``)."""
+    """A union group's texels, from ``g.base`` on (see ``Group``): (m, 4)
+    arrays, or (m,) ones for texels whose other three numbers are 0."""
     cells = g.cells.copy()
     if g.copied:
         cells[:, 0] = g.lists_base + g.layout.texels * g.cells[:, 0]
         parts = [cells, g.data[g.lists.astype(np.int64)].reshape(-1, 4)]
     else:
         cells[:, 0] = g.lists_base + g.cells[:, 0]
-        entries = np.zeros((len(g.lists), 4))
-        entries[:, 0] = g.lists
-        parts = [cells, entries, g.data.reshape(-1, 4)]
+        parts = [cells, g.lists, g.data.reshape(-1, 4)]
     if g.op == "union":
         parts.append(g.colors)
     return parts
@@ -596,17 +740,22 @@ def table(groups: list[Group | BlendGroup], params: np.ndarray | None = None) ->
     parts = []
     for g in groups:
         if isinstance(g, BlendGroup):
-            entries = np.zeros((len(g.lists), 4))
-            entries[:, 0] = g.lists
-            parts += [g.data.reshape(-1, 4), g.cells, entries]
+            parts += [g.data.reshape(-1, 4), g.cells, g.lists]
         else:
             parts += _union_texels(g)
     if params is not None:
         parts.append(np.asarray(params, dtype=np.float64).reshape(-1, 4))
-    flat = np.concatenate(parts) if parts else np.zeros((1, 4))
-    rows = -(-len(flat) // TEX_WIDTH)
+    total = max(sum(len(p) for p in parts), 1)
+    rows = -(-total // TEX_WIDTH)
+    # Written in place: the lists of a large group are millions of texels.
     out = np.zeros((rows * TEX_WIDTH, 4), np.float32)
-    out[:len(flat)] = flat
+    at = 0
+    for p in parts:
+        if p.ndim == 1:
+            out[at:at + len(p), 0] = p
+        else:
+            out[at:at + len(p)] = p
+        at += len(p)
     return out.reshape(rows, TEX_WIDTH, 4)
 
 
