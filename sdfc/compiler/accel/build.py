@@ -80,8 +80,14 @@ from ..lower import LNode
 
 STRATEGIES = ("auto", "inline", "grid")
 # Children from which "auto" builds a grid: where the grid costs less than the
-# written-out fold both in compile + frame and in frame time alone (bench/
-# bench_scale.py --threshold, llvmpipe on 2 cores: from 24 on).
+# written-out fold both in compile + frame and in frame time alone.  Measured
+# with `python bench/bench_scale.py --threshold --size 128` (the mixed family:
+# rotated, elongated and non-uniformly scaled primitives in a quadratic smooth
+# union; llvmpipe, 2 busy cores): the grid compiles faster at every N (0.3 to
+# 0.5 s against 0.8 to 2.9 s), and its frame is slower at 8 and 16 children
+# (0.038 and 0.067 s against 0.027 and 0.056 s), about even at 24 (0.088 against
+# 0.092 s) and faster from 32 on (0.077 against 0.164 s; 0.143 against 0.352 s
+# at 64).
 GROUP_MIN = 24
 BLEND_MIN = 48  # blobs from which "auto" builds a blend grid
 KINDS = ("sphere", "box", "rounded_box", "capsule", "torus", "cylinder", "disc", "cone",
@@ -320,7 +326,8 @@ def refusal(root: LNode) -> str:
                 f"auto or grid, which reads a texture: render it, or export it with its "
                 f"table (glsl, webgl2 or html, not inline), not as a standalone shader")
     kids = members(best)
-    bad = next((c for c in kids if _instance(c) is None), kids[0])
+    bad = next((c for c in kids if _instance(c) is None or not ops.core.bounded(c.bounds)),
+               kids[0])
     while bad.kind in ("paint", "translate", "affine") or (bad.kind, bad.op) in (
             ("mod", "offset"), ("warp", "elongate")):
         bad = bad.children[0]
