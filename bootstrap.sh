@@ -54,7 +54,9 @@ case "${1:-}" in
         setup
         shift
         status=0
-        .venv/bin/python -m pytest -q "$@" || status=$?
+        # One worker per core (at most 4): half the time on 2 cores, since
+        # most tests wait on Python, the GL compiler or a subprocess.
+        .venv/bin/python -m pytest -q -n auto --maxprocesses 4 "$@" || status=$?
         if [ "$status" -eq 5 ]; then
             echo "bootstrap: pytest collected no tests" >&2
             exit 1
