@@ -22,22 +22,17 @@ import os
 import statistics
 import subprocess
 import sys
-import tarfile
-import tempfile
 import time
 from pathlib import Path
 
 os.environ["MESA_SHADER_CACHE_DISABLE"] = "true"  # before any context: real compiles
 
 import moderngl  # noqa: E402
-from suite import ROOT  # noqa: E402
+from suite import BEFORE, ROOT, revision  # noqa: E402
 
 import sdfc  # noqa: E402
 from sdfc.gl import runner as gl  # noqa: E402
 from sdfc.glsl import codegen  # noqa: E402
-
-# The revision whose tracer was one loop with one call site of the scene.
-BEFORE = "fa56289"
 
 # Run by the earlier revision's own package: {scene file name: its shader}.
 DUMP = """
@@ -60,14 +55,8 @@ VERTEX = ("\nvoid main() {\n"
 
 def sources_at(rev: str, scenes: Path) -> dict[str, str]:
     """The shader of every scene file in ``scenes`` as sdfc at ``rev`` writes it."""
-    with tempfile.TemporaryDirectory() as tmp:
-        archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev, "sdfc", "shaders"],
-                                 check=True, capture_output=True).stdout
-        tar = Path(tmp) / "rev.tar"
-        tar.write_bytes(archive)
-        with tarfile.open(tar) as t:
-            t.extractall(tmp, filter="data")
-        out = subprocess.run([sys.executable, "-c", DUMP, tmp, str(scenes)], check=True,
+    with revision(rev) as tmp:
+        out = subprocess.run([sys.executable, "-c", DUMP, str(tmp), str(scenes)], check=True,
                              capture_output=True, text=True)
         return json.loads(out.stdout)
 

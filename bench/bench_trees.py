@@ -2,6 +2,7 @@
 Eurographics 2025; scene CC-BY 4.0, Élie Michel), grid against written out.
 
     python bench/bench_trees.py [--size 256] [--scene bench/data/trees.json]
+    python bench/bench_trees.py --before [REV] [--size 512]
     python bench/bench_trees.py --convert SRC.json   (rewrites bench/data/trees.json)
 
 bench/data/trees.json is converted from the paper repository's
@@ -20,6 +21,13 @@ GL compile and link and the first 1x1 draw, Mesa's shader cache off), the
 frame time at SIZE x SIZE (median of 2 after a warm-up; shadows and AO on)
 and the grid's picture against the written-out one: hit masks equal, and
 colours within 8/255 on the hit pixels.
+
+With ``--before`` it instead renders the scene, as ``sdfc.Scene.render`` does
+with the scene's own settings, with sdfc at git revision REV (default: the
+last one before the tracer had a loop per phase, whose Trees took 9-10 s to
+compile) and with this checkout, each in a fresh subprocess: the first 1x1
+render (scene to GLSL, grids and GL compile included) and a SIZE x SIZE frame,
+and how far the two pictures agree.
 """
 
 from __future__ import annotations
@@ -28,13 +36,16 @@ import argparse
 import json
 import os
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
 os.environ.setdefault("MESA_SHADER_CACHE_DISABLE", "true")
 
 import numpy as np  # noqa: E402
-from suite import ROOT  # noqa: E402  (puts the checkout on sys.path)
+from suite import BEFORE, ROOT, revision  # noqa: E402  (puts the checkout on sys.path)
 
 import sdfc  # noqa: E402
 from sdfc.gl import runner as gl  # noqa: E402
@@ -109,12 +120,56 @@ def measure(scene: sdfc.Scene, accel: str, size: int) -> dict:
             "img": img, "groups": len(scene.program.groups), "bytes": len(source)}
 
 
+# Run in a subprocess by each revision: sys.argv = [package folder, scene, size, out.npy].
+RENDER = """
+import os, sys, time
+os.environ["MESA_SHADER_CACHE_DISABLE"] = "true"
+sys.path.insert(0, sys.argv[1])
+import numpy as np, sdfc
+scene = sdfc.load(sys.argv[2])
+size = int(sys.argv[3])
+t0 = time.perf_counter(); scene.render(1, 1); first = time.perf_counter() - t0
+t0 = time.perf_counter(); img = scene.render(size, size); frame = time.perf_counter() - t0
+np.savez(sys.argv[4], color=img["color"], hit=img["hit"])
+print(first, frame)
+"""
+
+
+def before_and_now(rev: str, scene: Path, size: int) -> None:
+    """The Trees rendered by sdfc at ``rev`` and by this checkout (see the docstring)."""
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp, revision(rev) as old:
+        for label, package in ((rev, old), ("now", ROOT)):
+            out = Path(tmp) / f"{label}.npz"
+            res = subprocess.run([sys.executable, "-c", RENDER, str(package), str(scene),
+                                  str(size), str(out)], check=True, capture_output=True,
+                                 text=True)
+            first, frame = (float(x) for x in res.stdout.split())
+            rows.append((label, first, frame, np.load(out)))
+    (_, f0, t0, a), (_, f1, t1, b) = rows
+    hit = float(np.mean(a["hit"] == b["hit"]))
+    close = float(np.mean(np.all(np.abs(a["color"] - b["color"]) <= 8 / 255 + 1e-6, -1)))
+    print(f"\nTrees, {size}x{size}, sdfc at {rev} and now (fresh processes)\n")
+    print("| sdfc | first 1x1 render, compile included (s) | frame (s) |")
+    print("| --- | ---: | ---: |")
+    for label, first, frame, _ in rows:
+        print(f"| {label} | {first:.2f} | {frame:.2f} |")
+    print(f"\ncompile {f1:.2f} s (target <= 2 s); frame {t1 / t0:.2f}x {rev}'s (target <= "
+          f"0.25x); hit masks equal on {100 * hit:.3f}%, colours within 8/255 on "
+          f"{100 * close:.2f}% of pixels")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=int, default=256)
     ap.add_argument("--scene", type=Path, default=DATA)
     ap.add_argument("--convert", type=Path, help="the paper's trees.json to convert")
+    ap.add_argument("--before", nargs="?", const=BEFORE, metavar="REV",
+                    help=f"compare with sdfc at git revision REV (default {BEFORE})")
     args = ap.parse_args()
+    if args.before:
+        before_and_now(args.before, args.scene, args.size)
+        return
     if args.convert:
         scene = convert(json.loads(args.convert.read_text()))
         DATA.write_text(json.dumps(scene.to_dict()) + "\n")

@@ -11,8 +11,13 @@ Epsilon 1.5e-5 is the paper's 1e-3 at the molecule's distance (|f| < epsilon t).
 
 from __future__ import annotations
 
+import contextlib
 import math
+import subprocess
 import sys
+import tarfile
+import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +28,24 @@ sys.path.insert(0, str(ROOT))
 import sdfc  # noqa: E402
 
 PARTICLES = Path(__file__).resolve().parent / "data" / "particles.txt"
+
+# The last revision whose tracer was one loop with one call site of the scene
+# and whose numbers were all uniforms: what the benchmarks compare against.
+BEFORE = "fa56289"
+
+
+@contextlib.contextmanager
+def revision(rev: str) -> Iterator[Path]:
+    """A folder holding sdfc's package and shaders at git revision ``rev``
+    (``git archive``), for a subprocess to put first on its sys.path."""
+    with tempfile.TemporaryDirectory() as tmp:
+        archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev, "sdfc", "shaders"],
+                                 check=True, capture_output=True).stdout
+        tar = Path(tmp) / "rev.tar"
+        tar.write_bytes(archive)
+        with tarfile.open(tar) as t:
+            t.extractall(tmp, filter="data")
+        yield Path(tmp)
 
 
 def molecule(epsilon: float = 1.5e-5, max_steps: int = 512) -> sdfc.Scene:
