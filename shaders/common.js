@@ -73,3 +73,17 @@
     const i = Math.floor(seconds * anim.fps + 1e-6) % n;
     return i < 0 ? i + n : i;
   }
+
+  // The value `program` holds for the uniform `name` (every element of an
+  // array), as a flat list of numbers: for tests and the console.
+  function uniformValues(gl, program, name) {
+    const out = [];
+    for (let i = 0; ; i++) {
+      let loc = gl.getUniformLocation(program, name + "[" + i + "]");
+      if (!loc && i === 0) loc = gl.getUniformLocation(program, name);
+      if (!loc) break;
+      const v = gl.getUniform(program, loc);  // a number, a boolean or a typed array
+      out.push(...(typeof v === "object" ? Array.from(v) : [v]).map(Number));
+    }
+    return out;
+  }
