@@ -326,3 +326,21 @@ def test_a_ground_plane_beside_a_large_union_keeps_its_grid():
     kids = [SPHERE.scale(0.1).translate(tuple(rng.uniform(-2, 2, 3))) for _ in range(40)]
     scene = sdfc.Scene(sdfc.union(PLANE.translate((0, -3, 0)), sdfc.union(*kids)))
     assert len(scene.program.groups) == 1
+
+
+def test_a_flat_union_with_a_plane_gets_its_grid(gl_ready):
+    """Primitives written beside a ground plane and a twisted box in one flat
+    union: they become a union of their own, which a grid takes; same field."""
+    rng = np.random.default_rng(3)
+    kids = [SPHERE.scale(0.12).translate(tuple(rng.uniform(-1.5, 1.5, 3))) for _ in range(40)]
+    node = sdfc.union(*kids[:20], PLANE.translate((0, -2, 0)), BOX.twist(rate=0.5),
+                      *kids[20:])
+    assert_same_field(linearize(lower(node), "inline"),
+                      linearize(lower(node, fold=False), "inline"))
+    scene = sdfc.Scene(node)
+    assert len(scene.program.groups) == 1
+    assert len(scene.program.groups[0].data) == 40
+    got, want = scene.render(64, 48), scene.render(64, 48, backend="numpy")
+    assert want["hit"].mean() > 0.3
+    assert np.mean(got["hit"] == want["hit"]) >= 0.999
+    assert np.mean(np.all(np.abs(got["color"] - want["color"]) <= 8 / 255, -1)) >= 0.99

@@ -34,6 +34,10 @@ animation must compile every frame to the same program, so ``held`` names the
 nodes whose numbers change over time (``Timeline.animated_nodes``): no fold
 reads a number of theirs, nor of a transform fused with theirs.  The nesting
 of plain unions and intersections depends on no number and always folds.
+
+A hard union of many primitives beside members an acceleration grid cannot
+take (a ground plane) gets those primitives as a union of its own
+(``accel.build.regroup``), so that a flat scene file still gets its grid.
 """
 
 from __future__ import annotations
@@ -45,6 +49,7 @@ import numpy as np
 
 from ..core.ir import LNode
 from ..core.nodes import Node
+from .accel.build import regroup
 
 _TRANSFORMS = ("translate", "affine")
 _IDENTITY_ROWS = tuple(tuple(row) for row in np.eye(4)[:3])
@@ -70,7 +75,7 @@ class Folder:
         """The interned, folded form of ``low``, the lowering of ``node`` over ``kids``."""
         own = node.digest in self.held
         folded = fold(node, kids, low, own, self.live, self.shared) if self.enabled else low
-        out = self.intern(folded)
+        out = self.intern(regroup(folded, self.intern) if self.enabled else folded)
         if own or _fused_live(kids, low, self.live):
             self.live.add(out.digest)
         return out

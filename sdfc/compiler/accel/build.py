@@ -70,13 +70,14 @@ without groups (the html page carries the table).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from ...core import ops
 from ...core.helpers import HELPERS
-from ..lower import LNode
+from ...core.ir import LNode
 
 STRATEGIES = ("auto", "inline", "grid")
 # Children from which "auto" builds a grid: where the grid costs less than the
@@ -290,6 +291,28 @@ def members(node: LNode) -> list[LNode]:
         else:
             out.append(n)
     return out
+
+
+def regroup(node: LNode, intern: Callable[[LNode], LNode]) -> LNode:
+    """A hard union holding GROUP_MIN or more members a grid takes beside others
+    it does not (a ground plane, a twisted child), with those members put in a
+    union of their own after the others: the same field, and a grid can take
+    that inner union (``eligible`` takes a union only if every member is
+    groupable).  ``intern`` makes the inner node (``lower``'s interner)."""
+    if node.kind != "comb" or node.op != "union":
+        return node
+    kids = members(node)
+    ok = tuple(k for k in kids if _instance(k) is not None)
+    rest = tuple(k for k in kids if _instance(k) is None)
+    if not rest or not GROUP_MIN <= len(ok) <= CODE_SCALE:
+        return node
+    union = ops.get("union")
+    inner = intern(LNode("comb", "union", (), ok, lipschitz=union.lipschitz({}, ok),
+                         exact=union.exact({}, ok), bounds=union.bounds({}, ok)))
+    if node.children == (*rest, inner):
+        return node
+    return LNode("comb", "union", (), (*rest, inner), lipschitz=node.lipschitz,
+                 exact=node.exact, bounds=node.bounds)
 
 
 def eligible(node: LNode, strategy: str) -> bool:
