@@ -5,7 +5,7 @@
     python bench/bench_scale.py --threshold [--size 128] [--counts 8,16,24,32,48,64]
     python bench/bench_scale.py --targets [--size 256] [--rounds 3]
 
-The family of issue 7 (``spheres``): N random spheres, boxes and capsules in a
+The benchmark's own family (``spheres``): N random spheres, boxes and capsules in a
 smooth union (radius 0.05) filling the view; ``mixed``: rounded boxes,
 cylinders, elongated cylinders and spheres under rotations and non-uniform
 scales, in a quadratic smooth union (the make-up of the Trees scene).  For

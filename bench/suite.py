@@ -1,4 +1,4 @@
-"""Scenes the benchmarks share: the tracer suite of issue 4 and the molecule.
+"""Scenes the benchmarks share: the tracer suite and the molecule.
 
 The molecule is the blob scene of the public Segment Tracing code (Galin,
 Guerin, Paris, Peytavie, Eurographics 2020; particle centres and MIT licence

@@ -111,7 +111,8 @@ def _axis_radius(box, axis) -> tuple[float, float, float]:
 
 
 def twist_factor(k: float, r: float) -> float:
-    """Bound of the twist's Jacobian at distance r from the axis (the issue's formula)."""
+    """Bound of the twist's Jacobian at distance r from the axis:
+    k r / 2 + sqrt(1 + (k r / 2)^2)."""
     x = abs(k) * r / 2
     return x + math.sqrt(1 + x * x)
 
