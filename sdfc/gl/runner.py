@@ -119,12 +119,14 @@ _tables: OrderedDict[tuple[int, tuple[int, ...], bytes], moderngl.Texture] = Ord
 
 def _table_texture(ctx: moderngl.Context, table: np.ndarray) -> moderngl.Texture:
     data = np.ascontiguousarray(table, dtype=np.float32)
-    key = (id(ctx), data.shape, hashlib.sha256(data.tobytes()).digest())
+    # Hashed and uploaded from the array's own memory: a copy of a large table
+    # (260 MB at 10,000 children) cost as much as the hash.
+    key = (id(ctx), data.shape, hashlib.sha256(memoryview(data).cast("B")).digest())
     if key in _tables:
         _tables.move_to_end(key)
         return _tables[key]
     rows, width, _ = data.shape
-    tex = ctx.texture((width, rows), 4, data.tobytes(), dtype="f4")
+    tex = ctx.texture((width, rows), 4, data, dtype="f4")
     tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
     _tables[key] = tex
     while len(_tables) > TABLE_CACHE:
