@@ -87,3 +87,33 @@
     }
     return out;
   }
+
+  // Drag turns the view about cameraOf() (nothing while it is null), the
+  // wheel zooms, a double-click goes back home; redraw() after each change.
+  function orbitControls(canvas, view, cameraOf, redraw) {
+    let drag = null;
+    canvas.addEventListener("pointerdown", (e) => {
+      drag = {x: e.clientX, y: e.clientY};
+      canvas.setPointerCapture(e.pointerId);
+      canvas.style.cursor = "grabbing";
+    });
+    canvas.addEventListener("pointermove", (e) => {
+      const cam = drag && cameraOf();
+      if (!cam) return;
+      dragView(view, cam, e.clientX - drag.x, e.clientY - drag.y,
+               Math.max(canvas.clientHeight, 1));
+      drag = {x: e.clientX, y: e.clientY};
+      redraw();
+    });
+    const release = () => { drag = null; canvas.style.cursor = "grab"; };
+    canvas.addEventListener("pointerup", release);
+    canvas.addEventListener("pointercancel", release);
+    canvas.addEventListener("wheel", (e) => {
+      e.preventDefault();
+      zoomView(view, e.deltaY);
+      redraw();
+    }, {passive: false});
+    canvas.addEventListener("dblclick", () => {
+      view.yaw = 0; view.pitch = 0; view.zoom = 1; redraw();
+    });
+  }

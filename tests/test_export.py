@@ -409,6 +409,16 @@ def test_html_page_in_chromium_renders_like_sdfc(chromium, tmp_path):
         "window.location.hash = 'yaw=0.8&pitch=0.3&zoom=1.3'"))
     expect(export.orbit_camera(cam, 0.8, 0.3, 1.3), other)
     assert close_fraction(chromium.screenshot(), scene.render(*other)["color"], 3 / 255) < 0.5
+
+    def double_click() -> None:
+        for clicks in (1, 2):
+            chromium.mouse("mousePressed", 40, 30, button="left", buttons=1, clickCount=clicks)
+            chromium.mouse("mouseReleased", 40, 30, button="left", buttons=0,
+                           clickCount=clicks)
+
+    # A double-click goes back to the scene's own view.
+    chromium.after_frame(double_click)
+    expect(cam, other)
     # A still scene: an idle page draws nothing more.
     frames = chromium.frames()
     time.sleep(0.3)
