@@ -344,3 +344,33 @@ def test_a_flat_union_with_a_plane_gets_its_grid(gl_ready):
     assert want["hit"].mean() > 0.3
     assert np.mean(got["hit"] == want["hit"]) >= 0.999
     assert np.mean(np.all(np.abs(got["color"] - want["color"]) <= 8 / 255, -1)) >= 0.99
+
+
+CHAINS = {"intersection": sdfc.intersection, "difference": sdfc.difference,
+          "smooth_union": lambda a, b: sdfc.smooth_union(a, b, radius=0.2)}
+
+
+@pytest.mark.parametrize("op", sorted(CHAINS))
+def test_long_chains_flatten_through_every_level(op):
+    kids = [SPHERE.translate((0.01 * i, 0, 0)) for i in range(200)]
+    chain = kids[0]
+    for k in kids[1:]:
+        chain = CHAINS[op](chain, k)
+    folded, unfolded = programs(chain)
+    assert len(folded.lowered.root.children) == 200
+    assert_same_field(folded, unfolded)
+
+
+def test_a_painted_link_of_a_chain_stays_one_child():
+    kids = [SPHERE.translate((0.01 * i, 0, 0)) for i in range(20)]
+    inner = kids[0]
+    for k in kids[1:10]:
+        inner = sdfc.intersection(inner, k)
+    chain = red(inner)
+    for k in kids[10:]:
+        chain = sdfc.intersection(chain, k)
+    folded, unfolded = programs(chain)
+    root = folded.lowered.root
+    assert len(root.children) == 11
+    assert root.children[0].kind == "paint" and len(root.children[0].children[0].children) == 10
+    assert_same_field(folded, unfolded)

@@ -70,11 +70,21 @@ class Folder:
         for node in root.unique():
             uses.update(c.digest for c in node.children)
         self.shared = frozenset(d for d, n in uses.items() if n > 1)
+        # Combinators their parent surely takes the children of: each is left
+        # as it is and the parent walks down to them (``_flatten``), since
+        # flattening every level of a chain of n binary nodes costs n^2.
+        self.absorbed = frozenset(
+            c.digest for n in root.unique() if n.spec.flatten and n.digest not in self.held
+            for i, c in enumerate(n.children)
+            if c.op == n.op and c.color is None and c.digest not in self.shared
+            and c.digest not in self.held
+            and (n.spec.flatten == "any" or (i == 0 and c.param_dict() == n.param_dict())))
 
     def __call__(self, node: Node, kids: Sequence[LNode], low: LNode) -> LNode:
         """The interned, folded form of ``low``, the lowering of ``node`` over ``kids``."""
         own = node.digest in self.held
-        folded = fold(node, kids, low, own, self.live, self.shared) if self.enabled else low
+        folded = (fold(node, kids, low, own, self.live, self.shared, self.absorbed)
+                  if self.enabled and node.digest not in self.absorbed else low)
         out = self.intern(regroup(folded, self.intern) if self.enabled else folded)
         if own or _fused_live(kids, low, self.live):
             self.live.add(out.digest)
@@ -82,11 +92,13 @@ class Folder:
 
 
 def fold(node: Node, kids: Sequence[LNode], low: LNode, held: bool = False,
-         live: Collection[bytes] = (), shared: Collection[bytes] = ()) -> LNode:
+         live: Collection[bytes] = (), shared: Collection[bytes] = (),
+         absorbed: Collection[bytes] = ()) -> LNode:
     """``low`` (the lowering of ``node`` over ``kids``) folded one step: its
-    children are folded already.  ``held``: fold on none of the node's numbers;
-    ``live``: lowered nodes whose numbers must not be read either; ``shared``:
-    children (scene nodes) not to flatten."""
+    children are folded already, but for ``absorbed`` ones (scene nodes left
+    for this node to flatten through).  ``held``: fold on none of the node's
+    numbers; ``live``: lowered nodes whose numbers must not be read either;
+    ``shared``: children (scene nodes) not to flatten."""
     spec = node.spec
     if spec.expand is not None:  # its expansion was folded as it was lowered
         return low
@@ -103,7 +115,7 @@ def fold(node: Node, kids: Sequence[LNode], low: LNode, held: bool = False,
         if child is not None and _same_bounds(low, child):
             return child
     if spec.flatten:
-        return _flatten(node, low, held, live, shared)
+        return _flatten(node, low, held, live, shared, absorbed)
     return low
 
 
@@ -132,7 +144,7 @@ def _same_bounds(low: LNode, child: LNode) -> bool:
 
 
 def _flatten(node: Node, low: LNode, held: bool, live: Collection[bytes],
-             shared: Collection[bytes]) -> LNode:
+             shared: Collection[bytes], absorbed: Collection[bytes] = ()) -> LNode:
     spec = node.spec
     out: list[LNode] = []
     changed = False
@@ -143,7 +155,7 @@ def _flatten(node: Node, low: LNode, held: bool, live: Collection[bytes],
         if same and (spec.flatten == "any" or (
                 i == 0 and child.args == low.args
                 and not (low.args and (held or child.digest in live)))):
-            out.extend(child.children)
+            out.extend(_taken(written, child, absorbed))
             changed = True
         else:
             out.append(child)
@@ -154,3 +166,22 @@ def _flatten(node: Node, low: LNode, held: bool, live: Collection[bytes],
                    lipschitz=spec.lipschitz(params, out), exact=spec.exact(params, out),
                    bounds=spec.bounds(params, out))
     return folded if _same_bounds(low, folded) else low
+
+
+def _taken(written: Node, child: LNode, absorbed: Collection[bytes]) -> list[LNode]:
+    """The children a flattening parent takes from ``child``, the lowering of
+    ``written``: its children, and through each absorbed one among them (left
+    unflattened by its own fold) that one's, in order."""
+    out: list[LNode] = []
+    stack: list[tuple[Node | None, LNode]] = [(written, child)]
+    while stack:
+        w, c = stack.pop()
+        if w is None:  # a child taken as it is
+            out.append(c)
+        elif w.digest in absorbed:  # its children, through the absorbed ones
+            stack.extend((sw if sw.digest in absorbed else None, sc)
+                         for sw, sc in reversed(list(zip(w.children, c.children,
+                                                         strict=True))))
+        else:  # flattened by its own fold already
+            stack.extend((None, sc) for sc in reversed(c.children))
+    return out

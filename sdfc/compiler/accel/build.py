@@ -294,23 +294,23 @@ def members(node: LNode) -> list[LNode]:
 
 
 def regroup(node: LNode, intern: Callable[[LNode], LNode]) -> LNode:
-    """A hard union holding GROUP_MIN or more members a grid takes beside others
-    it does not (a ground plane, a twisted child), with those members put in a
+    """A hard union holding GROUP_MIN or more children a grid takes beside others
+    it does not (a ground plane, a twisted child), with those children put in a
     union of their own after the others: the same field, and a grid can take
     that inner union (``eligible`` takes a union only if every member is
-    groupable).  ``intern`` makes the inner node (``lower``'s interner)."""
+    groupable).  ``intern`` makes the inner node (``lower``'s interner).  Only
+    the node's own children are looked at, so that ``lower``, which calls this
+    on every node of a chain of binary unions, stays linear in its size."""
     if node.kind != "comb" or node.op != "union":
         return node
-    kids = members(node)
-    ok = tuple(k for k in kids if _instance(k) is not None)
-    rest = tuple(k for k in kids if _instance(k) is None)
+    groupable = [_instance(k) is not None for k in node.children]
+    ok = tuple(k for k, g in zip(node.children, groupable, strict=True) if g)
+    rest = tuple(k for k, g in zip(node.children, groupable, strict=True) if not g)
     if not rest or not GROUP_MIN <= len(ok) <= CODE_SCALE:
         return node
     union = ops.get("union")
     inner = intern(LNode("comb", "union", (), ok, lipschitz=union.lipschitz({}, ok),
                          exact=union.exact({}, ok), bounds=union.bounds({}, ok)))
-    if node.children == (*rest, inner):
-        return node
     return LNode("comb", "union", (), (*rest, inner), lipschitz=node.lipschitz,
                  exact=node.exact, bounds=node.bounds)
 
