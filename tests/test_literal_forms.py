@@ -63,5 +63,5 @@ def test_baked_field_equals_the_uniform_one(gl_ready, path):
     uniform = gl.evaluate(scene.program, pts)[:, 0]
     ref = scene.evaluate(pts, backend="numpy")[:, 0]
     # Only the order of a sum differs: a few float32 ulps of the scene's size.
-    assert np.max(np.abs(baked - uniform)) <= 4e-7 * max(size, 1.0) * 8
+    assert np.max(np.abs(baked - uniform)) <= 3.2e-6 * max(size, 1.0)
     assert compare.compare_fields(baked, ref, size).ok

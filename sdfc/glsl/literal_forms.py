@@ -50,11 +50,10 @@ def affine(args: Sequence[str], values: Sequence[tuple]) -> str | None:
 
 def plane(args: Sequence[str], values: Sequence[tuple]) -> str | None:
     """``sdc_plane(p, n, offset)`` with n along an axis: one component."""
-    normal, offset = (float(v) for v in values[0]), float(values[1][0])
-    n = tuple(normal)
+    n = tuple(float(v) for v in values[0])
     if sum(c != 0.0 for c in n) != 1 or max(abs(c) for c in n) != 1.0:
         return None
-    return _linear(args[0], n, -offset)
+    return _linear(args[0], n, -float(values[1][0]))
 
 
 # helper -> form(argument names, slot values) -> GLSL expression or None.
