@@ -120,7 +120,7 @@ class Program:
     # uniform array may hold (``PARAM_VECTORS``); None: the uniform ``sdc_p``.
     params_base: int | None = None
     # Per group, (field, slot) of the numbers its GLSL reads (compiler/accel/header.py).
-    headers: tuple = ()
+    headers: tuple[tuple[tuple[str, Slot], ...], ...] = ()
 
     @property
     def lipschitz(self) -> float:
