@@ -292,6 +292,18 @@ vec3 sdc_twist(vec3 p, vec3 axis, float rate, float radius) {
     return q * c + cross(axis, q) * s + axis * (h * (1.0 - c));
 }
 
+// sdc_twist about a coordinate axis, p's components given in the order (that
+// axis, the next, the one after): the form of a twist about x, y or z with its
+// numbers baked in (sdfc/glsl/literal_forms.py).  The same values but along
+// the axis, which sdc_twist computes as h c + h (1 - c) and this keeps as h.
+vec3 sdc_twist_axial(vec3 p, float rate, float radius) {
+    vec2 q = sdc_radial_clamp2(p.yz, radius);
+    float ang = -rate * p.x;
+    float c = cos(ang);
+    float s = sin(ang);
+    return vec3(p.x, q.x * c - q.y * s, q.y * c + q.x * s);
+}
+
 float sdc_twist_outside(vec3 p, vec3 axis, float rate, float radius) {
     float h = dot(p, axis);
     return length(p - h * axis) - radius;

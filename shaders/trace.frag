@@ -181,6 +181,11 @@ vec3 sdc_lit_by(int k, vec3 pos, vec3 spos, vec3 nrm, vec3 rd, vec3 base, inout 
 // constant, which some compilers do not make of a loop counter).
 vec3 sdc_lighting(vec3 pos, vec3 spos, vec3 nrm, vec3 rd, vec3 base, inout int evals);
 
+// The six normal taps f(pos +- hs e_i) (sdc_tap), summed per axis: grad their
+// differences, fsum their sums.  Written by the compiler after this file
+// (sdfc/glsl/codegen.py): a loop, or the six calls written out.
+void sdc_normal_taps(vec3 pos, float hs, out vec3 grad, out vec3 fsum);
+
 // Traces the ray through pixel centre `frag` (window coordinates, origin at
 // the bottom left) moved by sdc_subpixel.  out_color: rgb, a = 1 on a hit;
 // out_geom: normal and the ray distance where tracing stopped (hit or not);
@@ -203,13 +208,9 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
         // sdc_hessian_step apart if that is larger (curvature).
         float h = max(sdc_epsilon * m.t, 1e-4);
         float hs = max(h, sdc_hessian_step);
-        vec3 grad = vec3(0.0);
-        vec3 fsum = vec3(0.0);
-        for (int k = 0; k < 6; k++) {
-            float f = sdc_dist(pos + sdc_tap(k) * hs);
-            grad = sdc_add_at(grad, k >> 1, (k & 1) == 0 ? f : -f);
-            fsum = sdc_add_at(fsum, k >> 1, f);
-        }
+        vec3 grad;
+        vec3 fsum;
+        sdc_normal_taps(pos, hs, grad, fsum);
         evals += 6;
         nrm = dot(grad, grad) > 0.0 ? normalize(grad) : -rd;
         if (sdc_curvature) {

@@ -98,14 +98,17 @@ def test_shadertoy_code_is_self_contained(path):
 def test_call_sites_of_the_scene_function(target):
     """Every export carries the tracer sdfc runs: the scene's definition and
     the colour lookup at the hit, the distance-only variant's definition and
-    its call in each phase (a loop per phase), or the scene's definition and
-    its one call (compact, for scenes too large to inline at every phase)."""
+    its call in each phase (a loop per phase; the browser's targets write the
+    six normal taps out), or the scene's definition and its one call
+    (compact, for scenes too large to inline at every phase)."""
+    shader = "webgl2" if target == "html" else target
+    taps = 6 if shader in glsl.WRITTEN_OUT_TAPS else 1
     for path in SCENES:
         scene = sdfc.load(path)
         text = strip_comments(sdfc.compile(scene, target=target))
         loops = glsl.structure_for(scene.program) == "loops"
         assert text.count("sdc_scene(") == 2, (target, path.stem)
-        assert text.count("sdc_dist(") == (6 if loops else 0), (target, path.stem)
+        assert text.count("sdc_dist(") == (5 + taps if loops else 0), (target, path.stem)
 
 
 # ------------------------------------------------------------ ES pitfalls

@@ -65,3 +65,31 @@ def test_baked_field_equals_the_uniform_one(gl_ready, path):
     # Only the order of a sum differs: a few float32 ulps of the scene's size.
     assert np.max(np.abs(baked - uniform)) <= 3.2e-6 * max(size, 1.0)
     assert compare.compare_fields(baked, ref, size).ok
+
+
+def test_twists_about_an_axis_turn_two_components():
+    assert literal_forms.twist(["p"], [(0.0, 1.0, 0.0), (1.5,), (0.5,)]) == \
+        "sdc_twist_axial(p.yzx, 1.5, 0.5).zxy"
+    assert literal_forms.twist(["p"], [(1.0, 0.0, 0.0), (2.0,), (0.25,)]) == \
+        "sdc_twist_axial(p.xyz, 2.0, 0.25)"
+    assert literal_forms.twist_outside(["q"], [(0.0, 0.0, 1.0), (1.0,), (0.5,)]) == \
+        "(length(q.xy) - 0.5)"
+    for axis in [(0.0, -1.0, 0.0), (0.6, 0.8, 0.0)]:
+        assert literal_forms.twist(["p"], [axis, (1.0,), (1.0,)]) is None
+        assert literal_forms.twist_outside(["p"], [axis, (1.0,), (1.0,)]) is None
+
+
+@pytest.mark.parametrize("axis", [(1, 0, 0), (0, 1, 0), (0, 0, 1), (0, 0, -1)])
+def test_a_baked_twist_about_each_axis_is_the_helper(gl_ready, axis):
+    """Points inside, on and outside the twisted region (radius 0.9 about the
+    axis), through the baked form, the helper with uniforms and numpy."""
+    shape = sdfc.box(size=(0.6, 1.8, 0.3)).rotate(axis=(1, 1, 0), angle=30)
+    scene = sdfc.Scene(sdfc.twist(shape, axis=axis, rate=70.0) | sdfc.sphere(radius=0.2))
+    assert _uses_a_form(scene)
+    rng = np.random.default_rng(5)
+    pts = rng.uniform(-1.5, 1.5, (4000, 3)).astype(np.float32)
+    baked = gl.evaluate(scene.program, pts, inline=True)[:, 0]
+    uniform = gl.evaluate(scene.program, pts)[:, 0]
+    ref = scene.evaluate(pts, backend="numpy")[:, 0]
+    assert np.max(np.abs(baked - uniform)) <= 1e-5
+    assert np.max(np.abs(baked - ref)) <= 1e-5
