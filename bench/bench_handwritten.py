@@ -1,7 +1,7 @@
 """Benchmark: sdfc's generated shader against hand-written twins of the same scenes.
 
     python bench/bench_handwritten.py [--scenes showcase,blend12,...] [--size 640x480]
-                                      [--repeats 5] [--targets egl,chromium]
+                                      [--repeats 5] [--copies 3] [--targets egl,chromium]
 
 For each scene, two fragment shaders draw the same picture: the one sdfc writes
 (``sdfc.compile(scene, "shadertoy")``, the code of a Shadertoy Image tab) and
@@ -49,8 +49,11 @@ Each twin is checked against sdfc's numpy render by
 tests/test_bench_handwritten.py.  Chromium is slow on big frames (SwiftShader
 draws on the CPU): ``--targets chromium --size 320x240`` keeps a run short.
 
-Columns: frame time (median over --repeats frames after one warm-up frame,
-the two shaders alternated frame by frame), the ratio generated / hand-written,
+Columns: frame time (median over --repeats frames of each of --copies
+compiled copies of each shader, after one warm-up frame, all alternated
+frame by frame: the same shader compiled twice drew up to 10% apart on
+SwiftShader, by where its machine code landed, so one copy each would
+measure that luck), the ratio generated / hand-written,
 compile time (compile, link and a first 1x1 draw, where drivers finish the
 machine code) and the share of pixels whose channels agree within 8/255
 between the two pictures of the same target.
@@ -72,7 +75,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 os.environ["MESA_SHADER_CACHE_DISABLE"] = "true"  # before any context: real compiles
@@ -662,6 +665,13 @@ def run_chromium(programs: list[Program], size: tuple[int, int], repeats: int,
 # ------------------------------------------------------------ report
 
 
+def pooled(copies: list[Measured]) -> Measured:
+    """The copies of one shader as one: all their frames, the median compile
+    time, the first copy's picture."""
+    return Measured(statistics.median(m.compile_s for m in copies),
+                    [f for m in copies for f in m.frames_ms], copies[0].image)
+
+
 def agreement(a: np.ndarray, b: np.ndarray, tol: int = TOLERANCE) -> float:
     """Share of pixels whose channels all differ by at most ``tol`` (of 255)."""
     diff = np.abs(a.astype(np.int16) - b.astype(np.int16)).max(-1)
@@ -693,12 +703,15 @@ def main(argv: list[str] | None = None) -> None:
                     help=f"comma-separated, of {', '.join(CASES)} (default: all)")
     ap.add_argument("--size", type=parse_size, default=(640, 480), help="WxH (default 640x480)")
     ap.add_argument("--repeats", type=int, default=5, help="frames of each shader (default 5)")
+    ap.add_argument("--copies", type=int, default=3,
+                    help="compiled copies of each shader, their frames pooled (default 3)")
     ap.add_argument("--targets", default=",".join(TARGETS),
                     help="comma-separated, of egl, chromium (default: both)")
     args = ap.parse_args(argv)
     names = _names(args.scenes, list(CASES), "scene")
     targets = _names(args.targets, TARGETS, "target")
     size, repeats = args.size, max(1, args.repeats)
+    args.copies = max(1, args.copies)
 
     rows = []
     renderers: dict[str, str] = {}
@@ -714,11 +727,13 @@ def main(argv: list[str] | None = None) -> None:
         programs = [generated(scene), handwritten(case)]
         for target in targets:
             t0 = time.perf_counter()
+            copies = [replace(p, fragment=f"{p.fragment}\n// copy {k}\n")
+                      for k in range(args.copies) for p in programs]
             if target == "egl":
-                results = egl.run(programs, repeats)
+                results = egl.run(copies, repeats)
             else:
-                renderers["chromium"], results = run_chromium(programs, size, repeats)
-            gen, hand = results
+                renderers["chromium"], results = run_chromium(copies, size, repeats)
+            gen, hand = (pooled(results[k::len(programs)]) for k in range(len(programs)))
             g, hw = statistics.median(gen.frames_ms), statistics.median(hand.frames_ms)
             rows.append((name, target, g, hw, g / hw if hw > 0 else math.inf, gen.compile_s,
                          hand.compile_s, agreement(gen.image, hand.image)))
@@ -727,6 +742,7 @@ def main(argv: list[str] | None = None) -> None:
 
     where = "; ".join(f"{t}: {r}" for t, r in renderers.items())
     print(f"\nsdfc {sdfc.__version__}, {size[0]}x{size[1]}, median of {repeats} frames "
+          f"of each of {args.copies} compiled copies "
           f"({where}; {os.cpu_count()} CPUs)\n")
     print("| scene | target | generated ms | hand-written ms | ratio (gen/hand) "
           "| compile generated s | compile hand-written s | pixels within 8/255 |")

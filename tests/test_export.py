@@ -94,6 +94,12 @@ def test_shadertoy_code_is_self_contained(path):
     assert used <= SHADERTOY_INPUTS and "iResolution" in used and "iMouse" in used
 
 
+def preprocessed(source: str) -> str:
+    out = subprocess.run([validate.glslang_path(), "-E", "--stdin", "-S", "frag"],
+                         input=source, capture_output=True, text=True, check=True)
+    return strip_comments(out.stdout)
+
+
 @pytest.mark.parametrize("target", export.TARGETS)
 def test_call_sites_of_the_scene_function(target):
     """Every export carries the tracer sdfc runs: the scene's definition and
@@ -105,7 +111,9 @@ def test_call_sites_of_the_scene_function(target):
     taps = 6 if shader in glsl.WRITTEN_OUT_TAPS else 1
     for path in SCENES:
         scene = sdfc.load(path)
-        text = strip_comments(sdfc.compile(scene, target=target))
+        # The fragment shader as the driver compiles it: preprocessed (one
+        # tracer's march), by glslang.
+        text = preprocessed(dict(export.shaders(scene, target))["frag"])
         loops = glsl.structure_for(scene.program) == "loops"
         assert text.count("sdc_scene(") == 2, (target, path.stem)
         assert text.count("sdc_dist(") == (5 + taps if loops else 0), (target, path.stem)

@@ -492,12 +492,14 @@ def _light_defs(lights: int) -> str:
 
 def mode_code(modes: Mapping[str, object]) -> str:
     """The declarations of ``MODE_INPUTS`` with their values in ``modes``
-    (``interface.frame_modes``)."""
+    (``interface.frame_modes``), and the tracer's name as a macro
+    (``SDC_TRACING_SPHERE`` ..) for the code that only one tracer compiles."""
     missing = [name for _, name in MODE_INPUTS if name not in modes]
     if missing:
         raise ValueError(f"no value for the tracer mode {', '.join(missing)}")
     return "".join(f"const {type_} {name} = {value(type_, modes[name])};\n"
-                   for type_, name in MODE_INPUTS)
+                   for type_, name in MODE_INPUTS) \
+        + f"#define SDC_TRACING_{TRACERS[int(modes['sdc_tracer'])].upper()}\n"
 
 
 def shading_code() -> str:
