@@ -108,9 +108,11 @@ def test_call_sites_of_the_scene_function(target):
     six normal taps out), or the scene's definition and its one call
     (compact, for scenes too large to inline at every phase)."""
     shader = "webgl2" if target == "html" else target
-    taps = 6 if shader in glsl.WRITTEN_OUT_TAPS else 1
     for path in SCENES:
         scene = sdfc.load(path)
+        taps = 6 if glsl.taps_written_out(export.standalone(scene).program
+                                          if target == "shadertoy" else scene.program,
+                                          shader) else 1
         # The fragment shader as the driver compiles it: preprocessed (one
         # tracer's march), by glslang.
         text = preprocessed(dict(export.shaders(scene, target))["frag"])
@@ -648,3 +650,20 @@ def test_cli_compile_of_an_animated_scene_exports_its_first_instant(tmp_path):
 
     assert out.read_text() == export.compile(Animation.load(spin).scene(0.0), "shadertoy",
                                              name="spin")
+
+
+def test_browser_targets_write_the_taps_out_for_straight_line_scenes():
+    """The taps are six calls in webgl2 and Shadertoy where the scene function is
+    straight-line code; a loop in it (fBm noise, an acceleration grid) or a
+    desktop target keeps the loop of taps."""
+    showcase = sdfc.load(SHOWCASE).program
+    rock = sdfc.load(ROOT / "scenes" / "noisy_rock.json").program
+    grid = sdfc.Scene(sdfc.union(*[sdfc.sphere(radius=0.1).translate((0.3 * k, 0, 0))
+                                   for k in range(30)]))
+    grid = grid.replace(settings=grid.settings.replace(accel="grid")).program
+    assert not glsl.has_loops(showcase) and glsl.has_loops(rock) and glsl.has_loops(grid)
+    assert glsl.taps_written_out(showcase, "webgl2")
+    assert glsl.taps_written_out(showcase, "shadertoy")
+    assert not glsl.taps_written_out(showcase, "glsl")
+    assert not glsl.taps_written_out(rock, "shadertoy")
+    assert not glsl.taps_written_out(grid, "webgl2")

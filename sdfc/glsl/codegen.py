@@ -449,13 +449,38 @@ def tracer_code(program: Program, lights: int, inline: bool = False,
     return "\n".join(parts)
 
 
-# Targets whose normal taps are six calls written out rather than a loop: the
-# browser's (webgl2, and the Shadertoy export).  SwiftShader keeps the loop as
-# a loop; written out, the hand-written benchmark's showcase drew 5-9% faster
-# there (bench/bench_handwritten.py --targets chromium).  llvmpipe unrolls the
-# loop itself, and compiled the written-out taps 15-55% slower, so the render
-# programs keep it.
+# Targets whose normal taps are six calls written out rather than a loop, for
+# scene functions of straight-line code (``has_loops``): the browser's (webgl2,
+# and the Shadertoy export).  SwiftShader keeps the loop as a loop; written
+# out, the showcase, twisted column and blend of twelve drew 5-9% faster there
+# (bench/bench_handwritten.py --targets chromium), while the noisy rock (an fBm
+# loop) and the grid of 1,000 (a cell-list loop) drew 3-9% slower.  llvmpipe
+# unrolls the loop itself, and compiled the written-out taps 15-55% slower, so
+# the render programs keep it.
 WRITTEN_OUT_TAPS = ("webgl2", "shadertoy")
+
+
+def taps_written_out(program: Program, target: str) -> bool:
+    """Whether ``target``'s tracer writes the normal taps out for ``program``
+    (see ``WRITTEN_OUT_TAPS``)."""
+    return target in WRITTEN_OUT_TAPS and not has_loops(program)
+
+
+def has_loops(program: Program) -> bool:
+    """Whether the scene's functions hold a loop: an acceleration group's, or
+    one in a helper they call (directly or through other helpers)."""
+    return bool(program.groups) or any(_helper_loops(line.helper)
+                                       for fn in program.functions for line in fn.lines)
+
+
+@cache
+def _helper_loops(name: str) -> bool:
+    bodies = _helper_bodies()
+    code = ["\n".join(line.split("//")[0] for line in t.splitlines())
+            for t in bodies.get(name, ())]
+    return any(re.search(r"\bfor\s*\(", c) for c in code) or any(
+        _helper_loops(w) for c in code for w in set(_IDENT_RE.findall(c))
+        if w in bodies and w != name)
 
 
 def _normal_taps(written_out: bool) -> str:
@@ -528,7 +553,7 @@ def fragment(program: Program, lights: int, modes: Mapping[str, object],
                       "distance field.\n", _light_defs(lights), mode_code(modes),
                       TRACE_UNIFORMS, OUTPUTS,
                       tracer_code(program, lights, inline, notes, structure,
-                                  target in WRITTEN_OUT_TAPS),
+                                  taps_written_out(program, target)),
                       TRACE_MAIN])
 
 
@@ -572,7 +597,7 @@ def shadertoy(program: Program, lights: int, constants: dict[str, object],
     return "\n".join([preamble, _light_defs(lights), "\n".join(decls) + "\n",
                       "\n".join(variables) + "\n",
                       tracer_code(program, lights, True, notes, structure,
-                                  "shadertoy" in WRITTEN_OUT_TAPS),
+                                  taps_written_out(program, "shadertoy")),
                       shader_file("shadertoy.frag")])
 
 
