@@ -102,8 +102,11 @@ class Scene:
     def distance(self, points: Any, backend: str = "numpy") -> np.ndarray:
         """Field values at ``points`` ((N, 3) array), float32.
 
-        ``backend="numpy"`` runs the numpy reference, ``"gl"`` the generated GLSL.
+        ``backend="numpy"`` runs the numpy reference, ``"gl"`` the generated GLSL
+        (its distance-only variant, ``sdfc.gl.runner.distance``).
         """
+        if backend == "gl":
+            return gl.distance(self.program, _points(points))
         return self.evaluate(points, backend)[:, 0]
 
     def evaluate(self, points: Any, backend: str = "numpy") -> np.ndarray:

@@ -9,16 +9,14 @@ agreeing is what tests ``lower`` and ``linearize``.
 
 from __future__ import annotations
 
-import os
 import weakref
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
 from ..compiler.interface import Frame, frame_uniforms, images, supersample, wants_curvature
 from ..compiler.lower import lowered_nodes
-from ..core import ops, shading
+from ..core import ops, shading, threads
 from ..core.helpers import HELPERS, np_box_span, np_max_dist, np_min_dist, np_paint, np_scale_dist
 from ..core.ir import Function, Program
 from ..core.nodes import Node, build
@@ -82,27 +80,10 @@ def _blocks(run, *inputs: np.ndarray) -> np.ndarray:
         first = block(spans[0])
         out = np.empty((n,) + first.shape[1:], first.dtype)
         out[:spans[0][1]] = first
-        pool = _pool()
-        parts = pool.map(block, spans[1:]) if pool else map(block, spans[1:])
+        parts = threads.parallel_map(block, spans[1:])
         for (a, b), r in zip(spans[1:], parts, strict=True):
             out[a:b] = r
     return out
-
-
-_workers: dict[int, ThreadPoolExecutor | None] = {}
-
-
-def _pool() -> ThreadPoolExecutor | None:
-    """Threads over the blocks (numpy releases the GIL in its loops):
-    $SDFC_NUMPY_THREADS of them, default the CPU count; None for one.  One
-    pool per process id: a forked child has none of its parent's threads."""
-    pid = os.getpid()
-    if pid not in _workers:
-        raw = os.environ.get("SDFC_NUMPY_THREADS", "").strip()
-        count = int(raw) if raw.isdigit() and int(raw) > 0 else (os.cpu_count() or 1)
-        _workers.clear()
-        _workers[pid] = ThreadPoolExecutor(count, "sdfc-numpy") if count > 1 else None
-    return _workers[pid]
 
 
 class _Plan:

@@ -177,6 +177,55 @@ def evaluate(prog_ir: Program, points: np.ndarray, inline: bool = False) -> np.n
     return out
 
 
+# Points per row of a distance() draw, and rows at most per draw (4M points:
+# 64 MiB of positions; every driver takes textures of 4,096 texels a side).
+POINT_ROW = 1024
+POINT_ROWS = 4096
+
+
+def distance(prog_ir: Program, points: np.ndarray, inline: bool = False) -> np.ndarray:
+    """The distance at each point (float32), computed by the scene's
+    distance-only GLSL (with ``inline``, its numbers baked in).  One fragment
+    per point, its position read from a float texture: every rasterizer
+    thread takes part, where the transform feedback of ``evaluate`` runs its
+    vertex shader on one thread in llvmpipe (900,000 points: 37 ms there)."""
+    ctx = context()
+    prog = program(glsl.vertex(), glsl.distance_fragment(prog_ir, inline=inline))
+    if prog_ir.slots and not inline:
+        _set_uniforms(prog, {"sdc_p": prog_ir.values.astype(np.float32)})
+    _bind_table(ctx, prog, prog_ir)
+    if "sdc_points" in prog:
+        prog["sdc_points"].value = 1
+    pts = np.ascontiguousarray(points, dtype=np.float32).reshape(-1, 3)
+    out = np.empty(len(pts), np.float32)
+    step = POINT_ROW * POINT_ROWS
+    for start in range(0, len(pts), step):
+        chunk = pts[start:start + step]
+        rows = -(-len(chunk) // POINT_ROW)
+        block = np.zeros((rows * POINT_ROW, 3), np.float32)
+        block[:len(chunk)] = chunk
+        tex = ctx.texture((POINT_ROW, rows), 3, block, dtype="f4")
+        tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        target = ctx.renderbuffer((POINT_ROW, rows), 1, dtype="f4")
+        fbo = ctx.framebuffer(color_attachments=[target])
+        vao = ctx.vertex_array(prog, [])
+        try:
+            tex.use(1)
+            fbo.use()
+            ctx.viewport = (0, 0, POINT_ROW, rows)
+            ctx.scissor = None
+            vao.render(moderngl.TRIANGLES, vertices=3)
+            values = np.empty(rows * POINT_ROW, np.float32)
+            fbo.read_into(values, components=1, dtype="f4")
+            out[start:start + len(chunk)] = values[:len(chunk)]
+        finally:
+            vao.release()
+            fbo.release()
+            target.release()
+            tex.release()
+    return out
+
+
 _scratch: dict[int, moderngl.Framebuffer] = {}
 
 

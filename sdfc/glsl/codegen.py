@@ -58,6 +58,17 @@ void main() {
 }
 """
 
+# One fragment per point: its position from the points texture, at the
+# fragment's own texel (gl_FragCoord is the texel's centre).
+DISTANCE_MAIN = """
+uniform highp sampler2D sdc_points;
+layout(location = 0) out float sdc_out_distance;
+
+void main() {
+    sdc_out_distance = sdc_dist(texelFetch(sdc_points, ivec2(gl_FragCoord.xy), 0).xyz);
+}
+"""
+
 # The uniform interface of the tracer (documented in the README).
 TRACE_UNIFORMS = """uniform vec2 sdc_resolution;
 uniform vec3 sdc_cam_pos;
@@ -612,6 +623,15 @@ def points_vertex(program: Program, target: str = "glsl", inline: bool = False) 
     (read back with transform feedback); ``inline`` bakes the numbers in."""
     _check_target(target)
     return "\n".join([HEADERS[target], scene_code(program, inline, bound=False), POINTS_MAIN])
+
+
+def distance_fragment(program: Program, target: str = "glsl", inline: bool = False) -> str:
+    """A fragment shader that writes ``sdc_dist`` (the distance-only variant of
+    the scene) at the point in ``sdc_points`` under each fragment, for
+    ``vertex()``'s full-screen triangle; ``inline`` bakes the numbers in."""
+    _check_target(target)
+    return "\n".join([HEADERS[target], scene_code(program, inline, bound=False, dist=True),
+                      DISTANCE_MAIN])
 
 
 def _check_target(target: str) -> None:

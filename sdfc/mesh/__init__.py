@@ -120,7 +120,7 @@ def mesh(scene: Scene, resolution: float | None = None, cells: int | None = None
         # in the float32 it reads them as.
         pts = np.ascontiguousarray(points, dtype=np.float32)
         if backend == "gl":
-            return gl.evaluate(program, pts)[:, 0]
+            return gl.distance(program, pts)
         return reference.evaluate(program, pts)[:, 0]
 
     stats = Stats(dense=grid.dense_evaluations)

@@ -9,10 +9,12 @@ dual-contouring vertex the cell it lies in.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 from functools import cache
 
 import numpy as np
 
+from ..core import threads
 from ..core.errors import SdfcError
 from . import tables
 from .grid import BATCH_LEAVES, LEAF, Grid, Samples
@@ -184,80 +186,115 @@ def marching_cubes(grid: Grid, samples: Samples, check: bool = True,
     axis, in a table over the edges the leaves own, so a triangle finds its
     corners by arithmetic on its leaf's and the upper neighbours' places in the
     table, without a search; triangles come leaf by leaf and cell by cell.
+    Spans of leaves (at most ``batch``, at least one a worker thread) find
+    their crossings and then their triangles on the threads of
+    ``core.threads``; only the numbering between the two passes is in order.
     ``check``: raise UnsoundBound where the surface runs into a leaf that
     pruning dropped."""
-    leaves, owners = samples.leaves, samples.owners
-    n = len(leaves)
-    count_of, crossed_of, low_of, corner_code = _case_tables()
-    inside = (samples.values < 0).view(np.uint8)
-    values = samples.values.reshape(-1)
-    # Per axis (1-D gathers are numpy's fast ones).
-    origins = [leaves[:, a].astype(np.float64) for a in range(3)]
-    cell_xyz = [_CELL[:, a].astype(np.float64) for a in range(3)]
+    n = len(samples.leaves)
+    parts = max(-(-n // batch), min(threads.threads(), -(-n // 1024)))
+    cuts = np.linspace(0, n, parts + 1).astype(np.int64).tolist()
+    spans = [(a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True) if b > a]
     missing_below = _missing_below(samples) if check else None
-    # Vertex number of each owned edge the surface crosses (the rest unset).
-    number = np.empty(n * _OWNED, np.int32)
-    positions, crossing = [], []
-    vertices = triangles = 0
-    for start in range(0, n, batch):
-        case = _leaf_cases(samples.blocks(start, start + batch, inside)).reshape(-1)
-        cell = np.flatnonzero(count_of[case])
-        case = case[cell]
-        cell += start * _CELLS  # the leaf's index * _CELLS + the cell's place
-        leaf, place = cell >> _CELL_BITS, cell & (_CELLS - 1)
-        # The surface crossing a leaf's lower face into a leaf that pruning
-        # dropped (a pruned leaf has one sign at all its samples, its upper faces
-        # included; crossing an upper face shows as a triangle with a vertex owned
-        # by an inactive leaf, below).
-        if check and len(cell):
-            bad = low_of[(case.astype(np.int64) << _CELL_BITS) | place] & missing_below[leaf]
-            if bad.any():
-                raise _unsound(grid, leaves[leaf[np.argmax(bad != 0)]])
-        triangles += int(count_of[case].sum(dtype=np.int64))
+    found: list[_Crossed] = []
+    triangles = 0
+    ways = threads.threads()
+    for k in range(0, len(spans), ways):  # a span per thread at a time, up to the cap
+        found += threads.parallel_map(
+            lambda span: _crossings(grid, samples, *span, missing_below), spans[k:k + ways])
+        triangles = sum(int(c.count.sum(dtype=np.int64)) for c in found)
         if triangles > MAX_TRIANGLES:
             raise TooLarge(f"the mesh has more than the cap of {MAX_TRIANGLES:,} triangles; "
                            "use coarser cells or smaller bounds")
-        crossing.append((min(batch, n - start), leaf, place, case))
-        owned = np.flatnonzero(crossed_of[case])
-        owner, axis = owned // 3, owned % 3
-        edge = cell[owner] * 3 + axis
-        number[edge] = np.arange(vertices, vertices + len(edge), dtype=np.int32)
-        vertices += len(edge)
-        leaf, place = leaf[owner], place[owner]
-        end = place * 3 + axis
-        w0 = values[cell[owner]].astype(np.float64)
-        w1 = values[owners[leaf, _END_LEAF[end]] * _CELLS + _END_PLACE[end]].astype(np.float64)
-        t = np.clip(w0 / (w0 - w1), _END, 1 - _END)
-        pos = np.empty((len(edge), 3))
-        for a in range(3):
-            np.add(origins[a].take(leaf), cell_xyz[a].take(place), out=pos[:, a])
-        pos.reshape(-1)[np.arange(0, 3 * len(edge), 3) + axis] += t
-        pos *= grid.h
-        pos += grid.lo
-        positions.append(pos)
-    # Where each leaf's neighbours' owned edges start in ``number``.
-    base = owners.reshape(-1) * _OWNED
+    # Vertex number of each owned edge the surface crosses (the rest unset).
+    number = np.empty(n * _OWNED, np.int32)
+    vertices = 0
+    for c in found:
+        number[c.edges] = np.arange(vertices, vertices + len(c.edges), dtype=np.int32)
+        vertices += len(c.edges)
     faces = []
-    for done, leaf, place, case in crossing:
-        count = count_of[case]
-        first = np.cumsum(count, dtype=np.int64) - count
-        # Row (case * _SLOTS + slot) * _CELLS + place of corner_code.
-        row = np.repeat(case.astype(np.int64) * (_SLOTS * _CELLS) + place - first * _CELLS,
-                        count)
-        row += np.arange(0, len(row) * _CELLS, _CELLS)
-        code = corner_code[row]
-        at = np.repeat((leaf * 8).astype(np.int32), count)[:, None] + (code >> 8)
-        at = base[at]
-        if at.size and at.max() >= n * _OWNED:  # a vertex in a leaf pruning dropped
-            bad = np.repeat(leaf, count)[np.argmax((at >= n * _OWNED).any(axis=1))]
-            raise _unsound(grid, leaves[bad] if check else None)
-        at += code & 0xFF
-        faces.append(number[at])
+    for (a, b), f in zip(spans, threads.parallel_map(
+            lambda c: _triangles(grid, samples, number, c, check), found), strict=True):
+        faces.append(f)
         if progress:
-            progress(done)
+            progress(b - a)
     if not vertices:
         return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
-    return np.concatenate(positions), np.concatenate(faces, dtype=np.int64)
+    return (np.concatenate([c.positions for c in found]),
+            np.concatenate(faces, dtype=np.int64))
+
+
+@dataclass(frozen=True)
+class _Crossed:
+    """The crossed cells of a span of leaves: their leaf, place and case, the
+    triangles of each; the owned edges the surface crosses (ids into the
+    numbering table, in numbering order) and the vertices on them."""
+
+    leaf: np.ndarray
+    place: np.ndarray
+    case: np.ndarray
+    count: np.ndarray
+    edges: np.ndarray
+    positions: np.ndarray
+
+
+def _crossings(grid: Grid, samples: Samples, start: int, stop: int,
+               missing_below: np.ndarray | None) -> _Crossed:
+    """The crossed cells of leaves start..stop-1 and the vertices they own."""
+    count_of, crossed_of, low_of, _ = _case_tables()
+    leaves, owners = samples.leaves, samples.owners
+    inside = (samples.values < 0).view(np.uint8)
+    values = samples.values.reshape(-1)
+    case = _leaf_cases(samples.blocks(start, stop, inside)).reshape(-1)
+    cell = np.flatnonzero(count_of[case])
+    case = case[cell]
+    cell += start * _CELLS  # the leaf's index * _CELLS + the cell's place
+    leaf, place = cell >> _CELL_BITS, cell & (_CELLS - 1)
+    # The surface crossing a leaf's lower face into a leaf that pruning
+    # dropped (a pruned leaf has one sign at all its samples, its upper faces
+    # included; crossing an upper face shows as a triangle with a vertex owned
+    # by an inactive leaf, see _triangles).
+    if missing_below is not None and len(cell):
+        bad = low_of[(case.astype(np.int64) << _CELL_BITS) | place] & missing_below[leaf]
+        if bad.any():
+            raise _unsound(grid, leaves[leaf[np.argmax(bad != 0)]])
+    owned = np.flatnonzero(crossed_of[case])
+    owner, axis = owned // 3, owned % 3
+    edge = cell[owner] * 3 + axis
+    at, spot = leaf[owner], place[owner]
+    end = spot * 3 + axis
+    w0 = values[cell[owner]].astype(np.float64)
+    w1 = values[owners[at, _END_LEAF[end]] * _CELLS + _END_PLACE[end]].astype(np.float64)
+    t = np.clip(w0 / (w0 - w1), _END, 1 - _END)
+    pos = np.empty((len(edge), 3))
+    for a in range(3):  # per axis: 1-D gathers are numpy's fast ones
+        np.add(leaves[:, a].take(at).astype(np.float64),
+               _CELL[:, a].astype(np.float64).take(spot), out=pos[:, a])
+    pos.reshape(-1)[np.arange(0, 3 * len(edge), 3) + axis] += t
+    pos *= grid.h
+    pos += grid.lo
+    return _Crossed(leaf, place, case, count_of[case], edge, pos)
+
+
+def _triangles(grid: Grid, samples: Samples, number: np.ndarray, c: _Crossed,
+               check: bool) -> np.ndarray:
+    """The triangles of crossed cells ``c``, as vertex numbers."""
+    _, _, _, corner_code = _case_tables()
+    n = len(samples.leaves)
+    first = np.cumsum(c.count, dtype=np.int64) - c.count
+    # Row (case * _SLOTS + slot) * _CELLS + place of corner_code.
+    row = np.repeat(c.case.astype(np.int64) * (_SLOTS * _CELLS) + c.place - first * _CELLS,
+                    c.count)
+    row += np.arange(0, len(row) * _CELLS, _CELLS)
+    code = corner_code[row]
+    # Where the leaf's and its neighbours' owned edges start in ``number``.
+    at = samples.owners[np.repeat(c.leaf, c.count)[:, None], code >> 8] * _OWNED
+    if at.size and at.max() >= n * _OWNED:  # a vertex in a leaf pruning dropped
+        bad = np.repeat(c.leaf, c.count)[np.argmax((at >= n * _OWNED).any(axis=1))]
+        raise _unsound(grid, samples.leaves[bad] if check else None)
+    at += code & 0xFF
+    return number[at]
+
 
 
 # Quad around an edge along axis a: the cells at these offsets (in the two other

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..core import files
+from ..core import files, threads
 from ..core.errors import UsageError, one_line
 
 
@@ -166,36 +166,22 @@ class Mesh:
         triangle its unit normal, three corners (float32) and a zero attribute
         word.  Written from the arrays directly: trimesh's writer first builds
         normals per vertex, which STL has no room for, and takes longer than the
-        mesh itself.  The normals are computed per coordinate (1-D gathers and
-        arithmetic, numpy's fast paths) in float64, as trimesh does."""
+        mesh itself.  Spans of triangles are filled on the worker threads
+        (``core.threads``)."""
         count = len(self.faces)
         out = np.zeros(84 + 50 * count, np.uint8)  # fresh zero pages: the attribute words
         out[:80] = np.frombuffer(b"sdfc binary STL".ljust(80, b" "), np.uint8)
         out[80:84] = np.frombuffer(np.uint32(count).tobytes(), np.uint8)
         records = out[84:].reshape(count, 50)
         vertices = np.ascontiguousarray(self.vertices, np.float64)
-        corners = np.take(vertices.astype(np.float32), self.faces.reshape(-1), axis=0)
-        records[:, 12:48] = corners.view(np.uint8).reshape(count, 36)
-        columns = np.ascontiguousarray(vertices.T)
-        faces = np.ascontiguousarray(self.faces.T)
-        # In place, in two (3, count) buffers and one (count,), reused: u, w, then n.
-        u, w = np.empty((2, 3, count))
-        tmp = np.empty(count)
-        for a in range(3):
-            p0 = columns[a].take(faces[0])
-            np.subtract(columns[a].take(faces[1]), p0, out=u[a])
-            np.subtract(columns[a].take(faces[2]), p0, out=w[a])
-        n = np.empty((3, count))
-        for a in range(3):  # n = u x w
-            b, c = (a + 1) % 3, (a + 2) % 3
-            np.multiply(u[b], w[c], out=n[a])
-            n[a] -= np.multiply(u[c], w[b], out=tmp)
-        norm = np.multiply(n[0], n[0], out=u[0])
-        norm += np.multiply(n[1], n[1], out=tmp)
-        norm += np.multiply(n[2], n[2], out=tmp)
-        np.sqrt(norm, out=norm)
-        np.divide(n, norm, out=n, where=norm > 0)
-        records[:, :12] = np.ascontiguousarray(n.T, np.float32).view(np.uint8)
+        columns = (np.ascontiguousarray(vertices.T), vertices.astype(np.float32))
+        faces = np.ascontiguousarray(self.faces, np.int64)
+        cuts = np.linspace(0, count, 4 * threads.threads() + 1).astype(np.int64)
+        spans = [(a, b) for a, b in zip(cuts[:-1].tolist(), cuts[1:].tolist(), strict=True)
+                 if b > a]
+        for _ in threads.parallel_map(lambda span: _stl_records(records, columns, faces, *span),
+                                      spans):
+            pass
         return out
 
     def save(self, path: str | os.PathLike) -> None:
@@ -205,3 +191,33 @@ class Mesh:
         files.check_output(path)
         # STL straight from its array: no bytes copy of the whole file.
         files.write_bytes(path, memoryview(self._stl()) if fmt == "stl" else self.encode(fmt))
+
+
+def _stl_records(records: np.ndarray, columns: tuple[np.ndarray, np.ndarray],
+                 faces: np.ndarray, a: int, b: int) -> None:
+    """STL records a..b-1: the corners (float32) and the unit normal of each
+    triangle, computed per coordinate (1-D gathers and arithmetic, numpy's
+    fast paths) in float64, as trimesh does."""
+    xyz, corners32 = columns
+    f = np.ascontiguousarray(faces[a:b].T)
+    m = b - a
+    records[a:b, 12:48] = corners32.take(faces[a:b].reshape(-1), axis=0).view(np.uint8).reshape(
+        m, 36)
+    # In place, in two (3, m) buffers and one (m,), reused: u, w, then n.
+    u, w = np.empty((2, 3, m))
+    tmp = np.empty(m)
+    for k in range(3):
+        p0 = xyz[k].take(f[0])
+        np.subtract(xyz[k].take(f[1]), p0, out=u[k])
+        np.subtract(xyz[k].take(f[2]), p0, out=w[k])
+    n = np.empty((3, m))
+    for k in range(3):  # n = u x w
+        i, j = (k + 1) % 3, (k + 2) % 3
+        np.multiply(u[i], w[j], out=n[k])
+        n[k] -= np.multiply(u[j], w[i], out=tmp)
+    norm = np.multiply(n[0], n[0], out=u[0])
+    norm += np.multiply(n[1], n[1], out=tmp)
+    norm += np.multiply(n[2], n[2], out=tmp)
+    np.sqrt(norm, out=norm)
+    np.divide(n, norm, out=n, where=norm > 0)
+    records[a:b, :12] = np.ascontiguousarray(n.T, np.float32).view(np.uint8)

@@ -1,0 +1,39 @@
+"""The process's worker threads for numpy work cut into independent parts
+(numpy releases the GIL in its loops): the reference evaluator's blocks of
+points, a mesh's STL records."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import ThreadPoolExecutor
+from typing import TypeVar
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+_workers: dict[int, ThreadPoolExecutor | None] = {}
+
+
+def pool() -> ThreadPoolExecutor | None:
+    """$SDFC_NUMPY_THREADS threads, default the CPU count; None for one.  One
+    pool per process id: a forked child has none of its parent's threads."""
+    pid = os.getpid()
+    if pid not in _workers:
+        raw = os.environ.get("SDFC_NUMPY_THREADS", "").strip()
+        count = int(raw) if raw.isdigit() and int(raw) > 0 else (os.cpu_count() or 1)
+        _workers.clear()
+        _workers[pid] = ThreadPoolExecutor(count, "sdfc-numpy") if count > 1 else None
+    return _workers[pid]
+
+
+def threads() -> int:
+    """How many threads ``parallel_map`` runs on."""
+    p = pool()
+    return p._max_workers if p is not None else 1  # noqa: SLF001 (no public count)
+
+
+def parallel_map(fn: Callable[[T], R], items: Iterable[T]) -> Iterator[R]:
+    """``map(fn, items)`` on the pool's threads (in this thread without one)."""
+    p = pool()
+    return p.map(fn, items) if p is not None else map(fn, items)

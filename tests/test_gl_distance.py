@@ -1,0 +1,46 @@
+"""``gl.distance``, the fragment-shader evaluation of the distance-only GLSL:
+the values of ``gl.evaluate`` bit for bit, on every scene file, a grid scene
+(its table on another texture unit) and any number of points."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import SCENES, scene_ids
+from test_numpy_speedpath import same_bits, sample
+
+import sdfc
+from sdfc import compare
+from sdfc.gl import runner as gl
+
+
+@pytest.mark.parametrize("path", SCENES, ids=scene_ids(SCENES))
+def test_distance_is_the_evaluated_distance(gl_ready, path):
+    scene = sdfc.load(path)
+    pts = sample(scene, 3001, seed=11).astype(np.float32)
+    got = gl.distance(scene.program, pts)
+    assert same_bits(got, gl.evaluate(scene.program, pts)[:, 0])
+    assert same_bits(scene.distance(pts, backend="gl"), got)
+    _, size = compare.sample_points(scene, 10, seed=1)
+    assert compare.compare_fields(got, scene.distance(pts, backend="numpy"), size).ok
+
+
+def test_a_grid_scene_reads_its_table_beside_the_points(gl_ready):
+    kids = [sdfc.box(size=(0.2, 0.3, 0.1)).rotate(axis=(1, 2, 3), angle=10 * k)
+            .translate((0.35 * (k % 6), 0.35 * (k // 6), 0)) for k in range(36)]
+    scene = sdfc.Scene(sdfc.union(*kids))
+    scene = scene.replace(settings=scene.settings.replace(accel="grid"))
+    assert scene.program.table is not None
+    pts = sample(scene, 5000, seed=2).astype(np.float32)
+    assert same_bits(gl.distance(scene.program, pts), gl.evaluate(scene.program, pts)[:, 0])
+    assert np.allclose(gl.distance(scene.program, pts), scene.distance(pts), atol=2e-5)
+
+
+def test_any_number_of_points_in_draws_of_a_few_rows(gl_ready, monkeypatch):
+    scene = sdfc.Scene(sdfc.sphere(radius=1.0))
+    monkeypatch.setattr(gl, "POINT_ROWS", 2)  # 2,048 points a draw
+    for n in (0, 1, gl.POINT_ROW + 1, 5000):
+        pts = np.random.default_rng(n).uniform(-2, 2, (n, 3)).astype(np.float32)
+        got = gl.distance(scene.program, pts)
+        assert got.shape == (n,) and got.dtype == np.float32
+        assert np.allclose(got, np.linalg.norm(pts, axis=1) - 1.0, atol=1e-6)
