@@ -461,3 +461,30 @@ def test_numpy_backend_gives_the_gl_mesh(gl_ready):
     b = sc.mesh(cells=24, backend="gl")
     assert len(a.faces) == len(b.faces)
     assert np.allclose(a.vertices, b.vertices, atol=1e-3 * a.stats["cell_size"])
+
+
+def test_threads_make_the_same_mesh_and_file_as_one(gl_ready, monkeypatch):
+    """Marching cubes, the samples and the STL records are cut into spans for
+    the worker threads: one thread and four give the same bytes."""
+    from sdfc.core import threads
+
+    scene = sdfc.load(ROOT / "scenes" / "showcase.json")
+    bounds = (-2.6, -1.05, -2.2, 2.31, 0.81, 1.85)
+    many = scene.mesh(cells=96, bounds=bounds)
+    for n in (1, 4):
+        monkeypatch.setattr(threads, "_workers", {})
+        monkeypatch.setenv("SDFC_NUMPY_THREADS", str(n))
+        assert threads.threads() == n
+        assert len(threads.spans(10_000)) == min(n, 10_000 // 1024)
+        m = scene.mesh(cells=96, bounds=bounds)
+        assert np.array_equal(m.vertices, many.vertices) and np.array_equal(m.faces, many.faces)
+        assert m._stl().tobytes() == many._stl().tobytes()
+
+
+def test_spans_cover_in_order():
+    from sdfc.core import threads
+
+    for n in (0, 1, 1023, 5000, 10 ** 6):
+        spans = threads.spans(n)
+        assert [a for a, _ in spans[1:]] == [b for _, b in spans[:-1]]
+        assert (spans[0][0], spans[-1][1]) == (0, n) if n else spans == []

@@ -37,3 +37,11 @@ def parallel_map(fn: Callable[[T], R], items: Iterable[T]) -> Iterator[R]:
     """``map(fn, items)`` on the pool's threads (in this thread without one)."""
     p = pool()
     return p.map(fn, items) if p is not None else map(fn, items)
+
+
+def spans(n: int, least: int = 1024) -> list[tuple[int, int]]:
+    """0..n cut into a span per thread (none shorter than ``least`` but for a
+    single one), in order."""
+    parts = max(1, min(threads(), n // least))
+    cuts = [n * k // parts for k in range(parts + 1)]
+    return [(a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True) if b > a]

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import weakref
 from collections import OrderedDict
 from collections.abc import Callable
 
@@ -149,11 +150,32 @@ def _bind_table(ctx: moderngl.Context, prog: moderngl.Program, prog_ir: Program)
     prog["sdc_table"].value = 0
 
 
+_point_programs: dict[tuple, tuple[weakref.ref, moderngl.Program]] = {}
+
+
+def _points_program(prog_ir: Program, kind: str, inline: bool) -> moderngl.Program:
+    """The linked program of ``evaluate`` or ``distance`` for ``prog_ir``, its
+    GLSL written once per program (a mesh evaluates many batches: writing and
+    hashing the source took a millisecond a batch).  A Program holds arrays,
+    so the cache goes by id, checked by a weak reference."""
+    key = (id(prog_ir), kind, inline, id(context()))
+    hit = _point_programs.get(key)
+    if hit is not None and hit[0]() is prog_ir:
+        return hit[1]
+    if kind == "distance":
+        prog = program(glsl.vertex(), glsl.distance_fragment(prog_ir, inline=inline))
+    else:
+        prog = program(glsl.points_vertex(prog_ir, inline=inline), varyings=("sdc_value",))
+    gone = weakref.ref(prog_ir, lambda _, key=key: _point_programs.pop(key, None))
+    _point_programs[key] = (gone, prog)
+    return prog
+
+
 def evaluate(prog_ir: Program, points: np.ndarray, inline: bool = False) -> np.ndarray:
     """Distance and colour at each point, computed by the generated GLSL (with
     ``inline``, the GLSL with the numbers baked in, as the exports write it)."""
     ctx = context()
-    prog = program(glsl.points_vertex(prog_ir, inline=inline), varyings=("sdc_value",))
+    prog = _points_program(prog_ir, "evaluate", inline)
     if prog_ir.slots and not inline:
         _set_uniforms(prog, {"sdc_p": prog_ir.values.astype(np.float32)})
     _bind_table(ctx, prog, prog_ir)
@@ -190,7 +212,7 @@ def distance(prog_ir: Program, points: np.ndarray, inline: bool = False) -> np.n
     thread takes part, where the transform feedback of ``evaluate`` runs its
     vertex shader on one thread in llvmpipe (900,000 points: 37 ms there)."""
     ctx = context()
-    prog = program(glsl.vertex(), glsl.distance_fragment(prog_ir, inline=inline))
+    prog = _points_program(prog_ir, "distance", inline)
     if prog_ir.slots and not inline:
         _set_uniforms(prog, {"sdc_p": prog_ir.values.astype(np.float32)})
     _bind_table(ctx, prog, prog_ir)

@@ -176,11 +176,8 @@ class Mesh:
         vertices = np.ascontiguousarray(self.vertices, np.float64)
         columns = (np.ascontiguousarray(vertices.T), vertices.astype(np.float32))
         faces = np.ascontiguousarray(self.faces, np.int64)
-        cuts = np.linspace(0, count, 4 * threads.threads() + 1).astype(np.int64)
-        spans = [(a, b) for a, b in zip(cuts[:-1].tolist(), cuts[1:].tolist(), strict=True)
-                 if b > a]
         for _ in threads.parallel_map(lambda span: _stl_records(records, columns, faces, *span),
-                                      spans):
+                                      threads.spans(count)):
             pass
         return out
 

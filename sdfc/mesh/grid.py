@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core import threads
 from ..core.errors import UsageError
 
 LEAF = 4  # cells along a leaf block's side
@@ -370,11 +371,18 @@ class _Tables:
             self.q.append(np.abs(x - centre[a]) - half[a])
 
     def points(self, origins: np.ndarray) -> np.ndarray:
-        """(leaves, LEAF, LEAF, LEAF, 3) float32 sample positions."""
+        """(leaves, LEAF, LEAF, LEAF, 3) float32 sample positions (spans of
+        leaves on the worker threads)."""
         out = np.empty((len(origins), LEAF, LEAF, LEAF, 3), np.float32)
-        for a in range(3):
-            index = origins[:, a, None] + np.arange(LEAF)
-            out[..., a] = self.coord[a][index].reshape(self._SHAPES[a])
+
+        def fill(span: tuple[int, int]) -> None:
+            a0, b0 = span
+            for a in range(3):
+                index = origins[a0:b0, a, None] + np.arange(LEAF)
+                out[a0:b0, ..., a] = self.coord[a][index].reshape(self._SHAPES[a])
+
+        for _ in threads.parallel_map(fill, threads.spans(len(origins))):
+            pass
         return out
 
     def sample_points(self, origins: np.ndarray, at: np.ndarray) -> np.ndarray:
@@ -402,12 +410,16 @@ class _Tables:
                                  for a in range(3)])
         low = values.reshape(len(values), LEAF ** 3).min(axis=1)
         # float32 rounding keeps the order, so top below the float32 values is enough.
-        touch = np.flatnonzero((top >= 0) | (top.astype(np.float32) >= low))
-        if not len(touch):
-            return
-        q = [self.q[a][first[a][touch, None] + np.arange(LEAF)].reshape(self._SHAPES[a])
-             for a in range(3)]
-        inside = np.minimum(np.maximum(np.maximum(q[0], q[1]), q[2]), 0.0)
-        out = [np.maximum(x, 0.0) for x in q]
-        box = np.sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2]) + inside
-        values[touch] = np.maximum(values[touch], box.astype(np.float32))
+        touched = np.flatnonzero((top >= 0) | (top.astype(np.float32) >= low))
+
+        def clip(span: tuple[int, int]) -> None:
+            touch = touched[span[0]:span[1]]
+            q = [self.q[a][first[a][touch, None] + np.arange(LEAF)].reshape(self._SHAPES[a])
+                 for a in range(3)]
+            inside = np.minimum(np.maximum(np.maximum(q[0], q[1]), q[2]), 0.0)
+            out = [np.maximum(x, 0.0) for x in q]
+            box = np.sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2]) + inside
+            values[touch] = np.maximum(values[touch], box.astype(np.float32))
+
+        for _ in threads.parallel_map(clip, threads.spans(len(touched))):
+            pass
