@@ -223,11 +223,17 @@ def distance(prog_ir: Program, points: np.ndarray, inline: bool = False) -> np.n
     step = POINT_ROW * POINT_ROWS
     for start in range(0, len(pts), step):
         chunk = pts[start:start + step]
-        rows = -(-len(chunk) // POINT_ROW)
-        block = np.zeros((rows * POINT_ROW, 3), np.float32)
-        block[:len(chunk)] = chunk
-        tex = ctx.texture((POINT_ROW, rows), 3, block, dtype="f4")
+        rows, tail = divmod(len(chunk), POINT_ROW)
+        tex = ctx.texture((POINT_ROW, rows + (tail > 0)), 3, dtype="f4")
         tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        # The whole rows straight from the points, the last one padded.
+        if rows:
+            tex.write(chunk[:rows * POINT_ROW], viewport=(0, 0, POINT_ROW, rows))
+        if tail:
+            last = np.zeros((POINT_ROW, 3), np.float32)
+            last[:tail] = chunk[rows * POINT_ROW:]
+            tex.write(last, viewport=(0, rows, POINT_ROW, 1))
+        rows += tail > 0
         target = ctx.renderbuffer((POINT_ROW, rows), 1, dtype="f4")
         fbo = ctx.framebuffer(color_attachments=[target])
         vao = ctx.vertex_array(prog, [])
