@@ -8,6 +8,7 @@ uniform reads or literals, so that the code depends only on the shape.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
 
 from ..compiler.accel.build import BIG, CODE_SCALE, DDA_CELLS, TEX_WIDTH, BlendGroup, Group, Layout
@@ -15,10 +16,18 @@ from ..core import ops
 from ..core.literals import literal32
 
 
-def glsl(g: Group | BlendGroup, h: Mapping[str, str]) -> str:
+def glsl(g: Group | BlendGroup, h: Mapping[str, str], dist: bool = False) -> str:
     """The GLSL of a group (see ``glsl_union`` and ``glsl_blend``); ``h``:
-    the GLSL expression of each of its header's fields."""
-    return glsl_blend(g, h) if isinstance(g, BlendGroup) else glsl_union(g, h)
+    the GLSL expression of each of its header's fields; ``dist``: with a union
+    group's distance-only variant after it."""
+    if isinstance(g, BlendGroup):
+        return glsl_blend(g, h)
+    return glsl_union(g, h) + ("\n" + glsl_union(g, h, dist=True) if dist else "")
+
+
+def dist_name(name: str) -> str:
+    """The name of a union group's distance-only variant."""
+    return f"{name}_dist"
 
 
 def _floats(lay: Layout, at: int, width: int) -> str:
@@ -29,8 +38,11 @@ def _floats(lay: Layout, at: int, width: int) -> str:
     return f"vec{width}(" + ", ".join(f"sdc_t{t}.{c}" for t, c in comps) + ")"
 
 
-def glsl_union(g: Group, h: Mapping[str, str]) -> str:
-    """``vec4 <name>(vec3 p)``: the group's value at p."""
+def glsl_union(g: Group, h: Mapping[str, str], dist: bool = False) -> str:
+    """``vec4 <name>(vec3 p)``: the group's value at p; with ``dist``, ``float
+    <name>_dist(vec3 p)``, its distance alone: the same fold of the same
+    distances with no colour (nor the texels only the colour needs), for the
+    phases that read the distance alone."""
     lay = g.layout
     code = _floats(lay, lay.code, 1)
     branches = []
@@ -40,8 +52,6 @@ def glsl_union(g: Group, h: Mapping[str, str]) -> str:
                 f"if ({code} < {literal32((k + 1) * CODE_SCALE)}) ")
         branches.append(f"{'else ' if k else ''}{test}d = {ops.get(kind).glsl}(q, {args});")
     body = "".join(f"        {b}\n" for b in branches)
-    fetch = "".join(f"        vec4 sdc_t{j} = sdc_texel(i + {j});\n" if j else
-                    "        vec4 sdc_t0 = sdc_texel(i);\n" for j in range(lay.texels))
     point = ("sdc_affine(p, sdc_t0, sdc_t1, sdc_t2)" if lay.affine else "p - sdc_t0.xyz")
     scale = f"        d *= {_floats(lay, lay.factor, 1)};\n" if lay.affine else ""
     if lay.round is not None:
@@ -51,7 +61,13 @@ def glsl_union(g: Group, h: Mapping[str, str]) -> str:
     entry = (f"first + {lay.texels} * n" if g.copied else
              f"int({h['records']}) + {lay.texels} * int(sdc_texel(first + n).x)")
     stitch = f"max(h0, {h['stitch']} - e)"
-    if g.op == "union":
+    if dist:
+        start = f"    float acc = {literal32(BIG) if g.op == 'union' else '0.0'};\n"
+        fold = ("        acc = min(acc, d);\n" if g.op == "union" else
+                f"        acc = n == 0 ? d : sdc_smooth_union(acc, d, {h['radius']}, "
+                f"{literal32(g.kernel)});\n")
+        result = f"    return min(acc, {stitch});\n"
+    elif g.op == "union":
         # The distance alone in the loop (the march reads only it) and the
         # nearest child's code, its colour fetched once after the loop.
         start = f"""    float best = {literal32(BIG)};
@@ -71,8 +87,15 @@ def glsl_union(g: Group, h: Mapping[str, str]) -> str:
         acc = n == 0 ? v : {smooth};
 """
         result = f"    return vec4(min(acc.x, {stitch}), acc.yzw);\n"
-    return f"""// {g.name}: a {g.op} of {g.data.shape[0]} children on a grid
-vec4 {g.name}(vec3 p) {{
+    # The record's texels this variant reads.
+    used = sorted({int(j) for j in re.findall(r"\bsdc_t(\d+)\b", point + body + scale + fold)})
+    fetch = "".join(f"        vec4 sdc_t{j} = sdc_texel(i + {j});\n" if j else
+                    "        vec4 sdc_t0 = sdc_texel(i);\n" for j in used)
+    kind, name = ("float", dist_name(g.name)) if dist else ("vec4", g.name)
+    outside = "h0" if dist else "sdc_leaf(h0)"
+    return f"""// {name}: a {g.op} of {g.data.shape[0]} children on a grid{
+        ", the distance alone" if dist else ""}
+{kind} {name}(vec3 p) {{
     vec3 lo = {h['lo']};
     float cell = {h['cell']};
     ivec3 dims = ivec3({h['dims']});
@@ -84,7 +107,7 @@ vec4 {g.name}(vec3 p) {{
     vec3 hull_hi = {h['hull_hi']};
     float h0 = {h['slope']} * length(max(max(hull_lo - p, p - hull_hi), 0.0)) - {h['radius']};
     float e = sdc_box(p - 0.5 * (lo + hi), 0.5 * (hi - lo));
-    if (e > 0.0) return sdc_leaf(h0);
+    if (e > 0.0) return {outside};
     ivec3 c = clamp(ivec3(floor((p - lo) / cell)), ivec3(0), dims - 1);
     vec4 span = sdc_texel(int({h['cells']}) + c.x + dims.x * (c.y + dims.y * c.z));
     int first = int(span.x);

@@ -161,8 +161,9 @@ def _expr(line: Line, inline: bool, dist: bool = False, base: int | None = None)
     if line.op == "call":
         return f"{dist_name(line.callee) if dist else line.callee}({', '.join(a)})"
     if line.op == "group":
-        call = f"{line.callee}({', '.join(a)})"
-        return f"{call}.x" if dist and line.type == "dist" else call
+        if dist and line.type == "dist":  # a union group's distance-only variant
+            return f"{accel_glsl.dist_name(line.callee)}({', '.join(a)})"
+        return f"{line.callee}({', '.join(a)})"
     if line.op == "group_bound":  # accel_glsl.glsl_blend writes it beside the group
         return f"{line.callee}_bound({', '.join(a)})"
     call = (inline and literal_forms.form(line.helper, a, [x.value for x in line.slots])
@@ -242,7 +243,7 @@ def scene_code(program: Program, inline: bool = False,
     (for example where in the scene file the node is)."""
     notes = notes or {}
     base = None if inline else program.params_base
-    functions = [accel_glsl.glsl(g, _header(head, inline, base))
+    functions = [accel_glsl.glsl(g, _header(head, inline, base), dist)
                  for g, head in zip(program.groups, program.headers, strict=True)]
     functions += [_function(fn, inline, notes.get(fn.name, ""), base=base) + "\n"
                   for fn in program.functions + (program.bound if bound else ())]
