@@ -242,16 +242,18 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
         sdc_normal_taps(pos, hs, grad, fsum);
         evals += 6;
         nrm = dot(grad, grad) > 0.0 ? normalize(grad) : -rd;
-        if (sdc_curvature) {
-            vec3 mixed = vec3(0.0);
-            for (int k = 0; k < 12; k++) {
-                float f = sdc_dist(pos + sdc_mixed_tap(k) * hs);
-                int c = k & 3;
-                mixed = sdc_add_at(mixed, k >> 2, (c == 0 || c == 3) ? f : -f);
-            }
-            evals += 12;
-            curv = sdc_curvatures(grad, fsum, mixed, m.f, hs);
+#ifdef SDC_CURVATURE
+        // The Hessian's mixed taps: compiled only where curvature is asked for
+        // (a copy of the scene fewer to inline everywhere else).
+        vec3 mixed = vec3(0.0);
+        for (int k = 0; k < 12; k++) {
+            float f = sdc_dist(pos + sdc_mixed_tap(k) * hs);
+            int c = k & 3;
+            mixed = sdc_add_at(mixed, k >> 2, (c == 0 || c == 3) ? f : -f);
         }
+        evals += 12;
+        curv = sdc_curvatures(grad, fsum, mixed, m.f, hs);
+#endif
         if (sdc_shading == SDC_SHADING_CURVATURE) {
             base = sdc_curvature_color(curv.x);
         } else {

@@ -24,7 +24,7 @@ from conftest import ROOT, SCENES, run_cli, scene_ids
 from PIL import Image
 
 import sdfc
-from sdfc.compiler.interface import frame_uniforms
+from sdfc.compiler.interface import frame_modes, frame_uniforms
 from sdfc.core import files
 from sdfc.gl import runner as gl
 from sdfc.glsl import codegen as glsl
@@ -105,11 +105,13 @@ def test_call_sites_of_the_scene_function(target):
     """Every export carries the tracer sdfc runs: the scene's definition and
     the colour lookup at the hit, the distance-only variant's definition and
     its call in each phase (a loop per phase; the browser's targets write the
-    six normal taps out), or the scene's definition and its one call
+    six normal taps out; the Hessian's taps only with curvature), or the
+    scene's definition and its one call
     (compact, for scenes too large to inline at every phase)."""
     shader = "webgl2" if target == "html" else target
-    for path in SCENES:
-        scene = sdfc.load(path)
+    showcase = sdfc.load(SHOWCASE)
+    curved = showcase.replace(settings=showcase.settings.replace(shading="curvature"))
+    for path, scene in [(p, sdfc.load(p)) for p in SCENES] + [(SHOWCASE, curved)]:
         taps = 6 if glsl.taps_written_out(export.standalone(scene).program
                                           if target == "shadertoy" else scene.program,
                                           shader) else 1
@@ -118,7 +120,10 @@ def test_call_sites_of_the_scene_function(target):
         text = preprocessed(dict(export.shaders(scene, target))["frag"])
         loops = glsl.structure_for(scene.program) == "loops"
         assert text.count("sdc_scene(") == 2, (target, path.stem)
-        assert text.count("sdc_dist(") == (5 + taps if loops else 0), (target, path.stem)
+        hessian = 1 if frame_modes(scene.settings)["sdc_curvature"] else 0
+        assert hessian or scene is not curved
+        assert text.count("sdc_dist(") == (4 + taps + hessian if loops else 0), \
+            (target, path.stem)
 
 
 # ------------------------------------------------------------ ES pitfalls

@@ -529,14 +529,16 @@ def _light_defs(lights: int) -> str:
 
 def mode_code(modes: Mapping[str, object]) -> str:
     """The declarations of ``MODE_INPUTS`` with their values in ``modes``
-    (``interface.frame_modes``), and the tracer's name as a macro
-    (``SDC_TRACING_SPHERE`` ..) for the code that only one tracer compiles."""
+    (``interface.frame_modes``), and as macros the tracer's name
+    (``SDC_TRACING_SPHERE`` ..) and ``SDC_CURVATURE`` (curvature taken), for
+    the code that only they compile."""
     missing = [name for _, name in MODE_INPUTS if name not in modes]
     if missing:
         raise ValueError(f"no value for the tracer mode {', '.join(missing)}")
     return "".join(f"const {type_} {name} = {value(type_, modes[name])};\n"
                    for type_, name in MODE_INPUTS) \
-        + f"#define SDC_TRACING_{TRACERS[int(modes['sdc_tracer'])].upper()}\n"
+        + f"#define SDC_TRACING_{TRACERS[int(modes['sdc_tracer'])].upper()}\n" \
+        + ("#define SDC_CURVATURE\n" if modes["sdc_curvature"] else "")
 
 
 def shading_code() -> str:
