@@ -12,25 +12,30 @@ from typing import TypeVar
 T = TypeVar("T")
 R = TypeVar("R")
 
-_workers: dict[int, ThreadPoolExecutor | None] = {}
+_workers: dict[int, tuple[ThreadPoolExecutor | None, int]] = {}
 
 
-def pool() -> ThreadPoolExecutor | None:
-    """$SDFC_NUMPY_THREADS threads, default the CPU count; None for one.  One
-    pool per process id: a forked child has none of its parent's threads."""
+def _workers_here() -> tuple[ThreadPoolExecutor | None, int]:
+    """This process's pool and its thread count: $SDFC_NUMPY_THREADS threads,
+    default the CPU count, no pool for one.  One pool per process id: a
+    forked child has none of its parent's threads."""
     pid = os.getpid()
     if pid not in _workers:
         raw = os.environ.get("SDFC_NUMPY_THREADS", "").strip()
         count = int(raw) if raw.isdigit() and int(raw) > 0 else (os.cpu_count() or 1)
         _workers.clear()
-        _workers[pid] = ThreadPoolExecutor(count, "sdfc-numpy") if count > 1 else None
+        _workers[pid] = (ThreadPoolExecutor(count, "sdfc-numpy") if count > 1 else None, count)
     return _workers[pid]
+
+
+def pool() -> ThreadPoolExecutor | None:
+    """The worker threads (None for one: work runs in the calling thread)."""
+    return _workers_here()[0]
 
 
 def threads() -> int:
     """How many threads ``parallel_map`` runs on."""
-    p = pool()
-    return p._max_workers if p is not None else 1  # noqa: SLF001 (no public count)
+    return _workers_here()[1]
 
 
 def parallel_map(fn: Callable[[T], R], items: Iterable[T]) -> Iterator[R]:
