@@ -1,6 +1,6 @@
 """The process's worker threads for numpy work cut into independent parts
 (numpy releases the GIL in its loops): the reference evaluator's blocks of
-points, a mesh's STL records."""
+points; a mesh's sample positions, marching cubes and STL records."""
 
 from __future__ import annotations
 
