@@ -30,6 +30,15 @@ def test_vertex_shaders_pass_glslang(target):
     validate.validate(glsl.points_vertex(sdfc.load(SCENES[0]).program), "vert")
 
 
+@pytest.mark.parametrize("path", SCENES, ids=scene_ids(SCENES))
+@pytest.mark.parametrize("inline", [False, True])
+def test_distance_shaders_pass_glslang(path, inline):
+    """The fragment shaders of ``gl.distance`` (sdfc.glsl.codegen.distance_fragment)."""
+    program = sdfc.load(path).program
+    for target in glsl.TARGETS:
+        validate.validate(glsl.distance_fragment(program, target, inline), "frag")
+
+
 def test_glslang_catches_errors():
     with pytest.raises(sdfc.ShaderError):
         validate.validate("#version 300 es\nprecision highp float;\n"
