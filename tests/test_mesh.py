@@ -488,3 +488,16 @@ def test_spans_cover_in_order():
         spans = threads.spans(n)
         assert [a for a, _ in spans[1:]] == [b for _, b in spans[:-1]]
         assert (spans[0][0], spans[-1][1]) == (0, n) if n else spans == []
+
+
+@pytest.mark.parametrize("bad", ["abc", "0", "-2", "1.5", "100000"])
+def test_a_bad_thread_count_is_one_clear_line(bad, tmp_path):
+    """$SDFC_NUMPY_THREADS that is not a whole number from 1 to 256: exit 2,
+    the variable named, no file written."""
+    out = tmp_path / "x.stl"
+    res = run_cli("mesh", ROOT / "scenes" / "sphere.json", "-o", out, "--cells", "16",
+                  env={"SDFC_NUMPY_THREADS": bad})
+    assert res.returncode == 2, res.stderr
+    line = res.stderr.strip().splitlines()[-1]
+    assert "SDFC_NUMPY_THREADS" in line and "1 to 256" in line, line
+    assert not out.exists()

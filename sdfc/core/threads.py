@@ -9,9 +9,13 @@ from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from typing import TypeVar
 
+from .errors import UsageError, one_line
+
 T = TypeVar("T")
 R = TypeVar("R")
 
+# The most worker threads $SDFC_NUMPY_THREADS may ask for.
+MAX_THREADS = 256
 _workers: dict[int, tuple[ThreadPoolExecutor | None, int]] = {}
 
 
@@ -22,7 +26,10 @@ def _workers_here() -> tuple[ThreadPoolExecutor | None, int]:
     pid = os.getpid()
     if pid not in _workers:
         raw = os.environ.get("SDFC_NUMPY_THREADS", "").strip()
-        count = int(raw) if raw.isdigit() and int(raw) > 0 else (os.cpu_count() or 1)
+        if raw and not (raw.isdigit() and 0 < int(raw) <= MAX_THREADS):
+            raise UsageError(f"SDFC_NUMPY_THREADS must be a whole number from 1 to "
+                             f"{MAX_THREADS}, got {one_line(raw)!r}")
+        count = int(raw) if raw else (os.cpu_count() or 1)
         _workers.clear()
         _workers[pid] = (ThreadPoolExecutor(count, "sdfc-numpy") if count > 1 else None, count)
     return _workers[pid]
