@@ -10,7 +10,11 @@
 // Inputs: the uniforms (or, in the Shadertoy export, constants) of
 // sdfc/glsl/codegen.py's TRACE_UNIFORMS, declared by the target before this file;
 // shade.glsl before it holds the shading rules.  The target's main() (or
-// mainImage()) calls sdc_trace() once.
+// mainImage()) calls sdc_trace() once.  The macros SDC_TRACING_<TRACER> and
+// SDC_CURVATURE (codegen.mode_code) leave out what the chosen tracer or the
+// absence of curvature never runs; the compiler writes sdc_lighting and
+// sdc_normal_taps (the taps as a loop, or written out: codegen.WRITTEN_OUT_TAPS)
+// after this file.
 
 // Where tracing stopped: the ray distance and the tracing steps; the field
 // there (valid on a hit); whether the loop ran out of iterations without

@@ -487,6 +487,8 @@ def has_loops(program: Program) -> bool:
 
 @cache
 def _helper_loops(name: str) -> bool:
+    """Whether a helper's code (its comments aside) or a helper it calls holds
+    a ``for`` loop."""
     bodies = _helper_bodies()
     code = ["\n".join(line.split("//")[0] for line in t.splitlines())
             for t in bodies.get(name, ())]
