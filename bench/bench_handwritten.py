@@ -1,7 +1,7 @@
 """Benchmark: sdfc's generated shader against hand-written twins of the same scenes.
 
     python bench/bench_handwritten.py [--scenes showcase,blend12,...] [--size 640x480]
-                                      [--repeats 5] [--copies 3] [--targets egl,chromium]
+                                      [--repeats 5] [--copies 4] [--targets egl,chromium]
 
 For each scene, two fragment shaders draw the same picture: the one sdfc writes
 (``sdfc.compile(scene, "shadertoy")``, the code of a Shadertoy Image tab) and
@@ -52,8 +52,10 @@ draws on the CPU): ``--targets chromium --size 320x240`` keeps a run short.
 Columns: frame time (median over --repeats frames of each of --copies
 compiled copies of each shader, after one warm-up frame, all alternated
 frame by frame: the same shader compiled twice drew up to 10% apart on
-SwiftShader, by where its machine code landed, so one copy each would
-measure that luck), the ratio generated / hand-written,
+SwiftShader, by where its machine code landed and by how early it was
+compiled, so one copy each would measure that luck; the copies are compiled
+in alternating order, generated first, then hand-written first), the ratio
+generated / hand-written,
 compile time (compile, link and a first 1x1 draw, where drivers finish the
 machine code) and the share of pixels whose channels agree within 8/255
 between the two pictures of the same target.
@@ -703,8 +705,8 @@ def main(argv: list[str] | None = None) -> None:
                     help=f"comma-separated, of {', '.join(CASES)} (default: all)")
     ap.add_argument("--size", type=parse_size, default=(640, 480), help="WxH (default 640x480)")
     ap.add_argument("--repeats", type=int, default=5, help="frames of each shader (default 5)")
-    ap.add_argument("--copies", type=int, default=3,
-                    help="compiled copies of each shader, their frames pooled (default 3)")
+    ap.add_argument("--copies", type=int, default=4,
+                    help="compiled copies of each shader, their frames pooled (default 4)")
     ap.add_argument("--targets", default=",".join(TARGETS),
                     help="comma-separated, of egl, chromium (default: both)")
     args = ap.parse_args(argv)
@@ -727,13 +729,20 @@ def main(argv: list[str] | None = None) -> None:
         programs = [generated(scene), handwritten(case)]
         for target in targets:
             t0 = time.perf_counter()
-            copies = [replace(p, fragment=f"{p.fragment}\n// copy {k}\n")
-                      for k in range(args.copies) for p in programs]
+            # Copy k of each shader, in the order generated, hand-written for even
+            # k and the reverse for odd k: on SwiftShader the shaders compiled
+            # later drew up to 10% faster, so a fixed order would favour one.
+            order = [(j, k) for k in range(args.copies)
+                     for j in (range(len(programs)) if k % 2 == 0
+                               else reversed(range(len(programs))))]
+            copies = [replace(programs[j], fragment=f"{programs[j].fragment}\n// copy {k}\n")
+                      for j, k in order]
             if target == "egl":
                 results = egl.run(copies, repeats)
             else:
                 renderers["chromium"], results = run_chromium(copies, size, repeats)
-            gen, hand = (pooled(results[k::len(programs)]) for k in range(len(programs)))
+            gen, hand = (pooled([r for (j, _), r in zip(order, results, strict=True) if j == i])
+                         for i in range(len(programs)))
             g, hw = statistics.median(gen.frames_ms), statistics.median(hand.frames_ms)
             rows.append((name, target, g, hw, g / hw if hw > 0 else math.inf, gen.compile_s,
                          hand.compile_s, agreement(gen.image, hand.image)))
