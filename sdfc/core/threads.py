@@ -51,9 +51,15 @@ def parallel_map(fn: Callable[[T], R], items: Iterable[T]) -> Iterator[R]:
     return p.map(fn, items) if p is not None else map(fn, items)
 
 
-def spans(n: int, least: int = 1024) -> list[tuple[int, int]]:
+def spans(n: int, least: int = 1024, most: int | None = None) -> list[tuple[int, int]]:
     """0..n cut into a span per thread (none shorter than ``least`` but for a
-    single one), in order."""
-    parts = max(1, min(threads(), n // least))
+    single one; more spans where one would be longer than ``most``), in order."""
+    parts = max(1, min(threads(), n // least), -(-n // most) if most else 1)
     cuts = [n * k // parts for k in range(parts + 1)]
     return [(a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True) if b > a]
+
+
+def each_span(fn: Callable[[int, int], object], n: int) -> None:
+    """``fn(a, b)`` for each of ``spans(n)`` on the threads, back when all are done."""
+    for _ in parallel_map(lambda span: fn(*span), spans(n)):
+        pass

@@ -156,18 +156,25 @@ _point_programs: dict[tuple, tuple[weakref.ref, moderngl.Program]] = {}
 def _points_program(prog_ir: Program, kind: str, inline: bool) -> moderngl.Program:
     """The linked program of ``evaluate`` or ``distance`` for ``prog_ir``, its
     GLSL written once per program (a mesh evaluates many batches: writing and
-    hashing the source took a millisecond a batch).  A Program holds arrays,
-    so the cache goes by id, checked by a weak reference."""
-    key = (id(prog_ir), kind, inline, id(context()))
+    hashing the source took a millisecond a batch), with the scene's numbers
+    and table bound.  A Program holds arrays, so the cache goes by id, checked
+    by a weak reference."""
+    ctx = context()
+    key = (id(prog_ir), kind, inline, id(ctx))
     hit = _point_programs.get(key)
     if hit is not None and hit[0]() is prog_ir:
-        return hit[1]
-    if kind == "distance":
-        prog = program(glsl.vertex(), glsl.distance_fragment(prog_ir, inline=inline))
+        prog = hit[1]
     else:
-        prog = program(glsl.points_vertex(prog_ir, inline=inline), varyings=("sdc_value",))
-    gone = weakref.ref(prog_ir, lambda _, key=key: _point_programs.pop(key, None))
-    _point_programs[key] = (gone, prog)
+        if kind == "distance":
+            prog = program(glsl.vertex(), glsl.distance_fragment(prog_ir, inline=inline))
+        else:
+            prog = program(glsl.points_vertex(prog_ir, inline=inline), varyings=("sdc_value",))
+        gone = weakref.ref(prog_ir, lambda _, key=key: _point_programs.pop(key, None))
+        _point_programs[key] = (gone, prog)
+    # Set at every call: programs of the same source share one linked program.
+    if prog_ir.slots and not inline:
+        _set_uniforms(prog, {"sdc_p": prog_ir.values.astype(np.float32)})
+    _bind_table(ctx, prog, prog_ir)
     return prog
 
 
@@ -176,9 +183,6 @@ def evaluate(prog_ir: Program, points: np.ndarray, inline: bool = False) -> np.n
     ``inline``, the GLSL with the numbers baked in, as the exports write it)."""
     ctx = context()
     prog = _points_program(prog_ir, "evaluate", inline)
-    if prog_ir.slots and not inline:
-        _set_uniforms(prog, {"sdc_p": prog_ir.values.astype(np.float32)})
-    _bind_table(ctx, prog, prog_ir)
     pts = np.ascontiguousarray(points, dtype=np.float32)
     # A surfaceless context has no default framebuffer, and without a complete
     # one bound some drivers (Mesa) skip the draw, transform feedback included.
@@ -213,9 +217,6 @@ def distance(prog_ir: Program, points: np.ndarray, inline: bool = False) -> np.n
     vertex shader on one thread in llvmpipe (900,000 points: 37 ms there)."""
     ctx = context()
     prog = _points_program(prog_ir, "distance", inline)
-    if prog_ir.slots and not inline:
-        _set_uniforms(prog, {"sdc_p": prog_ir.values.astype(np.float32)})
-    _bind_table(ctx, prog, prog_ir)
     if "sdc_points" in prog:
         prog["sdc_points"].value = 1
     pts = np.ascontiguousarray(points, dtype=np.float32).reshape(-1, 3)

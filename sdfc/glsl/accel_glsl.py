@@ -93,8 +93,8 @@ def glsl_union(g: Group, h: Mapping[str, str], dist: bool = False) -> str:
                     "        vec4 sdc_t0 = sdc_texel(i);\n" for j in used)
     kind, name = ("float", dist_name(g.name)) if dist else ("vec4", g.name)
     outside = "h0" if dist else "sdc_leaf(h0)"
-    return f"""// {name}: a {g.op} of {g.data.shape[0]} children on a grid{
-        ", the distance alone" if dist else ""}
+    alone = ", the distance alone" if dist else ""
+    return f"""// {name}: a {g.op} of {g.data.shape[0]} children on a grid{alone}
 {kind} {name}(vec3 p) {{
     vec3 lo = {h['lo']};
     float cell = {h['cell']};

@@ -15,7 +15,7 @@ Numbers are read from the packed uniform array ``sdc_p`` unless
 from __future__ import annotations
 
 import re
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from functools import cache
 from pathlib import Path
 
@@ -311,17 +311,7 @@ def helpers(used: set[str]) -> list[str]:
     other helpers; a file none of whose functions is reached is left out
     when the rest of it is only comments."""
     files = [_helper_chunks(name) for name in HELPER_FILES]
-    bodies = _helper_bodies()
-    reached: set[str] = set()
-    todo = [name for name in used if name in bodies]
-    while todo:
-        name = todo.pop()
-        if name in reached:
-            continue
-        reached.add(name)
-        for text in bodies[name]:  # the code, not the comments above or in it
-            code = _COMMENT_RE.sub("", text)
-            todo.extend(w for w in _IDENT_RE.findall(code) if w in bodies and w not in reached)
+    reached = _reached(used)
     out = []
     for chunks in files:
         kept = [(fn, text) for fn, text in chunks if fn is None or fn in reached]
@@ -331,6 +321,28 @@ def helpers(used: set[str]) -> list[str]:
             continue
         out.append(re.sub(r"\n{3,}", "\n\n", "".join(text for _, text in kept)))
     return out
+
+
+def _reached(used: Iterable[str]) -> set[str]:
+    """The helper functions that the identifiers ``used`` reach, directly or
+    through other helpers (read from their code, not their comments)."""
+    bodies = _helper_bodies()
+    reached: set[str] = set()
+    todo = [name for name in used if name in bodies]
+    while todo:
+        name = todo.pop()
+        if name in reached:
+            continue
+        reached.add(name)
+        for code in _helper_code(name):
+            todo.extend(w for w in _IDENT_RE.findall(code) if w in bodies and w not in reached)
+    return reached
+
+
+@cache
+def _helper_code(name: str) -> tuple[str, ...]:
+    """The code of each definition of helper ``name``, its comments taken out."""
+    return tuple(_COMMENT_RE.sub("", text) for text in _helper_bodies().get(name, ()))
 
 
 # Tracer structures: "loops" (shaders/trace.frag) inlines the scene at each
@@ -481,20 +493,12 @@ def taps_written_out(program: Program, target: str) -> bool:
 def has_loops(program: Program) -> bool:
     """Whether the scene's functions hold a loop: an acceleration group's, or
     one in a helper they call (directly or through other helpers)."""
-    return bool(program.groups) or any(_helper_loops(line.helper)
-                                       for fn in program.functions for line in fn.lines)
+    used = {line.helper for fn in program.functions for line in fn.lines}
+    return bool(program.groups) or any(_LOOP_RE.search(code) for name in _reached(used)
+                                       for code in _helper_code(name))
 
 
-@cache
-def _helper_loops(name: str) -> bool:
-    """Whether a helper's code (its comments aside) or a helper it calls holds
-    a ``for`` loop."""
-    bodies = _helper_bodies()
-    code = ["\n".join(line.split("//")[0] for line in t.splitlines())
-            for t in bodies.get(name, ())]
-    return any(re.search(r"\bfor\s*\(", c) for c in code) or any(
-        _helper_loops(w) for c in code for w in set(_IDENT_RE.findall(c))
-        if w in bodies and w != name)
+_LOOP_RE = re.compile(r"\bfor\s*\(")
 
 
 def _normal_taps(written_out: bool) -> str:

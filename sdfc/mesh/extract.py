@@ -192,17 +192,18 @@ def marching_cubes(grid: Grid, samples: Samples, check: bool = True,
     ``check``: raise UnsoundBound where the surface runs into a leaf that
     pruning dropped."""
     n = len(samples.leaves)
-    parts = max(-(-n // batch), min(threads.threads(), -(-n // 1024)))
-    cuts = np.linspace(0, n, parts + 1).astype(np.int64).tolist()
-    spans = [(a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True) if b > a]
+    spans = threads.spans(n, most=batch)
     missing_below = _missing_below(samples) if check else None
+    inside = (samples.values < 0).view(np.uint8)
     found: list[_Crossed] = []
     triangles = 0
     ways = threads.threads()
     for k in range(0, len(spans), ways):  # a span per thread at a time, up to the cap
-        found += threads.parallel_map(
-            lambda span: _crossings(grid, samples, *span, missing_below), spans[k:k + ways])
-        triangles = sum(int(c.count.sum(dtype=np.int64)) for c in found)
+        here = list(threads.parallel_map(
+            lambda span: _crossings(grid, samples, inside, *span, missing_below),
+            spans[k:k + ways]))
+        found += here
+        triangles += sum(int(c.count.sum(dtype=np.int64)) for c in here)
         if triangles > MAX_TRIANGLES:
             raise TooLarge(f"the mesh has more than the cap of {MAX_TRIANGLES:,} triangles; "
                            "use coarser cells or smaller bounds")
@@ -238,12 +239,12 @@ class _Crossed:
     positions: np.ndarray
 
 
-def _crossings(grid: Grid, samples: Samples, start: int, stop: int,
+def _crossings(grid: Grid, samples: Samples, inside: np.ndarray, start: int, stop: int,
                missing_below: np.ndarray | None) -> _Crossed:
-    """The crossed cells of leaves start..stop-1 and the vertices they own."""
+    """The crossed cells of leaves start..stop-1 and the vertices they own;
+    ``inside``: the samples' signs (as uint8, shaped like ``samples.values``)."""
     count_of, crossed_of, low_of, _ = _case_tables()
     leaves, owners = samples.leaves, samples.owners
-    inside = (samples.values < 0).view(np.uint8)
     values = samples.values.reshape(-1)
     case = _leaf_cases(samples.blocks(start, stop, inside)).reshape(-1)
     cell = np.flatnonzero(count_of[case])
@@ -294,7 +295,6 @@ def _triangles(grid: Grid, samples: Samples, number: np.ndarray, c: _Crossed,
         raise _unsound(grid, samples.leaves[bad] if check else None)
     at += code & 0xFF
     return number[at]
-
 
 
 # Quad around an edge along axis a: the cells at these offsets (in the two other

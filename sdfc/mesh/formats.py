@@ -176,9 +176,7 @@ class Mesh:
         vertices = np.ascontiguousarray(self.vertices, np.float64)
         columns = (np.ascontiguousarray(vertices.T), vertices.astype(np.float32))
         faces = np.ascontiguousarray(self.faces, np.int64)
-        for _ in threads.parallel_map(lambda span: _stl_records(records, columns, faces, *span),
-                                      threads.spans(count)):
-            pass
+        threads.each_span(lambda a, b: _stl_records(records, columns, faces, a, b), count)
         return out
 
     def save(self, path: str | os.PathLike) -> None:

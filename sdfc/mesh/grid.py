@@ -375,14 +375,12 @@ class _Tables:
         leaves on the worker threads)."""
         out = np.empty((len(origins), LEAF, LEAF, LEAF, 3), np.float32)
 
-        def fill(span: tuple[int, int]) -> None:
-            a0, b0 = span
+        def fill(a0: int, b0: int) -> None:
             for a in range(3):
                 index = origins[a0:b0, a, None] + np.arange(LEAF)
                 out[a0:b0, ..., a] = self.coord[a][index].reshape(self._SHAPES[a])
 
-        for _ in threads.parallel_map(fill, threads.spans(len(origins))):
-            pass
+        threads.each_span(fill, len(origins))
         return out
 
     def sample_points(self, origins: np.ndarray, at: np.ndarray) -> np.ndarray:
@@ -412,8 +410,8 @@ class _Tables:
         # float32 rounding keeps the order, so top below the float32 values is enough.
         touched = np.flatnonzero((top >= 0) | (top.astype(np.float32) >= low))
 
-        def clip(span: tuple[int, int]) -> None:
-            touch = touched[span[0]:span[1]]
+        def clip(a0: int, b0: int) -> None:
+            touch = touched[a0:b0]
             q = [self.q[a][first[a][touch, None] + np.arange(LEAF)].reshape(self._SHAPES[a])
                  for a in range(3)]
             inside = np.minimum(np.maximum(np.maximum(q[0], q[1]), q[2]), 0.0)
@@ -421,5 +419,4 @@ class _Tables:
             box = np.sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2]) + inside
             values[touch] = np.maximum(values[touch], box.astype(np.float32))
 
-        for _ in threads.parallel_map(clip, threads.spans(len(touched))):
-            pass
+        threads.each_span(clip, len(touched))
