@@ -107,3 +107,16 @@ def run_cli(*args, env=None, cwd=None):
 
 
 __all__ = ["ROOT", "SCENES", "random_tree", "random_node", "run_cli", "scene_ids", "sdfc"]
+
+
+def centre_rule(keep: np.ndarray, kids: list, c_lo: np.ndarray, cell: float,
+                slack: float) -> np.ndarray:
+    """The grid build's second test on (cell, child) pairs ``keep`` (cells
+    with lower corners ``c_lo``, by rows): a child stays where its value at the
+    cell's centre is within the cell's diagonal plus ``slack`` of the nearest
+    kept child's there; the values from each child as a scene of its own."""
+    centre = c_lo + 0.5 * cell
+    value = np.stack([sdfc.Scene(k).evaluate(centre, backend="numpy")[:, 0] for k in kids],
+                     axis=1).astype(np.float64)
+    nearest = np.where(keep, value, np.inf).min(axis=1, keepdims=True)
+    return keep & (value <= nearest + np.sqrt(3) * cell + slack)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import ROOT
+from conftest import ROOT, centre_rule
 from test_export import SIZE, chromium, close_fraction, write_page  # noqa: F401 (fixture)
 
 import sdfc
@@ -558,9 +558,10 @@ def test_copied_and_indexed_lists_give_the_same_field(gl_ready, monkeypatch, smo
 
 @pytest.mark.parametrize("n", [7, 300])
 def test_cell_lists_are_those_of_every_pair(n):
-    """The vectorised build (an octree of blocks, then cell ranges) lists
-    exactly the (child, cell) pairs that the pruning rule keeps, checked on
-    every pair, and its per-cell bound is above the fold in the cell."""
+    """The vectorised build (an octree of blocks, then cell ranges, then the
+    values at the cells' centres) lists exactly the (child, cell) pairs that
+    the pruning rules keep, checked on every pair, and its per-cell bound is
+    above the fold in the cell."""
     rng = np.random.default_rng(50 + n)
     kids = instances(rng, n)
     root = sdfc.smooth_union(*kids, radius=0.1)
@@ -579,6 +580,7 @@ def test_cell_lists_are_those_of_every_pair(n):
     c_lo = g.lo + ix * g.cell
     gap = accel._box_gap(c_lo[:, None], c_lo[:, None] + g.cell, los[None], his[None])
     keep = gap <= np.maximum(upper[ids] + slack, 0)[:, None]
+    keep = centre_rule(keep, kids, c_lo, g.cell, slack)
     want = [np.flatnonzero(keep[np.argsort(ids)][c]) for c in range(len(ids))]
     got = [g.lists[int(s):int(s) + int(k)].astype(int) for s, k, _, _ in g.cells]
     assert sum(map(len, want)) == len(g.lists)

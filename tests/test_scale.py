@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import run_cli
+from conftest import centre_rule, run_cli
 
 import sdfc
 from sdfc.compiler import linearize
@@ -71,9 +71,10 @@ def test_the_cli_refuses_it_in_one_line(tmp_path):
 
 
 def test_scaled_cell_lists_are_those_of_every_pair():
-    """The octree build keeps exactly the (child, cell) pairs of the rule
+    """The octree build keeps exactly the (child, cell) pairs of the rules
     under non-uniform scales: a child is out of a cell beyond (U + slack) /
-    lower of it."""
+    lower of it, or where its value at the centre is too far above the
+    nearest child's."""
     rng = np.random.default_rng(70)
     kids = []
     for i in range(300):
@@ -101,7 +102,7 @@ def test_scaled_cell_lists_are_those_of_every_pair():
     c_lo = g.lo + ix * g.cell
     gap = accel._box_gap(c_lo[:, None], c_lo[:, None] + g.cell, los[None], his[None])
     keep = gap <= np.maximum(upper[ids] + slack, 0)[:, None] * (1.0 / lowers)[None]
-    keep = keep[np.argsort(ids)]
+    keep = centre_rule(keep, kids, c_lo, g.cell, slack)[np.argsort(ids)]
     assert keep.sum() == len(g.lists)
     for c, (start, count, _, _) in enumerate(g.cells):
         np.testing.assert_array_equal(np.flatnonzero(keep[c]),

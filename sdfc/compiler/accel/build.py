@@ -75,7 +75,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...core import ops
+from ...core import ops, threads
 from ...core.helpers import HELPERS
 from ...core.ir import LNode
 
@@ -111,6 +111,10 @@ CELL_FACTOR = 0.35
 # normal, a soft shadow's penumbra 8 f / t reads f < t / 8, and shadow rays
 # leaving the grid read the hull's distance beyond it.
 SHADE_BAND = 0.5
+# List entries of a union group up to which the lists are cut by the
+# children's values at the cells' centres (``_refine``): 0.15 s a million on
+# 2 cores.
+REFINE_ENTRIES = 1 << 22
 
 
 @dataclass(frozen=True)
@@ -439,8 +443,10 @@ def build(node: LNode, name: str, base: int) -> Group:
     # d(p) <= |p - x| + d(x) (an exact distance is 1-Lipschitz).
     centres = 0.5 * (los + his)
     at_centre = child_distances(data, layout, kinds, widths, centres, HELPERS)
-    cells, lists = _cell_lists(lo, cell, dims, los, his, centres, at_centre,
-                               radius + 1e-6 * extent, lams)
+    slack = radius + 1e-6 * extent
+    cells, lists = _cell_lists(lo, cell, dims, los, his, centres, at_centre, slack, lams)
+    cells, lists = _refine(lo, cell, dims, cells, lists, slack, lambda kids, x: child_distances(
+        data[kids], layout, kinds, widths, x, HELPERS))
     copied = len(lists) * layout.texels <= COPY_TEXELS
     lists_base = base + len(cells)
     records_base = lists_base + len(lists) * (layout.texels if copied else 1)
@@ -523,6 +529,45 @@ def _cell_lists(lo, cell, dims, los, his, centres, at_centre, slack, lower=None
     cells[:, 0] = starts[:-1]
     cells[:, 1] = np.diff(starts)
     return cells, (key & ((1 << KEY_SHIFT) - 1)).astype(np.float64)
+
+
+def _refine(lo, cell: float, dims, cells: np.ndarray, lists: np.ndarray, slack: float,
+            distance: Callable[[np.ndarray, np.ndarray], np.ndarray]
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """The cell lists cut down by each listed child's value at the cell's
+    centre (``distance(children, points)``): every kind is 1-Lipschitz (the
+    table's bound, kept under the group's maps and factors), so over a cell
+    of half-diagonal w a child's value is at least v(centre) - w and the
+    nearest child's at most min v(centre) + w; a child with v(centre) >
+    min v(centre) + 2 w + slack is beyond the reach of the module
+    docstring's test everywhere in the cell.  The box test alone bounds a
+    child by its box and a cell's nearest value by the children's box
+    centres, which for rotated and elongated children keeps three times as
+    many.  Lists of more than REFINE_ENTRIES entries in all are kept as they
+    are (their centre values would cost more than the rest of the build)."""
+    entries = len(lists)
+    if not 0 < entries <= REFINE_ENTRIES:
+        return cells, lists
+    counts = cells[:, 1].astype(np.int64)
+    cell_of = np.repeat(np.arange(len(counts)), counts)
+    kids = lists.astype(np.int64)
+    dims_a = np.array(dims)
+
+    def values(span: tuple[int, int]) -> np.ndarray:
+        c = cell_of[span[0]:span[1]]
+        ix = np.stack([c % dims_a[0], c // dims_a[0] % dims_a[1], c // (dims_a[0] * dims_a[1])],
+                      axis=-1)
+        return distance(kids[span[0]:span[1]], lo + (ix + 0.5) * cell)
+
+    v = np.concatenate(list(threads.parallel_map(values, threads.spans(entries, most=1 << 16))))
+    live = np.flatnonzero(counts)
+    nearest = np.full(len(counts), np.inf)
+    nearest[live] = np.minimum.reduceat(v, cells[live, 0].astype(np.int64))
+    keep = v <= nearest[cell_of] + cell * np.sqrt(3.0) + slack
+    out = np.zeros_like(cells)
+    out[:, 1] = np.bincount(cell_of[keep], minlength=len(counts))
+    out[1:, 0] = np.cumsum(out[:-1, 1])
+    return out, lists[keep]
 
 
 def _axis_gap2(lo: float, step: float, coords: np.ndarray, box_lo: np.ndarray,
