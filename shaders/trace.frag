@@ -209,9 +209,10 @@ vec3 sdc_lit_by(int k, vec3 pos, vec3 spos, vec3 nrm, vec3 rd, vec3 base, inout 
     return sdc_light_term(k, pos, nrm, rd, base, shade);
 }
 
-// The sum of sdc_lit_by over the lights in order, written out by the compiler
-// after this file (sdfc/glsl/codegen.py, a call per light: the light's index a
-// constant, which some compilers do not make of a loop counter).
+// The sum of sdc_lit_by over the lights in order, written by the compiler
+// after this file (sdfc/glsl/codegen.py, WRITTEN_OUT_LIGHTS): a call per light
+// (the light's index a constant, which some compilers do not make of a loop
+// counter), or a loop over them (one copy of the shadow ray's march).
 vec3 sdc_lighting(vec3 pos, vec3 spos, vec3 nrm, vec3 rd, vec3 base, inout int evals);
 
 // The six normal taps f(pos +- hs e_i) (sdc_tap), summed per axis: grad their

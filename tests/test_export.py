@@ -672,3 +672,16 @@ def test_browser_targets_write_the_taps_out_for_straight_line_scenes():
     assert not glsl.taps_written_out(showcase, "glsl")
     assert not glsl.taps_written_out(rock, "shadertoy")
     assert not glsl.taps_written_out(grid, "webgl2")
+
+
+@pytest.mark.parametrize("target", export.TARGETS)
+def test_lights_are_a_loop_in_the_render_programs_alone(target):
+    """The desktop target loops over the lights (one copy of the shadow ray);
+    the browser's write a call per light, the same sum in the same order."""
+    scene = sdfc.load(SHOWCASE)
+    assert len(scene.lights) == 2
+    text = preprocessed(dict(export.shaders(scene, target))["frag"])
+    looped = "for(int k = 0;k < SDC_LIGHTS;k ++)lit += sdc_lit_by(k," in text
+    calls = [int(k) for k in re.findall(r"lit \+= sdc_lit_by\((\d+),", text)]
+    written_out = ("webgl2" if target == "html" else target) in glsl.WRITTEN_OUT_LIGHTS
+    assert (looped, calls) == ((False, [0, 1]) if written_out else (True, [])), target

@@ -11,7 +11,10 @@ can be the nearest in that cell (or within the smooth radius of it), the
 interval-pruning idea: with U the smallest upper bound of any child's distance
 over the cell (|p - x| + d(x) at the farthest p of the cell, x the centre of the
 child's box), a child whose box is farther than U + radius from the whole cell
-cannot change the result there.  The generated function finds the point's
+cannot change the result there.  Each list is then cut by the children's
+values at the cell's centre (``_refine``: a child more than the cell's
+diagonal plus the radius above the nearest one there cannot change it
+either).  The generated function finds the point's
 cell and folds only its list, in the children's order, with the same helper as
 the full fold: for ``union`` the result is the same value and colour; for
 ``smooth_union`` the same within the blend's rounding.
