@@ -91,6 +91,7 @@ _SIDE = LEAF + 1
 # among the leaf's (LEAF + 1)^3 samples.
 _CELL = np.stack(np.meshgrid(*[np.arange(LEAF)] * 3, indexing="ij"), axis=-1).reshape(-1, 3)
 _CELL_SAMPLE = (_CELL[:, 0] * _SIDE + _CELL[:, 1]) * _SIDE + _CELL[:, 2]
+_CELL_F = [np.ascontiguousarray(_CELL[:, a], np.float64) for a in range(3)]
 
 
 _CELLS = LEAF ** 3
@@ -259,22 +260,25 @@ def _crossings(grid: Grid, samples: Samples, inside: np.ndarray, start: int, sto
         bad = low_of[(case.astype(np.int64) << _CELL_BITS) | place] & missing_below[leaf]
         if bad.any():
             raise _unsound(grid, leaves[leaf[np.argmax(bad != 0)]])
-    owned = np.flatnonzero(crossed_of[case])
-    owner, axis = owned // 3, owned % 3
-    edge = cell[owner] * 3 + axis
-    at, spot = leaf[owner], place[owner]
+    # 1-D gathers throughout (numpy's fast ones).
+    owned = np.flatnonzero(crossed_of.take(case, axis=0))
+    owner, axis = np.divmod(owned, 3)
+    start_cell = cell.take(owner)
+    edge = start_cell * 3 + axis
+    at, spot = leaf.take(owner), place.take(owner)
     end = spot * 3 + axis
-    w0 = values[cell[owner]].astype(np.float64)
-    w1 = values[owners[at, _END_LEAF[end]] * _CELLS + _END_PLACE[end]].astype(np.float64)
+    far = owners.reshape(-1).take(at * 8 + _END_LEAF.take(end)) * _CELLS + _END_PLACE.take(end)
+    w0 = values.take(start_cell).astype(np.float64)
+    w1 = values.take(far).astype(np.float64)
     t = np.clip(w0 / (w0 - w1), _END, 1 - _END)
     pos = np.empty((len(edge), 3))
-    for a in range(3):  # per axis: 1-D gathers are numpy's fast ones
+    for a in range(3):  # the cell's corner in cells, plus t along the edge's axis
         np.add(leaves[:, a].take(at).astype(np.float64),
-               _CELL[:, a].astype(np.float64).take(spot), out=pos[:, a])
-    pos.reshape(-1)[np.arange(0, 3 * len(edge), 3) + axis] += t
+               _CELL_F[a].take(spot), out=pos[:, a])
+        pos[:, a] += np.where(axis == a, t, 0.0)
     pos *= grid.h
     pos += grid.lo
-    return _Crossed(leaf, place, case, count_of[case], edge, pos)
+    return _Crossed(leaf, place, case, count_of.take(case), edge, pos)
 
 
 def _triangles(grid: Grid, samples: Samples, number: np.ndarray, c: _Crossed,
@@ -287,14 +291,20 @@ def _triangles(grid: Grid, samples: Samples, number: np.ndarray, c: _Crossed,
     row = np.repeat(c.case.astype(np.int64) * (_SLOTS * _CELLS) + c.place - first * _CELLS,
                     c.count)
     row += np.arange(0, len(row) * _CELLS, _CELLS)
-    code = corner_code[row]
+    # Flat 1-D gathers throughout (numpy's fast ones): the corners' codes, the
+    # owners (leaf * 8 + offset), then the vertex numbers.
+    code = corner_code.take(row, axis=0)
+    leaf = np.repeat(c.leaf, c.count)
+    owner = code >> 8
+    owner += (leaf * 8).astype(np.int32)[:, None]
     # Where the leaf's and its neighbours' owned edges start in ``number``.
-    at = samples.owners[np.repeat(c.leaf, c.count)[:, None], code >> 8] * _OWNED
-    if at.size and at.max() >= n * _OWNED:  # a vertex in a leaf pruning dropped
-        bad = np.repeat(c.leaf, c.count)[np.argmax((at >= n * _OWNED).any(axis=1))]
+    at = samples.owners.reshape(-1).take(owner)
+    if at.size and at.max() >= n:  # a vertex in a leaf pruning dropped
+        bad = leaf[np.argmax((at >= n).any(axis=1))]
         raise _unsound(grid, samples.leaves[bad] if check else None)
+    at *= _OWNED
     at += code & 0xFF
-    return number[at]
+    return number.take(at)
 
 
 # Quad around an edge along axis a: the cells at these offsets (in the two other
