@@ -52,7 +52,8 @@ from ..core.nodes import Node
 from .accel.build import regroup
 
 _TRANSFORMS = ("translate", "affine")
-_IDENTITY_ROWS = tuple(tuple(row) for row in np.eye(4)[:3])
+_EYE4 = np.eye(4)
+_IDENTITY_ROWS = tuple(tuple(row) for row in _EYE4[:3])
 
 
 class Folder:
@@ -105,7 +106,7 @@ def fold(node: Node, kids: Sequence[LNode], low: LNode, held: bool = False,
     if not held:
         child = None
         if spec.category == "transform":
-            if np.array_equal(spec.affine(node.param_dict()), np.eye(4)):
+            if np.array_equal(spec.affine(node.param_dict()), _EYE4):
                 child = kids[0]  # the node alone moves nothing (and scales by 1)
             elif not _fused_live(kids, low, live) and _is_identity(low):
                 child = low.children[0]  # the chain it closes comes back home

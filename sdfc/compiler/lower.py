@@ -126,6 +126,11 @@ def _fuse(spec: ops.Op, params: dict, child: LNode) -> LNode:
         similar = sv[0] - sv[-1] <= 1e-12 * sv[0]
     if translate_only:
         kind, args = "translate", (tuple(matrix[:3, 3]),)
+    elif sv is None:  # orthogonal: the inverse is the transpose, moved back
+        inverse = np.empty((3, 4))
+        inverse[:, :3] = linear.T
+        inverse[:, 3] = -(linear.T @ matrix[:3, 3])
+        kind, args = "affine", tuple(tuple(row) for row in inverse)
     else:
         kind, args = "affine", tuple(tuple(row) for row in np.linalg.inv(matrix)[:3])
     return LNode(kind, kind, args, (child,), scale=float(sv[-1]) if scales else None,
@@ -134,10 +139,15 @@ def _fuse(spec: ops.Op, params: dict, child: LNode) -> LNode:
 
 
 def _transform_box(matrix: np.ndarray, box: Box) -> Box:
-    if not ops.core.bounded(box):
+    """The box around the moved box: its centre moved, its half sizes through
+    |M| (the extent of the moved corners along each axis)."""
+    lo, hi = (np.asarray(b, dtype=np.float64) for b in box)
+    if not (np.isfinite(lo).all() and np.isfinite(hi).all()):
         return ops.INF_BOX
-    moved = ops.core.corners(box) @ matrix[:3, :3].T + matrix[:3, 3]
-    return moved.min(axis=0), moved.max(axis=0)
+    linear = matrix[:3, :3]
+    centre = linear @ ((lo + hi) * 0.5) + matrix[:3, 3]
+    half = np.abs(linear) @ ((hi - lo) * 0.5)
+    return centre - half, centre + half
 
 
 def _first_paths(root: Node) -> dict[bytes, str]:
@@ -166,5 +176,7 @@ def _count(root: LNode) -> int:
 
 def _pack(value) -> bytes:
     if isinstance(value, tuple):
+        if not any(isinstance(v, tuple) for v in value):  # a flat tuple: one pack
+            return b"(" + struct.pack(f"<{len(value)}d", *map(float, value)) + b")"
         return b"(" + b"".join(_pack(v) for v in value) + b")"
     return struct.pack("<d", float(value))
