@@ -17,7 +17,7 @@
 // after this file.
 
 // Where tracing stopped: the ray distance and the tracing steps; the field
-// there (valid on a hit); whether the loop ran out of iterations without
+// there (set on a hit); whether the loop ran out of iterations without
 // deciding (a driver that cut the loop short: reported, never silent).
 struct sdc_march_result {
     bool hit;
@@ -44,10 +44,9 @@ sdc_march_result sdc_march(vec3 ro, vec3 rd) {
             break;
         }
         t += abs(f) * sdc_inv_lipschitz;
-        if (t > sdc_max_distance || steps >= sdc_max_steps) {
-            res.f = f;
-            break;
-        }
+        // The loop's bound ends the march after sdc_max_steps steps (a test
+        // of the count here too drew 2-3% slower on SwiftShader).
+        if (t > sdc_max_distance) break;
     }
     res.t = t;
     res.steps = steps;
