@@ -60,6 +60,23 @@ float sdc_fbm(vec3 p, float octaves, float lacunarity, float gain, float seed) {
     return total;
 }
 
+// sdc_fbm for three seeds at once (a noise warp's three channels): the same
+// terms summed in the same order per channel, in one loop (a loop fewer for
+// the driver to compile at each call site of the scene).
+vec3 sdc_fbm3(vec3 p, float octaves, float lacunarity, float gain, vec3 seeds) {
+    vec3 total = vec3(0.0);
+    float amp = 1.0;
+    uvec3 s = uvec3(seeds);
+    for (int o = 0; o < 12; o++) {
+        if (float(o) >= octaves) break;
+        uint k = uint(o);
+        total += amp * vec3(sdc_noise(p, s.x + k), sdc_noise(p, s.y + k), sdc_noise(p, s.z + k));
+        amp *= gain;
+        p *= lacunarity;
+    }
+    return total;
+}
+
 // Weight of a region-limited deformation: 1 inside a sphere (shape 0) or box
 // (shape 1) about centre, fading to 0 over falloff; 1 everywhere for falloff 0.
 float sdc_region(vec3 p, vec3 centre, float radius, vec3 size, float falloff, float shape) {

@@ -343,9 +343,7 @@ vec3 sdc_warp_noise(vec3 p, float amplitude, float frequency, float octaves, flo
                     float falloff, float shape) {
     float m = sdc_region(p, centre, radius, size, falloff, shape);
     vec3 q = p * frequency;
-    vec3 delta = vec3(sdc_fbm(q, octaves, lacunarity, gain, seed),
-                      sdc_fbm(q, octaves, lacunarity, gain, seed + 1013.0),
-                      sdc_fbm(q, octaves, lacunarity, gain, seed + 2027.0));
+    vec3 delta = sdc_fbm3(q, octaves, lacunarity, gain, seed + vec3(0.0, 1013.0, 2027.0));
     return p - (amplitude * m) * delta;
 }
 
