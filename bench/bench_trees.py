@@ -2,7 +2,7 @@
 Eurographics 2025; scene CC-BY 4.0, Élie Michel), grid against written out.
 
     python bench/bench_trees.py [--size 256] [--scene bench/data/trees.json]
-    python bench/bench_trees.py --before [REV] [--size 512]
+    python bench/bench_trees.py --before [REV] [--size 512] [--rounds 2]
     python bench/bench_trees.py --convert SRC.json   (rewrites bench/data/trees.json)
 
 bench/data/trees.json is converted from the paper repository's
@@ -25,9 +25,9 @@ colours within 8/255 on the hit pixels.
 With ``--before`` it instead renders the scene, as ``sdfc.Scene.render`` does
 with the scene's own settings, with sdfc at git revision REV (default: the
 last one before the tracer had a loop per phase, whose Trees took 9-10 s to
-compile) and with this checkout, each in a fresh subprocess: the first 1x1
-render (scene to GLSL, grids and GL compile included) and a SIZE x SIZE frame,
-and how far the two pictures agree.
+compile) and with this checkout, each in a fresh subprocess, ROUNDS times in
+alternating order: the first 1x1 render (scene to GLSL, grids and GL compile
+included) and a SIZE x SIZE frame, and how far the two pictures agree.
 """
 
 from __future__ import annotations
@@ -135,28 +135,42 @@ print(first, frame)
 """
 
 
-def before_and_now(rev: str, scene: Path, size: int) -> None:
-    """The Trees rendered by sdfc at ``rev`` and by this checkout (see the docstring)."""
-    rows = []
+def _render_in(package: Path, scene: Path, size: int, out: Path) -> tuple[float, float, dict]:
+    """(first 1x1 render s, frame s, picture) of ``scene`` by the sdfc in ``package``."""
+    res = subprocess.run([sys.executable, "-c", RENDER, str(package), str(scene), str(size),
+                          str(out)], check=True, capture_output=True, text=True)
+    first, frame = (float(x) for x in res.stdout.split())
+    return first, frame, dict(np.load(out))
+
+
+def before_and_now(rev: str, scene: Path, size: int, rounds: int = 2) -> None:
+    """The Trees rendered by sdfc at ``rev`` and by this checkout (see the
+    docstring), ``rounds`` times each, the order swapped every round so that
+    a drift of the machine's speed falls on both; the ratio is the median of
+    the rounds' ratios."""
+    runs: dict[str, list] = {rev: [], "now": []}
+    ratios = []
     with tempfile.TemporaryDirectory() as tmp, revision(rev) as old:
-        for label, package in ((rev, old), ("now", ROOT)):
-            out = Path(tmp) / f"{label}.npz"
-            res = subprocess.run([sys.executable, "-c", RENDER, str(package), str(scene),
-                                  str(size), str(out)], check=True, capture_output=True,
-                                 text=True)
-            first, frame = (float(x) for x in res.stdout.split())
-            rows.append((label, first, frame, np.load(out)))
-    (_, f0, t0, a), (_, f1, t1, b) = rows
+        for r in range(rounds):
+            pair = [(rev, old), ("now", ROOT)]
+            for label, package in pair if r % 2 == 0 else pair[::-1]:
+                runs[label].append(_render_in(package, scene, size, Path(tmp) / f"{label}.npz"))
+            ratios.append(runs["now"][-1][1] / runs[rev][-1][1])
+    a, b = runs[rev][0][2], runs["now"][0][2]
     hit = float(np.mean(a["hit"] == b["hit"]))
     close = float(np.mean(np.all(np.abs(a["color"] - b["color"]) <= 8 / 255 + 1e-6, -1)))
-    print(f"\nTrees, {size}x{size}, sdfc at {rev} and now (fresh processes)\n")
+    print(f"\nTrees, {size}x{size}, sdfc at {rev} and now (fresh processes, {rounds} rounds, "
+          "medians)\n")
     print("| sdfc | first 1x1 render, compile included (s) | frame (s) |")
     print("| --- | ---: | ---: |")
-    for label, first, frame, _ in rows:
-        print(f"| {label} | {first:.2f} | {frame:.2f} |")
-    print(f"\ncompile {f1:.2f} s (target <= 2 s); frame {t1 / t0:.2f}x {rev}'s (target <= "
-          f"0.25x); hit masks equal on {100 * hit:.3f}%, colours within 8/255 on "
-          f"{100 * close:.2f}% of pixels")
+    for label, done in runs.items():
+        print(f"| {label} | {statistics.median(x[0] for x in done):.2f} | "
+              f"{statistics.median(x[1] for x in done):.2f} |")
+    first = statistics.median(x[0] for x in runs["now"])
+    print(f"\ncompile {first:.2f} s (target <= 2 s); frame {statistics.median(ratios):.2f}x "
+          f"{rev}'s (target <= 0.25x; rounds {', '.join(f'{x:.2f}' for x in ratios)}); hit "
+          f"masks equal on {100 * hit:.3f}%, colours within 8/255 on {100 * close:.2f}% of "
+          "pixels")
 
 
 def main() -> None:
@@ -166,9 +180,11 @@ def main() -> None:
     ap.add_argument("--convert", type=Path, help="the paper's trees.json to convert")
     ap.add_argument("--before", nargs="?", const=BEFORE, metavar="REV",
                     help=f"compare with sdfc at git revision REV (default {BEFORE})")
+    ap.add_argument("--rounds", type=int, default=2,
+                    help="with --before: renders of each revision, alternated (default 2)")
     args = ap.parse_args()
     if args.before:
-        before_and_now(args.before, args.scene, args.size)
+        before_and_now(args.before, args.scene, args.size, args.rounds)
         return
     if args.convert:
         scene = convert(json.loads(args.convert.read_text()))

@@ -33,10 +33,12 @@ def test_vertex_shaders_pass_glslang(target):
 @pytest.mark.parametrize("path", SCENES, ids=scene_ids(SCENES))
 @pytest.mark.parametrize("inline", [False, True])
 def test_distance_shaders_pass_glslang(path, inline):
-    """The fragment shaders of ``gl.distance`` (sdfc.glsl.codegen.distance_fragment)."""
+    """The fragment shaders of ``gl.distance`` (sdfc.glsl.codegen.distance_fragment)
+    and of ``gl.block_distance`` (blocks_fragment)."""
     program = sdfc.load(path).program
     for target in glsl.TARGETS:
         validate.validate(glsl.distance_fragment(program, target, inline), "frag")
+    validate.validate(glsl.blocks_fragment(program, inline), "frag")
 
 
 def test_glslang_catches_errors():

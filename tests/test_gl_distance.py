@@ -44,3 +44,27 @@ def test_any_number_of_points_in_draws_of_a_few_rows(gl_ready, monkeypatch):
         got = gl.distance(scene.program, pts)
         assert got.shape == (n,) and got.dtype == np.float32
         assert np.allclose(got, np.linalg.norm(pts, axis=1) - 1.0, atol=1e-6)
+
+
+@pytest.mark.parametrize("bits", [1, 2])
+def test_block_distance_makes_the_points_it_would_be_given(gl_ready, monkeypatch, bits):
+    """``gl.block_distance``: the samples of blocks of a grid, their points made
+    on the GPU from per-axis tables longer than a texture row (here 3,000
+    entries), in draws of a few rows: bit for bit ``gl.distance`` at the same
+    float32 points, in block order and C order within a block."""
+    kids = [sdfc.box(size=(0.2, 0.3, 0.1)).rotate(axis=(1, 2, 3), angle=10 * k)
+            .translate((0.35 * (k % 6), 0.35 * (k // 6), 0)) for k in range(36)]
+    scene = sdfc.Scene(sdfc.union(*kids))
+    scene = scene.replace(settings=scene.settings.replace(accel="grid"))
+    rng = np.random.default_rng(bits)
+    side = 1 << bits
+    coords = [np.sort(rng.uniform(-0.5, 2.3, 3000)).astype(np.float32) for _ in range(3)]
+    monkeypatch.setattr(gl, "POINT_ROWS", 3)
+    for n in (0, 1, 700):
+        origins = rng.integers(0, 3000 - side, (n, 3))
+        offsets = np.stack(np.meshgrid(*[np.arange(side)] * 3, indexing="ij"), -1)
+        index = origins[:, None, :] + offsets.reshape(1, -1, 3)
+        pts = np.stack([coords[a][index[..., a]] for a in range(3)], -1).reshape(-1, 3)
+        got = gl.block_distance(scene.program, origins, coords, bits)
+        assert got.shape == (n * side ** 3,) and got.dtype == np.float32
+        assert same_bits(got, gl.distance(scene.program, pts))

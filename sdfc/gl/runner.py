@@ -167,6 +167,8 @@ def _points_program(prog_ir: Program, kind: str, inline: bool) -> moderngl.Progr
     else:
         if kind == "distance":
             prog = program(glsl.vertex(), glsl.distance_fragment(prog_ir, inline=inline))
+        elif kind == "blocks":
+            prog = program(glsl.vertex(), glsl.blocks_fragment(prog_ir, inline=inline))
         else:
             prog = program(glsl.points_vertex(prog_ir, inline=inline), varyings=("sdc_value",))
         gone = weakref.ref(prog_ir, lambda _, key=key: _point_programs.pop(key, None))
@@ -252,6 +254,72 @@ def distance(prog_ir: Program, points: np.ndarray, inline: bool = False) -> np.n
             fbo.release()
             target.release()
             tex.release()
+    return out
+
+
+# Coordinates per row of block_distance's tables (a power of two: the shader
+# splits an index by mask and shift).
+COORD_ROW = 1024
+
+
+def block_distance(prog_ir: Program, origins: np.ndarray, coords: list[np.ndarray],
+                   bits: int, out: np.ndarray | None = None) -> np.ndarray:
+    """The distance at every sample of blocks of side s = 2^bits of a grid,
+    computed by the scene's distance-only GLSL: ``origins`` (n, 3) the blocks'
+    first samples as indices into the per-axis float32 ``coords``, the result
+    (n * s^3,) in block order and C order within a block (``out``, if given,
+    filled).  The points are made on the GPU from the tables, one fragment per
+    sample: the same float32 points as coords[a][origin + offset], without their
+    positions built and uploaded."""
+    ctx = context()
+    prog = _points_program(prog_ir, "blocks", False)
+    per_block = 1 << (3 * bits)
+    n = len(origins)
+    out = np.empty(n * per_block, np.float32) if out is None else out
+    if n == 0:
+        return out
+    rows = -(-max(len(c) for c in coords) // COORD_ROW)
+    table = np.zeros((3 * rows, COORD_ROW), np.float32)
+    for a, c in enumerate(coords):
+        table[a * rows:(a + 1) * rows].reshape(-1)[:len(c)] = c
+    coord_tex = ctx.texture((COORD_ROW, 3 * rows), 1, table, dtype="f4")
+    coord_tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+    for name, value in (("sdc_blocks", 1), ("sdc_coords", 2), ("sdc_row", POINT_ROW),
+                        ("sdc_block_bits", bits), ("sdc_coord_rows", rows)):
+        if name in prog:
+            prog[name].value = value
+    # Blocks per draw: whole rows of POINT_ROW samples, at most POINT_ROWS rows.
+    step = max(1, POINT_ROW * POINT_ROWS // per_block)
+    try:
+        coord_tex.use(2)
+        for start in range(0, n, step):
+            chunk = np.ascontiguousarray(origins[start:start + step], np.int32)
+            m = len(chunk)
+            brows = -(-m // COORD_ROW)
+            padded = np.zeros((brows * COORD_ROW, 3), np.int32)
+            padded[:m] = chunk
+            blocks = ctx.texture((COORD_ROW, brows), 3, padded, dtype="i4")
+            blocks.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            rows_out = -(-m * per_block // POINT_ROW)
+            target = ctx.renderbuffer((POINT_ROW, rows_out), 1, dtype="f4")
+            fbo = ctx.framebuffer(color_attachments=[target])
+            vao = ctx.vertex_array(prog, [])
+            try:
+                blocks.use(1)
+                fbo.use()
+                ctx.viewport = (0, 0, POINT_ROW, rows_out)
+                ctx.scissor = None
+                vao.render(moderngl.TRIANGLES, vertices=3)
+                values = np.empty(rows_out * POINT_ROW, np.float32)
+                fbo.read_into(values, components=1, dtype="f4")
+                out[start * per_block:(start + m) * per_block] = values[:m * per_block]
+            finally:
+                vao.release()
+                fbo.release()
+                target.release()
+                blocks.release()
+    finally:
+        coord_tex.release()
     return out
 
 

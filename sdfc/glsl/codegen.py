@@ -69,6 +69,37 @@ void main() {
 }
 """
 
+# One fragment per sample of a set of blocks of side 2^sdc_block_bits (a
+# mesh's leaves): fragment i of the sdc_row-wide image is sample i & (side^3
+# - 1) of block i >> 3 bits (its offsets in C order from the block's origin,
+# in grid indices, from sdc_blocks), at the grid coordinates of the per-axis
+# tables in sdc_coords (axis a's index j at texel (j & 1023, a * sdc_coord_rows
+# + j >> 10)): the caller's float32 coordinates, so the points are the bits it
+# would have uploaded.
+BLOCKS_MAIN = """
+uniform highp isampler2D sdc_blocks;
+uniform highp sampler2D sdc_coords;
+uniform int sdc_row;
+uniform int sdc_block_bits;
+uniform int sdc_coord_rows;
+layout(location = 0) out float sdc_out_distance;
+
+float sdc_coord(int axis, int j) {
+    return texelFetch(sdc_coords, ivec2(j & 1023, axis * sdc_coord_rows + (j >> 10)), 0).x;
+}
+
+void main() {
+    ivec2 f = ivec2(gl_FragCoord.xy);
+    int i = f.y * sdc_row + f.x;
+    int b = sdc_block_bits;
+    int block = i >> (3 * b);
+    int side = (1 << b) - 1;
+    ivec3 o = texelFetch(sdc_blocks, ivec2(block & 1023, block >> 10), 0).xyz
+        + (ivec3(i >> (2 * b), i >> b, i) & side);
+    sdc_out_distance = sdc_dist(vec3(sdc_coord(0, o.x), sdc_coord(1, o.y), sdc_coord(2, o.z)));
+}
+"""
+
 # The uniform interface of the tracer (documented in the README).
 TRACE_UNIFORMS = """uniform vec2 sdc_resolution;
 uniform vec3 sdc_cam_pos;
@@ -654,6 +685,13 @@ def distance_fragment(program: Program, target: str = "glsl", inline: bool = Fal
     _check_target(target)
     return "\n".join([HEADERS[target], scene_code(program, inline, bound=False, dist=True),
                       DISTANCE_MAIN])
+
+
+def blocks_fragment(program: Program, inline: bool = False) -> str:
+    """A fragment shader that writes ``sdc_dist`` at the samples of blocks of
+    a grid (see ``BLOCKS_MAIN``), for ``vertex()``'s full-screen triangle."""
+    return "\n".join([HEADERS["glsl"], scene_code(program, inline, bound=False, dist=True),
+                      BLOCKS_MAIN])
 
 
 def _check_target(target: str) -> None:

@@ -123,6 +123,10 @@ def mesh(scene: Scene, resolution: float | None = None, cells: int | None = None
             return gl.distance(program, pts)
         return reference.evaluate(program, pts)[:, 0]
 
+    # The GL backend makes the leaves' sample points on the GPU.
+    blocks = (lambda origins, coords, bits, out: gl.block_distance(program, origins, coords,
+                                                                  bits, out)
+              ) if backend == "gl" else None
     stats = Stats(dense=grid.dense_evaluations)
     local = _local_bound(scene, grid) if lipschitz is None else None
     leaves = active_leaves(grid, f, bound, stats, prune, local)
@@ -138,11 +142,12 @@ def mesh(scene: Scene, resolution: float | None = None, cells: int | None = None
             progress(done[0], len(leaves))
 
     if method == "marching-cubes":
-        samples = sample_leaves(grid, f, leaves, stats)
+        samples = sample_leaves(grid, f, leaves, stats, blocks)
         vertices, faces = marching_cubes(grid, samples, prune, advance)
     else:
         keys = leaf_keys(grid, leaves) if prune else None
-        vertices, faces = dual_contouring(grid, leaf_values(grid, f, leaves, stats),
+        vertices, faces = dual_contouring(grid, leaf_values(grid, f, leaves, stats,
+                                                            blocks=blocks),
                                           _clipped_gradient(scene, grid, backend),
                                           keys, advance)
     rgb = _colors(scene, vertices, backend) if colors else None

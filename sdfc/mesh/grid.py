@@ -35,6 +35,11 @@ MAX_SIDE = 4096  # cells along any side of the grid
 MAX_CELLS = 2 ** 33  # cells in the whole grid
 
 Field = Callable[[np.ndarray], np.ndarray]
+# The field at every sample of blocks of side 2^bits: (origins (n, 3) as
+# sample indices, the per-axis float32 coordinates, bits, out (n * side^3,)
+# in block order, C order within a block) -> out, filled (``gl.block_distance``).
+BlockField = Callable[[np.ndarray, list, int, np.ndarray], np.ndarray]
+LEAF_BITS = LEAF.bit_length() - 1
 
 
 @dataclass(frozen=True)
@@ -294,12 +299,14 @@ class Samples:
         return out
 
 
-def sample_leaves(grid: Grid, f: Field, leaves: np.ndarray, stats: Stats) -> Samples:
+def sample_leaves(grid: Grid, f: Field, leaves: np.ndarray, stats: Stats,
+                  blocks: BlockField | None = None) -> Samples:
     """Evaluate g at the samples of ``leaves`` (x-major, as ``active_leaves`` gives
     them): each sample is owned by one leaf (see _REGION), so every sample
     needed is evaluated once, and without sorting sample indices: all owned
-    samples of the leaves, and those of the inactive leaves above them that
-    their faces reach."""
+    samples of the leaves (by ``blocks`` where given, which makes the points
+    itself, else by ``f`` at points made here), and those of the inactive
+    leaves above them that their faces reach."""
     leaf_dims = np.array(grid.n) // LEAF + 1  # one more: the neighbours above
     strides = np.array([leaf_dims[1] * leaf_dims[2], leaf_dims[2], 1])
     n = len(leaves)
@@ -321,8 +328,11 @@ def sample_leaves(grid: Grid, f: Field, leaves: np.ndarray, stats: Stats) -> Sam
 
     tables = _Tables(grid)
     values = np.empty((n + len(extra), LEAF, LEAF, LEAF), np.float32)
-    values[:n] = _evaluate(f, tables.points(leaves).reshape(-1, 3)).reshape(-1, LEAF, LEAF,
-                                                                            LEAF)
+    if blocks is not None:
+        blocks(leaves, tables.coord, LEAF_BITS, values[:n].reshape(-1))
+    else:
+        values[:n] = _evaluate(f, tables.points(leaves).reshape(-1, 3)).reshape(-1, LEAF, LEAF,
+                                                                                LEAF)
     # Samples no leaf needs: +inf, so they take no part in the clip test below.
     rest = values[n:].reshape(-1)
     rest[...] = np.inf
@@ -334,12 +344,13 @@ def sample_leaves(grid: Grid, f: Field, leaves: np.ndarray, stats: Stats) -> Sam
 
 
 def leaf_values(grid: Grid, f: Field, leaves: np.ndarray, stats: Stats,
-                batch: int = BATCH_LEAVES) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+                batch: int = BATCH_LEAVES, blocks: BlockField | None = None
+                ) -> Iterator[tuple[np.ndarray, np.ndarray]]:
     """For batches of leaves (x-major, as ``active_leaves`` gives them): their
     origins and g = max(f, clip box) at their (LEAF + 1)^3 samples, shape (leaves,
     LEAF + 1, LEAF + 1, LEAF + 1); the field is evaluated (by ``sample_leaves``)
     when the first batch is asked for."""
-    samples = sample_leaves(grid, f, leaves, stats)
+    samples = sample_leaves(grid, f, leaves, stats, blocks)
     for start in range(0, len(leaves), batch):
         yield leaves[start:start + batch], samples.blocks(start, start + batch)
 
