@@ -236,25 +236,34 @@ def distance(prog_ir: Program, points: np.ndarray, inline: bool = False) -> np.n
             last = np.zeros((POINT_ROW, 3), np.float32)
             last[:tail] = chunk[rows * POINT_ROW:]
             tex.write(last, viewport=(0, rows, POINT_ROW, 1))
-        rows += tail > 0
-        target = ctx.renderbuffer((POINT_ROW, rows), 1, dtype="f4")
-        fbo = ctx.framebuffer(color_attachments=[target])
-        vao = ctx.vertex_array(prog, [])
         try:
-            tex.use(1)
-            fbo.use()
-            ctx.viewport = (0, 0, POINT_ROW, rows)
-            ctx.scissor = None
-            vao.render(moderngl.TRIANGLES, vertices=3)
-            values = np.empty(rows * POINT_ROW, np.float32)
-            fbo.read_into(values, components=1, dtype="f4")
-            out[start:start + len(chunk)] = values[:len(chunk)]
+            out[start:start + len(chunk)] = _draw_rows(ctx, prog, tex, rows + (tail > 0))[
+                :len(chunk)]
         finally:
-            vao.release()
-            fbo.release()
-            target.release()
             tex.release()
     return out
+
+
+def _draw_rows(ctx: moderngl.Context, prog: moderngl.Program, source: moderngl.Texture,
+               rows: int) -> np.ndarray:
+    """One fragment per texel of a POINT_ROW x ``rows`` float image, with
+    ``source`` on texture unit 1: the values ``prog`` writes, row by row."""
+    target = ctx.renderbuffer((POINT_ROW, rows), 1, dtype="f4")
+    fbo = ctx.framebuffer(color_attachments=[target])
+    vao = ctx.vertex_array(prog, [])
+    try:
+        source.use(1)
+        fbo.use()
+        ctx.viewport = (0, 0, POINT_ROW, rows)
+        ctx.scissor = None
+        vao.render(moderngl.TRIANGLES, vertices=3)
+        values = np.empty(rows * POINT_ROW, np.float32)
+        fbo.read_into(values, components=1, dtype="f4")
+        return values
+    finally:
+        vao.release()
+        fbo.release()
+        target.release()
 
 
 # Coordinates per row of block_distance's tables (a power of two: the shader
@@ -300,23 +309,10 @@ def block_distance(prog_ir: Program, origins: np.ndarray, coords: list[np.ndarra
             padded[:m] = chunk
             blocks = ctx.texture((COORD_ROW, brows), 3, padded, dtype="i4")
             blocks.filter = (moderngl.NEAREST, moderngl.NEAREST)
-            rows_out = -(-m * per_block // POINT_ROW)
-            target = ctx.renderbuffer((POINT_ROW, rows_out), 1, dtype="f4")
-            fbo = ctx.framebuffer(color_attachments=[target])
-            vao = ctx.vertex_array(prog, [])
             try:
-                blocks.use(1)
-                fbo.use()
-                ctx.viewport = (0, 0, POINT_ROW, rows_out)
-                ctx.scissor = None
-                vao.render(moderngl.TRIANGLES, vertices=3)
-                values = np.empty(rows_out * POINT_ROW, np.float32)
-                fbo.read_into(values, components=1, dtype="f4")
+                values = _draw_rows(ctx, prog, blocks, -(-m * per_block // POINT_ROW))
                 out[start * per_block:(start + m) * per_block] = values[:m * per_block]
             finally:
-                vao.release()
-                fbo.release()
-                target.release()
                 blocks.release()
     finally:
         coord_tex.release()
