@@ -384,6 +384,20 @@ def kind_group(kind: str, n: int, seed: int) -> list:
 
 
 @pytest.mark.parametrize("kind", accel.KINDS)
+def test_every_groupable_kind_is_1_lipschitz(kind):
+    """The cell lists' tests (the box centres' upper bound, the centre values'
+    cut) read each child as 1-Lipschitz: the table's bound for every kind, and
+    no sampled pair of points farther apart in value than in space."""
+    scene = sdfc.Scene(kind_group(kind, 1, 30)[0])
+    assert scene.lipschitz == 1.0
+    rng = np.random.default_rng(31)
+    a = rng.uniform(-4, 4, (20000, 3))
+    b = a + rng.normal(scale=0.05, size=a.shape)
+    fa, fb = (scene.distance(x, backend="numpy").astype(np.float64) for x in (a, b))
+    assert np.all(np.abs(fa - fb) <= np.linalg.norm(a - b, axis=1) * (1 + 1e-4) + 1e-5)
+
+
+@pytest.mark.parametrize("kind", accel.KINDS)
 def test_packed_twins_take_numbers_per_point(kind):
     """A group evaluates each kind's twin once for many children: per-point
     numbers give each point its own child's value."""
