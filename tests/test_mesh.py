@@ -481,6 +481,56 @@ def test_threads_make_the_same_mesh_and_file_as_one(gl_ready, monkeypatch):
         assert m._stl().tobytes() == many._stl().tobytes()
 
 
+def test_map_ahead_keeps_the_order_and_a_bounded_lead(monkeypatch):
+    """threads.map_ahead: map's results in map's order, with at most ``ahead``
+    items started beyond those the caller has taken."""
+    import threading
+
+    from sdfc.core import threads
+
+    monkeypatch.setattr(threads, "_workers", {})
+    monkeypatch.setenv("SDFC_NUMPY_THREADS", "3")
+    started, lock = [0], threading.Lock()
+
+    def work(x):
+        with lock:
+            started[0] += 1
+        return x * x
+
+    taken = 0
+    for got in threads.map_ahead(work, range(40), ahead=4):
+        assert got == taken * taken
+        taken += 1
+        assert started[0] <= taken + 4
+    assert taken == 40
+
+
+def test_a_streamed_stl_is_the_whole_file_and_a_failure_leaves_none(gl_ready, tmp_path,
+                                                                     monkeypatch):
+    """Mesh.save writes an STL span by span (formats.STL_SPAN triangles each):
+    the file is _stl()'s bytes; a part that fails to come leaves the target
+    as it was and no temporary file."""
+    from sdfc.mesh import formats
+
+    monkeypatch.setattr(formats, "STL_SPAN", 700)
+    m = sdfc.Scene(sdfc.sphere(radius=1.0)).mesh(cells=40)
+    assert len(m.faces) > 3 * 700
+    out = tmp_path / "m.stl"
+    m.save(out)
+    whole = m._stl().tobytes()
+    assert out.read_bytes() == whole
+
+    def broken(self):
+        yield np.zeros(84, np.uint8)
+        raise RuntimeError("no more triangles")
+
+    monkeypatch.setattr(formats.Mesh, "_stl_parts", broken)
+    with pytest.raises(RuntimeError):
+        m.save(out)
+    assert out.read_bytes() == whole
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.stl"]
+
+
 def test_spans_cover_in_order():
     from sdfc.core import threads
 

@@ -13,6 +13,7 @@ import re
 import socket
 import stat
 import tempfile
+from collections.abc import Iterable
 from pathlib import Path
 
 from .errors import BigNumber, UsageError, one_line
@@ -54,6 +55,14 @@ def write_bytes(path: str | os.PathLike, data: bytes) -> None:
     """Atomically write ``data`` to ``path`` (see ``check_output`` for what is
     refused); a failure to write (a full disk, a read-only folder) is a
     UsageError naming the file, and leaves no file behind."""
+    write_parts(path, (data,))
+
+
+def write_parts(path: str | os.PathLike, parts: Iterable[bytes | memoryview]) -> None:
+    """Atomically write the concatenation of ``parts`` to ``path``, each part
+    written as it comes (so that a large output need not be held whole, and
+    its parts can be made while the earlier ones are written), synced to disk
+    before it replaces the target; failures as ``write_bytes``."""
     check_output(path)
     target = Path(path)
     folder = target.parent if str(target.parent) else Path(".")
@@ -65,7 +74,8 @@ def write_bytes(path: str | os.PathLike, data: bytes) -> None:
     try:
         os.fchmod(fd, 0o666 & ~_UMASK)  # mkstemp makes 0600; outputs get the usual mode
         with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
+            for part in parts:
+                fh.write(part)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, target)

@@ -5,6 +5,7 @@ points; a mesh's sample positions, marching cubes and STL records."""
 from __future__ import annotations
 
 import os
+from collections import deque
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from typing import TypeVar
@@ -49,6 +50,25 @@ def parallel_map(fn: Callable[[T], R], items: Iterable[T]) -> Iterator[R]:
     """``map(fn, items)`` on the pool's threads (in this thread without one)."""
     p = pool()
     return p.map(fn, items) if p is not None else map(fn, items)
+
+
+def map_ahead(fn: Callable[[T], R], items: Iterable[T], ahead: int = 0) -> Iterator[R]:
+    """``map(fn, items)`` in order on the pool's threads with at most ``ahead``
+    items (default twice the threads) done or under way before they are
+    taken: a stream of large results in bounded memory, made while the
+    caller consumes the earlier ones."""
+    p = pool()
+    if p is None:
+        yield from map(fn, items)
+        return
+    ahead = ahead or 2 * threads()
+    pending: deque = deque()
+    for item in items:
+        pending.append(p.submit(fn, item))
+        if len(pending) >= ahead:
+            yield pending.popleft().result()
+    while pending:
+        yield pending.popleft().result()
 
 
 def spans(n: int, least: int = 1024, most: int | None = None) -> list[tuple[int, int]]:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import importlib
 import os
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -30,6 +31,7 @@ def _optional(module: str) -> Any:
                          "pip install 'sdfc[mesh]'") from None
 
 FORMATS = {".stl": "stl", ".obj": "obj", ".ply": "ply", ".glb": "glb"}
+STL_SPAN = 1 << 16  # triangles a part of a written STL (3.2 MB)
 COLOR_FORMATS = (".ply", ".glb", ".obj")
 
 
@@ -162,41 +164,49 @@ class Mesh:
         return data.encode("utf-8") if isinstance(data, str) else bytes(data)
 
     def _stl(self) -> np.ndarray:
-        """Binary STL as one uint8 array: an 80-byte header, the count, then per
-        triangle its unit normal, three corners (float32) and a zero attribute
-        word.  Written from the arrays directly: trimesh's writer first builds
-        normals per vertex, which STL has no room for, and takes longer than the
-        mesh itself.  Spans of triangles are filled on the worker threads
-        (``core.threads``)."""
+        """Binary STL as one uint8 array (``_stl_parts`` joined)."""
+        return np.concatenate([part.reshape(-1) for part in self._stl_parts()])
+
+    def _stl_parts(self) -> Iterator[np.ndarray]:
+        """Binary STL in parts (uint8 arrays): an 80-byte header and the count,
+        then per span of at most STL_SPAN triangles their records, each the
+        unit normal, the three corners (float32) and a zero attribute word.
+        Written from the arrays directly: trimesh's writer first builds normals
+        per vertex, which STL has no room for, and takes longer than the mesh
+        itself.  The spans are made on the worker threads (``core.threads``),
+        a few ahead of the one taken."""
         count = len(self.faces)
-        out = np.zeros(84 + 50 * count, np.uint8)  # fresh zero pages: the attribute words
-        out[:80] = np.frombuffer(b"sdfc binary STL".ljust(80, b" "), np.uint8)
-        out[80:84] = np.frombuffer(np.uint32(count).tobytes(), np.uint8)
-        records = out[84:].reshape(count, 50)
+        head = np.zeros(84, np.uint8)
+        head[:80] = np.frombuffer(b"sdfc binary STL".ljust(80, b" "), np.uint8)
+        head[80:84] = np.frombuffer(np.uint32(count).tobytes(), np.uint8)
+        yield head
         vertices = np.ascontiguousarray(self.vertices, np.float64)
         columns = (np.ascontiguousarray(vertices.T), vertices.astype(np.float32))
         faces = np.ascontiguousarray(self.faces, np.int64)
-        threads.each_span(lambda a, b: _stl_records(records, columns, faces, a, b), count)
-        return out
+        yield from threads.map_ahead(lambda span: _stl_records(columns, faces, *span),
+                                     threads.spans(count, most=STL_SPAN))
 
     def save(self, path: str | os.PathLike) -> None:
         """Write the mesh to ``path``, in the format its extension names (.stl,
         .obj, .ply, .glb), atomically."""
         fmt = file_format(path)
         files.check_output(path)
-        # STL straight from its array: no bytes copy of the whole file.
-        files.write_bytes(path, memoryview(self._stl()) if fmt == "stl" else self.encode(fmt))
+        if fmt == "stl":  # written span by span as the spans are made
+            files.write_parts(path, (part.reshape(-1) for part in self._stl_parts()))
+        else:
+            files.write_bytes(path, self.encode(fmt))
 
 
-def _stl_records(records: np.ndarray, columns: tuple[np.ndarray, np.ndarray],
-                 faces: np.ndarray, a: int, b: int) -> None:
-    """STL records a..b-1: the corners (float32) and the unit normal of each
-    triangle, computed per coordinate (1-D gathers and arithmetic, numpy's
-    fast paths) in float64, as trimesh does."""
+def _stl_records(columns: tuple[np.ndarray, np.ndarray], faces: np.ndarray, a: int,
+                 b: int) -> np.ndarray:
+    """STL records of triangles a..b-1, (b - a, 50) uint8: the corners (float32)
+    and the unit normal of each triangle, computed per coordinate (1-D gathers
+    and arithmetic, numpy's fast paths) in float64, as trimesh does."""
     xyz, corners32 = columns
     f = np.ascontiguousarray(faces[a:b].T)
     m = b - a
-    records[a:b, 12:48] = corners32.take(faces[a:b].reshape(-1), axis=0).view(np.uint8).reshape(
+    records = np.zeros((m, 50), np.uint8)  # fresh zero pages: the attribute words
+    records[:, 12:48] = corners32.take(faces[a:b].reshape(-1), axis=0).view(np.uint8).reshape(
         m, 36)
     # In place, in two (3, m) buffers and one (m,), reused: u, w, then n.
     u, w = np.empty((2, 3, m))
@@ -215,4 +225,5 @@ def _stl_records(records: np.ndarray, columns: tuple[np.ndarray, np.ndarray],
     norm += np.multiply(n[2], n[2], out=tmp)
     np.sqrt(norm, out=norm)
     np.divide(n, norm, out=n, where=norm > 0)
-    records[a:b, :12] = np.ascontiguousarray(n.T, np.float32).view(np.uint8)
+    records[:, :12] = np.ascontiguousarray(n.T, np.float32).view(np.uint8)
+    return records
