@@ -417,17 +417,28 @@ class _Tables:
         last = [x + LEAF - 1 for x in first]
         top = np.maximum.reduce([np.maximum(self.q[a][first[a]], self.q[a][last[a]])
                                  for a in range(3)])
-        low = values.reshape(len(values), LEAF ** 3).min(axis=1)
-        # float32 rounding keeps the order, so top below the float32 values is enough.
-        touched = np.flatnonzero((top >= 0) | (top.astype(np.float32) >= low))
+        # float32 rounding keeps the order, so top below the float32 values is
+        # enough; the smallest value of a leaf is needed only where top reaches
+        # the smallest of all.
+        flat = values.reshape(len(values), LEAF ** 3)
+        top32 = top.astype(np.float32)
+        maybe = np.flatnonzero(top32 >= flat.min())
+        reach = np.zeros(len(values), bool)
+        reach[maybe] = top32[maybe] >= flat[maybe].min(axis=1)
+        touched = np.flatnonzero((top >= 0) | reach)
 
         def clip(a0: int, b0: int) -> None:
             touch = touched[a0:b0]
-            q = [self.q[a][first[a][touch, None] + np.arange(LEAF)].reshape(self._SHAPES[a])
-                 for a in range(3)]
-            inside = np.minimum(np.maximum(np.maximum(q[0], q[1]), q[2]), 0.0)
-            out = [np.maximum(x, 0.0) for x in q]
-            box = np.sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2]) + inside
-            values[touch] = np.maximum(values[touch], box.astype(np.float32))
+            # Per sample of each leaf (C order), |x - centre| - half extent along
+            # each axis, as whole rows of LEAF^3 (fast inner loops).
+            q = [self.q[a].take(first[a][touch, None] + _OWN[None, :, a]) for a in range(3)]
+            box = np.minimum(np.maximum(np.maximum(q[0], q[1]), q[2]), 0.0)
+            # The distance outside the box, only for the leaves with a sample
+            # there (elsewhere it is 0: the inside part is the distance).
+            far = np.flatnonzero(top[touch] >= 0)
+            if len(far):
+                out = [np.maximum(x[far], 0.0) for x in q]
+                box[far] += np.sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2])
+            flat[touch] = np.maximum(flat[touch], box.astype(np.float32))
 
         threads.each_span(clip, len(touched))
