@@ -67,14 +67,15 @@ class Grid:
         return self.lo + index.astype(np.float64) * self.h
 
     def clip(self, points: np.ndarray) -> np.ndarray:
-        """Exact distance to the clip box (float64)."""
+        """Exact distance to the clip box (float64), computed per coordinate
+        (numpy's fast loops are the long 1-D ones)."""
         centre = (self.clip_lo + self.clip_hi) / 2
-        q = np.abs(points - centre)
-        q -= (self.clip_hi - self.clip_lo) / 2
-        inside = np.minimum(q.max(axis=-1), 0.0)
-        np.maximum(q, 0.0, out=q)
-        q *= q
-        return np.sqrt(q.sum(axis=-1)) + inside
+        half = (self.clip_hi - self.clip_lo) / 2
+        pts = np.asarray(points, np.float64)
+        q = [np.abs(pts[..., a] - centre[a]) - half[a] for a in range(3)]
+        inside = np.minimum(np.maximum(np.maximum(q[0], q[1]), q[2]), 0.0)
+        out = [np.maximum(x, 0.0) for x in q]
+        return np.sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2]) + inside
 
 
 def make_grid(bounds: tuple[np.ndarray, np.ndarray], resolution: float | None = None,
@@ -194,7 +195,7 @@ def active_leaves(grid: Grid, f: Field, lipschitz: float, stats: Stats,
         size //= 2
         offsets = CHILDREN * size
         blocks = (blocks[:, None, :] + offsets[None]).reshape(-1, 3)
-        within = np.all(blocks < n, axis=1)
+        within = (blocks[:, 0] < n[0]) & (blocks[:, 1] < n[1]) & (blocks[:, 2] < n[2])
         blocks, inherited = blocks[within], inherited[within]
     order = np.lexsort((blocks[:, 2], blocks[:, 1], blocks[:, 0]))
     return blocks[order]
