@@ -142,6 +142,12 @@ def _case_tables() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
             code.reshape(-1, 3))
 
 
+@cache
+def _crossed_case() -> np.ndarray:
+    """Per case, whether it has triangles (bool)."""
+    return _case_tables()[0] > 0
+
+
 def _unsound(grid: Grid, origin: np.ndarray | None = None) -> UnsoundBound:
     near = "" if origin is None else \
         f" (near {', '.join(f'{x:.4g}' for x in grid.points(origin))})"
@@ -248,7 +254,7 @@ def _crossings(grid: Grid, samples: Samples, inside: np.ndarray, start: int, sto
     leaves, owners = samples.leaves, samples.owners
     values = samples.values.reshape(-1)
     case = _leaf_cases(samples.blocks(start, stop, inside)).reshape(-1)
-    cell = np.flatnonzero(count_of[case])
+    cell = np.flatnonzero(_crossed_case()[case])  # bool: numpy's fast nonzero
     case = case[cell]
     cell += start * _CELLS  # the leaf's index * _CELLS + the cell's place
     leaf, place = cell >> _CELL_BITS, cell & (_CELLS - 1)
