@@ -51,7 +51,8 @@ def test_block_distance_makes_the_points_it_would_be_given(gl_ready, monkeypatch
     """``gl.block_distance``: the samples of blocks of a grid, their points made
     on the GPU from per-axis tables longer than a texture row (here 3,000
     entries), in draws of a few rows: bit for bit ``gl.distance`` at the same
-    float32 points, in block order and C order within a block."""
+    float32 points, in block order and C order within a block, all of them or
+    those of a list of flat indices."""
     kids = [sdfc.box(size=(0.2, 0.3, 0.1)).rotate(axis=(1, 2, 3), angle=10 * k)
             .translate((0.35 * (k % 6), 0.35 * (k // 6), 0)) for k in range(36)]
     scene = sdfc.Scene(sdfc.union(*kids))
@@ -68,3 +69,7 @@ def test_block_distance_makes_the_points_it_would_be_given(gl_ready, monkeypatch
         got = gl.block_distance(scene.program, origins, coords, bits)
         assert got.shape == (n * side ** 3,) and got.dtype == np.float32
         assert same_bits(got, gl.distance(scene.program, pts))
+        # Some of the samples, by their flat indices.
+        some = np.flatnonzero(rng.random(n * side ** 3) < 0.3)
+        picked = gl.block_distance(scene.program, origins, coords, bits, samples=some)
+        assert same_bits(picked, got[some])

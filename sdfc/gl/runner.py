@@ -272,20 +272,23 @@ COORD_ROW = 1024
 
 
 def block_distance(prog_ir: Program, origins: np.ndarray, coords: list[np.ndarray],
-                   bits: int, out: np.ndarray | None = None) -> np.ndarray:
+                   bits: int, out: np.ndarray | None = None,
+                   samples: np.ndarray | None = None) -> np.ndarray:
     """The distance at every sample of blocks of side s = 2^bits of a grid,
     computed by the scene's distance-only GLSL: ``origins`` (n, 3) the blocks'
     first samples as indices into the per-axis float32 ``coords``, the result
     (n * s^3,) in block order and C order within a block (``out``, if given,
-    filled).  The points are made on the GPU from the tables, one fragment per
-    sample: the same float32 points as coords[a][origin + offset], without their
-    positions built and uploaded."""
+    filled).  With ``samples`` (sorted flat indices into those n * s^3), only
+    those, in their order.  The points are made on the GPU from the tables,
+    one fragment per sample: the same float32 points as coords[a][origin +
+    offset], without their positions built and uploaded."""
     ctx = context()
     prog = _points_program(prog_ir, "blocks", False)
     per_block = 1 << (3 * bits)
-    n = len(origins)
-    out = np.empty(n * per_block, np.float32) if out is None else out
-    if n == 0:
+    wanted = None if samples is None else np.asarray(samples, np.int64)
+    count = len(origins) * per_block if wanted is None else len(wanted)
+    out = np.empty(count, np.float32) if out is None else out
+    if count == 0:
         return out
     rows = -(-max(len(c) for c in coords) // COORD_ROW)
     table = np.zeros((3 * rows, COORD_ROW), np.float32)
@@ -293,30 +296,58 @@ def block_distance(prog_ir: Program, origins: np.ndarray, coords: list[np.ndarra
         table[a * rows:(a + 1) * rows].reshape(-1)[:len(c)] = c
     coord_tex = ctx.texture((COORD_ROW, 3 * rows), 1, table, dtype="f4")
     coord_tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
-    for name, value in (("sdc_blocks", 1), ("sdc_coords", 2), ("sdc_row", POINT_ROW),
+    for name, value in (("sdc_blocks", 1), ("sdc_coords", 2), ("sdc_samples", 3),
+                        ("sdc_indexed", wanted is not None), ("sdc_row", POINT_ROW),
                         ("sdc_block_bits", bits), ("sdc_coord_rows", rows)):
         if name in prog:
             prog[name].value = value
-    # Blocks per draw: whole rows of POINT_ROW samples, at most POINT_ROWS rows.
-    step = max(1, POINT_ROW * POINT_ROWS // per_block)
     try:
         coord_tex.use(2)
-        for start in range(0, n, step):
-            chunk = np.ascontiguousarray(origins[start:start + step], np.int32)
-            m = len(chunk)
-            brows = -(-m // COORD_ROW)
-            padded = np.zeros((brows * COORD_ROW, 3), np.int32)
-            padded[:m] = chunk
-            blocks = ctx.texture((COORD_ROW, brows), 3, padded, dtype="i4")
-            blocks.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        for done, first, last, local in _block_draws(len(origins), per_block, wanted):
+            texs = [_int_texture(ctx, origins[first:last], 3)]
+            if local is not None:
+                texs.append(_int_texture(ctx, local, 1))
+                texs[1].use(3)
             try:
-                values = _draw_rows(ctx, prog, blocks, -(-m * per_block // POINT_ROW))
-                out[start * per_block:(start + m) * per_block] = values[:m * per_block]
+                size = (last - first) * per_block if local is None else len(local)
+                out[done:done + size] = _draw_rows(ctx, prog, texs[0], -(-size // POINT_ROW))[
+                    :size]
             finally:
-                blocks.release()
+                for tex in texs:
+                    tex.release()
     finally:
         coord_tex.release()
     return out
+
+
+def _block_draws(n: int, per_block: int, wanted: np.ndarray | None):
+    """The draws of block_distance: (first output, first block, end block, the
+    samples' indices from the first block's or None for all), each at most
+    POINT_ROW * POINT_ROWS samples of at most as many samples' worth of blocks."""
+    step = max(1, POINT_ROW * POINT_ROWS // per_block)
+    if wanted is None:
+        for first in range(0, n, step):
+            yield first * per_block, first, min(n, first + step), None
+        return
+    start = 0
+    while start < len(wanted):
+        first = int(wanted[start]) // per_block
+        stop = min(start + POINT_ROW * POINT_ROWS,
+                   int(np.searchsorted(wanted, (first + step) * per_block)))
+        last = int(wanted[stop - 1]) // per_block + 1
+        yield start, first, last, (wanted[start:stop] - first * per_block).astype(np.int32)
+        start = stop
+
+
+def _int_texture(ctx: moderngl.Context, data: np.ndarray, components: int) -> moderngl.Texture:
+    """Integers in texels (components each), COORD_ROW a row, the last row padded."""
+    flat = np.ascontiguousarray(data, np.int32).reshape(-1, components)
+    rows = max(1, -(-len(flat) // COORD_ROW))
+    padded = np.zeros((rows * COORD_ROW, components), np.int32)
+    padded[:len(flat)] = flat
+    tex = ctx.texture((COORD_ROW, rows), components, padded, dtype="i4")
+    tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+    return tex
 
 
 _scratch: dict[int, moderngl.Framebuffer] = {}

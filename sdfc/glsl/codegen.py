@@ -70,15 +70,18 @@ void main() {
 """
 
 # One fragment per sample of a set of blocks of side 2^sdc_block_bits (a
-# mesh's leaves): fragment i of the sdc_row-wide image is sample i & (side^3
-# - 1) of block i >> 3 bits (its offsets in C order from the block's origin,
-# in grid indices, from sdc_blocks), at the grid coordinates of the per-axis
-# tables in sdc_coords (axis a's index j at texel (j & 1023, a * sdc_coord_rows
-# + j >> 10)): the caller's float32 coordinates, so the points are the bits it
-# would have uploaded.
+# mesh's leaves): fragment i of the sdc_row-wide image is sample s = i (or,
+# with sdc_indexed, the i-th of the list in sdc_samples), which is sample
+# s & (side^3 - 1) of block s >> 3 bits (its offsets in C order from the
+# block's origin, in grid indices, from sdc_blocks), at the grid coordinates
+# of the per-axis tables in sdc_coords (axis a's index j at texel (j & 1023,
+# a * sdc_coord_rows + j >> 10)): the caller's float32 coordinates, so the
+# points are the bits it would have uploaded.
 BLOCKS_MAIN = """
 uniform highp isampler2D sdc_blocks;
 uniform highp sampler2D sdc_coords;
+uniform highp isampler2D sdc_samples;
+uniform bool sdc_indexed;
 uniform int sdc_row;
 uniform int sdc_block_bits;
 uniform int sdc_coord_rows;
@@ -91,6 +94,7 @@ float sdc_coord(int axis, int j) {
 void main() {
     ivec2 f = ivec2(gl_FragCoord.xy);
     int i = f.y * sdc_row + f.x;
+    if (sdc_indexed) i = texelFetch(sdc_samples, ivec2(i & 1023, i >> 10), 0).x;
     int b = sdc_block_bits;
     int block = i >> (3 * b);
     int side = (1 << b) - 1;

@@ -35,10 +35,13 @@ MAX_SIDE = 4096  # cells along any side of the grid
 MAX_CELLS = 2 ** 33  # cells in the whole grid
 
 Field = Callable[[np.ndarray], np.ndarray]
-# The field at every sample of blocks of side 2^bits: (origins (n, 3) as
-# sample indices, the per-axis float32 coordinates, bits, out (n * side^3,)
-# in block order, C order within a block) -> out, filled (``gl.block_distance``).
-BlockField = Callable[[np.ndarray, list, int, np.ndarray], np.ndarray]
+# The field at the samples of blocks of side 2^bits: (origins (n, 3) as sample
+# indices, the per-axis float32 coordinates, bits, out, samples) -> out,
+# filled: with samples None every sample, (n * side^3,) in block order and C
+# order within a block, else those of these flat indices into them, in their
+# order (``gl.block_distance``).
+BlockField = Callable[[np.ndarray, list, int, np.ndarray | None, np.ndarray | None],
+                      np.ndarray]
 LEAF_BITS = LEAF.bit_length() - 1
 
 
@@ -330,7 +333,7 @@ def sample_leaves(grid: Grid, f: Field, leaves: np.ndarray, stats: Stats,
     tables = _Tables(grid)
     values = np.empty((n + len(extra), LEAF, LEAF, LEAF), np.float32)
     if blocks is not None:
-        blocks(leaves, tables.coord, LEAF_BITS, values[:n].reshape(-1))
+        blocks(leaves, tables.coord, LEAF_BITS, values[:n].reshape(-1), None)
     else:
         values[:n] = _evaluate(f, tables.points(leaves).reshape(-1, 3)).reshape(-1, LEAF, LEAF,
                                                                                 LEAF)
@@ -338,7 +341,8 @@ def sample_leaves(grid: Grid, f: Field, leaves: np.ndarray, stats: Stats,
     rest = values[n:].reshape(-1)
     rest[...] = np.inf
     at = np.flatnonzero(wanted)
-    rest[at] = _evaluate(f, tables.sample_points(extra_ijk, at))
+    rest[at] = (_evaluate(f, tables.sample_points(extra_ijk, at)) if blocks is None else
+                blocks(extra_ijk, tables.coord, LEAF_BITS, None, at))
     tables.clip(values, np.concatenate([leaves, extra_ijk]))
     stats.evaluated += n * LEAF ** 3 + len(at)
     return Samples(leaves, keys, owners, values, strides)
