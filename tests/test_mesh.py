@@ -531,6 +531,21 @@ def test_a_streamed_stl_is_the_whole_file_and_a_failure_leaves_none(gl_ready, tm
     assert sorted(p.name for p in tmp_path.iterdir()) == ["m.stl"]
 
 
+def test_owners_by_table_and_by_search_make_one_mesh(gl_ready, monkeypatch):
+    """The leaves' upper neighbours are found through a table over every leaf id
+    (grids up to grid.DENSE_KEYS leaf ids) or by searching the active ones: the
+    same owners, the same mesh."""
+    from sdfc.mesh import grid
+
+    scene = sdfc.load(ROOT / "scenes" / "showcase.json")
+    bounds = (-2.6, -1.05, -2.2, 2.31, 0.81, 1.85)
+    by_table = scene.mesh(cells=80, bounds=bounds)
+    monkeypatch.setattr(grid, "DENSE_KEYS", 0)
+    by_search = scene.mesh(cells=80, bounds=bounds)
+    assert np.array_equal(by_table.vertices, by_search.vertices)
+    assert np.array_equal(by_table.faces, by_search.faces)
+
+
 def test_spans_cover_in_order():
     from sdfc.core import threads
 

@@ -316,12 +316,7 @@ def sample_leaves(grid: Grid, f: Field, leaves: np.ndarray, stats: Stats,
     n = len(leaves)
     keys = (leaves // LEAF) @ strides  # sorted: leaves are x-major
     need = keys[:, None] + CHILDREN @ strides  # (n, 8)
-    pos = np.searchsorted(keys, need).clip(0, max(n - 1, 0))
-    found = keys[pos] == need if n else np.zeros(need.shape, bool)
-    owners = pos
-    missing = ~found
-    extra, inverse = np.unique(need[missing], return_inverse=True)
-    owners[missing] = n + inverse
+    owners, missing, extra, inverse = _owners(keys, need, int(np.prod(leaf_dims)))
     # Which offsets reach each extra owner: one leaf per offset, so the sum of
     # the distinct bits is their OR.
     reach = np.broadcast_to(1 << np.arange(8), need.shape)[missing]
@@ -346,6 +341,37 @@ def sample_leaves(grid: Grid, f: Field, leaves: np.ndarray, stats: Stats,
     tables.clip(values, np.concatenate([leaves, extra_ijk]))
     stats.evaluated += n * LEAF ** 3 + len(at)
     return Samples(leaves, keys, owners, values, strides)
+
+
+# Leaf ids up to which the owners are found through a table over all of them
+# (an int32 each); past it, by searching the active leaves' sorted ids.
+DENSE_KEYS = 1 << 24
+
+
+def _owners(keys: np.ndarray, need: np.ndarray, total: int
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """For the sorted leaf ids ``keys`` and the ids ``need`` (n, 8) of their
+    upper neighbours: each neighbour's owner (its index in keys, or n + its
+    index among the extra leaves), where it is not in keys, the extra leaves'
+    ids (sorted, distinct) and each missing neighbour's index among them."""
+    n = len(keys)
+    if total <= DENSE_KEYS:
+        table = np.full(total, -1, np.int64)
+        table[keys] = np.arange(n)
+        owners = table.take(need)
+        missing = owners < 0
+        wanted = need[missing]
+        mark = np.zeros(total, bool)
+        mark[wanted] = True
+        extra = np.flatnonzero(mark)
+        table[extra] = n + np.arange(len(extra))
+        owners[missing] = table.take(wanted)
+        return owners, missing, extra, owners[missing] - n
+    pos = np.searchsorted(keys, need).clip(0, max(n - 1, 0))
+    missing = keys[pos] != need if n else np.ones(need.shape, bool)
+    extra, inverse = np.unique(need[missing], return_inverse=True)
+    pos[missing] = n + inverse
+    return pos, missing, extra, inverse
 
 
 def leaf_values(grid: Grid, f: Field, leaves: np.ndarray, stats: Stats,
