@@ -141,9 +141,9 @@ def _fuse(spec: ops.Op, params: dict, child: LNode) -> LNode:
 def _transform_box(matrix: np.ndarray, box: Box) -> Box:
     """The box around the moved box: its centre moved, its half sizes through
     |M| (the extent of the moved corners along each axis)."""
-    lo, hi = (np.asarray(b, dtype=np.float64) for b in box)
-    if not (np.isfinite(lo).all() and np.isfinite(hi).all()):
+    if not ops.core.bounded(box):
         return ops.INF_BOX
+    lo, hi = (np.asarray(b, dtype=np.float64) for b in box)
     linear = matrix[:3, :3]
     centre = linear @ ((lo + hi) * 0.5) + matrix[:3, 3]
     half = np.abs(linear) @ ((hi - lo) * 0.5)

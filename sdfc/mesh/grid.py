@@ -75,10 +75,15 @@ class Grid:
         centre = (self.clip_lo + self.clip_hi) / 2
         half = (self.clip_hi - self.clip_lo) / 2
         pts = np.asarray(points, np.float64)
-        q = [np.abs(pts[..., a] - centre[a]) - half[a] for a in range(3)]
-        inside = np.minimum(np.maximum(np.maximum(q[0], q[1]), q[2]), 0.0)
-        out = [np.maximum(x, 0.0) for x in q]
-        return np.sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2]) + inside
+        return _box_distance([np.abs(pts[..., a] - centre[a]) - half[a] for a in range(3)])
+
+
+def _box_distance(q: list[np.ndarray]) -> np.ndarray:
+    """A box's exact distance from q, its per-axis |x - centre| - half extent:
+    the length of q's positive part plus max(qx, qy, qz) where that is negative."""
+    inside = np.minimum(np.maximum(np.maximum(q[0], q[1]), q[2]), 0.0)
+    out = [np.maximum(x, 0.0) for x in q]
+    return np.sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2]) + inside
 
 
 def make_grid(bounds: tuple[np.ndarray, np.ndarray], resolution: float | None = None,
@@ -344,7 +349,8 @@ def sample_leaves(grid: Grid, f: Field, leaves: np.ndarray, stats: Stats,
 
 
 # Leaf ids up to which the owners are found through a table over all of them
-# (an int32 each); past it, by searching the active leaves' sorted ids.
+# (an int64 each: 128 MiB at the cap); past it, by searching the active
+# leaves' sorted ids.
 DENSE_KEYS = 1 << 24
 
 
@@ -463,13 +469,12 @@ class _Tables:
             # Per sample of each leaf (C order), |x - centre| - half extent along
             # each axis, as whole rows of LEAF^3 (fast inner loops).
             q = [self.q[a].take(first[a][touch, None] + _OWN[None, :, a]) for a in range(3)]
+            # Inside the box its distance is max(qx, qy, qz); the whole formula
+            # only for the leaves with a sample outside.
             box = np.minimum(np.maximum(np.maximum(q[0], q[1]), q[2]), 0.0)
-            # The distance outside the box, only for the leaves with a sample
-            # there (elsewhere it is 0: the inside part is the distance).
             far = np.flatnonzero(top[touch] >= 0)
             if len(far):
-                out = [np.maximum(x[far], 0.0) for x in q]
-                box[far] += np.sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2])
+                box[far] = _box_distance([x[far] for x in q])
             flat[touch] = np.maximum(flat[touch], box.astype(np.float32))
 
         threads.each_span(clip, len(touched))

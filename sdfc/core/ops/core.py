@@ -255,7 +255,9 @@ def grow(box: Box, r: float) -> Box:
 
 
 def bounded(box: Box) -> bool:
-    return bool(np.all(np.isfinite(box[0])) and np.all(np.isfinite(box[1])))
+    # The arrays' own all(): np.all's dispatch cost more than the test (lowering
+    # asks once a transform node).
+    return bool(np.isfinite(box[0]).all() and np.isfinite(box[1]).all())
 
 
 def need_bounded(box: Box, what: str) -> None:
