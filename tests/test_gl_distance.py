@@ -52,7 +52,7 @@ def test_block_distance_makes_the_points_it_would_be_given(gl_ready, monkeypatch
     on the GPU from per-axis tables longer than a texture row (here 3,000
     entries), in draws of a few rows: bit for bit ``gl.distance`` at the same
     float32 points, in block order and C order within a block, all of them or
-    those of a list of flat indices."""
+    those of a list of flat indices; with a clip box, clipped by it."""
     kids = [sdfc.box(size=(0.2, 0.3, 0.1)).rotate(axis=(1, 2, 3), angle=10 * k)
             .translate((0.35 * (k % 6), 0.35 * (k // 6), 0)) for k in range(36)]
     scene = sdfc.Scene(sdfc.union(*kids))
@@ -73,3 +73,14 @@ def test_block_distance_makes_the_points_it_would_be_given(gl_ready, monkeypatch
         some = np.flatnonzero(rng.random(n * side ** 3) < 0.3)
         picked = gl.block_distance(scene.program, origins, coords, bits, samples=some)
         assert same_bits(picked, got[some])
+        # With a clip box: max(distance, the box's exact distance), the latter
+        # written here from its definition (float64).
+        centre, half = np.array([0.9, 1.1, 0.8]), np.array([0.7, 0.5, 0.9])
+        q = [np.abs(coords[a].astype(np.float64) - centre[a]) - half[a] for a in range(3)]
+        clipped = gl.block_distance(scene.program, origins, coords, bits,
+                                    clip=[x.astype(np.float32) for x in q])
+        qp = np.abs(pts.astype(np.float64) - centre) - half
+        box = np.linalg.norm(np.maximum(qp, 0), axis=1) + np.minimum(qp.max(axis=1), 0)
+        assert np.allclose(clipped, np.maximum(got, box), rtol=0, atol=1e-6)
+        if n > 100:
+            assert (box > got).mean() > 0.2  # the clip decides many of these

@@ -273,7 +273,8 @@ COORD_ROW = 1024
 
 def block_distance(prog_ir: Program, origins: np.ndarray, coords: list[np.ndarray],
                    bits: int, out: np.ndarray | None = None,
-                   samples: np.ndarray | None = None) -> np.ndarray:
+                   samples: np.ndarray | None = None,
+                   clip: list[np.ndarray] | None = None) -> np.ndarray:
     """The distance at every sample of blocks of side s = 2^bits of a grid,
     computed by the scene's distance-only GLSL: ``origins`` (n, 3) the blocks'
     first samples as indices into the per-axis float32 ``coords``, the result
@@ -281,7 +282,9 @@ def block_distance(prog_ir: Program, origins: np.ndarray, coords: list[np.ndarra
     filled).  With ``samples`` (sorted flat indices into those n * s^3), only
     those, in their order.  The points are made on the GPU from the tables,
     one fragment per sample: the same float32 points as coords[a][origin +
-    offset], without their positions built and uploaded."""
+    offset], without their positions built and uploaded.  With ``clip`` (per
+    axis, |coords - centre| - half size of a box, float32), each value is
+    max(distance, the box's exact distance) (a mesh's clip, see mesh.grid)."""
     ctx = context()
     prog = _points_program(prog_ir, "blocks", False)
     per_block = 1 << (3 * bits)
@@ -291,13 +294,16 @@ def block_distance(prog_ir: Program, origins: np.ndarray, coords: list[np.ndarra
     if count == 0:
         return out
     rows = -(-max(len(c) for c in coords) // COORD_ROW)
-    table = np.zeros((3 * rows, COORD_ROW), np.float32)
+    table = np.zeros((3 * rows, COORD_ROW, 2), np.float32)
     for a, c in enumerate(coords):
-        table[a * rows:(a + 1) * rows].reshape(-1)[:len(c)] = c
-    coord_tex = ctx.texture((COORD_ROW, 3 * rows), 1, table, dtype="f4")
+        table[a * rows:(a + 1) * rows].reshape(-1, 2)[:len(c), 0] = c
+        if clip is not None:
+            table[a * rows:(a + 1) * rows].reshape(-1, 2)[:len(c), 1] = clip[a][:len(c)]
+    coord_tex = ctx.texture((COORD_ROW, 3 * rows), 2, table, dtype="f4")
     coord_tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
     for name, value in (("sdc_blocks", 1), ("sdc_coords", 2), ("sdc_samples", 3),
-                        ("sdc_indexed", wanted is not None), ("sdc_row", POINT_ROW),
+                        ("sdc_indexed", wanted is not None),
+                        ("sdc_clipped", clip is not None), ("sdc_row", POINT_ROW),
                         ("sdc_block_bits", bits), ("sdc_coord_rows", rows)):
         if name in prog:
             prog[name].value = value

@@ -82,13 +82,15 @@ uniform highp isampler2D sdc_blocks;
 uniform highp sampler2D sdc_coords;
 uniform highp isampler2D sdc_samples;
 uniform bool sdc_indexed;
+uniform bool sdc_clipped;
 uniform int sdc_row;
 uniform int sdc_block_bits;
 uniform int sdc_coord_rows;
 layout(location = 0) out float sdc_out_distance;
 
-float sdc_coord(int axis, int j) {
-    return texelFetch(sdc_coords, ivec2(j & 1023, axis * sdc_coord_rows + (j >> 10)), 0).x;
+// Coordinate j along an axis, and |x - centre| - half size of the clip box there.
+vec2 sdc_coord(int axis, int j) {
+    return texelFetch(sdc_coords, ivec2(j & 1023, axis * sdc_coord_rows + (j >> 10)), 0).xy;
 }
 
 void main() {
@@ -100,7 +102,13 @@ void main() {
     int side = (1 << b) - 1;
     ivec3 o = texelFetch(sdc_blocks, ivec2(block & 1023, block >> 10), 0).xyz
         + (ivec3(i >> (2 * b), i >> b, i) & side);
-    sdc_out_distance = sdc_dist(vec3(sdc_coord(0, o.x), sdc_coord(1, o.y), sdc_coord(2, o.z)));
+    vec2 x = sdc_coord(0, o.x), y = sdc_coord(1, o.y), z = sdc_coord(2, o.z);
+    float d = sdc_dist(vec3(x.x, y.x, z.x));
+    if (sdc_clipped) {  // the exact distance to the clip box, as a box's
+        vec3 q = vec3(x.y, y.y, z.y);
+        d = max(d, min(max(q.x, max(q.y, q.z)), 0.0) + length(max(q, 0.0)));
+    }
+    sdc_out_distance = d;
 }
 """
 

@@ -35,12 +35,13 @@ MAX_SIDE = 4096  # cells along any side of the grid
 MAX_CELLS = 2 ** 33  # cells in the whole grid
 
 Field = Callable[[np.ndarray], np.ndarray]
-# The field at the samples of blocks of side 2^bits: (origins (n, 3) as sample
-# indices, the per-axis float32 coordinates, bits, out, samples) -> out,
-# filled: with samples None every sample, (n * side^3,) in block order and C
-# order within a block, else those of these flat indices into them, in their
-# order (``gl.block_distance``).
-BlockField = Callable[[np.ndarray, list, int, np.ndarray | None, np.ndarray | None],
+# g = max(f, clip box) at the samples of blocks of side 2^bits: (origins (n, 3)
+# as sample indices, the per-axis float32 coordinates, bits, out, samples, the
+# per-axis float32 |x - centre| - half size of the clip box) -> out, filled:
+# with samples None every sample, (n * side^3,) in block order and C order
+# within a block, else those of these flat indices into them, in their order
+# (``gl.block_distance``, which computes the clip in float32).
+BlockField = Callable[[np.ndarray, list, int, np.ndarray | None, np.ndarray | None, list],
                       np.ndarray]
 LEAF_BITS = LEAF.bit_length() - 1
 
@@ -261,6 +262,7 @@ _REGION = np.array([sum(1 << b for b, ijk in enumerate(_OWN.tolist())
                         if all(x == 0 for x, dx in zip(ijk, d, strict=True) if dx))
                     for d in CHILDREN.tolist()], dtype=np.uint64)
 _BITS = np.arange(LEAF ** 3, dtype=np.uint64)
+_STEPS = np.arange(LEAF)
 
 
 # _WANTED[code]: the owned samples of a leaf that the leaves at offsets -CHILDREN[d]
@@ -332,18 +334,19 @@ def sample_leaves(grid: Grid, f: Field, leaves: np.ndarray, stats: Stats,
 
     tables = _Tables(grid)
     values = np.empty((n + len(extra), LEAF, LEAF, LEAF), np.float32)
-    if blocks is not None:
-        blocks(leaves, tables.coord, LEAF_BITS, values[:n].reshape(-1), None)
-    else:
-        values[:n] = _evaluate(f, tables.points(leaves).reshape(-1, 3)).reshape(-1, LEAF, LEAF,
-                                                                                LEAF)
-    # Samples no leaf needs: +inf, so they take no part in the clip test below.
+    # Samples no leaf needs: +inf, so they take no part in the clip test.
     rest = values[n:].reshape(-1)
     rest[...] = np.inf
     at = np.flatnonzero(wanted)
-    rest[at] = (_evaluate(f, tables.sample_points(extra_ijk, at)) if blocks is None else
-                blocks(extra_ijk, tables.coord, LEAF_BITS, None, at))
-    tables.clip(values, np.concatenate([leaves, extra_ijk]))
+    if blocks is not None:
+        q32 = [q.astype(np.float32) for q in tables.q]
+        blocks(leaves, tables.coord, LEAF_BITS, values[:n].reshape(-1), None, q32)
+        rest[at] = blocks(extra_ijk, tables.coord, LEAF_BITS, None, at, q32)
+    else:
+        values[:n] = _evaluate(f, tables.points(leaves).reshape(-1, 3)).reshape(-1, LEAF, LEAF,
+                                                                                LEAF)
+        rest[at] = _evaluate(f, tables.sample_points(extra_ijk, at))
+        tables.clip(values, np.concatenate([leaves, extra_ijk]))
     stats.evaluated += n * LEAF ** 3 + len(at)
     return Samples(leaves, keys, owners, values, strides)
 
@@ -466,15 +469,16 @@ class _Tables:
 
         def clip(a0: int, b0: int) -> None:
             touch = touched[a0:b0]
-            # Per sample of each leaf (C order), |x - centre| - half extent along
-            # each axis, as whole rows of LEAF^3 (fast inner loops).
-            q = [self.q[a].take(first[a][touch, None] + _OWN[None, :, a]) for a in range(3)]
+            # Per leaf, |x - centre| - half extent along each axis at its LEAF
+            # coordinates, shaped to broadcast over the leaf's samples (C order).
+            q = [self.q[a].take(first[a][touch, None] + _STEPS).reshape(self._SHAPES[a])
+                 for a in range(3)]
             # Inside the box its distance is max(qx, qy, qz); the whole formula
             # only for the leaves with a sample outside.
             box = np.minimum(np.maximum(np.maximum(q[0], q[1]), q[2]), 0.0)
             far = np.flatnonzero(top[touch] >= 0)
             if len(far):
                 box[far] = _box_distance([x[far] for x in q])
-            flat[touch] = np.maximum(flat[touch], box.astype(np.float32))
+            flat[touch] = np.maximum(flat[touch], box.reshape(len(touch), -1).astype(np.float32))
 
         threads.each_span(clip, len(touched))
