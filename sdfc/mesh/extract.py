@@ -91,7 +91,6 @@ _SIDE = LEAF + 1
 # among the leaf's (LEAF + 1)^3 samples.
 _CELL = np.stack(np.meshgrid(*[np.arange(LEAF)] * 3, indexing="ij"), axis=-1).reshape(-1, 3)
 _CELL_SAMPLE = (_CELL[:, 0] * _SIDE + _CELL[:, 1]) * _SIDE + _CELL[:, 2]
-_CELL_F = [np.ascontiguousarray(_CELL[:, a], np.float64) for a in range(3)]
 
 
 _CELLS = LEAF ** 3
@@ -277,11 +276,10 @@ def _crossings(grid: Grid, samples: Samples, inside: np.ndarray, start: int, sto
     w0 = values.take(start_cell).astype(np.float64)
     w1 = values.take(far).astype(np.float64)
     t = np.clip(w0 / (w0 - w1), _END, 1 - _END)
-    pos = np.empty((len(edge), 3))
-    for a in range(3):  # the cell's corner in cells, plus t along the edge's axis
-        np.add(leaves[:, a].take(at).astype(np.float64),
-               _CELL_F[a].take(spot), out=pos[:, a])
-        pos[:, a] += np.where(axis == a, t, 0.0)
+    # The cell's corner in cells (whole numbers, exact as floats), plus t along
+    # the edge's axis.
+    pos = (leaves.take(at, axis=0) + _CELL.take(spot, axis=0)).astype(np.float64)
+    pos.reshape(-1)[np.arange(0, 3 * len(at), 3) + axis] += t
     pos *= grid.h
     pos += grid.lo
     return _Crossed(leaf, place, case, count_of.take(case), edge, pos)
