@@ -14,7 +14,11 @@ Rows, all in one run:
   each, after one warm-up run that also compiles sdfc's GL program; the
   triangle counts; and the Hausdorff distance between the two meshes' vertex
   sets (nearest vertex both ways, in cells: an upper bound of the distance
-  between the surfaces).
+  between the surfaces).  Each timed run starts after an untimed ``os.sync()``:
+  sdfc syncs its file to disk before it replaces the target, and on ext4 that
+  sync would otherwise also write out the file the other mesher had just left
+  in the page cache (measured: 18-22 ms alone, 31-37 ms after fogleman/sdf's
+  run).
 - The showcase bounded to its objects (the ground plane cut to a base 0.05 thick)
   and the molecule, each in a fresh process (so the peak memory is its own): the
   seconds of ``Scene.mesh`` after the GL program is compiled, the compile itself,
@@ -56,6 +60,7 @@ SHOWCASE_BOUNDS = (-2.6, -1.05, -2.2, 2.31, 0.81, 1.85)
 
 
 def _fogleman_run(path: str) -> tuple[float, np.ndarray]:
+    os.sync()
     t0 = time.perf_counter()
     points = fogleman_mesh.generate(readme_fogleman(), verbose=False)
     fogleman_stl.write_binary_stl(path, points)
@@ -81,6 +86,7 @@ def readme_rows(runs: int) -> list[dict]:
         cells = None if step else 161  # 2^22 samples of a cube
 
         def sdfc_run() -> tuple[float, sdfc.mesh.Mesh]:
+            os.sync()  # untimed: no file of the other run's left to flush (see the top)
             t0 = time.perf_counter()
             m = scene.mesh(resolution=step, cells=cells)
             m.save(os.path.join(tmp, "sdfc.stl"))
