@@ -1,20 +1,20 @@
-// sdfc tracer, one loop per phase: the march, the normal taps, the Hessian's
-// mixed taps (curvature), a shadow ray per light and the occlusion samples
-// each have a loop of their own with its own call of the scene, the way a
-// shader author writes a tracer by hand.  Every phase but the colour lookup
-// at the hit calls sdc_dist(), the distance-only variant of the scene that
-// the compiler writes beside sdc_scene().  Scene functions too long
-// to be inlined at each of these call sites use trace_compact.frag instead
-// (see sdfc/glsl/codegen.py, COMPACT_SIZE).
+// sdfc tracer, one loop per phase: the march, then at a hit the normal taps,
+// the Hessian's mixed taps (curvature), a shadow ray per light and the
+// occlusion samples, each phase with a call of the scene of its own, the way
+// a shader author writes a tracer by hand (sdc_shade_hit, written after this
+// file: hit_phases.glsl), or those of the hit in one loop sharing a call
+// (hit_probes.glsl; codegen.PROBE_TARGETS).  Every phase but the colour
+// lookup at the hit calls sdc_dist(), the distance-only variant of the scene
+// that the compiler writes beside sdc_scene().  Scene functions too long to
+// be inlined at each of these call sites use trace_compact.frag instead (see
+// sdfc/glsl/codegen.py, COMPACT_SIZE).
 //
 // Inputs: the uniforms (or, in the Shadertoy export, constants) of
 // sdfc/glsl/codegen.py's TRACE_UNIFORMS, declared by the target before this file;
 // shade.glsl before it holds the shading rules.  The target's main() (or
 // mainImage()) calls sdc_trace() once.  The macros SDC_TRACING_<TRACER> and
 // SDC_CURVATURE (codegen.mode_code) leave out what the chosen tracer or the
-// absence of curvature never runs; the compiler writes sdc_lighting and
-// sdc_normal_taps (the taps as a loop, or written out: codegen.WRITTEN_OUT_TAPS)
-// after this file.
+// absence of curvature never runs.
 
 // Where tracing stopped: the ray distance and the tracing steps; the field
 // there (set on a hit); whether the loop ran out of iterations without
@@ -175,49 +175,12 @@ sdc_march_result sdc_march(vec3 ro, vec3 rd) {
 }
 #endif
 
-// The soft-shadow factor of the ray from spos along ldir, ldist long, and the
-// evaluations it used.  Penumbra and blocking read f, the step f over the
-// global bound; segment tracing reads f over the local bound along the
-// shadow ray's next SDC_SHADOW_REACH for both (no surface within the reach
-// when K is 0).
-float sdc_shadow(vec3 spos, vec3 ldir, float ldist, inout int evals) {
-    float st = SDC_SHADOW_START;
-    float shade = 1.0;
-    for (int i = 0; i < sdc_shadow_steps; i++) {
-        vec3 q = spos + ldir * st;
-        float f = sdc_dist(q);
-        evals++;
-        float est = f;
-        float stride = abs(f) * sdc_inv_lipschitz;
-#ifdef SDC_TRACING_SEGMENT
-        float kb = sdc_bound(q, ldir, SDC_SHADOW_REACH);
-        est = kb * SDC_SHADOW_REACH > abs(f) ? f / kb : SDC_SHADOW_REACH * sign(f);
-        stride = abs(est);
-#endif
-        shade = min(shade, SDC_SHADOW_K * est / st);
-        st += clamp(stride, SDC_SHADOW_MIN_STEP, SDC_SHADOW_REACH);
-        if (est < sdc_epsilon * st) return 0.0;
-        if (st > ldist) break;
-    }
-    return clamp(shade, 0.0, 1.0);
-}
-
-// Light k at pos seen along rd, shaded by the soft-shadow ray from spos.
-vec3 sdc_lit_by(int k, vec3 pos, vec3 spos, vec3 nrm, vec3 rd, vec3 base, inout int evals) {
-    float shade = sdc_shadow(spos, sdc_light_dir(k, spos), sdc_light_dist(k, spos), evals);
-    return sdc_light_term(k, pos, nrm, rd, base, shade);
-}
-
-// The sum of sdc_lit_by over the lights in order, written by the compiler
-// after this file (sdfc/glsl/codegen.py, WRITTEN_OUT_LIGHTS): a call per light
-// (the light's index a constant, which some compilers do not make of a loop
-// counter), or a loop over them (one copy of the shadow ray's march).
-vec3 sdc_lighting(vec3 pos, vec3 spos, vec3 nrm, vec3 rd, vec3 base, inout int evals);
-
-// The six normal taps f(pos +- hs e_i) (sdc_tap), summed per axis: grad their
-// differences, fsum their sums.  Written by the compiler after this file
-// (sdfc/glsl/codegen.py): a loop, or the six calls written out.
-void sdc_normal_taps(vec3 pos, float hs, out vec3 grad, out vec3 fsum);
+// The hit's normal (with curvature where asked for), colour and mixed taps,
+// then the light from each light with its soft shadow, and the occlusion:
+// set from the values sdc_trace starts them at (zero, ao one).
+void sdc_shade_hit(vec3 pos, vec3 rd, float h, float hs, float f0, inout int evals,
+                   inout vec3 nrm, inout vec2 curv, inout vec3 base, inout vec3 lit,
+                   inout float ao);
 
 // Traces the ray through pixel centre `frag` (window coordinates, origin at
 // the bottom left) moved by sdc_subpixel.  out_color: rgb, a = 1 on a hit;
@@ -241,42 +204,7 @@ void sdc_trace(vec2 frag, out vec4 out_color, out vec4 out_geom, out vec4 out_st
         // sdc_hessian_step apart if that is larger (curvature).
         float h = max(sdc_epsilon * m.t, 1e-4);
         float hs = max(h, sdc_hessian_step);
-        vec3 grad;
-        vec3 fsum;
-        sdc_normal_taps(pos, hs, grad, fsum);
-        evals += 6;
-        nrm = dot(grad, grad) > 0.0 ? normalize(grad) : -rd;
-#ifdef SDC_CURVATURE
-        // The Hessian's mixed taps: compiled only where curvature is asked for
-        // (a copy of the scene fewer to inline everywhere else).
-        vec3 mixed = vec3(0.0);
-        for (int k = 0; k < 12; k++) {
-            float f = sdc_dist(pos + sdc_mixed_tap(k) * hs);
-            int c = k & 3;
-            mixed = sdc_add_at(mixed, k >> 2, (c == 0 || c == 3) ? f : -f);
-        }
-        evals += 12;
-        curv = sdc_curvatures(grad, fsum, mixed, m.f, hs);
-#endif
-        if (sdc_shading == SDC_SHADING_CURVATURE) {
-            base = sdc_curvature_color(curv.x);
-        } else {
-            vec4 surf = sdc_scene(pos);
-            base = surf.y < 0.0 ? sdc_default_color : surf.yzw;
-        }
-        // Lights, each with a soft-shadow ray from just off the surface.
-        lit = sdc_lighting(pos, pos + nrm * (2.0 * h), nrm, rd, base, evals);
-        if (sdc_ao_samples > 0) {
-            float occ = 0.0;
-            float weight = 1.0;  // SDC_AO_DECAY^k, a running product as in the reference
-            for (int k = 0; k < sdc_ao_samples; k++) {
-                float hk = SDC_AO_START + SDC_AO_SPAN * float(k) / float(max(sdc_ao_samples - 1, 1));
-                occ += (hk - sdc_dist(pos + nrm * hk)) * weight;
-                weight *= SDC_AO_DECAY;
-            }
-            evals += sdc_ao_samples;
-            ao = clamp(1.0 - SDC_AO_STRENGTH * occ, 0.0, 1.0);
-        }
+        sdc_shade_hit(pos, rd, h, hs, m.f, evals, nrm, curv, base, lit, ao);
     }
     out_color = vec4(sdc_pixel(m.hit, rd, base, ao, lit), m.hit ? 1.0 : 0.0);
     out_geom = vec4(nrm, m.t);

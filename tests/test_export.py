@@ -104,8 +104,9 @@ def preprocessed(source: str) -> str:
 def test_call_sites_of_the_scene_function(target):
     """Every export carries the tracer sdfc runs: the scene's definition and
     the colour lookup at the hit, the distance-only variant's definition and
-    its call in each phase (a loop per phase; the browser's targets write the
-    six normal taps out; the Hessian's taps only with curvature), or the
+    its call in each phase (a loop per phase, or on the desktop one loop over
+    the hit's probes; the browser's targets write the six normal taps out;
+    the Hessian's taps only with curvature), or the
     scene's definition and its one call
     (compact, for scenes too large to inline at every phase)."""
     shader = "webgl2" if target == "html" else target
@@ -122,8 +123,12 @@ def test_call_sites_of_the_scene_function(target):
         assert text.count("sdc_scene(") == 2, (target, path.stem)
         hessian = 1 if frame_modes(scene.settings)["sdc_curvature"] else 0
         assert hessian or scene is not curved
-        assert text.count("sdc_dist(") == (4 + taps + hessian if loops else 0), \
-            (target, path.stem)
+        # Definition, march, shadow, occlusion and taps; or with the hit's
+        # probes in one loop, definition, march and probes.
+        probes = glsl.probes_for(export.standalone(scene).program if target == "shadertoy"
+                                 else scene.program, shader)
+        calls = (3 if probes else 4 + taps) + hessian
+        assert text.count("sdc_dist(") == (calls if loops else 0), (target, path.stem)
 
 
 # ------------------------------------------------------------ ES pitfalls
@@ -675,13 +680,28 @@ def test_browser_targets_write_the_taps_out_for_straight_line_scenes():
 
 
 @pytest.mark.parametrize("target", export.TARGETS)
-def test_lights_are_a_loop_in_the_render_programs_alone(target):
-    """The desktop target loops over the lights (one copy of the shadow ray);
-    the browser's write a call per light, the same sum in the same order."""
-    scene = sdfc.load(SHOWCASE)
-    assert len(scene.lights) == 2
-    text = preprocessed(dict(export.shaders(scene, target))["frag"])
-    looped = "for(int k = 0;k < SDC_LIGHTS;k ++)lit += sdc_lit_by(k," in text
-    calls = [int(k) for k in re.findall(r"lit \+= sdc_lit_by\((\d+),", text)]
-    written_out = ("webgl2" if target == "html" else target) in glsl.WRITTEN_OUT_LIGHTS
-    assert (looped, calls) == ((False, [0, 1]) if written_out else (True, [])), target
+def test_long_scenes_are_shaded_at_the_hit_in_one_loop_of_probes(target):
+    """On the desktop target, a scene function of glsl.PROBE_SIZE or more (the
+    noisy rock, not the showcase) has the hit's normal taps, shadow rays and
+    occlusion samples evaluated in one loop over probes with one call of the
+    scene: two copies of sdc_dist in all, the march's and the probes'.  The
+    browser's targets keep a loop per phase and write a call per light, the
+    same sum in the same order."""
+    shader = "webgl2" if target == "html" else target
+    for name, long in (("showcase", False), ("noisy_rock", True)):
+        scene = sdfc.load(ROOT / "scenes" / f"{name}.json")
+        assert len(scene.lights) == 2
+        assert (glsl.scene_size(scene.program) >= glsl.PROBE_SIZE) == long
+        text = preprocessed(dict(export.shaders(scene, target))["frag"])
+        calls = [int(k) for k in re.findall(r"lit \+= sdc_lit_by\((\d+),", text)]
+        looped = "for(int k = 0;k < SDC_LIGHTS;k ++)lit += sdc_lit_by(k," in text
+        dist_calls = len(re.findall(r"[^\w]sdc_dist\(", text)) - 1  # less its definition
+        probes = "for(int p = 0;p < SDC_LIGHTS + 2;p ++)" in text
+        if long and shader in glsl.PROBE_TARGETS:
+            assert (probes, calls, looped, dist_calls) == (True, [], False, 2), (target, name)
+        elif shader in glsl.WRITTEN_OUT_LIGHTS:
+            assert (probes, calls, looped) == (False, [0, 1], False), (target, name)
+        else:
+            assert (probes, calls, looped) == (False, [], True), (target, name)
+        if not probes:
+            assert dist_calls > 2, (target, name)

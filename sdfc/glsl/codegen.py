@@ -512,8 +512,11 @@ def tracer_code(program: Program, lights: int, inline: bool = False,
     chosen = structure_for(program, structure)
     parts = [scene_code(program, inline, notes, dist=chosen == "loops"),
              shading_code(), shader_file("shade.glsl"), shader_file(TRACER_FILES[chosen])]
-    if chosen == "loops":
-        parts += [_lighting(lights, target in WRITTEN_OUT_LIGHTS),
+    if chosen == "loops" and probes_for(program, target):
+        parts.append(shader_file("hit_probes.glsl"))
+    elif chosen == "loops":
+        parts += [shader_file("hit_phases.glsl"),
+                  _lighting(lights, target in WRITTEN_OUT_LIGHTS),
                   _normal_taps(taps_written_out(program, target))]
     return "\n".join(parts)
 
@@ -537,6 +540,27 @@ WRITTEN_OUT_TAPS = ("webgl2", "shadertoy")
 # (bench/bench_compile.py: 8-21% faster to compile on the noise scenes and the
 # colonnade, frames equal or faster; bench/bench_structure.py).
 WRITTEN_OUT_LIGHTS = ("webgl2", "shadertoy")
+
+
+# Scene functions of at least PROBE_SIZE (``scene_size``: 109 for the
+# displaced sphere, 124 the colonnade, 151 the noisy rock, 254 the warped
+# noise; 78 the showcase) are shaded at the hit in one loop over "probes"
+# with one call of the scene, on the PROBE_TARGETS (the render programs):
+# the normal taps, the shadow rays and the occlusion samples
+# (shaders/hit_probes.glsl; the others: hit_phases.glsl, a loop per phase).
+# Against a loop per phase, on llvmpipe, those four scenes compiled 25-45%
+# faster and drew as fast, with the same pictures bit for bit; the twisted
+# column (71) drew 10% slower, the showcase 0-5% (bench/bench_compile.py,
+# bench/bench_structure.py).  The browser's targets keep a loop per phase,
+# the lights written out (see WRITTEN_OUT_LIGHTS).
+PROBE_SIZE = 100
+PROBE_TARGETS = ("glsl",)
+
+
+def probes_for(program: Program, target: str) -> bool:
+    """Whether ``target``'s tracer shades the hit of ``program`` in one loop
+    over probes (see ``PROBE_SIZE``); the loop-per-phase structure only."""
+    return target in PROBE_TARGETS and PROBE_SIZE <= scene_size(program) <= COMPACT_SIZE
 
 
 def taps_written_out(program: Program, target: str) -> bool:
