@@ -4,10 +4,7 @@
 // targets (codegen.PROBE_TARGETS has the others).
 
 // The soft-shadow factor of the ray from spos along ldir, ldist long, and the
-// evaluations it used.  Penumbra and blocking read f, the step f over the
-// global bound; segment tracing reads f over the local bound along the
-// shadow ray's next SDC_SHADOW_REACH for both (no surface within the reach
-// when K is 0).
+// evaluations it used (see sdc_shadow_step).
 float sdc_shadow(vec3 spos, vec3 ldir, float ldist, inout int evals) {
     float st = SDC_SHADOW_START;
     float shade = 1.0;
@@ -15,16 +12,7 @@ float sdc_shadow(vec3 spos, vec3 ldir, float ldist, inout int evals) {
         vec3 q = spos + ldir * st;
         float f = sdc_dist(q);
         evals++;
-        float est = f;
-        float stride = abs(f) * sdc_inv_lipschitz;
-#ifdef SDC_TRACING_SEGMENT
-        float kb = sdc_bound(q, ldir, SDC_SHADOW_REACH);
-        est = kb * SDC_SHADOW_REACH > abs(f) ? f / kb : SDC_SHADOW_REACH * sign(f);
-        stride = abs(est);
-#endif
-        shade = min(shade, SDC_SHADOW_K * est / st);
-        st += clamp(stride, SDC_SHADOW_MIN_STEP, SDC_SHADOW_REACH);
-        if (est < sdc_epsilon * st) return 0.0;
+        if (sdc_shadow_step(q, ldir, f, st, shade)) return 0.0;
         if (st > ldist) break;
     }
     return clamp(shade, 0.0, 1.0);
@@ -58,30 +46,17 @@ void sdc_shade_hit(vec3 pos, vec3 rd, float h, float hs, float f0, inout int eva
     evals += 6;
     nrm = dot(grad, grad) > 0.0 ? normalize(grad) : -rd;
 #ifdef SDC_CURVATURE
-    // The Hessian's mixed taps: compiled only where curvature is asked for
-    // (a copy of the scene fewer to inline everywhere else).
-    vec3 mixed = vec3(0.0);
-    for (int k = 0; k < 12; k++) {
-        float f = sdc_dist(pos + sdc_mixed_tap(k) * hs);
-        int c = k & 3;
-        mixed = sdc_add_at(mixed, k >> 2, (c == 0 || c == 3) ? f : -f);
-    }
-    evals += 12;
-    curv = sdc_curvatures(grad, fsum, mixed, f0, hs);
+    curv = sdc_hessian_curvatures(pos, hs, grad, fsum, f0, evals);
 #endif
-    if (sdc_shading == SDC_SHADING_CURVATURE) {
-        base = sdc_curvature_color(curv.x);
-    } else {
-        vec4 surf = sdc_scene(pos);
-        base = surf.y < 0.0 ? sdc_default_color : surf.yzw;
-    }
+    base = sdc_shading == SDC_SHADING_CURVATURE ? sdc_curvature_color(curv.x)
+                                                : sdc_surface_color(sdc_scene(pos));
     // Lights, each with a soft-shadow ray from just off the surface.
     lit = sdc_lighting(pos, pos + nrm * (2.0 * h), nrm, rd, base, evals);
     if (sdc_ao_samples > 0) {
         float occ = 0.0;
         float weight = 1.0;  // SDC_AO_DECAY^k, a running product as in the reference
         for (int k = 0; k < sdc_ao_samples; k++) {
-            float hk = SDC_AO_START + SDC_AO_SPAN * float(k) / float(max(sdc_ao_samples - 1, 1));
+            float hk = sdc_ao_height(k);
             occ += (hk - sdc_dist(pos + nrm * hk)) * weight;
             weight *= SDC_AO_DECAY;
         }

@@ -18,24 +18,14 @@ void sdc_shade_hit(vec3 pos, vec3 rd, float h, float hs, float f0, inout int eva
     float weight = 1.0;  // SDC_AO_DECAY^k, a running product as in the reference
     // The colour lookup comes before the loop: inside it (at probe 1, with
     // the curvature colour) llvmpipe drew the showcase 2x slower.
-    if (sdc_shading != SDC_SHADING_CURVATURE) {
-        vec4 surf = sdc_scene(pos);
-        base = surf.y < 0.0 ? sdc_default_color : surf.yzw;
-    }
+    if (sdc_shading != SDC_SHADING_CURVATURE) base = sdc_surface_color(sdc_scene(pos));
     for (int p = 0; p < SDC_LIGHTS + 2; p++) {
         bool shadow = p > 0 && p <= SDC_LIGHTS;
         if (p == 1) {  // the taps are in: the normal, and curvature
             evals += 6;
             nrm = dot(grad, grad) > 0.0 ? normalize(grad) : -rd;
 #ifdef SDC_CURVATURE
-            vec3 mixed = vec3(0.0);
-            for (int k = 0; k < 12; k++) {
-                float f = sdc_dist(pos + sdc_mixed_tap(k) * hs);
-                int c = k & 3;
-                mixed = sdc_add_at(mixed, k >> 2, (c == 0 || c == 3) ? f : -f);
-            }
-            evals += 12;
-            curv = sdc_curvatures(grad, fsum, mixed, f0, hs);
+            curv = sdc_hessian_curvatures(pos, hs, grad, fsum, f0, evals);
 #endif
             if (sdc_shading == SDC_SHADING_CURVATURE) base = sdc_curvature_color(curv.x);
             // Shadow rays start just off the surface.
@@ -62,7 +52,7 @@ void sdc_shade_hit(vec3 pos, vec3 rd, float h, float hs, float f0, inout int eva
             } else if (shadow) {
                 q = spos + ldir * st;
             } else {
-                hk = SDC_AO_START + SDC_AO_SPAN * float(i) / float(max(sdc_ao_samples - 1, 1));
+                hk = sdc_ao_height(i);
                 q = pos + nrm * hk;
             }
             float f = sdc_dist(q);
@@ -71,16 +61,7 @@ void sdc_shade_hit(vec3 pos, vec3 rd, float h, float hs, float f0, inout int eva
                 fsum = sdc_add_at(fsum, i >> 1, f);
             } else if (shadow) {
                 evals++;
-                float est = f;
-                float stride = abs(f) * sdc_inv_lipschitz;
-#ifdef SDC_TRACING_SEGMENT
-                float kb = sdc_bound(q, ldir, SDC_SHADOW_REACH);
-                est = kb * SDC_SHADOW_REACH > abs(f) ? f / kb : SDC_SHADOW_REACH * sign(f);
-                stride = abs(est);
-#endif
-                shade = min(shade, SDC_SHADOW_K * est / st);
-                st += clamp(stride, SDC_SHADOW_MIN_STEP, SDC_SHADOW_REACH);
-                if (est < sdc_epsilon * st) {
+                if (sdc_shadow_step(q, ldir, f, st, shade)) {
                     blocked = true;
                     break;
                 }

@@ -175,6 +175,53 @@ sdc_march_result sdc_march(vec3 ro, vec3 rd) {
 }
 #endif
 
+// One step of a soft-shadow ray, f the field at q = its start + ldir * st:
+// the penumbra so far and st moved on; true where the ray is blocked at q.
+// Penumbra and blocking read f, the step f over the global bound; segment
+// tracing reads f over the local bound along the ray's next SDC_SHADOW_REACH
+// for both (no surface within the reach when K is 0).
+bool sdc_shadow_step(vec3 q, vec3 ldir, float f, inout float st, inout float shade) {
+    float est = f;
+    float stride = abs(f) * sdc_inv_lipschitz;
+#ifdef SDC_TRACING_SEGMENT
+    float kb = sdc_bound(q, ldir, SDC_SHADOW_REACH);
+    est = kb * SDC_SHADOW_REACH > abs(f) ? f / kb : SDC_SHADOW_REACH * sign(f);
+    stride = abs(est);
+#endif
+    shade = min(shade, SDC_SHADOW_K * est / st);
+    st += clamp(stride, SDC_SHADOW_MIN_STEP, SDC_SHADOW_REACH);
+    return est < sdc_epsilon * st;
+}
+
+// The height along the normal of occlusion sample k.
+float sdc_ao_height(int k) {
+    return SDC_AO_START + SDC_AO_SPAN * float(k) / float(max(sdc_ao_samples - 1, 1));
+}
+
+// The colour of a surface whose scene value is surf (the default where no
+// node paints).
+vec3 sdc_surface_color(vec4 surf) {
+    return surf.y < 0.0 ? sdc_default_color : surf.yzw;
+}
+
+#ifdef SDC_CURVATURE
+// Mean and Gaussian curvature at pos from the normal taps (their differences
+// grad and sums fsum, hs apart) and the Hessian's twelve mixed taps: compiled
+// only where curvature is asked for (a copy of the scene fewer to inline
+// everywhere else).
+vec2 sdc_hessian_curvatures(vec3 pos, float hs, vec3 grad, vec3 fsum, float f0,
+                            inout int evals) {
+    vec3 mixed = vec3(0.0);
+    for (int k = 0; k < 12; k++) {
+        float f = sdc_dist(pos + sdc_mixed_tap(k) * hs);
+        int c = k & 3;
+        mixed = sdc_add_at(mixed, k >> 2, (c == 0 || c == 3) ? f : -f);
+    }
+    evals += 12;
+    return sdc_curvatures(grad, fsum, mixed, f0, hs);
+}
+#endif
+
 // The hit's normal (with curvature where asked for), colour and mixed taps,
 // then the light from each light with its soft shadow, and the occlusion:
 // set from the values sdc_trace starts them at (zero, ao one).
