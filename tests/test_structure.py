@@ -102,3 +102,40 @@ def test_cut_loops_are_reported(gl_ready, structure):
     if warned:
         assert np.any(gpu["steps"] < ref["steps"])
     assert np.all(gpu["evals"] >= 0)
+
+
+@pytest.mark.parametrize("tracer", TRACERS)
+@pytest.mark.parametrize("shading", ["color", "curvature"])
+def test_the_hit_probes_draw_the_phases_pictures(gl_ready, monkeypatch, tracer, shading):
+    """A scene function of glsl.PROBE_SIZE or more shades the hit in one loop
+    over probes (hit_probes.glsl); with the size raised past it, the same
+    scene gets a loop per phase (hit_phases.glsl): every tracer, colour and
+    curvature shading, the same hits, colours, depths, evaluations and
+    curvatures, and both agree with numpy."""
+    scene = sdfc.load(ROOT / "scenes" / "noisy_rock.json")
+    assert glsl.probes_for(scene.program, "glsl")
+    opts = {"tracer": tracer, "shading": shading}
+    if tracer == "march":
+        opts.update(max_steps=400, march_step=0.05)
+    settings = scene.settings.replace(width=SIZE[0], height=SIZE[1], **opts)
+    source = glsl.fragment(scene.program, len(scene.lights), frame_modes(settings))
+    probes = gl.render(scene, settings)
+    monkeypatch.setattr(glsl, "PROBE_SIZE", glsl.scene_size(scene.program) + 1)
+    assert not glsl.probes_for(scene.program, "glsl")
+    assert glsl.fragment(scene.program, len(scene.lights), frame_modes(settings)) != source
+    phases = gl.render(scene, settings)
+    assert probes["hit"].any()
+    assert np.mean(probes["hit"] == phases["hit"]) >= 0.999
+    both = probes["hit"] & phases["hit"]
+    assert np.mean(np.abs(probes["color"] - phases["color"]).max(-1) <= 1 / 255) >= 0.999
+    assert np.mean(np.abs(probes["depth"][both] - phases["depth"][both]) < 1e-5) >= 0.999
+    assert np.mean(probes["evals"] == phases["evals"]) >= 0.999
+    for key in ("normal", "mean_curvature", "gauss_curvature"):  # the latter two: curvature
+        assert (key in probes) == (key in phases)
+        if key in probes:
+            assert np.allclose(probes[key][both], phases[key][both], rtol=1e-4, atol=1e-4), key
+    assert ("mean_curvature" in probes) == (shading == "curvature")
+    ref = scene.render(*SIZE, backend="numpy", **opts)
+    assert np.mean(probes["hit"] == ref["hit"]) >= 0.995
+    assert np.mean(np.abs(probes["evals"] - ref["evals"]) <= 1) >= 0.99
+    assert np.mean(np.abs(probes["color"] - ref["color"]).max(-1) <= 8 / 255) >= 0.99
