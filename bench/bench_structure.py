@@ -14,7 +14,13 @@ and link and the first 1x1 draw, Mesa's shader cache off) and the frame time at
 SIZE x SIZE (median of 3 after a warm-up), and which structure the rule picks.
 With ``--all-scenes`` a second table gives the compile time of every scene in
 scenes/ under both structures (the loop-per-phase one must not compile slower
-on them).
+on them).  With ``--probes`` (alone: ``--counts ""``), a table of the two ways
+the loop-per-phase structure shades the hit, a loop per phase
+(shaders/hit_phases.glsl) against one loop of probes (hit_probes.glsl, which
+the rule gives scene functions of ``PROBE_SIZE`` or more), on scenes on both
+sides of the rule: compile and frame time, the median over ``--rounds``
+rounds that alternate which goes first, and whether the pictures are the same
+bit for bit.
 """
 
 from __future__ import annotations
@@ -23,6 +29,8 @@ import argparse
 import os
 import statistics
 import time
+
+import numpy as np
 
 os.environ.setdefault("MESA_SHADER_CACHE_DISABLE", "true")
 
@@ -62,6 +70,55 @@ def measure(scene: sdfc.Scene, structure: str, size: int) -> tuple[float, float]
     return compile_s, statistics.median(times[1:])
 
 
+def _probes_measure(scene: sdfc.Scene, probes: bool, size: int
+                    ) -> tuple[float, float, dict]:
+    """(compile s, frame s, images) with the hit shaded by probes or by phases."""
+    keep = glsl.PROBE_SIZE
+    glsl.PROBE_SIZE = 0 if probes else 1 << 62
+    try:
+        opts = scene.settings.replace(width=size, height=size)
+        t0 = time.perf_counter()
+        source = glsl.fragment(scene.program, len(scene.lights), frame_modes(opts))
+        prog = gl.program(glsl.vertex(), _fresh(source))
+        gl._trace(prog, scene, opts.replace(width=1, height=1), False, (0.0, 0.0), None, 0, 1)
+        compile_s = time.perf_counter() - t0
+        times, images = [], {}
+        for _ in range(4):
+            t0 = time.perf_counter()
+            images = gl._trace(prog, scene, opts, False, (0.0, 0.0), None, 0, size)
+            times.append(time.perf_counter() - t0)
+        return compile_s, statistics.median(times[1:]), images
+    finally:
+        glsl.PROBE_SIZE = keep
+
+
+PROBE_SCENES = ("twisted_column", "showcase", "displace", "colonnade", "noisy_rock",
+                "warp_noise")
+
+
+def probes_table(size: int, rounds: int) -> None:
+    """Phases against probes on PROBE_SCENES (see the module's text)."""
+    print(f"| scene | size | phases compile s | probes compile s | phases frame ms "
+          f"| probes frame ms | probes / phases frame | same pictures | rule picks "
+          f"(PROBE_SIZE {glsl.PROBE_SIZE}) |")
+    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | --- | --- |")
+    for name in PROBE_SCENES:
+        scene = sdfc.load(ROOT / "scenes" / f"{name}.json")
+        runs: dict[bool, list] = {False: [], True: []}
+        for r in range(rounds):
+            for probes in ((False, True) if r % 2 == 0 else (True, False)):
+                runs[probes].append(_probes_measure(scene, probes, size))
+        same = all(np.array_equal(runs[False][-1][2][k], runs[True][-1][2][k], equal_nan=True)
+                   for k in ("color", "t", "evals"))
+        c = {k: statistics.median(x[0] for x in v) for k, v in runs.items()}
+        f = {k: statistics.median(x[1] for x in v) for k, v in runs.items()}
+        picks = "probes" if glsl.probes_for(scene.program, "glsl") else "phases"
+        print(f"| {name} | {glsl.scene_size(scene.program)} | {c[False]:.2f} | {c[True]:.2f} "
+              f"| {1000 * f[False]:.0f} | {1000 * f[True]:.0f} | {f[True] / f[False]:.2f} "
+              f"| {'yes' if same else 'no'} | {picks} |", flush=True)
+    print()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--counts", default="10,30,100,300,1000")
@@ -70,9 +127,16 @@ def main() -> None:
                     help="largest N compiled with the loop-per-phase structure")
     ap.add_argument("--all-scenes", action="store_true",
                     help="also compile every scene in scenes/ with both structures")
+    ap.add_argument("--probes", action="store_true",
+                    help="also compare the hit's shading by phases and by probes")
+    ap.add_argument("--rounds", type=int, default=3, help="rounds of --probes")
     args = ap.parse_args()
+    if args.probes:
+        probes_table(args.size, args.rounds)
     if args.all_scenes:
         compile_table(args.size)
+    if not args.counts:
+        return
     cases = [("showcase", sdfc.load(ROOT / "scenes" / "showcase.json"), 0)]
     for n in (int(x) for x in args.counts.split(",")):
         base = family(n)

@@ -548,11 +548,12 @@ WRITTEN_OUT_LIGHTS = ("webgl2", "shadertoy")
 # with one call of the scene, on the PROBE_TARGETS (the render programs):
 # the normal taps, the shadow rays and the occlusion samples
 # (shaders/hit_probes.glsl; the others: hit_phases.glsl, a loop per phase).
-# Against a loop per phase, on llvmpipe, those four scenes compiled 25-45%
-# faster and drew as fast, with the same pictures bit for bit; the twisted
-# column (71) drew 10% slower, the showcase 0-5% (bench/bench_compile.py,
-# bench/bench_structure.py).  The browser's targets keep a loop per phase,
-# the lights written out (see WRITTEN_OUT_LIGHTS).
+# Against a loop per phase, on llvmpipe, those four scenes compiled 10-45%
+# faster and drew as fast (within the runs' spread), with the same pictures
+# bit for bit; the twisted column (71) drew 10-13% slower
+# (bench/bench_structure.py --probes, bench/bench_compile.py).  The browser's
+# targets keep a loop per phase, the lights written out (see
+# WRITTEN_OUT_LIGHTS).
 PROBE_SIZE = 100
 PROBE_TARGETS = ("glsl",)
 
