@@ -316,8 +316,8 @@ def sample_leaves(grid: Grid, f: Field, leaves: np.ndarray, stats: Stats,
     them): each sample is owned by one leaf (see _REGION), so every sample
     needed is evaluated once, and without sorting sample indices: all owned
     samples of the leaves (by ``blocks`` where given, which makes the points
-    itself, else by ``f`` at points made here), and those of the inactive
-    leaves above them that their faces reach."""
+    and the clip itself, else by ``f`` at points made here and clipped here),
+    and those of the inactive leaves above them that their faces reach."""
     leaf_dims = np.array(grid.n) // LEAF + 1  # one more: the neighbours above
     strides = np.array([leaf_dims[1] * leaf_dims[2], leaf_dims[2], 1])
     n = len(leaves)
