@@ -559,9 +559,10 @@ PROBE_TARGETS = ("glsl",)
 
 
 def probes_for(program: Program, target: str) -> bool:
-    """Whether ``target``'s tracer shades the hit of ``program`` in one loop
-    over probes (see ``PROBE_SIZE``); the loop-per-phase structure only."""
-    return target in PROBE_TARGETS and PROBE_SIZE <= scene_size(program) <= COMPACT_SIZE
+    """Whether the loop-per-phase tracer of ``target`` shades the hit of
+    ``program`` in one loop over probes (see ``PROBE_SIZE``; the compact
+    tracer has one call of the scene in all)."""
+    return target in PROBE_TARGETS and scene_size(program) >= PROBE_SIZE
 
 
 def taps_written_out(program: Program, target: str) -> bool:

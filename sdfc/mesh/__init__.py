@@ -5,6 +5,7 @@ by marching cubes or dual contouring (``extract``) and returns a ``Mesh``
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -124,8 +125,7 @@ def mesh(scene: Scene, resolution: float | None = None, cells: int | None = None
         return reference.evaluate(program, pts)[:, 0]
 
     # The GL backend makes the leaves' sample points on the GPU.
-    blocks = (lambda origins, coords, bits, out, samples, clip: gl.block_distance(
-        program, origins, coords, bits, out, samples, clip)) if backend == "gl" else None
+    blocks = functools.partial(gl.block_distance, program) if backend == "gl" else None
     stats = Stats(dense=grid.dense_evaluations)
     local = _local_bound(scene, grid) if lipschitz is None else None
     leaves = active_leaves(grid, f, bound, stats, prune, local)
