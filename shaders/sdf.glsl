@@ -206,12 +206,25 @@ vec4 sdc_shell(vec4 d, vec3 p, float half_thickness) {
     return vec4(sdc_shell(d.x, p, half_thickness), d.yzw);
 }
 
+// The displacement by fBm everywhere (the lean form lower picks for no region:
+// the region's code stays out of every inlined copy of the scene).
+float sdc_displace_everywhere(float d, vec3 p, float amplitude, float frequency, float octaves,
+                              float lacunarity, float gain, float seed) {
+    return d + amplitude * sdc_fbm(p * frequency, octaves, lacunarity, gain, seed);
+}
+
+vec4 sdc_displace_everywhere(vec4 d, vec3 p, float amplitude, float frequency, float octaves,
+                             float lacunarity, float gain, float seed) {
+    return vec4(sdc_displace_everywhere(d.x, p, amplitude, frequency, octaves, lacunarity, gain,
+                                        seed), d.yzw);
+}
+
 float sdc_displace(float d, vec3 p, float amplitude, float frequency, float octaves,
                    float lacunarity, float gain, float seed, vec3 centre, float radius,
                    vec3 size, float falloff, float shape) {
-    float n = sdc_fbm(p * frequency, octaves, lacunarity, gain, seed);
     float m = sdc_region(p, centre, radius, size, falloff, shape);
-    return d + amplitude * m * n;
+    return sdc_displace_everywhere(d, p, amplitude * m, frequency, octaves, lacunarity, gain,
+                                   seed);
 }
 
 vec4 sdc_displace(vec4 d, vec3 p, float amplitude, float frequency, float octaves,
@@ -338,13 +351,20 @@ float sdc_taper_outside(vec3 p, float rate, float radius, float lo, float hi) {
     return sdc_cylinder_outside(p.xz, p.y, radius, lo, hi);
 }
 
+// The noise warp everywhere (the lean form for no region).
+vec3 sdc_warp_noise_everywhere(vec3 p, float amplitude, float frequency, float octaves,
+                               float lacunarity, float gain, float seed) {
+    vec3 delta = sdc_fbm3(p * frequency, octaves, lacunarity, gain,
+                          seed + vec3(0.0, 1013.0, 2027.0));
+    return p - amplitude * delta;
+}
+
 vec3 sdc_warp_noise(vec3 p, float amplitude, float frequency, float octaves, float lacunarity,
                     float gain, float seed, vec3 centre, float radius, vec3 size,
                     float falloff, float shape) {
     float m = sdc_region(p, centre, radius, size, falloff, shape);
-    vec3 q = p * frequency;
-    vec3 delta = sdc_fbm3(q, octaves, lacunarity, gain, seed + vec3(0.0, 1013.0, 2027.0));
-    return p - (amplitude * m) * delta;
+    return sdc_warp_noise_everywhere(p, amplitude * m, frequency, octaves, lacunarity, gain,
+                                     seed);
 }
 
 // Blobs: a field value is vec2(g, distance to the blob's support), summed by blend.

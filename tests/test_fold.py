@@ -14,6 +14,7 @@ import sdfc
 from sdfc import compare
 from sdfc.compiler.linearize import linearize
 from sdfc.compiler.lower import lower
+from sdfc.core import ops
 from sdfc.cpu import reference
 from sdfc.gl import runner as gl
 from sdfc.glsl import export
@@ -52,7 +53,7 @@ KEPT = [
     ("rotate 360", BOX.rotate_y(360)),
     ("scale 1.0000001", BOX.scale(1.0000001)),
     ("offset 1e-9", sdfc.offset(BOX, radius=1e-9)),
-    ("displace 1e-9", sdfc.displace(TORUS, amplitude=1e-9, **NOISE)),
+    ("displace 1e-9", sdfc.displace(TORUS, amplitude=1e-9, falloff=0.5, radius=0.5, **NOISE)),
     ("elongate y", sdfc.elongate(TORUS, size=(0, 0.1, 0))),
     # At rate 0 these still clamp the point to their region: not the child's field.
     ("twist 0", sdfc.twist(BOX, rate=0.0)),
@@ -90,6 +91,42 @@ def test_nodes_that_are_not_the_identity_stay(name, node):
     folded, unfolded = programs(node)
     assert folded.lowered.root.digest == unfolded.lowered.root.digest
     assert folded.lowered.root.op == unfolded.lowered.root.op
+
+
+# Rows with a lean form for no region (Op.lean): (name, node without a region).
+LEAN = [
+    ("displace", sdfc.displace(TORUS, amplitude=0.15, **NOISE)),
+    ("displace 1e-9", sdfc.displace(TORUS, amplitude=1e-9, **NOISE)),
+    ("warp_noise", sdfc.warp_noise(TORUS, amplitude=0.15, **NOISE)),
+    ("box region, falloff 0", sdfc.displace(TORUS, amplitude=0.15, region="box",
+                                            size=(1, 1, 1), **NOISE)),
+]
+
+
+@pytest.mark.parametrize("name,node", LEAN, ids=[c[0] for c in LEAN])
+def test_no_region_takes_the_lean_helper(name, node):
+    folded, unfolded = programs(node)
+    root, full = folded.lowered.root, unfolded.lowered.root
+    assert (root.lean, root.op, root.helper) == (True, full.op, f"{ops.get(full.op).glsl}"
+                                                                 "_everywhere")
+    assert not full.lean and len(root.args) < len(full.args)
+    assert_same_field(folded, unfolded)
+    # The lean shader against the numpy reference of the scene tree (the full
+    # row's twin), and the region's code is left out of it.
+    scene = sdfc.Scene(node)
+    pts = compare.field_points(scene, 2000, seed=5)[0].astype(np.float32)
+    want = reference.eval_tree(node, pts)[:, 0]
+    np.testing.assert_allclose(gl.evaluate(folded, pts)[:, 0], want, rtol=0, atol=1e-5)
+    assert "sdc_region" not in scene.compile()
+
+
+@pytest.mark.parametrize("op", ["displace", "warp_noise"])
+def test_a_region_keeps_the_full_helper(op):
+    node = getattr(sdfc, op)(TORUS, amplitude=0.15, falloff=0.4, radius=0.3, **NOISE)
+    folded, unfolded = programs(node)
+    assert not folded.lowered.root.lean
+    assert folded.lowered.root.digest == unfolded.lowered.root.digest
+    assert "sdc_region" in sdfc.Scene(node).compile()
 
 
 def test_twist_at_rate_0_is_another_field_than_its_child():
@@ -256,6 +293,11 @@ ANIMATED = {
         {"op": "translate", "offset": [0.5, 0, 0], "children": [
             {"op": "translate", "offset": [[0, [-2.5, 0, 0]], [2, [-0.5, 0, 0]]],
              "children": [{"op": "sphere"}]}]}]}, "animation": {"duration": 2, "fps": 2}},
+    # A region that fades in from none: the lean helper at t = 0 only.
+    "region": {"scene": {"op": "displace", "amplitude": 0.1, "frequency": 2, "octaves": 2,
+                         "radius": 0.4, "falloff": [[0, 0], [1, 0.5]],
+                         "children": [{"op": "sphere"}]},
+               "animation": {"duration": 1, "fps": 2}},
     "smooth": {"scene": {"op": "smooth_union", "radius": 0.2, "children": [
         {"op": "smooth_union", "radius": [[0, 0.2], [2, 0.4]],
          "children": [{"op": "sphere"}, {"op": "box", "size": [1, 1, 1]}]},

@@ -6,6 +6,9 @@ The rules come from the operation table (``Op.identity``, ``Op.flatten``):
 - a node whose row says it is one of its children at its parameters (an offset
   by 0, a displacement or a noise warp of amplitude 0, an elongation by 0) is
   that child;
+- a node whose row has a lean form for its parameters (``Op.lean``: a
+  displacement or a noise warp with no region) is computed by that helper,
+  which leaves the unused code out of the shader;
 - a transform that is the identity (a translation by 0, a rotation by 0
   degrees, a scale by 1) is its child, and so is one that closes a chain whose
   fused matrix is exactly the identity with no distance factor other than 1;
@@ -44,6 +47,7 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Callable, Collection, Sequence
+from dataclasses import replace
 
 import numpy as np
 
@@ -115,6 +119,9 @@ def fold(node: Node, kids: Sequence[LNode], low: LNode, held: bool = False,
             child = kids[index] if index is not None else None
         if child is not None and _same_bounds(low, child):
             return child
+        if spec.lean is not None and spec.lean.when(node.param_dict()):
+            return replace(low, args=spec.lean.prepare(node.param_dict(), kids), lean=True,
+                           digest=b"")
     if spec.flatten:
         return _flatten(node, low, held, live, shared, absorbed)
     return low

@@ -107,7 +107,7 @@ def _finish(node: LNode, point: int, slots: tuple, kids: list[int], emit, packer
             dst = emit("dist", node.op, (dst, k), slots, helper=helper)
         return dst
     if node.kind == "mod":
-        return emit("dist", node.op, (kids[0], point), slots, helper=ops.get(node.op).glsl)
+        return emit("dist", node.op, (kids[0], point), slots, helper=node.helper)
     if node.kind == "blend":
         total = kids[0]
         for k in kids[1:]:
@@ -223,7 +223,7 @@ def linearize(lowered: Lowered, accel: str = "auto") -> Program:
                     continue
                 work.append(("finish", node, point, slots))
                 if node.kind in ("translate", "affine", "warp"):
-                    helper = ops.get(node.op).glsl if node.kind == "warp" else f"sdc_{node.kind}"
+                    helper = node.helper if node.kind == "warp" else f"sdc_{node.kind}"
                     inner = emit("point", node.kind if node.kind != "warp" else node.op,
                                  (point,), slots, helper=helper)
                     work.append(("eval", node.children[0], inner, False))

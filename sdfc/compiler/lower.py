@@ -37,7 +37,8 @@ class _Interner:
 
     def __call__(self, node: LNode) -> LNode:
         h = hashlib.blake2b(digest_size=16)
-        h.update(f"{node.kind}/{node.op}/{node.scale is not None}/{node.exact}".encode())
+        h.update(f"{node.kind}/{node.op}/{node.scale is not None}/{node.exact}/"
+                 f"{node.lean}".encode())
         h.update(_pack(node.args) + _pack(node.scale or 0.0) + _pack(node.lipschitz))
         h.update(np.asarray(node.bounds, dtype=np.float64).tobytes())
         for c in node.children:

@@ -40,11 +40,18 @@ class LNode:
     exact: bool = True
     bounds: Box = ops.INF_BOX
     forward: np.ndarray | None = field(default=None, repr=False)  # xform: world matrix
+    lean: bool = False  # computed by the row's lean helper (``Op.lean``; ``args`` are its)
     digest: bytes = b""
 
     def shape(self) -> tuple:
         """What the generated code depends on (numbers excluded)."""
-        return (self.kind, self.op, self.scale is not None, len(self.children))
+        return (self.kind, self.op, self.scale is not None, len(self.children), self.lean)
+
+    @property
+    def helper(self) -> str:
+        """The GLSL helper (and numpy twin's name) of a row's node."""
+        spec = ops.get(self.op)
+        return spec.lean.glsl if self.lean else spec.glsl
 
 
 @dataclass(frozen=True)

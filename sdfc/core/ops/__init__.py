@@ -14,7 +14,7 @@ from __future__ import annotations
 from ..params import Param
 from .blobs import BLOBS
 from .combinators import COMBINATORS, MODIFIERS
-from .core import CATEGORIES, INF_BOX, Box, Info, Local, Op, Post, leaf
+from .core import CATEGORIES, INF_BOX, Box, Info, Lean, Local, Op, Post, leaf
 from .curves import CURVES
 from .deformations import DEFORMATIONS
 from .primitives import PRIMITIVES
@@ -46,8 +46,10 @@ def numpy_helpers() -> dict:
             out[op.post.glsl] = op.post.numpy
         if op.local:
             out[op.local.glsl] = op.local.numpy
+        if op.lean:
+            out[op.lean.glsl] = op.lean.numpy
     return out
 
 
-__all__ = ["CATEGORIES", "COLOR", "INF_BOX", "OPS", "OPS_BY_NAME", "Box", "Info", "Local", "Op",
-           "Post", "get", "leaf", "numpy_helpers"]
+__all__ = ["CATEGORIES", "COLOR", "INF_BOX", "OPS", "OPS_BY_NAME", "Box", "Info", "Lean",
+           "Local", "Op", "Post", "get", "leaf", "numpy_helpers"]

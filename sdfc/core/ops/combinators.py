@@ -7,7 +7,7 @@ import numpy as np
 
 from ..params import Param
 from . import noise
-from .core import Op, clamp, grow, hull, meet, mix, pick, with_distance
+from .core import Lean, Op, clamp, grow, hull, meet, mix, pick, with_distance
 
 KERNELS = ("cubic", "quadratic")
 
@@ -75,11 +75,15 @@ def np_shell(d, p, half_thickness):
     return with_distance(d, np.abs(d[..., 0]) - half_thickness)
 
 
+def np_displace_everywhere(d, p, amplitude, frequency, octaves, lacunarity, gain, seed):
+    n = noise.np_fbm(p * frequency, octaves, lacunarity, gain, seed)
+    return with_distance(d, d[..., 0] + amplitude * n)
+
+
 def np_displace(d, p, amplitude, frequency, octaves, lacunarity, gain, seed, centre, radius,
                 size, falloff, shape):
-    n = noise.np_fbm(p * frequency, octaves, lacunarity, gain, seed)
     m = noise.np_region(p, centre, radius, size, falloff, shape)
-    return with_distance(d, d[..., 0] + amplitude * m * n)
+    return np_displace_everywhere(d, p, amplitude * m, frequency, octaves, lacunarity, gain, seed)
 
 
 # ---------------------------------------------------------------- analytic gradients
@@ -233,5 +237,7 @@ MODIFIERS: tuple[Op, ...] = (
               "sdc_displace", np_displace, prepare=noise.noise_args,
               lipschitz=_displace_lipschitz, exact=_never, bounds=_displace_bounds,
               exact_doc="bound", lipschitz_doc="L + a sum(gain^o f lac^o) Ln (+ region)",
-              identity=noise.still),
+              identity=noise.still,
+              lean=Lean(noise.everywhere, "sdc_displace_everywhere", np_displace_everywhere,
+                        noise.noise_args_everywhere)),
 )

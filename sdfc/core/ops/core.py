@@ -51,6 +51,12 @@ pass over the SSA lines chains together:
 
 A node whose row has no rule makes ``analytic_gradient`` refuse the scene.
 
+A row may give a ``lean`` form: a cheaper helper (and numpy twin, with its own
+``prepare``) that computes exactly the row's field at the parameters its
+``when`` accepts, such as a displacement with no region (the region's weight is
+1 there).  Constant folding picks it (sdfc/compiler/fold.py), so a node whose
+numbers move keeps the full helper.
+
 ``prepare`` turns a node's parameters (and what the compiler knows of its
 children) into the helper's numeric arguments; ``expand`` rewrites a node into
 other rows (a pyramid into half-spaces), described as nested ``(op, params,
@@ -110,6 +116,16 @@ class Local:
 
 
 @dataclass(frozen=True)
+class Lean:
+    """A row's cheaper helper, the same field where ``when`` holds for its parameters."""
+
+    when: Callable[[dict], bool]
+    glsl: str
+    numpy: Callable
+    prepare: Callable[[dict, Sequence[Info]], tuple]
+
+
+@dataclass(frozen=True)
 class Op:
     """One row of the operation table."""
 
@@ -129,6 +145,7 @@ class Op:
     scales: bool = False  # transforms that may scale: the distance gets a factor
     post: Post | None = None
     local: Local | None = None
+    lean: Lean | None = None
     gradient: Callable | None = None  # analytic gradient rule (see the module docstring)
     expand: Callable[[dict, tuple], tuple] | None = None  # -> (op, params, children)
     check: Callable[[dict], tuple[str, str] | None] = lambda p: None

@@ -18,7 +18,7 @@ import numpy as np
 from ..errors import SceneError
 from ..params import Param
 from . import noise
-from .core import Op, Post, arr, clamp, corners, grow, need_bounded, unit
+from .core import Lean, Op, Post, arr, clamp, corners, grow, need_bounded, unit
 
 # ---------------------------------------------------------------- numpy twins
 
@@ -91,12 +91,16 @@ def np_taper_outside(p, rate, radius, lo, hi):
 NOISE_SEEDS = (0, 1013, 2027)  # seed offsets of the three displacement channels
 
 
+def np_warp_noise_everywhere(p, amplitude, frequency, octaves, lacunarity, gain, seed):
+    delta = np.stack([noise.np_fbm(p * frequency, octaves, lacunarity, gain, seed + k)
+                      for k in NOISE_SEEDS], -1)
+    return p - np.asarray(amplitude, p.dtype)[..., None] * delta  # per point under a region
+
+
 def np_warp_noise(p, amplitude, frequency, octaves, lacunarity, gain, seed, centre, radius,
                   size, falloff, shape):
     m = noise.np_region(p, centre, radius, size, falloff, shape)
-    delta = np.stack([noise.np_fbm(p * frequency, octaves, lacunarity, gain, seed + k)
-                      for k in NOISE_SEEDS], -1)
-    return p - (amplitude * m)[..., None] * delta
+    return np_warp_noise_everywhere(p, amplitude * m, frequency, octaves, lacunarity, gain, seed)
 
 
 # ---------------------------------------------------------------- rules
@@ -176,12 +180,12 @@ def taper_factor(k: float, radius: float, s_min: float) -> float:
 
 
 def _deform(name, doc, params, glsl, numpy, post, prepare, lipschitz, bounds, ldoc,
-            identity=None) -> Op:
+            identity=None, lean=None) -> Op:
     return Op(name, "warp", doc, params, min_children=1, max_children=1, glsl=glsl,
               numpy=numpy, post=Post(post[0], post[1], "max") if post else None,
               prepare=prepare, lipschitz=lipschitz, bounds=bounds,
               exact=lambda p, kids: False, exact_doc="bound", lipschitz_doc=ldoc,
-              identity=identity)
+              identity=identity, lean=lean)
 
 
 RATE = Param("rate", "float", "degrees per unit length along the axis")
@@ -222,5 +226,7 @@ DEFORMATIONS: tuple[Op, ...] = (
                                                  * noise.fbm_slope(p, with_region=True)),
             lambda p, kids: grow(kids[0].bounds, math.sqrt(3) * p["amplitude"]
                                  * noise.fbm_max(p)),
-            "L (1 + sqrt(3) a sum(gain^o f lac^o) Ln (+ region))", identity=noise.still),
+            "L (1 + sqrt(3) a sum(gain^o f lac^o) Ln (+ region))", identity=noise.still,
+            lean=Lean(noise.everywhere, "sdc_warp_noise_everywhere", np_warp_noise_everywhere,
+                      noise.noise_args_everywhere)),
 )

@@ -135,6 +135,16 @@ def noise_args(p: dict, kids=()) -> tuple:
             float(REGIONS.index(p["region"])))
 
 
+def everywhere(p: dict) -> bool:
+    """Whether the deformation has no region (falloff 0: its weight is 1 everywhere)."""
+    return p["falloff"] == 0
+
+
+def noise_args_everywhere(p: dict, kids=()) -> tuple:
+    """The arguments of a noise row's lean helper: those of the fBm alone."""
+    return noise_args(p)[:6]
+
+
 def still(p: dict) -> int | None:
     """The identity rule of the noise rows: with amplitude 0 the noise moves
     nothing (a * m * n is 0 for the finite n and m in [0, 1]), so the node is its child."""
