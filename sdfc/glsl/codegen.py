@@ -542,19 +542,19 @@ WRITTEN_OUT_TAPS = ("webgl2", "shadertoy")
 WRITTEN_OUT_LIGHTS = ("webgl2", "shadertoy")
 
 
-# Scene functions of at least PROBE_SIZE (``scene_size``: 109 for the
-# displaced sphere, 124 the colonnade, 151 the noisy rock, 254 the warped
-# noise; 78 the showcase) are shaded at the hit in one loop over "probes"
-# with one call of the scene, on the PROBE_TARGETS (the render programs):
-# the normal taps, the shadow rays and the occlusion samples
+# Scene functions of at least PROBE_SIZE (``scene_size``: 94 for the
+# displaced sphere, 124 the colonnade, 136 the noisy rock, 241 the warped
+# noise; 78 the showcase, 71 the twisted column) are shaded at the hit in one
+# loop over "probes" with one call of the scene, on the PROBE_TARGETS (the
+# render programs): the normal taps, the shadow rays and the occlusion samples
 # (shaders/hit_probes.glsl; the others: hit_phases.glsl, a loop per phase).
 # Against a loop per phase, on llvmpipe, those four scenes compiled 10-45%
 # faster and drew as fast (within the runs' spread), with the same pictures
-# bit for bit; the twisted column (71) drew 10-13% slower
-# (bench/bench_structure.py --probes, bench/bench_compile.py).  The browser's
-# targets keep a loop per phase, the lights written out (see
-# WRITTEN_OUT_LIGHTS).
-PROBE_SIZE = 100
+# bit for bit; the showcase drew as fast too, the twisted column 10-13%
+# slower, so the line lies between them (bench/bench_structure.py --probes,
+# bench/bench_compile.py).  The browser's targets keep a loop per phase, the
+# lights written out (see WRITTEN_OUT_LIGHTS).
+PROBE_SIZE = 85
 PROBE_TARGETS = ("glsl",)
 
 
