@@ -9,8 +9,9 @@ got a loop per phase), which is exported with ``git archive`` into a temporary
 folder and run in a subprocess.  Both sources are then compiled and linked in
 this process on one EGL context, alternated, with Mesa's shader cache off, and
 each timed through its first 1x1 draw (where llvmpipe turns the shader into
-machine code).  The table gives the median of --repeats compiles of each, the
-ratio now / before, and the tracer structure this checkout picked
+machine code), in pairs (each side first in turn).  The table gives the median
+of --repeats compiles of each, the median of the pairs' ratios now / before,
+and the tracer structure this checkout picked
 (``sdfc.glsl.codegen.structure_for``).
 """
 
@@ -96,10 +97,13 @@ def main() -> None:
         scene = sdfc.load(scenes / name)
         now = sdfc.compile(scene, target="glsl")
         a, b = [], []
-        for _ in range(args.repeats):
-            a.append(compile_seconds(ctx, fbo, before[name]))
-            b.append(compile_seconds(ctx, fbo, now))
-        ratio = statistics.median(b) / statistics.median(a)
+        pair = [(a, before[name]), (b, now)]
+        for r in range(args.repeats):  # in pairs, each side first in turn
+            for times, source in pair if r % 2 == 0 else pair[::-1]:
+                times.append(compile_seconds(ctx, fbo, source))
+        # The median of the pairs' ratios: the machine's speed drifts over a
+        # run, and a pair is compiled within a second.
+        ratio = statistics.median(y / x for x, y in zip(a, b, strict=True))
         ratios.append(ratio)
         print(f"| {name[:-5]} | {codegen.structure_for(scene.program)} | "
               f"{statistics.median(a):.3f} | {statistics.median(b):.3f} | {ratio:.2f} |",

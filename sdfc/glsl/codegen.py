@@ -394,7 +394,7 @@ def _helper_code(name: str) -> tuple[str, ...]:
 # "compact" (shaders/trace_compact.frag) inlines it once, in one loop whose
 # iterations are the phases, and draws 2-5x slower.  Mesa compiles every
 # inlined copy, so a scene whose functions are larger than COMPACT_SIZE once
-# inlined and unrolled (``scene_size``: 78 for the showcase, about 150 for
+# inlined and unrolled (``scene_size``: 78 for the showcase, 94 to 136 for
 # a noise displacement, 8,400 for a cubic Bezier, 18 a child of a smooth
 # union written out) gets the compact one: above it the loop structure took
 # more than twice as long to compile and no longer drew faster
