@@ -141,7 +141,7 @@ def everywhere(p: dict) -> bool:
 
 
 def noise_args_everywhere(p: dict, kids=()) -> tuple:
-    """The arguments of a noise row's lean helper: those of the fBm alone."""
+    """The arguments of a noise row's lean helper: the fBm's alone (amplitude to seed)."""
     return noise_args(p)[:6]
 
 
