@@ -107,8 +107,8 @@ LEAN = [
 def test_no_region_takes_the_lean_helper(name, node):
     folded, unfolded = programs(node)
     root, full = folded.lowered.root, unfolded.lowered.root
-    assert (root.lean, root.op, root.helper) == (True, full.op, f"{ops.get(full.op).glsl}"
-                                                                 "_everywhere")
+    assert (root.lean, root.op, root.helper) == (True, full.op,
+                                                 ops.get(full.op).glsl + "_everywhere")
     assert not full.lean and len(root.args) < len(full.args)
     assert_same_field(folded, unfolded)
     # The lean shader against the numpy reference of the scene tree (the full

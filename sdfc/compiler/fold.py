@@ -119,9 +119,11 @@ def fold(node: Node, kids: Sequence[LNode], low: LNode, held: bool = False,
             child = kids[index] if index is not None else None
         if child is not None and _same_bounds(low, child):
             return child
-        if spec.lean is not None and spec.lean.when(node.param_dict()):
-            return replace(low, args=spec.lean.prepare(node.param_dict(), kids), lean=True,
-                           digest=b"")
+        if spec.lean is not None:
+            params = node.param_dict()
+            if spec.lean.when(params):
+                return replace(low, args=spec.lean.prepare(params, kids), lean=True,
+                               digest=b"")
     if spec.flatten:
         return _flatten(node, low, held, live, shared, absorbed)
     return low

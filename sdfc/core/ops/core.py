@@ -51,11 +51,12 @@ pass over the SSA lines chains together:
 
 A node whose row has no rule makes ``analytic_gradient`` refuse the scene.
 
-A row may give a ``lean`` form: a cheaper helper (and numpy twin, with its own
-``prepare``) that computes exactly the row's field at the parameters its
-``when`` accepts, such as a displacement with no region (the region's weight is
-1 there).  Constant folding picks it (sdfc/compiler/fold.py), so a node whose
-numbers move keeps the full helper.
+A modifier or warp row with no gradient or local rule may give a ``lean``
+form: a cheaper helper (and numpy twin, with its own ``prepare``) that computes
+exactly the row's field at the parameters its ``when`` accepts, such as a
+displacement with no region (the region's weight is 1 there).  Constant folding
+picks it (sdfc/compiler/fold.py), so a node whose numbers move keeps the full
+helper.
 
 ``prepare`` turns a node's parameters (and what the compiler knows of its
 children) into the helper's numeric arguments; ``expand`` rewrites a node into
@@ -163,6 +164,11 @@ class Op:
     def __post_init__(self) -> None:
         assert self.category in CATEGORIES, self.category
         assert self.flatten in ("", "any", "first"), self.flatten
+        # linearize takes a lean helper for modifiers and warps; acceleration
+        # groups pack primitives and fields by row, and the gradient and local
+        # rules read the full helper's arguments.
+        assert self.lean is None or (self.category in ("modifier", "warp")
+                                     and self.gradient is None and self.local is None), self.name
         object.__setattr__(self, "param_index", {p.name: p for p in self.params})
 
     def shader_args(self, params: dict, kids: Sequence[Info] = ()) -> tuple:
