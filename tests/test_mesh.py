@@ -382,14 +382,21 @@ def test_save_formats_round_trip(tmp_path, gl_ready):
         if ext in ("ply", "glb"):
             assert len(np.unique(back.visual.vertex_colors[:, :3], axis=0)) > 3, ext
     assert sorted(p.name for p in tmp_path.iterdir()) == ["m.glb", "m.obj", "m.ply", "m.stl"]
-    # sdfc writes STL itself: trimesh's writer gives the same triangles and normals.
+    # sdfc writes STL itself: trimesh's writer gives the same triangles, and
+    # normals of the float64 triangles within a fraction of a degree of sdfc's,
+    # which are those of the float32 triangles stored (float64 arithmetic here).
     record = np.dtype([("normal", "<f4", 3), ("corners", "<f4", (3, 3)), ("attr", "<u2")])
     ours = (tmp_path / "m.stl").read_bytes()
     theirs = m.to_trimesh().export(file_type="stl")
     assert len(ours) == len(theirs) and ours[80:84] == theirs[80:84]
     a, b = np.frombuffer(ours[84:], record), np.frombuffer(theirs[84:], record)
     assert np.array_equal(a["corners"], b["corners"]) and not a["attr"].any()
-    assert np.allclose(a["normal"], b["normal"], atol=1e-6)
+    c = a["corners"].astype(np.float64)
+    cross = np.cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0])
+    stored = cross / np.linalg.norm(cross, axis=1, keepdims=True)
+    assert np.allclose(a["normal"], stored, atol=1e-4)
+    cosine = np.einsum("ij,ij->i", a["normal"].astype(np.float64), b["normal"])
+    assert cosine.min() > np.cos(np.radians(1.0))
 
 
 def test_cli_mesh_writes_what_the_api_makes(tmp_path, gl_ready):

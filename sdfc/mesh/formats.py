@@ -31,7 +31,9 @@ def _optional(module: str) -> Any:
                          "pip install 'sdfc[mesh]'") from None
 
 FORMATS = {".stl": "stl", ".obj": "obj", ".ply": "ply", ".glb": "glb"}
-STL_SPAN = 1 << 16  # triangles a part of a written STL (3.2 MB)
+# Triangles a part of a written STL (0.8 MB): a part's working arrays stay in
+# the cache (measured on 2 cores: 16k a part 20% faster than 64k, 4k 60% slower).
+STL_SPAN = 1 << 14
 COLOR_FORMATS = (".ply", ".glb", ".obj")
 
 
@@ -169,8 +171,8 @@ class Mesh:
 
     def _stl_parts(self) -> Iterator[np.ndarray]:
         """Binary STL in parts (uint8 arrays): an 80-byte header and the count,
-        then per span of at most STL_SPAN triangles their records, each the
-        unit normal, the three corners (float32) and a zero attribute word.
+        then per span of at most STL_SPAN triangles their records (see
+        ``_stl_records``).
         Written from the arrays directly: trimesh's writer first builds normals
         per vertex, which STL has no room for, and takes longer than the mesh
         itself.  The spans are made on the worker threads (``core.threads``),
@@ -180,10 +182,9 @@ class Mesh:
         head[:80] = np.frombuffer(b"sdfc binary STL".ljust(80, b" "), np.uint8)
         head[80:84] = np.frombuffer(np.uint32(count).tobytes(), np.uint8)
         yield head
-        vertices = np.ascontiguousarray(self.vertices, np.float64)
-        columns = (np.ascontiguousarray(vertices.T), vertices.astype(np.float32))
+        corners = np.ascontiguousarray(self.vertices, np.float32)
         faces = np.ascontiguousarray(self.faces, np.int64)
-        yield from threads.map_ahead(lambda span: _stl_records(columns, faces, *span),
+        yield from threads.map_ahead(lambda span: _stl_records(corners, faces, *span),
                                      threads.spans(count, most=STL_SPAN))
 
     def save(self, path: str | os.PathLike) -> None:
@@ -197,25 +198,21 @@ class Mesh:
             files.write_bytes(path, self.encode(fmt))
 
 
-def _stl_records(columns: tuple[np.ndarray, np.ndarray], faces: np.ndarray, a: int,
-                 b: int) -> np.ndarray:
-    """STL records of triangles a..b-1, (b - a, 50) uint8: the corners (float32)
-    and the unit normal of each triangle, computed per coordinate (1-D gathers
-    and arithmetic, numpy's fast paths) in float64, as trimesh does."""
-    xyz, corners32 = columns
-    f = np.ascontiguousarray(faces[a:b].T)
+def _stl_records(corners: np.ndarray, faces: np.ndarray, a: int, b: int) -> np.ndarray:
+    """STL records of triangles a..b-1, (b - a, 50) uint8: the unit normal, the
+    three corners (float32) and a zero attribute word.  The normal is that of
+    the triangle as the file stores it, from its float32 corners in float32
+    (a float64 one differs by under 1e-4), computed per coordinate on (3, m)
+    rows: numpy's fast paths are the long contiguous 1-D loops."""
     m = b - a
-    records = np.zeros((m, 50), np.uint8)  # fresh zero pages: the attribute words
-    records[:, 12:48] = corners32.take(faces[a:b].reshape(-1), axis=0).view(np.uint8).reshape(
-        m, 36)
-    # In place, in two (3, m) buffers and one (m,), reused: u, w, then n.
-    u, w = np.empty((2, 3, m))
-    tmp = np.empty(m)
-    for k in range(3):
-        p0 = xyz[k].take(f[0])
-        np.subtract(xyz[k].take(f[1]), p0, out=u[k])
-        np.subtract(xyz[k].take(f[2]), p0, out=w[k])
-    n = np.empty((3, m))
+    records = np.empty((m, 25), np.uint16)  # 2-byte words: the record's alignment
+    records[:, 24] = 0
+    p = corners.take(faces[a:b].reshape(-1), axis=0).reshape(m, 9)
+    records[:, 6:24] = p.view(np.uint16)
+    q = np.ascontiguousarray(p.T)  # rows x0, y0, z0, x1, ... z2
+    u, w = q[3:6] - q[0:3], q[6:9] - q[0:3]
+    n = np.empty((3, m), np.float32)
+    tmp = np.empty(m, np.float32)
     for k in range(3):  # n = u x w
         i, j = (k + 1) % 3, (k + 2) % 3
         np.multiply(u[i], w[j], out=n[k])
@@ -224,6 +221,7 @@ def _stl_records(columns: tuple[np.ndarray, np.ndarray], faces: np.ndarray, a: i
     norm += np.multiply(n[1], n[1], out=tmp)
     norm += np.multiply(n[2], n[2], out=tmp)
     np.sqrt(norm, out=norm)
-    np.divide(n, norm, out=n, where=norm > 0)
-    records[:, :12] = np.ascontiguousarray(n.T, np.float32).view(np.uint8)
-    return records
+    norm[norm == 0] = 1  # a degenerate triangle: the zero normal
+    n /= norm
+    records[:, :6] = np.ascontiguousarray(n.T).view(np.uint16)
+    return records.view(np.uint8)
