@@ -154,15 +154,16 @@ def _unsound(grid: Grid, origin: np.ndarray | None = None) -> UnsoundBound:
                         f"proved empty{near}: the bound is too small")
 
 
-def _missing_below(samples: Samples) -> np.ndarray:
-    """Per leaf, bit a set where the leaf below it along axis a is not active
-    (pruned, or past the grid)."""
+def _missing_below(samples: Samples, start: int, stop: int) -> np.ndarray:
+    """Per leaf of start..stop-1, bit a set where the leaf below it along axis a
+    is not active (pruned, or past the grid)."""
     keys, n = samples.keys, len(samples.keys)
-    out = np.zeros(n, np.uint8)
+    here = keys[start:stop]
+    out = np.zeros(len(here), np.uint8)
     for axis in range(3):
-        below = keys - samples.strides[axis]
+        below = here - samples.strides[axis]
         pos = np.searchsorted(keys, below).clip(0, max(n - 1, 0))
-        missing = (samples.leaves[:, axis] == 0) | (keys[pos] != below)
+        missing = (samples.leaves[start:stop, axis] == 0) | (keys[pos] != below)
         out |= missing.astype(np.uint8) << np.uint8(axis)
     return out
 
@@ -193,62 +194,69 @@ def marching_cubes(grid: Grid, samples: Samples, check: bool = True,
     corners by arithmetic on its leaf's and the upper neighbours' places in the
     table, without a search; triangles come leaf by leaf and cell by cell.
     Spans of leaves (at most ``batch``, at least one a worker thread) find
-    their crossings and then their triangles on the threads of
-    ``core.threads``; only the numbering between the two passes is in order.
+    their crossings, number and place their vertices, then make their
+    triangles, each pass on the threads of ``core.threads``; in order are
+    only the spans' counts, summed to where each span's vertices and
+    triangles start.
     ``check``: raise UnsoundBound where the surface runs into a leaf that
     pruning dropped."""
     n = len(samples.leaves)
     spans = threads.spans(n, most=batch)
-    missing_below = _missing_below(samples) if check else None
-    inside = (samples.values < 0).view(np.uint8)
+    inside = np.empty(samples.values.shape, np.uint8)
+    threads.each_span(lambda a, b: np.less(samples.values[a:b], 0, out=inside[a:b],
+                                           casting="unsafe"), len(inside))
+    # Per owned edge the surface crosses, its vertex's number among its span's
+    # (the rest unset); a span's first vertex number is added per leaf.
+    number = np.empty(n * _OWNED, np.int32)
     found: list[_Crossed] = []
     triangles = 0
-    ways = threads.threads()
-    for k in range(0, len(spans), ways):  # a span per thread at a time, up to the cap
-        here = list(threads.parallel_map(
-            lambda span: _crossings(grid, samples, inside, *span, missing_below),
-            spans[k:k + ways]))
-        found += here
-        triangles += sum(int(c.count.sum(dtype=np.int64)) for c in here)
+    for c in threads.map_ahead(lambda span: _crossings(grid, samples, inside, number, *span,
+                                                       check), spans):
+        found.append(c)
+        triangles += int(c.count.sum(dtype=np.int64))
         if triangles > MAX_TRIANGLES:
             raise TooLarge(f"the mesh has more than the cap of {MAX_TRIANGLES:,} triangles; "
                            "use coarser cells or smaller bounds")
-    # Vertex number of each owned edge the surface crosses (the rest unset).
-    number = np.empty(n * _OWNED, np.int32)
-    vertices = 0
-    for c in found:
-        number[c.edges] = np.arange(vertices, vertices + len(c.edges), dtype=np.int32)
-        vertices += len(c.edges)
-    faces = []
-    for (a, b), f in zip(spans, threads.parallel_map(
-            lambda c: _triangles(grid, samples, number, c, check), found), strict=True):
-        faces.append(f)
-        if progress:
-            progress(b - a)
-    if not vertices:
+    # Each span's vertices and triangles follow the earlier spans', so the
+    # threads write them in place.
+    first_vertex = np.cumsum([0] + [len(c.positions) for c in found])
+    first_face = np.cumsum([0] + [int(c.count.sum(dtype=np.int64)) for c in found])
+    if not first_vertex[-1]:
         return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
-    return (np.concatenate([c.positions for c in found]),
-            np.concatenate(faces, dtype=np.int64))
+    vertices = np.empty((first_vertex[-1], 3))
+    faces = np.empty((first_face[-1], 3), np.int64)
+    leaf_base = np.repeat(first_vertex[:-1].astype(np.int32), [b - a for a, b in spans])
+
+    def connect(k: int) -> int:
+        vertices[first_vertex[k]:first_vertex[k + 1]] = found[k].positions
+        faces[first_face[k]:first_face[k + 1]] = _triangles(grid, samples, number, leaf_base,
+                                                             found[k], check)
+        return k
+
+    for k in threads.parallel_map(connect, range(len(found))):
+        if progress:
+            progress(spans[k][1] - spans[k][0])
+    return vertices, faces
 
 
 @dataclass(frozen=True)
 class _Crossed:
     """The crossed cells of a span of leaves: their leaf, place and case, the
-    triangles of each; the owned edges the surface crosses (ids into the
-    numbering table, in numbering order) and the vertices on them."""
+    triangles of each; the vertices on the owned edges the surface crosses."""
 
     leaf: np.ndarray
     place: np.ndarray
     case: np.ndarray
     count: np.ndarray
-    edges: np.ndarray
     positions: np.ndarray
 
 
-def _crossings(grid: Grid, samples: Samples, inside: np.ndarray, start: int, stop: int,
-               missing_below: np.ndarray | None) -> _Crossed:
-    """The crossed cells of leaves start..stop-1 and the vertices they own;
-    ``inside``: the samples' signs (as uint8, shaped like ``samples.values``)."""
+def _crossings(grid: Grid, samples: Samples, inside: np.ndarray, number: np.ndarray,
+               start: int, stop: int, check: bool) -> _Crossed:
+    """The crossed cells of leaves start..stop-1 and the vertices they own,
+    numbered from 0 in ``number`` (at the owned edges' ids); ``inside``: the
+    samples' signs (as uint8, shaped like ``samples.values``);
+    ``check``: raise UnsoundBound where the surface crosses a leaf's lower face."""
     count_of, crossed_of, low_of, _ = _case_tables()
     leaves, owners = samples.leaves, samples.owners
     values = samples.values.reshape(-1)
@@ -261,15 +269,16 @@ def _crossings(grid: Grid, samples: Samples, inside: np.ndarray, start: int, sto
     # dropped (a pruned leaf has one sign at all its samples, its upper faces
     # included; crossing an upper face shows as a triangle with a vertex owned
     # by an inactive leaf, see _triangles).
-    if missing_below is not None and len(cell):
-        bad = low_of[(case.astype(np.int64) << _CELL_BITS) | place] & missing_below[leaf]
+    if check and len(cell):
+        missing_below = _missing_below(samples, start, stop)
+        bad = low_of[(case.astype(np.int64) << _CELL_BITS) | place] & missing_below[leaf - start]
         if bad.any():
             raise _unsound(grid, leaves[leaf[np.argmax(bad != 0)]])
     # 1-D gathers throughout (numpy's fast ones).
     owned = np.flatnonzero(crossed_of.take(case, axis=0))
     owner, axis = np.divmod(owned, 3)
     start_cell = cell.take(owner)
-    edge = start_cell * 3 + axis
+    number[start_cell * 3 + axis] = np.arange(len(owned), dtype=np.int32)
     at, spot = leaf.take(owner), place.take(owner)
     end = spot * 3 + axis
     far = owners.reshape(-1).take(at * 8 + _END_LEAF.take(end)) * _CELLS + _END_PLACE.take(end)
@@ -282,12 +291,13 @@ def _crossings(grid: Grid, samples: Samples, inside: np.ndarray, start: int, sto
     pos.reshape(-1)[np.arange(0, 3 * len(at), 3) + axis] += t
     pos *= grid.h
     pos += grid.lo
-    return _Crossed(leaf, place, case, count_of.take(case), edge, pos)
+    return _Crossed(leaf, place, case, count_of.take(case), pos)
 
 
-def _triangles(grid: Grid, samples: Samples, number: np.ndarray, c: _Crossed,
-               check: bool) -> np.ndarray:
-    """The triangles of crossed cells ``c``, as vertex numbers."""
+def _triangles(grid: Grid, samples: Samples, number: np.ndarray, leaf_base: np.ndarray,
+               c: _Crossed, check: bool) -> np.ndarray:
+    """The triangles of crossed cells ``c``, as vertex numbers: ``number`` within
+    the owning leaf's span plus ``leaf_base``, where that span's start."""
     _, _, _, corner_code = _case_tables()
     n = len(samples.leaves)
     first = np.cumsum(c.count, dtype=np.int64) - c.count
@@ -301,14 +311,18 @@ def _triangles(grid: Grid, samples: Samples, number: np.ndarray, c: _Crossed,
     leaf = np.repeat(c.leaf, c.count)
     owner = code >> 8
     owner += (leaf * 8).astype(np.int32)[:, None]
-    # Where the leaf's and its neighbours' owned edges start in ``number``.
+    # The leaves owning the corners' edges: where their owned edges start in
+    # ``number``, and their spans' first vertex numbers.
     at = samples.owners.reshape(-1).take(owner)
     if at.size and at.max() >= n:  # a vertex in a leaf pruning dropped
         bad = leaf[np.argmax((at >= n).any(axis=1))]
         raise _unsound(grid, samples.leaves[bad] if check else None)
+    base = leaf_base.take(at)
     at *= _OWNED
     at += code & 0xFF
-    return number.take(at)
+    vertex = number.take(at)
+    vertex += base
+    return vertex
 
 
 # Quad around an edge along axis a: the cells at these offsets (in the two other
