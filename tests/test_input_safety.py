@@ -9,6 +9,7 @@ import os
 import resource
 import subprocess
 import sys
+import time
 import warnings
 
 import pytest
@@ -304,6 +305,50 @@ def test_a_write_that_fails_midway_is_one_line_and_leaves_nothing(tmp_path, monk
     assert code == 2
     assert one_error_line(err) == f"sdfc: error: {out}: cannot write: No space left on device"
     assert not list(tmp_path.iterdir())
+
+
+def _descriptors_of(path) -> list[str]:
+    """This process's open descriptors on the file ``path`` named (or had)."""
+    out = []
+    for fd in os.listdir("/proc/self/fd"):
+        try:
+            link = os.readlink(f"/proc/self/fd/{fd}")
+        except OSError:
+            continue
+        if link.removesuffix(" (deleted)") == str(path):
+            out.append(link)
+    return out
+
+
+def test_a_replaced_output_is_let_go_of(tmp_path):
+    """A replaced file stays open across the rename (its blocks are freed on a
+    worker thread): the new bytes are in place at once, and the old file's
+    descriptor is closed soon after."""
+    out = tmp_path / "x.bin"
+    out.write_bytes(b"old" * 1000)
+    files.write_bytes(out, b"new")
+    assert out.read_bytes() == b"new"
+    deadline = time.monotonic() + 5
+    while _descriptors_of(out) and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert not _descriptors_of(out)
+
+
+def test_a_replace_that_fails_keeps_the_old_file_and_no_descriptor(tmp_path, monkeypatch):
+    out = tmp_path / "x.bin"
+    out.write_bytes(b"old")
+
+    def refused(src, dst):
+        raise OSError(errno.EXDEV, os.strerror(errno.EXDEV))
+
+    monkeypatch.setattr(files.os, "replace", refused)
+    with pytest.raises(UsageError, match="cannot write"):
+        files.write_bytes(out, b"new")
+    assert out.read_bytes() == b"old" and [p.name for p in tmp_path.iterdir()] == ["x.bin"]
+    deadline = time.monotonic() + 5
+    while _descriptors_of(out) and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert not _descriptors_of(out)
 
 
 def test_the_shadertoy_export_keeps_the_file_name_in_its_comment(tmp_path):
