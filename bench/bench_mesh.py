@@ -14,11 +14,11 @@ Rows, all in one run:
   each, after one warm-up run that also compiles sdfc's GL program; the
   triangle counts; and the Hausdorff distance between the two meshes' vertex
   sets (nearest vertex both ways, in cells: an upper bound of the distance
-  between the surfaces).  Each timed run starts after an untimed ``os.sync()``:
-  sdfc syncs its file to disk before it replaces the target, and on ext4 that
-  sync would otherwise also write out the file the other mesher had just left
-  in the page cache (measured: 18-22 ms alone, 31-37 ms after fogleman/sdf's
-  run).
+  between the surfaces).  A third row times sdfc with ``SDFC_SYNC=1`` (the
+  file synced to disk before it replaces the target, which neither side does
+  by default), in the same interleaved runs.  Each timed run starts after an
+  untimed ``os.sync()``, so that no run's writes wait for the file an earlier
+  run left in the page cache.
 - The showcase bounded to its objects (the ground plane cut to a base 0.05 thick)
   and the molecule, each in a fresh process (so the peak memory is its own): the
   seconds of ``Scene.mesh`` after the GL program is compiled, the compile itself,
@@ -85,20 +85,25 @@ def readme_rows(runs: int) -> list[dict]:
         step = _fogleman_step() if fogleman else None
         cells = None if step else 161  # 2^22 samples of a cube
 
-        def sdfc_run() -> tuple[float, sdfc.mesh.Mesh]:
+        def sdfc_run(sync: bool = False) -> tuple[float, sdfc.mesh.Mesh]:
             os.sync()  # untimed: no file of the other run's left to flush (see the top)
-            t0 = time.perf_counter()
-            m = scene.mesh(resolution=step, cells=cells)
-            m.save(os.path.join(tmp, "sdfc.stl"))
-            return time.perf_counter() - t0, m
+            os.environ["SDFC_SYNC"] = "1" if sync else "0"
+            try:
+                t0 = time.perf_counter()
+                m = scene.mesh(resolution=step, cells=cells)
+                m.save(os.path.join(tmp, "sdfc.stl"))
+                return time.perf_counter() - t0, m
+            finally:
+                os.environ.pop("SDFC_SYNC")
 
         sdfc_run()  # warm-up: compiles the GL program
         if fogleman:
             _fogleman_run(os.path.join(tmp, "fogleman.stl"))
-        times: dict[str, list[float]] = {"sdfc": [], "fogleman": []}
+        times: dict[str, list[float]] = {"sdfc": [], "synced": [], "fogleman": []}
         for _ in range(runs):  # interleaved
             dt, mesh = sdfc_run()
             times["sdfc"].append(dt)
+            times["synced"].append(sdfc_run(sync=True)[0])
             if fogleman:
                 dt, soup = _fogleman_run(os.path.join(tmp, "fogleman.stl"))
                 times["fogleman"].append(dt)
@@ -107,6 +112,9 @@ def readme_rows(runs: int) -> list[dict]:
                "seconds": statistics.median(times["sdfc"]), "triangles": len(mesh.faces),
                "saved": mesh.stats["saved"], "cells": mesh.stats["cells"]}
         rows.append(row)
+        rows.append({"case": "README example, 2^22 samples", "who": "sdfc (gl), SDFC_SYNC=1",
+                     "seconds": statistics.median(times["synced"]),
+                     "triangles": len(mesh.faces)})
         if fogleman:
             fog_vertices = np.unique(soup, axis=0)
             rows.append({"case": "README example, 2^22 samples", "who": "fogleman/sdf",
@@ -154,7 +162,7 @@ def table(rows: list[dict]) -> str:
              "| --- | --- | --- | ---: | ---: | ---: | ---: | ---: |"]
     for r in rows:
         grid = "x".join(map(str, r["cells"])) if "cells" in r else ""
-        t = f"{r['seconds']:.2f}"
+        t = f"{r['seconds']:.3f}" if r["seconds"] < 1 else f"{r['seconds']:.2f}"
         if "compile" in r:
             t += f" (+{r['compile']:.2f} compile)"
         lines.append(
@@ -191,9 +199,10 @@ def main(argv: list[str] | None = None) -> None:
     print()
     print(table(rows))
     if fogleman:
-        ratio = rows[1]["seconds"] / rows[0]["seconds"]
-        print(f"\nsdfc is {ratio:.1f}x faster than fogleman/sdf on its README example; "
-              f"triangles {rows[0]['triangles'] / rows[1]['triangles'] - 1:+.1%}")
+        fog = rows[2]
+        print(f"\nsdfc is {fog['seconds'] / rows[0]['seconds']:.1f}x faster than "
+              f"fogleman/sdf on its README example ({fog['seconds'] / rows[1]['seconds']:.1f}x "
+              f"with SDFC_SYNC=1); triangles {rows[0]['triangles'] / fog['triangles'] - 1:+.1%}")
 
 
 if __name__ == "__main__":

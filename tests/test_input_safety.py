@@ -7,6 +7,7 @@ import errno
 import json
 import os
 import resource
+import signal
 import subprocess
 import sys
 import time
@@ -293,17 +294,50 @@ def test_an_output_into_a_read_only_folder_is_refused(tmp_path):
         folder.chmod(0o755)
 
 
-def test_a_write_that_fails_midway_is_one_line_and_leaves_nothing(tmp_path, monkeypatch):
-    """A full disk (ENOSPC from the file system): simulated at fsync, the one call
-    a full file system fails on for sure."""
+def test_a_write_that_fails_midway_is_one_line_and_leaves_nothing(tmp_path):
+    """A write the kernel refuses halfway (past RLIMIT_FSIZE: EFBIG, as a full
+    disk's ENOSPC) is exit 2 naming the file, and nothing is left."""
+    def small_files():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # EFBIG instead of the signal
+        resource.setrlimit(resource.RLIMIT_FSIZE, (1000, 1000))
+
+    out = tmp_path / "x.frag"
+    proc = subprocess.run([sys.executable, "-m", "sdfc", "compile", str(SPHERE),
+                           "--no-validate", "-o", str(out)], capture_output=True, text=True,
+                          preexec_fn=small_files, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    assert one_error_line(proc.stderr) == f"sdfc: error: {out}: cannot write: File too large"
+    assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("sync", ["1", "0", ""])
+def test_sdfc_sync_syncs_outputs_before_they_replace_the_target(tmp_path, monkeypatch, sync):
+    """With SDFC_SYNC=1 an output is synced before the rename: a disk that
+    fails the sync (ENOSPC, simulated there) fails the command and leaves
+    nothing; by default nothing is synced, and the same command succeeds."""
     def full(fd):
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
     monkeypatch.setattr(files.os, "fsync", full)
+    monkeypatch.setenv("SDFC_SYNC", sync)
     out = tmp_path / "x.frag"
     code, _, err = invoke("compile", SPHERE, "--no-validate", "-o", out)
-    assert code == 2
-    assert one_error_line(err) == f"sdfc: error: {out}: cannot write: No space left on device"
+    if sync == "1":
+        assert code == 2
+        assert one_error_line(err) == f"sdfc: error: {out}: cannot write: No space left on device"
+        assert not list(tmp_path.iterdir())
+    else:
+        assert code == 0 and out.read_text().startswith("#version")
+
+
+@pytest.mark.parametrize("command", [("compile", "--no-validate", "-o", "x.frag"),
+                                     ("render", "--size", "16x16", "-o", "x.png")])
+def test_a_malformed_sdfc_sync_is_refused_before_writing(tmp_path, monkeypatch, command):
+    """By the file writer (compile) and by the batch runner before any job
+    (render, whose report would be written too)."""
+    monkeypatch.setenv("SDFC_SYNC", "yes")
+    code, _, err = invoke(command[0], SPHERE, *command[1:-1], tmp_path / command[-1])
+    assert code == 2 and one_error_line(err) == "sdfc: error: SDFC_SYNC must be 0 or 1, got 'yes'"
     assert not list(tmp_path.iterdir())
 
 

@@ -498,6 +498,7 @@ def run(plan: Plan, executor: Any = None, *, resume: bool = False,
         shard: str | None = None) -> Outcome:
     """Run every job of ``plan`` (see the module docstring); the report goes to
     ``report_path`` (default: the plan's), always, even when interrupted."""
+    files.sync_wanted()  # a malformed $SDFC_SYNC stops the batch before any job
     executor = executor or InProcess()
     report_path = report_path or plan.report
     started = datetime.now(UTC)

@@ -62,8 +62,10 @@ def write_bytes(path: str | os.PathLike, data: bytes) -> None:
 def write_parts(path: str | os.PathLike, parts: Iterable[bytes | memoryview]) -> None:
     """Atomically write the concatenation of ``parts`` to ``path``, each part
     written as it comes (so that a large output need not be held whole, and
-    its parts can be made while the earlier ones are written), synced to disk
-    before it replaces the target; failures as ``write_bytes``."""
+    its parts can be made while the earlier ones are written); with
+    $SDFC_SYNC=1 synced to disk before it replaces the target (see
+    ``sync_wanted``); failures as ``write_bytes``."""
+    sync = sync_wanted()
     check_output(path)
     target = Path(path)
     folder = target.parent if str(target.parent) else Path(".")
@@ -78,7 +80,8 @@ def write_parts(path: str | os.PathLike, parts: Iterable[bytes | memoryview]) ->
             for part in parts:
                 fh.write(part)
             fh.flush()
-            os.fsync(fh.fileno())
+            if sync:
+                os.fsync(fh.fileno())
         old = _open_replaced(target)
         try:
             os.replace(tmp, target)
@@ -92,6 +95,18 @@ def write_parts(path: str | os.PathLike, parts: Iterable[bytes | memoryview]) ->
         if isinstance(exc, OSError):
             raise UsageError(f"{one_line(path)}: cannot write: {exc.strerror or exc}") from None
         raise
+
+
+def sync_wanted() -> bool:
+    """Whether outputs are synced to disk before they replace their targets:
+    $SDFC_SYNC, 1 or 0 (the default).  The rename alone already keeps readers
+    and killed processes from half-written files; a sync also keeps a power
+    cut from losing a file already in place, at the disk's speed (a 14.5 MB
+    mesh: 16-27 ms here, a quarter of making it)."""
+    raw = os.environ.get("SDFC_SYNC", "").strip()
+    if raw not in ("", "0", "1"):
+        raise UsageError(f"SDFC_SYNC must be 0 or 1, got {one_line(raw)!r}")
+    return raw == "1"
 
 
 def _open_replaced(target: Path) -> int | None:
