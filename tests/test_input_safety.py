@@ -368,6 +368,19 @@ def test_a_replaced_output_is_let_go_of(tmp_path):
     assert not _descriptors_of(out)
 
 
+def test_an_output_replaced_while_the_interpreter_exits_is_written(tmp_path):
+    """At exit the worker threads take no new work: the replaced file is closed
+    in the writing thread, and the write succeeds."""
+    out = tmp_path / "x.bin"
+    out.write_bytes(b"old")
+    code = ("import atexit, sys; from sdfc.core import files, threads; threads.pool(); "
+            "atexit.register(files.write_bytes, sys.argv[1], b'new')")
+    proc = subprocess.run([sys.executable, "-c", code, str(out)], capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 0 and not proc.stderr, proc.stderr
+    assert out.read_bytes() == b"new"
+
+
 def test_a_replace_that_fails_keeps_the_old_file_and_no_descriptor(tmp_path, monkeypatch):
     out = tmp_path / "x.bin"
     out.write_bytes(b"old")

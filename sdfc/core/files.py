@@ -121,18 +121,19 @@ def _open_replaced(target: Path) -> int | None:
 
 
 def _close_later(fd: int | None) -> None:
-    """Close ``fd`` on a worker thread (here without one, or where
-    $SDFC_NUMPY_THREADS is malformed: that is told where threads do work)."""
+    """Close ``fd`` on a worker thread, or here: without one, where
+    $SDFC_NUMPY_THREADS is malformed (that is told where threads do work), or
+    once the interpreter is shutting down (no new work for threads then)."""
     if fd is None:
         return
     try:
         workers = threads.pool()
-    except UsageError:
-        workers = None
-    if workers is None:
-        os.close(fd)
-    else:
-        workers.submit(os.close, fd)
+        if workers is not None:
+            workers.submit(os.close, fd)
+            return
+    except (UsageError, RuntimeError):
+        pass
+    os.close(fd)
 
 
 def write_text(path: str | os.PathLike, text: str) -> None:
