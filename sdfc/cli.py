@@ -277,7 +277,7 @@ def _render_one(scene: str, output: str | None, wh: tuple[int, int] | None, back
         img = sc.render(w, h, backend="numpy")
     files.write_bytes(out, outputs.png(img["color"]))
     if not quiet:
-        click.echo(f"wrote {out} ({w}x{h}, {time.perf_counter() - start:.2f} s, "
+        click.echo(f"wrote {one_line(out)} ({w}x{h}, {time.perf_counter() - start:.2f} s, "
                    f"{img['hit'].mean() * 100:.1f}% hit, "
                    f"{img['steps'].mean():.1f} steps/pixel)")
 
@@ -450,7 +450,7 @@ def mesh_cmd(scene: str, output: str, resolution: str | None, cells: str | None,
     if not quiet:
         st = result.stats
         nx, ny, nz = st["cells"]
-        click.echo(f"wrote {output} ({len(result.vertices):,} vertices, "
+        click.echo(f"wrote {one_line(output)} ({len(result.vertices):,} vertices, "
                    f"{len(result.faces):,} triangles, {nx}x{ny}x{nz} cells of "
                    f"{st['cell_size']:.4g}, {st['seconds']:.2f} s; pruning saved "
                    f"{st['saved'] * 100:.1f}% of {st['dense_evaluations']:,} evaluations)")

@@ -169,6 +169,16 @@ def test_a_file_name_holding_a_newline_gives_one_line(tmp_path):
     assert "bad\\nname.json: /scene/radius" in one_error_line(err)
 
 
+@pytest.mark.parametrize("command", [("render", "--size", "16x16", "--backend", "numpy"),
+                                     ("mesh", "--cells", "8")])
+def test_an_output_name_holding_a_newline_gives_a_one_line_summary(tmp_path, command,
+                                                                    gl_ready):
+    out = tmp_path / ("x\ny.png" if command[0] == "render" else "x\ny.stl")
+    code, text, _ = invoke(command[0], SPHERE, *command[1:], "-o", out)
+    assert code == 0 and out.exists()
+    assert text.count("\n") == 1 and text.startswith(f"wrote {tmp_path}/x\\ny.")
+
+
 @pytest.mark.parametrize("name", ["a\n", "a\nb", "\na", "a\r", "b\u2028"])
 def test_definition_names_are_matched_whole(tmp_path, name):
     data = {"scene": {"ref": name}, "defs": {name: {"op": "sphere", "radius": 1}}}
