@@ -17,6 +17,9 @@ from sdfc.scene import Animation
 CELLS = 48
 
 
+STL_RECORD = np.dtype([("normal", "<f4", 3), ("corners", "<f4", (3, 3)), ("attr", "<u2")])
+
+
 def _load(path):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -385,7 +388,7 @@ def test_save_formats_round_trip(tmp_path, gl_ready):
     # sdfc writes STL itself: trimesh's writer gives the same triangles, and
     # normals of the float64 triangles within a fraction of a degree of sdfc's,
     # which are those of the float32 triangles stored (float64 arithmetic here).
-    record = np.dtype([("normal", "<f4", 3), ("corners", "<f4", (3, 3)), ("attr", "<u2")])
+    record = STL_RECORD
     ours = (tmp_path / "m.stl").read_bytes()
     theirs = m.to_trimesh().export(file_type="stl")
     assert len(ours) == len(theirs) and ours[80:84] == theirs[80:84]
@@ -397,6 +400,23 @@ def test_save_formats_round_trip(tmp_path, gl_ready):
     assert np.allclose(a["normal"], stored, atol=1e-4)
     cosine = np.einsum("ij,ij->i", a["normal"].astype(np.float64), b["normal"])
     assert cosine.min() > np.cos(np.radians(1.0))
+
+
+@pytest.mark.parametrize("radius", [1e18, 1e-18, 1.0])
+def test_stl_normals_hold_at_the_magnitude_limits(tmp_path, gl_ready, radius):
+    """Spheres at the scene magnitude limits: float32 squares of their normals
+    overflow (1e18) or underflow (1e-18); the written normals are still the unit
+    normals of the stored triangles (float64 here), without a warning."""
+    m = sdfc.Scene(sdfc.sphere(radius=radius)).mesh(cells=8)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        m.save(tmp_path / "m.stl")
+    rec = np.frombuffer((tmp_path / "m.stl").read_bytes()[84:], STL_RECORD)
+    c = rec["corners"].astype(np.float64)
+    cross = np.cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0])
+    assert len(rec) == len(m.faces) > 100
+    assert np.allclose(rec["normal"], cross / np.linalg.norm(cross, axis=1, keepdims=True),
+                       atol=1e-5)
 
 
 def test_cli_mesh_writes_what_the_api_makes(tmp_path, gl_ready):

@@ -201,27 +201,46 @@ class Mesh:
 def _stl_records(corners: np.ndarray, faces: np.ndarray, a: int, b: int) -> np.ndarray:
     """STL records of triangles a..b-1, (b - a, 50) uint8: the unit normal, the
     three corners (float32) and a zero attribute word.  The normal is that of
-    the triangle as the file stores it, from its float32 corners in float32
-    (a float64 one differs by under 1e-4), computed per coordinate on (3, m)
-    rows: numpy's fast paths are the long contiguous 1-D loops."""
+    the triangle as the file stores it, from its float32 corners, computed in
+    float32 (a float64 one differs by under 1e-4) but for the triangles whose
+    squared normal leaves float32's normal range (edges under about 1e-9 or
+    over 1e9: scenes near the magnitude limits), which take float64."""
     m = b - a
     records = np.empty((m, 25), np.uint16)  # 2-byte words: the record's alignment
     records[:, 24] = 0
     p = corners.take(faces[a:b].reshape(-1), axis=0).reshape(m, 9)
     records[:, 6:24] = p.view(np.uint16)
     q = np.ascontiguousarray(p.T)  # rows x0, y0, z0, x1, ... z2
+    with np.errstate(over="ignore", under="ignore", invalid="ignore"):
+        n, square = _cross(q)
+        odd = np.flatnonzero(~((square > 1e-36) & (square < 1e36)))
+        _normalize(n, square)
+        if len(odd):
+            n[:, odd] = _normalize(*_cross(q[:, odd].astype(np.float64)))
+    records[:, :6] = np.ascontiguousarray(n.T).view(np.uint16)
+    return records.view(np.uint8)
+
+
+def _cross(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For triangles as (9, m) rows x0, y0, z0, x1, ... z2: n = (p1 - p0) x
+    (p2 - p0), (3, m), and its squared length, in q's type; computed per
+    coordinate on whole rows (numpy's fast paths are long contiguous loops)."""
     u, w = q[3:6] - q[0:3], q[6:9] - q[0:3]
-    n = np.empty((3, m), np.float32)
-    tmp = np.empty(m, np.float32)
-    for k in range(3):  # n = u x w
+    n = np.empty_like(u)
+    tmp = np.empty_like(u[0])
+    for k in range(3):
         i, j = (k + 1) % 3, (k + 2) % 3
         np.multiply(u[i], w[j], out=n[k])
         n[k] -= np.multiply(u[j], w[i], out=tmp)
-    norm = np.multiply(n[0], n[0], out=u[0])
-    norm += np.multiply(n[1], n[1], out=tmp)
-    norm += np.multiply(n[2], n[2], out=tmp)
-    np.sqrt(norm, out=norm)
-    norm[norm == 0] = 1  # a degenerate triangle: the zero normal
+    square = np.multiply(n[0], n[0], out=u[0])
+    square += np.multiply(n[1], n[1], out=tmp)
+    square += np.multiply(n[2], n[2], out=tmp)
+    return n, square
+
+
+def _normalize(n: np.ndarray, square: np.ndarray) -> np.ndarray:
+    """n / |n| in place (0 where n is 0), given the squared lengths (reused)."""
+    norm = np.sqrt(square, out=square)
+    norm[norm == 0] = 1
     n /= norm
-    records[:, :6] = np.ascontiguousarray(n.T).view(np.uint16)
-    return records.view(np.uint8)
+    return n
