@@ -194,9 +194,10 @@ def marching_cubes(grid: Grid, samples: Samples, check: bool = True,
     corners by arithmetic on its leaf's and the upper neighbours' places in the
     table, without a search; triangles come leaf by leaf and cell by cell.
     Spans of leaves (at most ``batch``, at least one a worker thread) find
-    their crossings, number and place their vertices, then make their
-    triangles, each pass on the threads of ``core.threads``; in order are
-    only the spans' counts, summed to where each span's vertices and
+    their crossings and number their vertices from 0, then place their
+    vertices and make their triangles (adding the span's first vertex number
+    to their corners'), each pass on the threads of ``core.threads``; in order
+    are only the spans' counts, summed to where each span's vertices and
     triangles start.
     ``check``: raise UnsoundBound where the surface runs into a leaf that
     pruning dropped."""
