@@ -447,6 +447,9 @@ def mesh_cmd(scene: str, output: str, resolution: str | None, cells: str | None,
     if bar:
         bar.close()
     result.save(output)
+    if not len(result.faces):
+        click.echo("sdfc: warning: the mesh is empty: no sample of the grid lies inside the "
+                   "surface (finer cells, or bounds that reach the shape?)", err=True)
     if not quiet:
         st = result.stats
         nx, ny, nz = st["cells"]
@@ -532,7 +535,7 @@ def compile_cmd(scene: str, output: str | None, target: str, inline: bool, verte
         click.echo("sdfc: warning: the shader reads its grids from the texture sdc_table; "
                    "write it with --table FILE, or use --accel inline", err=True)
     if anim.animated and not vertex and target != "html":
-        click.echo(f"sdfc: warning: {scene} is animated; the {target} export shows it at "
+        click.echo(f"sdfc: warning: {one_line(scene)} is animated; the {target} export shows it at "
                    "t = 0 (the html export plays it)", err=True)
     if vertex:
         source = glsl.vertex(target)

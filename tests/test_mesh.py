@@ -458,6 +458,20 @@ def test_cli_mesh_unknown_extension(tmp_path):
     assert not list(tmp_path.iterdir())
 
 
+@pytest.mark.parametrize("args", [["--cells", "1"], ["--bounds=3,3,3,4,4,4"]])
+def test_cli_an_empty_mesh_is_written_with_a_warning(tmp_path, args):
+    """A grid too coarse to hold a sample inside the unit sphere, or bounds away
+    from it: the empty mesh is written (exit 0), and stderr says why it is empty."""
+    out = tmp_path / "out.stl"
+    res = run_cli("mesh", ROOT / "scenes" / "sphere.json", "-o", out, "-q", *args)
+    assert res.returncode == 0, res.stderr
+    assert res.stderr.strip() == ("sdfc: warning: the mesh is empty: no sample of the grid "
+                                  "lies inside the surface (finer cells, or bounds that reach "
+                                  "the shape?)")
+    data = out.read_bytes()
+    assert len(data) == 84 and data[80:84] == bytes(4)
+
+
 def test_unbounded_scene_meshes_within_given_bounds(gl_ready):
     sc = _load(ROOT / "scenes" / "plane.json")
     m = sc.mesh(cells=16, bounds=(-1, -2, -1, 1, 0.5, 1))
