@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import warnings
 
 import numpy as np
@@ -470,6 +471,24 @@ def test_cli_an_empty_mesh_is_written_with_a_warning(tmp_path, args):
                                   "the shape?)")
     data = out.read_bytes()
     assert len(data) == 84 and data[80:84] == bytes(4)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"cells": True}, "cells must be a whole number"),
+    ({"cells": 2.0}, "cells must be a whole number"),
+    ({"resolution": True}, "resolution must be a positive cell size"),
+    ({"resolution": float("inf")}, "resolution must be a positive cell size"),
+    ({"bounds": "abc"}, "bounds: expected six numbers x0,y0,z0,x1,y1,z1, got 'abc'"),
+    ({"bounds": [[0, 0, 0], [1, 1]]}, "bounds: expected six numbers"),
+    ({"bounds": (0, 0, 0, 1, 1, float("nan"))}, "bounds must be finite"),
+    ({"method": "voxels"}, "unknown mesh method 'voxels'"),
+    ({"lipschitz": 0}, "Lipschitz bound must be a positive number"),
+])
+def test_api_mesh_bad_arguments_are_usage_errors(kwargs, message):
+    from sdfc.core.errors import UsageError
+
+    with pytest.raises(UsageError, match=re.escape(message)):
+        sdfc.Scene(sdfc.sphere(1.0)).mesh(**kwargs)
 
 
 def test_unbounded_scene_meshes_within_given_bounds(gl_ready):

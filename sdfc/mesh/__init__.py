@@ -13,7 +13,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from ..core.errors import UsageError
+from ..core.errors import UsageError, one_line
 from ..core.ir import Program
 from ..core.nodes import Node
 from ..cpu import reference
@@ -80,7 +80,11 @@ def plan(scene: Scene, resolution: float | None = None, cells: int | None = None
             raise UsageError("the scene is unbounded (a plane, an infinite repeat...): give "
                              "the box to mesh as bounds x0,y0,z0,x1,y1,z1")
         return make_grid((lo, hi), resolution, cells, pad=True)
-    box = np.asarray(bounds, dtype=np.float64).ravel()
+    try:
+        box = np.asarray(bounds, dtype=np.float64).ravel()
+    except (TypeError, ValueError):
+        raise UsageError(f"bounds: expected six numbers x0,y0,z0,x1,y1,z1, got "
+                         f"{one_line(repr(bounds))}") from None
     if box.shape != (6,):
         raise UsageError(f"bounds: expected six numbers x0,y0,z0,x1,y1,z1, got {len(box)}")
     return make_grid((box[:3], box[3:]), resolution, cells)

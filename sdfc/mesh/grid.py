@@ -99,13 +99,15 @@ def make_grid(bounds: tuple[np.ndarray, np.ndarray], resolution: float | None = 
     extent = hi - lo
     if resolution is None:
         cells = 256 if cells is None else cells
-        if not (isinstance(cells, (int, np.integer)) and 1 <= cells <= MAX_SIDE):
+        if not (isinstance(cells, (int, np.integer)) and not isinstance(cells, bool)
+                and 1 <= cells <= MAX_SIDE):
             raise UsageError(f"cells must be a whole number from 1 to {MAX_SIDE} (the cap on "
                              f"a side), got {cells!r}")
         # Two cells of padding on each side are part of the count.
         h = float(extent.max()) / (cells - 4 if pad and cells > 8 else cells)
     else:
-        if not (isinstance(resolution, (int, float)) and math.isfinite(resolution)
+        if not (isinstance(resolution, (int, float, np.integer, np.floating))
+                and not isinstance(resolution, bool) and math.isfinite(resolution)
                 and resolution > 0):
             raise UsageError(f"resolution must be a positive cell size, got {resolution!r}")
         h = float(resolution)
