@@ -434,6 +434,7 @@ def mesh_cmd(scene: str, output: str, resolution: str | None, cells: str | None,
         message = str(exc).replace("as bounds x0", "as --bounds x0")
         raise UsageError(f"{one_line(scene)}: {message}") from None
     files.check_output(output)
+    files.sweep(Path(output).parent)  # a killed mesh's leftovers
     bar = None
     if not quiet and sys.stderr.isatty() and grid.dense_evaluations > 2_000_000:
         bar = tqdm(unit="block", desc="mesh", leave=False)
@@ -553,6 +554,9 @@ def compile_cmd(scene: str, output: str | None, target: str, inline: bool, verte
         else:
             for stage, text in checks:
                 validate.validate(text, stage)
+    for path in (table, output):
+        if path:
+            files.sweep(Path(path).parent)  # a killed compile's leftovers
     if table:
         files.write_bytes(table, sc.program.table.astype("<f4").tobytes())
     if output:

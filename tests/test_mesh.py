@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import re
 import warnings
 
@@ -489,6 +490,29 @@ def test_api_mesh_bad_arguments_are_usage_errors(kwargs, message):
 
     with pytest.raises(UsageError, match=re.escape(message)):
         sdfc.Scene(sdfc.sphere(1.0)).mesh(**kwargs)
+
+
+@pytest.mark.parametrize("command", ["mesh", "compile"])
+def test_cli_single_outputs_remove_what_killed_writers_left(tmp_path, command):
+    """A writer killed in the middle of its file leaves it under its temporary
+    name; the next mesh or compile into that folder removes it, and keeps a
+    live writer's."""
+    import subprocess
+    import sys
+
+    from sdfc.core import files
+
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True).stdout.strip()
+    leftover = tmp_path / f".out.stl.sdfc-{dead}@{files._HOST}.abc123.tmp"
+    leftover.write_bytes(b"half a mesh")
+    live = tmp_path / f".other.stl.sdfc-{os.getpid()}@{files._HOST}.def456.tmp"
+    live.write_bytes(b"being written")
+    out = tmp_path / ("out.stl" if command == "mesh" else "out.frag")
+    args = ["--cells", "16", "-q"] if command == "mesh" else ["--no-validate"]
+    res = run_cli(command, ROOT / "scenes" / "sphere.json", "-o", out, *args)
+    assert res.returncode == 0, res.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([out.name, live.name])
 
 
 def test_unbounded_scene_meshes_within_given_bounds(gl_ready):

@@ -508,7 +508,8 @@ def run(plan: Plan, executor: Any = None, *, resume: bool = False,
     results: dict[int, dict] = {}
     folders = sorted({str(Path(p).parent) for j in jobs for _, p in j.outputs}
                      | {str(Path(s.output).parent) for s in plan.sequences})
-    _sweep(folders)
+    for folder in folders:
+        files.sweep(folder)
     todo = []
     for job in jobs:
         if resume and job.outputs and all(outputs.is_complete(p) for _, p in job.outputs):
@@ -549,7 +550,8 @@ def run(plan: Plan, executor: Any = None, *, resume: bool = False,
     finally:
         _restore_sigterm(previous)
         progress.close()
-        _sweep(folders)
+        for folder in folders:
+            files.sweep(folder)
     if interrupted is not None or fatal is not None or crashed is not None:
         _salvage(jobs, results, wall_start)
     rows = []
@@ -664,16 +666,6 @@ def _assemble(seq: Sequence, results: dict[int, dict], resume: bool,
     if row["error"]:
         progress.warn(f"{seq.output}: failed: {row['error']}")
     return row
-
-
-def _sweep(folders: list[str]) -> None:
-    """Remove what killed writers of this host left in the output folders."""
-    for folder in folders:
-        for path in files.stale_temporaries(folder):
-            try:
-                path.unlink()
-            except FileNotFoundError:
-                pass
 
 
 def _raise_interrupted(signum: int, frame: Any) -> None:

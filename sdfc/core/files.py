@@ -156,6 +156,16 @@ def stale_temporaries(folder: str | os.PathLike) -> list[Path]:
     return sorted(out)
 
 
+def sweep(folder: str | os.PathLike) -> None:
+    """Remove what killed writers of this host left in ``folder`` (see
+    ``stale_temporaries``)."""
+    for path in stale_temporaries(folder):
+        try:
+            path.unlink()
+        except FileNotFoundError:  # another sweeper was first
+            pass
+
+
 def _alive(pid: int) -> bool:
     if pid == os.getpid():
         return True
