@@ -2,8 +2,8 @@
 
 Exit codes: 0 success, 1 a check found differences, 2 bad input or usage,
 3 no usable GL context, 4 a generated shader was rejected (a bug in sdfc),
-5 some jobs of a batch failed (the others completed), 128 + N a batch stopped
-by signal N.
+5 some jobs of a batch failed (the others completed), 128 + N stopped by
+signal N (SIGINT, SIGTERM).
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ import json
 import re
 import signal
 import sys
+import threading
 import time
 import warnings
 from pathlib import Path
@@ -30,11 +31,13 @@ from .core import files, outputs
 from .core.errors import (
     BatchError,
     GLContextError,
+    Interrupted,
     SdfcError,
     ShaderError,
     TracerWarning,
     UsageError,
     one_line,
+    raise_interrupted,
 )
 from .core.outputs import AOV_DOC, AOV_GROUPS, expand_aovs
 from .frontend import optable
@@ -63,13 +66,24 @@ def _fail(exc: SdfcError) -> None:
 
 
 class _Group(click.Group):
-    """Turns sdfc's exceptions into one clear line and the documented exit code."""
+    """Turns sdfc's exceptions into one clear line and the documented exit code,
+    and SIGINT (Ctrl-C) or SIGTERM into a stop that removes the file being
+    written and exits with 128 + the signal."""
 
     def invoke(self, ctx: click.Context):
+        main_thread = threading.current_thread() is threading.main_thread()
+        previous = signal.signal(signal.SIGTERM, raise_interrupted) if main_thread else None
         try:
             return super().invoke(ctx)
         except SdfcError as exc:
             _fail(exc)
+        except KeyboardInterrupt as exc:
+            signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT.value
+            click.echo(f"\nsdfc: interrupted ({signal.Signals(signum).name})", err=True)
+            sys.exit(128 + signum)
+        finally:
+            if previous is not None:
+                signal.signal(signal.SIGTERM, previous)
 
 
 def _size(value: str | None) -> tuple[int, int] | None:
@@ -124,7 +138,7 @@ def main() -> None:
 
     Exit codes: 0 success, 1 a check found differences, 2 bad input or usage,
     3 no usable GL context, 4 a generated shader was rejected (please report),
-    5 some jobs of a batch failed.
+    5 some jobs of a batch failed, 128 + N stopped by signal N (Ctrl-C: 130).
     """
 
 

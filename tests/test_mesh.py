@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import re
+import signal
 import warnings
 
 import numpy as np
@@ -513,6 +514,31 @@ def test_cli_single_outputs_remove_what_killed_writers_left(tmp_path, command):
     res = run_cli(command, ROOT / "scenes" / "sphere.json", "-o", out, *args)
     assert res.returncode == 0, res.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted([out.name, live.name])
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_cli_mesh_stopped_while_writing_exits_128_plus_n_and_leaves_nothing(tmp_path,
+                                                                           signum):
+    """Ctrl-C or SIGTERM while the STL is being written: one line, exit 128 + N,
+    the temporary file removed and no output."""
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "out.stl"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "sdfc", "mesh", str(ROOT / "scenes" / "difference.json"),
+         "-o", str(out), "--cells", "512", "-q"], stderr=subprocess.PIPE, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    deadline = time.monotonic() + 120
+    while not any(p.suffix == ".tmp" for p in tmp_path.iterdir()):
+        assert proc.poll() is None and time.monotonic() < deadline, "no temporary file"
+        time.sleep(0.002)
+    proc.send_signal(signum)
+    err = proc.communicate(timeout=120)[1]
+    assert proc.returncode == 128 + signum, err
+    assert err.strip().splitlines() == [f"sdfc: interrupted ({signal.Signals(signum).name})"]
+    assert not list(tmp_path.iterdir())
 
 
 def test_unbounded_scene_meshes_within_given_bounds(gl_ready):

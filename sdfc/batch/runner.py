@@ -50,7 +50,15 @@ import numpy as np
 from tqdm import tqdm
 
 from ..core import files, outputs
-from ..core.errors import BatchError, GLContextError, SdfcError, UsageError, one_line
+from ..core.errors import (
+    BatchError,
+    GLContextError,
+    Interrupted,
+    SdfcError,
+    UsageError,
+    one_line,
+    raise_interrupted,
+)
 from ..gl import runner as gl
 from ..scene import Animation
 from .manifest import Job, Plan, Sequence, check_report
@@ -465,14 +473,6 @@ class Progress:
 
 
 # ------------------------------------------------------------------ the batch
-class Interrupted(KeyboardInterrupt):
-    """SIGTERM (or SIGINT) arrived: stop, clean up, report."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(signal.Signals(signum).name)
-        self.signum = signum
-
-
 @dataclass
 class Outcome:
     """What a batch did: the report (as written), and how it ended."""
@@ -668,15 +668,10 @@ def _assemble(seq: Sequence, results: dict[int, dict], resume: bool,
     return row
 
 
-def _raise_interrupted(signum: int, frame: Any) -> None:
-    signal.signal(signum, signal.SIG_IGN)  # once: let the clean-up and the report finish
-    raise Interrupted(signum)
-
-
 def _catch_sigterm() -> Any:
     if threading.current_thread() is not threading.main_thread():
         return None
-    return signal.signal(signal.SIGTERM, _raise_interrupted)
+    return signal.signal(signal.SIGTERM, raise_interrupted)
 
 
 def _restore_sigterm(previous: Any) -> None:

@@ -7,12 +7,29 @@ raises decides what the user sees, in one place.
 from __future__ import annotations
 
 import re
+import signal
+from typing import Any
 
 
 class SdfcError(Exception):
     """Base class of every error sdfc raises on purpose."""
 
     exit_code = 2
+
+
+class Interrupted(KeyboardInterrupt):
+    """SIGTERM (or SIGINT) arrived: stop, clean up; the CLI exits with 128 + signum."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def raise_interrupted(signum: int, frame: Any) -> None:
+    """A signal handler: raise Interrupted, once (further ``signum`` are
+    ignored, so that the clean-up and the report finish)."""
+    signal.signal(signum, signal.SIG_IGN)
+    raise Interrupted(signum)
 
 
 class SceneError(SdfcError, ValueError):
