@@ -151,6 +151,24 @@ def test_sparse_equals_dense(name, gl_ready):
     assert np.array_equal(sparse.vertices, dense.vertices)
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_sparse_equals_dense_on_random_trees(seed, gl_ready):
+    """Random trees of every operation (tests/conftest.py): a Lipschitz bound
+    that some operation gets wrong shows as a pruned mesh that differs from
+    the dense one, or as UnsoundBound."""
+    from conftest import random_tree
+
+    rng = np.random.default_rng(seed)
+    for _ in range(3):
+        sc = sdfc.Scene(random_tree(rng, 3))
+        box = (-2.5, -2.5, -2.5, 2.5, 2.5, 2.5)
+        sparse = sc.mesh(cells=20, bounds=box)
+        dense = sc.mesh(cells=20, bounds=box, prune=False)
+        assert np.array_equal(sparse.faces, dense.faces)
+        assert np.array_equal(sparse.vertices, dense.vertices)
+        assert sparse.check()["manifold"]
+
+
 def test_dual_contouring_is_the_same_sparse_or_dense(gl_ready):
     sc = _load(ROOT / "scenes" / "difference.json")
     a = sc.mesh(cells=32, method="dual-contouring")
