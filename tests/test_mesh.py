@@ -538,25 +538,33 @@ def test_cli_single_outputs_remove_what_killed_writers_left(tmp_path, command):
 def test_cli_mesh_stopped_while_writing_exits_128_plus_n_and_leaves_nothing(tmp_path,
                                                                            signum):
     """Ctrl-C or SIGTERM while the STL is being written: one line, exit 128 + N,
-    the temporary file removed and no output."""
+    the temporary file removed and no output.  (A signal that came too late,
+    on a loaded machine, is tried again.)"""
     import subprocess
     import sys
     import time
 
     out = tmp_path / "out.stl"
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "sdfc", "mesh", str(ROOT / "scenes" / "difference.json"),
-         "-o", str(out), "--cells", "512", "-q"], stderr=subprocess.PIPE, text=True,
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    deadline = time.monotonic() + 120
-    while not any(p.suffix == ".tmp" for p in tmp_path.iterdir()):
-        assert proc.poll() is None and time.monotonic() < deadline, "no temporary file"
-        time.sleep(0.002)
-    proc.send_signal(signum)
-    err = proc.communicate(timeout=120)[1]
-    assert proc.returncode == 128 + signum, err
-    assert err.strip().splitlines() == [f"sdfc: interrupted ({signal.Signals(signum).name})"]
-    assert not list(tmp_path.iterdir())
+    for _ in range(3):
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "sdfc", "mesh", str(ROOT / "scenes" / "difference.json"),
+             "-o", str(out), "--cells", "512", "-q"], stderr=subprocess.PIPE, text=True,
+            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+        deadline = time.monotonic() + 120
+        while not any(p.suffix == ".tmp" for p in tmp_path.iterdir()):
+            assert proc.poll() is None and time.monotonic() < deadline, "no temporary file"
+            time.sleep(0.002)
+        proc.send_signal(signum)
+        err = proc.communicate(timeout=120)[1]
+        if proc.returncode == 0:  # the file was done first
+            out.unlink()
+            continue
+        assert proc.returncode == 128 + signum, err
+        assert err.strip().splitlines() == [
+            f"sdfc: interrupted ({signal.Signals(signum).name})"]
+        assert not list(tmp_path.iterdir())
+        return
+    pytest.fail("the signal never came while the file was being written")
 
 
 def test_unbounded_scene_meshes_within_given_bounds(gl_ready):

@@ -10,9 +10,9 @@ from __future__ import annotations
 import json
 import os
 import re
+import secrets
 import socket
 import stat
-import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -69,13 +69,13 @@ def write_parts(path: str | os.PathLike, parts: Iterable[bytes | memoryview]) ->
     check_output(path)
     target = Path(path)
     folder = target.parent if str(target.parent) else Path(".")
+    # Named before it is made (mkstemp's file exists before its name is returned),
+    # so that a signal at any point after leaves a name to remove; 64 random
+    # bits and the process id make the name this writer's alone.
+    tmp = folder / f".{target.name}.sdfc-{os.getpid()}@{_HOST}.{secrets.token_hex(8)}.tmp"
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.sdfc-{os.getpid()}@{_HOST}.",
-                                   suffix=".tmp", dir=folder)
-    except OSError as exc:
-        raise UsageError(f"{one_line(path)}: cannot write: {exc.strerror or exc}") from None
-    try:
-        os.fchmod(fd, 0o666 & ~_UMASK)  # mkstemp makes 0600; outputs get the usual mode
+        # 0o666 less the umask, as any new file; O_EXCL: never an existing file.
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_CLOEXEC, 0o666)
         with os.fdopen(fd, "wb") as fh:
             for part in parts:
                 fh.write(part)
@@ -88,10 +88,11 @@ def write_parts(path: str | os.PathLike, parts: Iterable[bytes | memoryview]) ->
         finally:
             _close_later(old)
     except BaseException as exc:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
+        if not isinstance(exc, FileExistsError):  # else the name is another file's
+            try:
+                os.unlink(tmp)
+            except OSError:  # not made, or gone: the first error is the one to tell
+                pass
         if isinstance(exc, OSError):
             raise UsageError(f"{one_line(path)}: cannot write: {exc.strerror or exc}") from None
         raise
@@ -176,17 +177,6 @@ def _alive(pid: int) -> bool:
     except PermissionError:
         return True
     return True
-
-
-def _read_umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-# Read once, at import: os.umask can only be read by setting it, which would
-# race with threads that create files (the batch writer thread).
-_UMASK = _read_umask()
 
 
 # Largest input file (scene file or manifest) read, in bytes (documented cap).
