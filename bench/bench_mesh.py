@@ -87,14 +87,18 @@ def readme_rows(runs: int) -> list[dict]:
 
         def sdfc_run(sync: bool = False) -> tuple[float, sdfc.mesh.Mesh]:
             os.sync()  # untimed: no file of the other run's left to flush (see the top)
+            before = os.environ.get("SDFC_SYNC")
             os.environ["SDFC_SYNC"] = "1" if sync else "0"
             try:
                 t0 = time.perf_counter()
                 m = scene.mesh(resolution=step, cells=cells)
                 m.save(os.path.join(tmp, "sdfc.stl"))
                 return time.perf_counter() - t0, m
-            finally:
-                os.environ.pop("SDFC_SYNC")
+            finally:  # the caller's setting back
+                if before is None:
+                    del os.environ["SDFC_SYNC"]
+                else:
+                    os.environ["SDFC_SYNC"] = before
 
         sdfc_run()  # warm-up: compiles the GL program
         if fogleman:

@@ -13,7 +13,6 @@ import json
 import re
 import signal
 import sys
-import threading
 import time
 import warnings
 from pathlib import Path
@@ -31,13 +30,14 @@ from .core import files, outputs
 from .core.errors import (
     BatchError,
     GLContextError,
-    Interrupted,
     SdfcError,
     ShaderError,
     TracerWarning,
     UsageError,
+    catch_sigterm,
     one_line,
-    raise_interrupted,
+    restore_sigterm,
+    stopping_signal,
 )
 from .core.outputs import AOV_DOC, AOV_GROUPS, expand_aovs
 from .frontend import optable
@@ -71,19 +71,17 @@ class _Group(click.Group):
     written and exits with 128 + the signal."""
 
     def invoke(self, ctx: click.Context):
-        main_thread = threading.current_thread() is threading.main_thread()
-        previous = signal.signal(signal.SIGTERM, raise_interrupted) if main_thread else None
+        previous = catch_sigterm()
         try:
             return super().invoke(ctx)
         except SdfcError as exc:
             _fail(exc)
         except KeyboardInterrupt as exc:
-            signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT.value
+            signum = stopping_signal(exc)
             click.echo(f"\nsdfc: interrupted ({signal.Signals(signum).name})", err=True)
             sys.exit(128 + signum)
         finally:
-            if previous is not None:
-                signal.signal(signal.SIGTERM, previous)
+            restore_sigterm(previous)
 
 
 def _size(value: str | None) -> tuple[int, int] | None:

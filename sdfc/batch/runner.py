@@ -53,11 +53,12 @@ from ..core import files, outputs
 from ..core.errors import (
     BatchError,
     GLContextError,
-    Interrupted,
     SdfcError,
     UsageError,
+    catch_sigterm,
     one_line,
-    raise_interrupted,
+    restore_sigterm,
+    stopping_signal,
 )
 from ..gl import runner as gl
 from ..scene import Animation
@@ -522,7 +523,7 @@ def run(plan: Plan, executor: Any = None, *, resume: bool = False,
     fatal = None
     interrupted = None
     crashed: Exception | None = None
-    previous = _catch_sigterm()
+    previous = catch_sigterm()
     sequences: list[dict] = []
     stream = executor.run(todo)
     try:
@@ -538,7 +539,7 @@ def run(plan: Plan, executor: Any = None, *, resume: bool = False,
                 sequences = [_assemble(seq, results, resume, progress)
                              for seq in plan.sequences]
         except KeyboardInterrupt as exc:
-            interrupted = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT.value
+            interrupted = stopping_signal(exc)
             progress.note("interrupted: stopping the workers")
             executor.abort()
         except Exception as exc:  # the executor itself broke: report, then re-raise
@@ -548,7 +549,7 @@ def run(plan: Plan, executor: Any = None, *, resume: bool = False,
             stream.close()  # a stream left early finishes the files it holds
             executor.close()
     finally:
-        _restore_sigterm(previous)
+        restore_sigterm(previous)
         progress.close()
         for folder in folders:
             files.sweep(folder)
@@ -668,12 +669,3 @@ def _assemble(seq: Sequence, results: dict[int, dict], resume: bool,
     return row
 
 
-def _catch_sigterm() -> Any:
-    if threading.current_thread() is not threading.main_thread():
-        return None
-    return signal.signal(signal.SIGTERM, raise_interrupted)
-
-
-def _restore_sigterm(previous: Any) -> None:
-    if previous is not None:
-        signal.signal(signal.SIGTERM, previous)

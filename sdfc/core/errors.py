@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import re
 import signal
+import threading
 from typing import Any
 
 
@@ -30,6 +31,25 @@ def raise_interrupted(signum: int, frame: Any) -> None:
     ignored, so that the clean-up and the report finish)."""
     signal.signal(signum, signal.SIG_IGN)
     raise Interrupted(signum)
+
+
+def catch_sigterm() -> Any:
+    """Make SIGTERM raise Interrupted, as Ctrl-C raises KeyboardInterrupt: the
+    handler it replaces, for ``restore_sigterm`` (None off the main thread,
+    where handlers cannot be set and nothing changes)."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    return signal.signal(signal.SIGTERM, raise_interrupted)
+
+
+def restore_sigterm(previous: Any) -> None:
+    if previous is not None:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def stopping_signal(exc: KeyboardInterrupt) -> int:
+    """The signal a KeyboardInterrupt stands for: SIGTERM's Interrupted, else SIGINT."""
+    return exc.signum if isinstance(exc, Interrupted) else signal.SIGINT.value
 
 
 class SceneError(SdfcError, ValueError):

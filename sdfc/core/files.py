@@ -103,7 +103,7 @@ def sync_wanted() -> bool:
     $SDFC_SYNC, 1 or 0 (the default).  The rename alone already keeps readers
     and killed processes from half-written files; a sync also keeps a power
     cut from losing a file already in place, at the disk's speed (a 14.5 MB
-    mesh: 16-27 ms here, a quarter of making it)."""
+    mesh: 13-27 ms here, up to a quarter of making it)."""
     raw = os.environ.get("SDFC_SYNC", "").strip()
     if raw not in ("", "0", "1"):
         raise UsageError(f"SDFC_SYNC must be 0 or 1, got {one_line(raw)!r}")
