@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import re
 import signal
 import sys
@@ -19,7 +20,7 @@ import numpy as np
 
 from .compiler.accel import STRATEGIES as ACCEL_STRATEGIES
 from .compiler.accel import TEX_WIDTH, strategies_help
-from .core import files, lazy, outputs
+from .core import assets, files, lazy, outputs
 from .core.errors import (
     CHECK_FAILED,
     EXIT_CODES,
@@ -176,8 +177,13 @@ def _exit_codes_help() -> str:
              help="sdfc compiles signed-distance-field scenes to GLSL and renders them "
                   f"headless.\n\n{_exit_codes_help()}")
 @click.version_option(package_name="sdfc")
-def main() -> None:
+@click.option("--allow-outside", is_flag=True,
+              help="Let scene files name fonts, pictures and meshes outside their own folder "
+              f"(or through a link out of it); the same as {assets.ALLOW_ENV}=1.")
+def main(allow_outside: bool) -> None:
     """The sdfc command (its help: the exit codes and the commands)."""
+    if allow_outside:  # in the environment, so that worker processes inherit it
+        os.environ[assets.ALLOW_ENV] = "1"
 
 
 def _batch_options(func):

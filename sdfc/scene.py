@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from .compiler.interface import Frame, compile_program, frame_uniforms
-from .core import files, lazy
+from .core import assets, files, lazy
 from .core.errors import GLContextError, SceneError, UsageError
 from .core.ir import Program
 from .core.nodes import MAX_DEPTH, Node, make
@@ -255,7 +255,8 @@ def load(source: str | os.PathLike | dict) -> Scene:
     """Load a scene from a JSON file path or from an already parsed dict."""
     if isinstance(source, dict):
         return _build(source, "<dict>")
-    return loads(files.read_text(source), str(source))
+    with assets.scene_folder(os.path.dirname(os.path.abspath(source))):
+        return loads(files.read_text(source), str(source))
 
 
 def loads(text: str, source: str = "<string>") -> Scene:
@@ -278,7 +279,8 @@ class Animation(Timeline):
     def scene(self, time: float = 0.0) -> Scene:
         """The validated ``Scene`` at ``time``; errors name the file and the time."""
         try:
-            scene = _build(self.at(time), self.where(time))  # warnings name the file too
+            with self.files():
+                scene = _build(self.at(time), self.where(time))  # warnings name the file too
         except SceneError as exc:
             raise self.renamed(exc, time) from None
         if not self.animated:

@@ -314,7 +314,7 @@ def _plan(data: Any, base: Path, source: str, places: _Outputs) -> Plan:
             for vname, sets in variants:
                 try:
                     merged = _apply(raw, override, sets)
-                    anim = Animation(merged, str(spath))
+                    anim = Animation(merged, str(spath), spath.parent)
                 except ManifestError as exc:  # a setting that does not fit this scene
                     jobs.append(_broken(len(jobs), name, f"{exc.with_source(source)} (scene "
                                         f"{entry['path']})", cname, vname))

@@ -152,7 +152,7 @@ def _animation(job: Job) -> Animation:
     """The job's scene data, parsed once per worker (frames of a variant share it)."""
     anim = _ANIMATIONS.get(job.key)
     if anim is None:
-        anim = Animation(job.data, job.source)
+        anim = Animation(job.data, job.source, os.path.dirname(os.path.abspath(job.source)))
         _ANIMATIONS[job.key] = anim
         while len(_ANIMATIONS) > 32:
             _ANIMATIONS.popitem(last=False)

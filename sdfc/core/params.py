@@ -15,6 +15,7 @@ import warnings
 from dataclasses import dataclass
 from typing import Any
 
+from . import assets
 from .errors import SceneError, one_line
 
 REQUIRED: Any = object()  # marker: the parameter has no default
@@ -31,7 +32,8 @@ MAGNITUDE_TEXT = "(each number of magnitude at most 1e18 and, unless 0, at least
 # Integers go to the shader as 32-bit ints.
 MAX_INT = 2 ** 31 - 1
 
-KINDS = ("float", "vec2", "vec3", "int", "enum", "color", "floats", "vec2s", "vec3s")
+KINDS = ("float", "vec2", "vec3", "int", "enum", "color", "floats", "vec2s", "vec3s", "text",
+         "file")
 
 
 @dataclass(frozen=True)
@@ -40,6 +42,9 @@ class Param:
 
     ``kind`` is one of ``float``, ``vec2``, ``vec3``, ``int``, ``enum``, ``color``,
     or a list: ``floats``, ``vec2s`` (2D points, as a polygon's) or ``vec3s``;
+    ``text`` is a string of ``min_items`` to ``max_items`` characters, ``file``
+    the path of a file, stored resolved (``sdfc.core.assets.resolve``: in a scene
+    file, relative to its folder and within it);
     ``minimum``/``maximum`` bound every component (``exclusive`` makes the
     minimum strict); ``nonzero`` refuses the zero vector.
     """
@@ -55,6 +60,7 @@ class Param:
     choices: tuple[str, ...] = ()
     min_items: int = 1  # floats / vec2s / vec3s: list lengths accepted
     max_items: int | None = None
+    noun: str = "file"  # file: what the file holds, in errors ("font file")
 
     @property
     def required(self) -> bool:
@@ -76,6 +82,10 @@ class Param:
         """Words for what this parameter accepts, used in error messages."""
         if self.kind == "enum":
             return "one of " + ", ".join(repr(c) for c in self.choices)
+        if self.kind == "text":
+            return f"a string of {self._items()} characters"
+        if self.kind == "file":
+            return f"the path of a {self.noun}"
         noun = {
             "floats": f"an array of {self._items()} finite numbers",
             "vec2s": f"an array of {self._items()} points [x, y]",
@@ -102,6 +112,15 @@ class Param:
                 raise SceneError(path, self.expected(), value, noun=self.name,
                                  choices=self.choices)
             return value
+        if self.kind == "text":
+            n = len(value) if isinstance(value, str) else -1
+            if n < self.min_items or (self.max_items is not None and n > self.max_items):
+                raise SceneError(path, self.expected(), value)
+            return value
+        if self.kind == "file":
+            if not isinstance(value, (str, os.PathLike)):
+                raise SceneError(path, self.expected(), value)
+            return assets.resolve(os.fspath(value), path, self.noun)
         if self.kind == "int":
             if isinstance(value, bool) or not isinstance(value, int):
                 if not (isinstance(value, float) and value.is_integer()):
@@ -169,6 +188,12 @@ class Param:
         """The JSON Schema of this parameter."""
         if self.kind == "enum":
             out: dict = {"enum": list(self.choices)}
+        elif self.kind == "text":
+            out = {"type": "string", "minLength": self.min_items}
+            if self.max_items is not None:
+                out["maxLength"] = self.max_items
+        elif self.kind == "file":
+            out = {"type": "string", "minLength": 1, "maxLength": assets.MAX_PATH_CHARS}
         elif self.kind in ("floats", "vec2s", "vec3s"):
             n = 2 if self.kind == "vec2s" else 3
             item = ({"type": "number", **self._range_schema()} if self.kind == "floats" else

@@ -26,12 +26,13 @@ frames the animation has.
 from __future__ import annotations
 
 import bisect
+import contextlib
 import math
 import os
 from dataclasses import dataclass
 from typing import Any
 
-from ..core import files, ops
+from ..core import assets, files, ops
 from ..core.errors import SceneError, UsageError
 from ..core.errors import escape as _escape
 from ..core.nodes import Node
@@ -125,13 +126,15 @@ class Timeline:
     ``sdfc.scene.Animation`` adds the validated ``Scene`` of an instant.
     """
 
-    def __init__(self, data: dict, source: str = "<dict>") -> None:
+    def __init__(self, data: dict, source: str = "<dict>",
+                 folder: str | os.PathLike | None = None) -> None:
         try:
             sceneio.check_top(data)  # before any value is read (and quoted)
         except SceneError as exc:
             raise exc.with_source(source) from None
         self.data = data
         self.source = source
+        self.folder = folder  # the scene file's: the files its nodes name resolve there
         try:
             self.tracks = tuple(_find_tracks(data))
             block = check_block(data.get("animation", {}), "/animation")
@@ -151,7 +154,14 @@ class Timeline:
     def load(cls, path: str | os.PathLike) -> Timeline:
         """Read a scene file (animated or not)."""
         name = str(path)
-        return cls(sceneio.parse(files.read_text(path), name), name)
+        return cls(sceneio.parse(files.read_text(path), name), name,
+                   os.path.dirname(os.path.abspath(path)))
+
+    def files(self) -> contextlib.AbstractContextManager:
+        """The context in which the files the scene's nodes name are resolved: its
+        file's folder (see sdfc.core.assets), or the working folder."""
+        return assets.scene_folder(self.folder) if self.folder is not None else \
+            contextlib.nullcontext()
 
     @property
     def animated(self) -> bool:

@@ -14,6 +14,7 @@ from __future__ import annotations
 import base64
 import hashlib
 import math
+import os
 import warnings
 from functools import cache
 from typing import Any
@@ -62,7 +63,8 @@ def build(text: str, source: str, edits: dict[str, Any] | None = None,
         doc = jsontext.apply(doc, edits)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        anim = Animation(doc, source)
+        anim = Animation(doc, source, os.path.dirname(os.path.abspath(source))
+                         if os.path.isfile(source) else None)
         scene = _with_options(anim.scene(0.0), options)
         fragment = scene.compile("webgl2")
         frames = anim.page_frames(lambda sc: _with_options(sc, options))
