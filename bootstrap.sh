@@ -11,7 +11,8 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 
-APT_PACKAGES=(libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri libgbm1 glslang-tools chromium)
+APT_PACKAGES=(libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri libgbm1 glslang-tools chromium
+              fonts-dejavu-core)
 
 apt_install() {
     local missing=()

@@ -30,7 +30,18 @@ def gl_ready():
     return gl.context()
 
 
+def example_file(p) -> str:
+    """The file of scenes/assets/ a ``file`` parameter accepts (by its suffixes,
+    ``Param.choices``): the one the per-operation scenes use."""
+    assets = sorted((ROOT / "scenes" / "assets").iterdir())
+    return str(next(f for f in assets if f.suffix.lower() in p.choices))
+
+
 def random_value(p, rng: np.random.Generator):
+    if p.kind == "file":
+        return example_file(p)
+    if p.kind == "text":
+        return str(rng.choice(["sdfc", "Go 42", "a", "Hello, world"]))
     if p.kind == "enum":
         return str(rng.choice(p.choices))
     if p.kind == "color":

@@ -60,7 +60,8 @@ class Param:
     choices: tuple[str, ...] = ()
     min_items: int = 1  # floats / vec2s / vec3s: list lengths accepted
     max_items: int | None = None
-    noun: str = "file"  # file: what the file holds, in errors ("font file")
+    noun: str = "file"  # file: what the file holds, in errors ("font file"); its
+    # suffixes are ``choices`` (".ttf", ".otf")
 
     @property
     def required(self) -> bool:

@@ -17,14 +17,17 @@ from .combinators import COMBINATORS, MODIFIERS
 from .core import AS_CHILDREN, CATEGORIES, INF_BOX, Box, Info, Lean, Local, Op, Post, leaf
 from .curves import CURVES
 from .deformations import DEFORMATIONS
+from .meshfile import ROWS as MESH_FILES
+from .picture import ROWS as PICTURES
 from .primitives import PRIMITIVES
 from .shapes2d import ROWS as SHAPES2D
 from .solids import BENDS, ROTATIONS, SHAPING, SOLIDS, TRANSITIONS
+from .text import ROWS as TEXT
 from .transforms import AFFINE, WARPS
 
 OPS: tuple[Op, ...] = (PRIMITIVES + SOLIDS + CURVES + COMBINATORS + TRANSITIONS + MODIFIERS
                        + SHAPING + AFFINE + ROTATIONS + WARPS + DEFORMATIONS + BENDS + BLOBS
-                       + SHAPES2D)
+                       + SHAPES2D + TEXT + PICTURES + MESH_FILES)
 
 OPS_BY_NAME: dict[str, Op] = {op.name: op for op in OPS}
 assert len(OPS_BY_NAME) == len(OPS), "two rows share a name"
