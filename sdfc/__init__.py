@@ -28,6 +28,7 @@ _FROM = {
                     "sdfc.core.errors"),
     **dict.fromkeys(("MAX_DEPTH", "Node"), "sdfc.core.nodes"),
     "OPS": "sdfc.core.ops",
+    "measure_image": "sdfc.core.pictures",
     "schema": "sdfc.frontend.schema",
     **dict.fromkeys(("MAX_SIZE", "Background", "Camera", "Light", "RenderSettings"),
                     "sdfc.frontend.settings"),

@@ -195,6 +195,11 @@ KNOWN_SURFACE = {
                    [(1.5, 0.85), (3 + 0.1 / 2 ** 0.5, -0.1 / 2 ** 0.5)]),
     "polygon": (dict(points=[(0, 0), (2, 0), (2, 1), (1, 0.5), (0, 1)]),
                 [(1, 0), (2, 0.5), (1, 0.5), (0.5, 0.75), (0, 0.2)]),
+    # scenes/assets/logo.png (scripts/picture_logo.py), 2 wide: 1/32 a pixel; its bar's
+    # columns 30 to 41 and rows 6 to 33 (from the top): edges midway between pixels.
+    "image": (dict(path=str(ROOT / "scenes" / "assets" / "logo.png"), width=2.0),
+              [(-0.0625, 0.625 - 12.5 / 32), (-0.0625, 0.625 - 20.5 / 32),
+               (0.3125, 0.625 - 28.5 / 32), (-1 + 35.5 / 32, 0.4375)]),
 }
 
 PHI = (1 + 5 ** 0.5) / 2

@@ -31,7 +31,7 @@ if not SHADER_DIR.is_dir():
     SHADER_DIR = Path(__file__).resolve().parents[3] / "shaders"
 
 HELPER_FILES = ("noise.glsl", "ease.glsl", "sdf.glsl", "curves.glsl", "segment.glsl",
-                "shapes2d.glsl", "solids.glsl")
+                "shapes2d.glsl", "solids.glsl", "picture.glsl")
 
 
 @cache
@@ -64,6 +64,9 @@ def _read_data(dt: np.dtype, k) -> np.ndarray:
     if values is None:
         raise RuntimeError(f"{DATA_READER} read outside program_data: an array argument's "
                            "numbers were not given")
+    # An index that varies from point to point (a picture's texel) is whole and
+    # piecewise constant: on dual numbers its value alone picks the row.
+    k = getattr(k, "v", k)
     return np.asarray(values[np.asarray(k).astype(np.int64)], dt)
 
 
