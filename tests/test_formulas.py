@@ -276,6 +276,12 @@ def test_helper_in_float32_and_on_duals(request, name, types):
         scope = program_data(hexagon)
         scope.__enter__()
         request.addfinalizer(lambda: scope.__exit__(None, None, None))
+    if name == "sdc_picture":  # a 5 x 4 grid of texels, four to a vec4 from row 0
+        texels = np.hypot(*np.meshgrid(np.arange(5.0) - 2, np.arange(4.0) - 1.5)) * 0.5 - 0.6
+        args[1:] = [0.0, np.array([5.0, 4.0]), np.array([-1.0, -0.9]), np.array([0.5, 0.6])]
+        scope = program_data(texels.reshape(-1, 4))
+        scope.__enter__()
+        request.addfinalizer(lambda: scope.__exit__(None, None, None))
     plain = Helper(lib, name, "numpy", ov)
     dual = Helper(lib, name, "dual", ov)
     # float32 in, float32 out: no helper silently computes in float64.
