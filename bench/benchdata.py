@@ -39,6 +39,8 @@ BENCHMARKS: dict[str, tuple[str, str]] = {
               "thread and on every core"),
     "mesh": ("bench_mesh.py", "Meshing against fogleman/sdf, warm in one process"),
     "process": ("bench_process.py", "Whole processes as a user runs them"),
+    "fogleman": ("bench_fogleman.py", "fogleman/sdf's nine example scripts as whole "
+                 "processes"),
     "cli": ("bench_cli.py", "Where the time of one `sdfc render` goes"),
     "handwritten": ("bench_handwritten.py", "Generated shaders against shaders written by hand"),
     "compile": ("bench_compile.py", "Compile time against an earlier revision"),
