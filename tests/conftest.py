@@ -52,8 +52,9 @@ def random_value(p, rng: np.random.Generator):
     hi = p.maximum if p.maximum is not None else base + 1.0
     if p.name == "angle":
         base, hi = -180.0, 180.0
-    if p.kind == "int":
-        return int(rng.integers(int(max(base, lo)), int(min(hi, base + 4)) + 1))
+    if p.kind == "int":  # from the minimum up to 4 (the minimum itself where it is more)
+        least = int(max(base, lo))
+        return int(rng.integers(least, max(int(min(hi, base + 4)), least) + 1))
     if p.kind == "float":
         return float(rng.uniform(base, hi))
     return tuple(float(x) for x in rng.uniform(base, hi, 3))

@@ -276,6 +276,18 @@ def test_helper_in_float32_and_on_duals(request, name, types):
         scope = program_data(hexagon)
         scope.__enter__()
         request.addfinalizer(lambda: scope.__exit__(None, None, None))
+    if name in ("sdc_mesh_file", "sdc_mesh_grid"):  # a sphere's distance on 7 x 6 x 5 samples
+        cells = np.array([6.0, 5.0, 4.0])
+        k, j, i = np.meshgrid(*(np.arange(n) for n in (5, 6, 7)), indexing="ij")
+        d = np.linalg.norm(np.stack([i, j, k], -1) * 0.4 - 1.0, axis=-1) - 0.8
+        lines = np.concatenate([d, d[:, :, -1:]], axis=2)  # 8 a line of x: two vec4s
+        scope = program_data(lines.reshape(-1, 4))
+        scope.__enter__()
+        request.addfinalizer(lambda: scope.__exit__(None, None, None))
+        if name == "sdc_mesh_file":
+            args[1:] = [0.0, np.full(3, -1.0), cells, 2.5, 2.0, 0.1]
+        else:  # grid units within [0, cells]
+            args[0], args[1:] = (args[0] + 1.5) / 3 * cells, [0.0, cells, 2.0]
     if name == "sdc_picture":  # a 5 x 4 grid of texels, four to a vec4 from row 0
         texels = np.hypot(*np.meshgrid(np.arange(5.0) - 2, np.arange(4.0) - 1.5)) * 0.5 - 0.6
         args[1:] = [0.0, np.array([5.0, 4.0]), np.array([-1.0, -0.9]), np.array([0.5, 0.6])]

@@ -124,7 +124,7 @@ EXACT_PRIMITIVES = [n for n in PRIMITIVES if op_scene(n).exact]
 
 
 def test_exact_primitives_are_declared_exact():
-    assert set(PRIMITIVES) - set(EXACT_PRIMITIVES) == {"ellipsoid", "pyramid"}
+    assert set(PRIMITIVES) - set(EXACT_PRIMITIVES) == {"ellipsoid", "pyramid", "mesh_file"}
 
 
 @pytest.mark.parametrize("name", EXACT_PRIMITIVES)
@@ -220,6 +220,10 @@ KNOWN_SURFACE.update({
                         [(0.5, 1, 0), (0, 2, 0.2), (0.3, 0, 0)]),
     "frustum": (dict(a=(0, 0, 0), b=(2, 0, 0), radius_a=1.0, radius_b=0.5),
                 [(0, 1, 0), (2, 0, 0.3), (1, 0.75, 0)]),
+    # scenes/assets/plate.stl (scripts/mesh_plate.py), Z up: its faces at x, z = +-1 and
+    # y = +-0.25 lie on the grid's planes at resolution 16, where the samples are 0.
+    "mesh_file": (dict(path=str(ROOT / "scenes" / "assets" / "plate.stl"), resolution=16,
+                       up="z"), [(0.8, 0.25, 0.8), (1, 0.1, 0.3), (-0.3, -0.25, -0.9)]),
 })
 
 

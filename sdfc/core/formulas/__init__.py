@@ -31,7 +31,8 @@ if not SHADER_DIR.is_dir():
     SHADER_DIR = Path(__file__).resolve().parents[3] / "shaders"
 
 HELPER_FILES = ("noise.glsl", "ease.glsl", "sdf.glsl", "curves.glsl", "segment.glsl",
-                "shapes2d.glsl", "solids.glsl", "picture.glsl")
+                "shapes2d.glsl", "solids.glsl", "picture.glsl",
+                "meshfile.glsl")
 
 
 @cache
