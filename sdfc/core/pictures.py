@@ -37,6 +37,8 @@ from __future__ import annotations
 import io
 import math
 import os
+import time
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -110,14 +112,20 @@ def _open(data: bytes, path: str, where: str) -> Any:
     """The picture in ``data`` opened (its header read, nothing decoded) and its
     size checked against ``MAX_PIXELS``."""
     try:
-        im = Image.open(io.BytesIO(data), formats=list(FORMATS))
+        with warnings.catch_warnings():  # Pillow's warning of large pictures: ours is below
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            im = Image.open(io.BytesIO(data), formats=list(FORMATS))
         cols, rows = im.size
+    except Image.DecompressionBombError:
+        raise SceneError(where, f"a picture of at most {MAX_PIXELS:,} pixels (its header "
+                         f"declares more than {2 * Image.MAX_IMAGE_PIXELS:,})",
+                         os.path.basename(path)) from None
     except Exception as exc:  # any failure of a decoder is the file's fault
         raise _refuse(where, path, _summary(exc)) from None
     if cols < 1 or rows < 1:
         raise _refuse(where, path, f"its header gives a size of {cols} x {rows} pixels")
     if cols * rows > MAX_PIXELS:
-        raise SceneError(where, f"a picture of at most {MAX_PIXELS:,} pixels ({one_line(path)} "
+        raise SceneError(where, f"a picture of at most {MAX_PIXELS:,} pixels (its header "
                          f"declares {cols:,} x {rows:,})", os.path.basename(path))
     return im
 
@@ -245,12 +253,11 @@ def _make(data: bytes, path: str, where: str, width: float, height: float,
     ink = (level < threshold) if dark else (level > threshold)
     side = f"{inside} pixels (grey {'below' if dark else 'above'} {threshold:g})"
     if not ink.any():
-        raise SceneError(where, f"a picture with some {side} inside: {one_line(path)} has none "
-                         f"at {nx} x {ny} texels", os.path.basename(path))
+        raise SceneError(where, f"a picture with some {side} inside (it has none at {nx} x "
+                         f"{ny} texels)", os.path.basename(path))
     if ink.all():
-        raise SceneError(where, f"a picture with some pixels outside (not {side}): every "
-                         f"pixel of {one_line(path)} is inside at {nx} x {ny} texels",
-                         os.path.basename(path))
+        raise SceneError(where, f"a picture with some pixels outside (at {nx} x {ny} texels "
+                         f"every one is of the {side})", os.path.basename(path))
     values = _signed(ink[::-1], tx, ty)
     # Crop to the inside's box and one ring of background around it: the
     # distances there are the same (every inside texel is kept, and the nearest
@@ -269,14 +276,19 @@ def _make(data: bytes, path: str, where: str, width: float, height: float,
 
 
 # The content hash of a file by its identity and times, so that a scene compiled
-# again reads an unchanged picture once.
+# again reads an unchanged picture once.  A file changed within the last
+# seconds is hashed again each time: a rewrite of the same size within one tick
+# of the clock keeps its times (as git treats a racily clean file).
 _DIGESTS: dict[tuple, str] = {}
+_SETTLED_S = 2.0
 
 
 def _identity(path: str) -> tuple | None:
     try:
         s = os.stat(path)
     except OSError:
+        return None
+    if time.time() - max(s.st_mtime, s.st_ctime) < _SETTLED_S:
         return None
     return (path, s.st_dev, s.st_ino, s.st_size, s.st_mtime_ns, s.st_ctime_ns)
 

@@ -16,7 +16,6 @@ where the bilinear field is linear between texels (at most 1).
 
 from __future__ import annotations
 
-from ..errors import SceneError
 from ..params import Param
 from ..pictures import DEFAULT_RESOLUTION, LIPSCHITZ, MAX_RESOLUTION, NOUN, SUFFIXES, Grid, grid
 from .core import Op
@@ -28,12 +27,8 @@ def _grid(p: dict) -> Grid:
                 p["resolution"])
 
 
-def _check(p: dict) -> tuple[str, str] | None:
-    try:
-        _grid(p)
-    except SceneError as exc:  # the file's fault: named at the node's path
-        return exc.path.lstrip("/") or "path", exc.expected
-    return None
+def _check(p: dict) -> None:
+    _grid(p)  # a SceneError of the file's content, at "path" (Op.validate roots it)
 
 
 def _args(p: dict, kids) -> tuple:
