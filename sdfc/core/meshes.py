@@ -45,6 +45,7 @@ MAX_TRIANGLES = 2_000_000
 # float64 numbers in the numpy reference (a cube at resolution 156).
 MAX_SAMPLES = 1 << 22
 PAD = 2  # cells between the mesh's box and the grid's faces: d > 0 there
+SHELL_CELLS = math.sqrt(3.0) / 2  # an unsigned shell's least thickness, in cells
 RESOLUTIONS = (8, 256)
 FORMATS = {".stl": "stl", ".obj": "obj", ".ply": "ply", ".glb": "glb", ".gltf": "gltf"}
 MODES = ("signed", "unsigned")
@@ -143,6 +144,12 @@ def read_mesh(data: bytes, name: str, suffix: str, noun: str = "mesh file"
     if faces.ndim != 2 or faces.shape[1:] != (3,) or len(faces) == 0:
         raise SceneError("path", f"a {noun} with triangles: {one_line(name)} has none "
                          "(empty, truncated or not a mesh)", show_got=False)
+    # A triangle that names a vertex twice has no area and no solid angle.
+    faces = faces[(faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2])
+                  & (faces[:, 2] != faces[:, 0])]
+    if len(faces) == 0:
+        raise SceneError("path", f"a {noun} with triangles: {one_line(name)} has no triangles "
+                         "of three distinct vertices", show_got=False)
     if len(faces) > MAX_TRIANGLES:
         raise SceneError("path", f"a mesh of at most {MAX_TRIANGLES:,} triangles: "
                          f"{one_line(name)} has {len(faces):,}", show_got=False)
@@ -216,9 +223,10 @@ def closed_faces(vertices: np.ndarray, faces: np.ndarray, name: str) -> np.ndarr
     turned to agree on their outside where they do not."""
     open_edges, misturned = edge_balance(faces)
     if open_edges:
-        raise SceneError("path", f"a closed mesh: {one_line(name)} is not closed "
-                         f"({open_edges:,} open edges); give mode 'unsigned' and a thickness "
-                         "for a shell around an open surface", show_got=False)
+        edges = f"{open_edges:,} open edge" + ("s" if open_edges > 1 else "")
+        raise SceneError("path", f"a closed mesh: {one_line(name)} is not closed ({edges}); "
+                         "give mode 'unsigned' and a thickness for a shell around an open "
+                         "surface", show_got=False)
     if misturned:
         trimesh = _optional("trimesh")
         mesh = trimesh.Trimesh(vertices, faces, process=False)
@@ -285,6 +293,16 @@ def compute(vertices: np.ndarray, faces: np.ndarray, shape: Shape, name: str) ->
     lo, hi = vertices.min(0), vertices.max(0)
     grow = shape.thickness if shape.mode == "unsigned" else 0.0
     origin, step, (nx, ny, nz) = layout(lo - grow, hi + grow, shape.resolution, name)
+    if shape.mode == "unsigned" and not shape.thickness > SHELL_CELLS * step:
+        # Between samples the interpolated distance of a point of the surface is at
+        # most its distance to its cell's farthest corner, sqrt(3)/2 of a cell:
+        # a thinner shell may vanish there.  With t > that the shell covers the
+        # surface; step = (L + 2 t) / resolution gives the least t.
+        least = SHELL_CELLS * float((hi - lo).max()) / (shape.resolution - 2 * SHELL_CELLS)
+        raise SceneError("thickness", f"a thickness of more than sqrt(3)/2 of a grid cell "
+                         f"(more than {least:.4g} at resolution {shape.resolution}, or a higher "
+                         "resolution), so that the shell covers the surface between samples",
+                         shape.thickness)
     grid = Grid(origin, step, np.zeros((nz, ny, nx)), len(faces), (lo, hi))
     pts = np.ascontiguousarray(grid.points().reshape(-1, 3))
     v = np.ascontiguousarray(vertices)

@@ -210,7 +210,10 @@ class Op:
         return tuple(params[p.name] for p in self.params)
 
     def validate(self, params: dict, path: str) -> None:
-        problem = self.check(params)
+        try:
+            problem = self.check(params)
+        except SceneError as exc:  # raised by the check (a file's content): at the node
+            raise exc.moved(f"{path}/{exc.path.lstrip('/')}") from None
         if problem is not None:
             name, expected = problem
             raise SceneError(f"{path}/{name}", expected, params[name])
