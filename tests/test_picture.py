@@ -369,6 +369,29 @@ def test_the_grid_is_made_once_per_content(tmp_path):
                               pictures.grid(b, width=1.0).values)
 
 
+def test_a_picture_in_memory_becomes_one_cached_file(tmp_path, monkeypatch, disc):
+    """What fogleman's image() of an array or a Pillow picture names: a PNG in
+    the cache folder, one per content."""
+    monkeypatch.setenv("SDFC_CACHE_DIR", str(tmp_path / "cache"))
+    path, *_ = disc
+    grey = np.asarray(Image.open(path))
+    light = grey < 128  # the disc, light on dark
+    paths = {pictures.picture_file(light), pictures.picture_file(light.astype(float)),
+             pictures.picture_file(Image.fromarray(np.where(light, 255, 0).astype(np.uint8)))}
+    assert len(paths) == 1
+    made = paths.pop()
+    assert made.startswith(str(tmp_path / "cache" / "pictures")) and os.path.isfile(made)
+    p = np.random.default_rng(10).uniform(-2, 2, (3000, 2))
+    np.testing.assert_array_equal(
+        plane(scene_of(sdfc.image(made, width=3.0, inside="light")), p, "float64"),
+        plane(scene_of(sdfc.image(path, width=3.0)), p, "float64"))
+    with pytest.raises(SceneError, match="an array of rows x columns"):
+        pictures.picture_file(np.zeros((4, 4, 2)))
+    assert pictures.resolution_for_pixels(600, 300, 2 ** 16) == 362
+    assert pictures.resolution_for_pixels(600, 300, 2 ** 22) == 600
+    assert pictures.resolution_for_pixels(8000, 4000, 2 ** 22) == pictures.MAX_RESOLUTION
+
+
 def test_import_sdfc_leaves_pillow_and_scipy_alone():
     from test_startup import modules_after, under
 

@@ -323,6 +323,48 @@ def grid(path: str, where: str = "path", width: float | None = None,
     return assets.memo(key, make)
 
 
+# ------------------------------------------------------------------ pictures in memory
+
+def resolution_for_pixels(cols: int, rows: int, pixels: int) -> int:
+    """The ``resolution`` at which a cols x rows picture keeps at most ``pixels``
+    texels (fogleman/sdf's ``pixels`` of ``image``), within 4 to ``MAX_RESOLUTION``."""
+    scale = min(1.0, math.sqrt(max(pixels, 1) / (cols * rows)))
+    return int(min(MAX_RESOLUTION, max(4, math.floor(max(cols, rows) * scale))))
+
+
+def picture_file(thing: Any) -> str:
+    """The path of a PNG file holding ``thing``: a Pillow picture, or an array of
+    grey, RGB or RGBA levels (8-bit integers, booleans, or floats in [0, 1]).
+    It is written once, named by its content's hash, in the cache folder
+    (``assets.cache_folder()``/pictures), so that a node made from a picture in
+    memory names a file, as a scene file's node does."""
+    if isinstance(thing, Image.Image):
+        im = thing
+    else:
+        a = np.asarray(thing)
+        if a.dtype == bool:
+            a = a.astype(np.uint8) * 255
+        elif a.dtype.kind == "f":
+            a = np.round(np.clip(np.nan_to_num(a), 0.0, 1.0) * 255)
+        if a.ndim not in (2, 3) or (a.ndim == 3 and a.shape[2] not in (3, 4)) or not a.size:
+            raise SceneError("image", "a picture, or an array of rows x columns (x 3 or 4) "
+                             "levels", f"an array of shape {a.shape}", show_got=True)
+        im = Image.fromarray(np.clip(a, 0, 255).astype(np.uint8))
+    if im.mode not in ("1", "L", "LA", "RGB", "RGBA", "P", "I;16", "I"):
+        im = im.convert("RGBA")
+    buf = io.BytesIO()
+    im.save(buf, "PNG")
+    data = buf.getvalue()
+    folder = assets.cache_folder() / "pictures"
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"{assets.digest(data)}.png"
+    if not path.is_file():
+        part = path.with_name(f"{path.name}.{os.getpid()}.part")
+        part.write_bytes(data)
+        os.replace(part, path)  # whole or not at all, whoever writes it at once
+    return str(path)
+
+
 __all__ = ["DEFAULT_RESOLUTION", "FORMATS", "Grid", "LIPSCHITZ", "MAX_BYTES", "MAX_PIXELS",
-           "MAX_RESOLUTION", "SUFFIXES", "dimensions", "grid", "measure_image",
-           "picture_size"]
+           "MAX_RESOLUTION", "SUFFIXES", "dimensions", "grid", "measure_image", "picture_file",
+           "picture_size", "resolution_for_pixels"]
