@@ -37,12 +37,12 @@ float sdc_mesh_grid(vec3 q, float first, vec3 cells, float row) {
 }
 
 // The field: inside the grid's box the interpolated samples; outside it, with q
-// the nearest point of the box, sqrt(|p - q|^2 + d(q)^2) (the mesh lies in the
+// the nearest point of the box, sqrt(|p - q|^2 + d(q)^2).  The mesh lies in the
 // box, which is convex, so the angle at q between p and any point of the mesh is
-// obtuse: a lower bound of the distance from d(q) exact, and 1-Lipschitz-ish
-// as the samples are; the box is padded so that d(q) > 0 on its faces and the
-// two agree there), less `thickness` (a shell of an unsigned distance; 0 for a
-// closed mesh's signed distance).
+// not acute: a lower bound of the distance (for d(q) exact).  The box is padded
+// so that d(q) > 0 on its faces, where the two agree.  Less `thickness`: a shell
+// around an unsigned distance (0 for a closed mesh's signed distance).  Slopes:
+// sqrt(3) inside, sqrt(2) outside (sdfc/core/ops/meshfile.py).
 float sdc_mesh_file(vec3 p, float first, vec3 lo, vec3 cells, float inv_step, float row,
                     float thickness) {
     vec3 g = (p - lo) * inv_step;

@@ -241,6 +241,9 @@ def test_every_format_gives_the_same_grid(tmp_path):
              write(tmp_path / "ascii.stl", v, f, file_type="stl_ascii"),
              write(tmp_path / "mesh.obj", v, f), write(tmp_path / "mesh.ply", v, f),
              write(tmp_path / "mesh.glb", v, f)]
+    embedded = trimesh.Trimesh(v, f, process=False).export(file_type="gltf", embed_buffers=True)
+    (tmp_path / "mesh.gltf").write_bytes(embedded["model.gltf"])
+    paths.append(str(tmp_path / "mesh.gltf"))
     assert open(paths[1], "rb").read(5) == b"solid"
     grids = [grid_of(p) for p in paths]
     for g in grids[1:]:
@@ -354,6 +357,11 @@ BAD_FILES = [
     ("point.obj", b"v 0 0 0\nv 0 0 0\nv 0 0 0\nf 1 2 3\n", "point.obj has no triangles of "
      "three distinct vertices"),
     ("mesh.txt", b"solid x\nendsolid x\n", "a mesh file ending in one of .stl"),
+    ("outside.gltf", json.dumps({"asset": {"version": "2.0"}, "buffers": [
+        {"uri": "../secret.bin", "byteLength": 8}]}).encode(),
+     "a glTF file whose buffers are embedded (data: URIs), or a .glb: outside.gltf names the "
+     "file '../secret.bin'"),
+    ("list.gltf", b"[1, 2]", "list.gltf is not a valid glTF file (AttributeError"),
 ]
 
 

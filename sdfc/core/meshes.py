@@ -27,6 +27,7 @@ import json
 import math
 import os
 import struct
+import time
 import warnings
 from dataclasses import dataclass
 from functools import cached_property
@@ -129,6 +130,8 @@ def read_mesh(data: bytes, name: str, suffix: str, noun: str = "mesh file"
         raise SceneError("path", f"a {noun} ending in one of {', '.join(FORMATS)}", name)
     if fmt == "stl":
         _check_stl(data, name)
+    elif fmt == "gltf":
+        _check_gltf(data, name)
     trimesh = _optional("trimesh")
     try:
         with warnings.catch_warnings():
@@ -190,6 +193,22 @@ def _check_stl(data: bytes, name: str) -> None:
     raise SceneError("path", f"a readable mesh file: {one_line(name)} is not a valid STL file "
                      f"({len(data)} bytes: shorter than a binary STL's 84-byte header, and "
                      "not ASCII text starting with 'solid')", show_got=False)
+
+
+def _check_gltf(data: bytes, name: str) -> None:
+    """A .gltf must hold its buffers (data: URIs): the files it would name are
+    neither capped nor kept within the scene's folder (a .glb holds them)."""
+    try:
+        doc = json.loads(data)
+        uris = [b.get("uri", "") for b in doc.get("buffers", [])]
+    except (ValueError, AttributeError, TypeError) as exc:
+        raise SceneError("path", f"a readable mesh file: {one_line(name)} is not a valid glTF "
+                         f"file ({_summary(exc)})", show_got=False) from None
+    outside = [u for u in uris if not (isinstance(u, str) and u.startswith("data:"))]
+    if outside:
+        raise SceneError("path", f"a glTF file whose buffers are embedded (data: URIs), or a "
+                         f".glb: {one_line(name)} names the file {one_line(str(outside[0]))!r}",
+                         show_got=False)
 
 
 def edge_balance(faces: np.ndarray) -> tuple[int, int]:
@@ -404,8 +423,10 @@ def cached_grid(data: bytes, name: str, suffix: str, shape: Shape) -> Grid:
 
 # The content hash of each file read, by what stat says of it: a scene's nodes
 # ask for their grid several times (its check, bounds and numbers), and a large
-# file is hashed once.
+# file is hashed once.  A file changed in the last RECENT seconds is hashed
+# again: a rewrite within the clock's tick could keep its size and times.
 _DIGESTS: dict[tuple, str] = {}
+RECENT = 2.0
 
 
 def load(path: str, shape: Shape) -> Grid:
@@ -415,6 +436,8 @@ def load(path: str, shape: Shape) -> Grid:
     try:
         info = os.stat(path)
         stamp = (path, info.st_size, info.st_mtime_ns, info.st_ctime_ns, info.st_ino)
+        if time.time() - max(info.st_mtime, info.st_ctime) < RECENT:
+            stamp = None
     except OSError:
         stamp = None
     digest = _DIGESTS.get(stamp) if stamp is not None else None
