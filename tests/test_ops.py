@@ -124,7 +124,8 @@ EXACT_PRIMITIVES = [n for n in PRIMITIVES if op_scene(n).exact]
 
 
 def test_exact_primitives_are_declared_exact():
-    assert set(PRIMITIVES) - set(EXACT_PRIMITIVES) == {"ellipsoid", "pyramid", "mesh_file"}
+    assert set(PRIMITIVES) - set(EXACT_PRIMITIVES) == {"ellipsoid", "pyramid", "mesh_file",
+                                                        "text"}
 
 
 @pytest.mark.parametrize("name", EXACT_PRIMITIVES)
@@ -200,6 +201,10 @@ KNOWN_SURFACE = {
     "image": (dict(path=str(ROOT / "scenes" / "assets" / "logo.png"), width=2.0),
               [(-0.0625, 0.625 - 12.5 / 32), (-0.0625, 0.625 - 20.5 / 32),
                (0.3125, 0.625 - 28.5 / 32), (-1 + 35.5 / 32, 0.4375)]),
+    # DejaVu Sans' L (2048 units to the em) at 2.048 ems: its corners in thousandths.
+    "text": (dict(string="L", font=str(ROOT / "scenes" / "assets" / "DejaVuSans-ASCII.ttf"),
+                  size=2.048, align="left"),
+             [(0.201, 1.493), (0.403, 0.8), (1.13, 0.085), (0.6, 0.0), (0.302, 1.493)]),
 }
 
 PHI = (1 + 5 ** 0.5) / 2

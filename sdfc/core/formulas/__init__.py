@@ -32,7 +32,7 @@ if not SHADER_DIR.is_dir():
 
 HELPER_FILES = ("noise.glsl", "ease.glsl", "sdf.glsl", "curves.glsl", "segment.glsl",
                 "shapes2d.glsl", "solids.glsl", "picture.glsl",
-                "meshfile.glsl")
+                "meshfile.glsl", "text.glsl")
 
 
 @cache
