@@ -29,6 +29,7 @@ _FROM = {
     **dict.fromkeys(("MAX_DEPTH", "Node"), "sdfc.core.nodes"),
     "OPS": "sdfc.core.ops",
     "measure_image": "sdfc.core.pictures",
+    "measure_text": "sdfc.core.ops.text",
     "schema": "sdfc.frontend.schema",
     **dict.fromkeys(("MAX_SIZE", "Background", "Camera", "Light", "RenderSettings"),
                     "sdfc.frontend.settings"),
