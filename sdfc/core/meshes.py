@@ -30,7 +30,6 @@ import struct
 import time
 import warnings
 from dataclasses import dataclass
-from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -105,10 +104,10 @@ class Grid:
         k, j, i = np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")
         return self.origin + self.step * np.stack([i, j, k], axis=-1).astype(np.float64)
 
-    @cached_property
-    def rows(self) -> tuple[tuple[float, float, float, float], ...]:
+    def vec4s(self) -> tuple[tuple[float, float, float, float], ...]:
         """The samples four to a vec4 along x, each line of x padded with its
-        last sample (shaders/meshfile.glsl): the row's array argument."""
+        last sample (shaders/meshfile.glsl): the row's array argument (made on
+        each call, once a program: the grids the cache keeps stay arrays)."""
         nz, ny, nx = self.values.shape
         wide = self.row * 4
         padded = np.empty((nz, ny, wide))

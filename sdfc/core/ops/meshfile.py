@@ -72,7 +72,7 @@ def _check(p: dict):
 
 def _prepare(p: dict, kids) -> tuple:
     g = grid(p)
-    return (g.rows, tuple(float(x) for x in g.origin), g.cells, 1.0 / g.step, float(g.row),
+    return (g.vec4s(), tuple(float(x) for x in g.origin), g.cells, 1.0 / g.step, float(g.row),
             float(p["thickness"]))
 
 
@@ -87,10 +87,11 @@ ROWS: tuple[Op, ...] = (
        "sampled on a grid of `resolution` cells along the longest side and interpolated",
        PARAMS, glsl="sdc_mesh_file", prepare=_prepare, bounds=_bounds, check=_check,
        lipschitz=lambda p, kids: SQRT3, exact=lambda p, kids: False,
-       exact_doc="bound: the trilinear interpolation of the mesh's exact distance at the grid's "
-       "samples (exact there; between them within the distance to the cell's corners, about "
-       "h^2/8 times the curvature on smooth parts; features thinner than a cell may be lost), "
-       "and outside the grid sqrt(|p - q|^2 + d(q)^2), q the nearest point of its box",
+       exact_doc="sampled: the trilinear interpolation of the mesh's exact distance at the "
+       "grid's samples, exact there and between them within the distance to the cell's "
+       "corners (measured: a few hundredths of a cell near smooth parts of the surface, up to "
+       "a third at edges and creases; a feature thinner than a cell may be lost), and "
+       "outside the grid sqrt(|p - q|^2 + d(q)^2), q the nearest point of its box",
        lipschitz_doc="sqrt(3): trilinear interpolation of samples of a 1-Lipschitz distance "
        "(each axis's slope at most 1; sqrt(2) outside the grid)"),
 )
