@@ -4,8 +4,9 @@
 The box is fogleman's: the ``bounds`` given, or estimated as fogleman/sdf
 estimates them (a 16^3 grid of samples shrunk, up to 32 times, to the samples
 within half a grid cell's diagonal of the surface, until that half diagonal
-stops changing; the samples are sdfc's numpy reference's, or for a field slow in
-numpy the GPU's, the doubtful ones taken again in float64).  The cell size is
+stops changing; the samples are the GPU's, taken by the block sampler of the
+program that meshes the shape, the doubtful ones again in float64 by the numpy
+reference, which alone takes them without a GL context).  The cell size is
 ``step``, or the edge of a cube of the box's volume over ``samples``.  sdfc's
 mesher then samples the field on its sparse grid (pruned by the Lipschitz
 bound), extracts a closed, outward-facing mesh (closed at the box where the
@@ -24,7 +25,7 @@ import numpy as np
 
 from ..core import lazy
 from ..core.errors import GLContextError
-from .core import SDF3, TO_FOGLEMAN, TO_SDFC, _program, node_of
+from .core import SDF3, TO_SDFC, _program, node_of
 
 # sdfc's GL runner, mesher and scenes, imported when first used.
 gl = lazy.module("sdfc.gl.runner")
@@ -36,7 +37,8 @@ SAMPLES = 2 ** 22
 BATCH_SIZE = 32
 
 _backend: list[str] = []  # "gl", or "numpy" once a GL context could not be had
-SLOW = 0.25  # seconds: a grid of the estimate slower in numpy than this goes to the GPU
+N = 16  # samples along each axis of fogleman's estimate
+N_BITS = 4  # N = 2^N_BITS: the estimate's grid is one block of sdfc's block sampler
 
 
 def _grid(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -56,16 +58,25 @@ def _gl_ready() -> bool:
     return _backend[0] == "gl"
 
 
-def _hybrid(sdf: SDF3) -> Any:
-    """The field at fogleman's points on the GPU, in float32, with the samples
-    whose magnitude lies near ``reach`` taken again in float64 by the numpy
-    reference: fogleman's estimate keeps the samples with |f| <= reach, and on
-    its first grids (a billion across) the samples nearest the shape fall within
-    a part in 10^8 of that reach."""
+def _on_gpu(sdf: SDF3) -> Any:
+    """The field on fogleman's N^3 grid of the axes given, computed on the GPU
+    in float32 by the program that meshes it (its block sampler: the grid's
+    points made there from the axes, no other shader compiled), with the
+    samples whose magnitude lies near ``reach`` taken again in float64 by the
+    numpy reference: fogleman's estimate keeps the samples with |f| <= reach,
+    and on its first grids (a billion across) the samples nearest the shape
+    fall within a part in 10^8 of that reach."""
     program = _program(node_of(sdf))
+    origin = np.zeros((1, 3), np.int64)
 
-    def field(p: np.ndarray, reach: float) -> np.ndarray:
-        values = gl.distance(program, p @ TO_FOGLEMAN).astype(np.float64)
+    def field(axes: list[np.ndarray], reach: float) -> np.ndarray:
+        x, y, z = axes
+        # fogleman's (x, y, z) is sdfc's (x, z, -y): sdfc's block of samples
+        # (x, z, -y), C order, is fogleman's grid with its last two axes swapped.
+        coords = [np.asarray(a, np.float32) for a in (x, z, -y)]
+        values = gl.block_distance(program, origin, coords, N_BITS).astype(np.float64)
+        values = values.reshape((N, N, N)).transpose(0, 2, 1).reshape(-1)
+        p = _grid(x, y, z)
         scale = np.abs(p).max(axis=1) + np.abs(values)
         doubt = np.abs(np.abs(values) - reach) <= 1e-5 * scale + 1e-6
         if doubt.any():
@@ -76,28 +87,23 @@ def _hybrid(sdf: SDF3) -> Any:
 
 def estimate_bounds(sdf: SDF3) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
     """fogleman/sdf's estimate of the box that holds the surface (its frame).  The
-    samples are sdfc's numpy reference's (float64), or, for a field slow in numpy
-    (a picture's outlines: thousands of polygon edges), the GPU's with the
-    doubtful ones taken again in float64."""
-    def exact(p: np.ndarray, reach: float) -> np.ndarray:
-        return sdf(p).ravel()
+    samples are the GPU's with the doubtful ones taken again in float64, or,
+    without a GL context, sdfc's numpy reference's (float64)."""
+    def exact(axes: list[np.ndarray], reach: float) -> np.ndarray:
+        return sdf(_grid(*axes)).ravel()
 
-    field = exact
-    n = 16
+    field = _on_gpu(sdf) if _gl_ready() else exact
     lo = np.full(3, -1e9)
     hi = np.full(3, 1e9)
     last = None
     for _ in range(32):
-        axes = [np.linspace(lo[i], hi[i], n) for i in range(3)]
+        axes = [np.linspace(lo[i], hi[i], N) for i in range(3)]
         cell = np.array([a[1] - a[0] for a in axes])
         reach = float(np.linalg.norm(cell)) / 2
         if reach == last:
             break
         last = reach
-        start = time.perf_counter()
-        values = field(_grid(*axes), reach).reshape((n, n, n))
-        if field is exact and time.perf_counter() - start > SLOW and _gl_ready():
-            field = _hybrid(sdf)
+        values = field(axes, reach).reshape((N, N, N))
         near = np.argwhere(np.abs(values) <= reach)
         if len(near) == 0:
             raise ValueError("could not estimate the bounds of this shape (no sample lies "
@@ -119,7 +125,10 @@ def _sdfc_box(bounds: Any) -> np.ndarray:
 
 
 def _mesh(sdf: SDF3, bounds: Any, step: float) -> Any:
-    scene = scenes.Scene(node_of(sdf))
+    node = node_of(sdf)
+    scene = scenes.Scene(node)
+    # The program the estimate ran (the same compile of the same tree).
+    scene.__dict__["program"] = _program(node)
     backend = "gl" if _gl_ready() else "numpy"
     return meshing.mesh(scene, resolution=step, bounds=_sdfc_box(bounds), backend=backend)
 

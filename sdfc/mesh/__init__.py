@@ -18,6 +18,7 @@ from ..core.errors import UsageError, one_line
 from ..core.ir import Program
 from ..core.nodes import Node
 from ..frontend.settings import BACKENDS, RenderSettings
+from . import intervals
 from .extract import (
     MAX_TRIANGLES,
     TooLarge,
@@ -135,7 +136,12 @@ def mesh(scene: Scene, resolution: float | None = None, cells: int | None = None
     blocks = functools.partial(gl.block_distance, program) if backend == "gl" else None
     stats = Stats(dense=grid.dense_evaluations)
     local = _local_bound(scene, grid) if lipschitz is None else None
-    leaves = active_leaves(grid, f, bound, stats, prune, local, blocks)
+    # Ranges of f over blocks from its parts, where a steep part does not reach
+    # every block (a given lipschitz replaces them, for tests).
+    field_range = intervals.ranges(program.lowered, _evaluator(backend),
+                                   scene.settings.accel) \
+        if prune and lipschitz is None and local is None else None
+    leaves = active_leaves(grid, f, bound, stats, prune, local, blocks, field_range)
     stats.leaves = len(leaves)
     if not len(leaves) and stats.pruned_inside and stats.pruned_outside:
         raise UnsoundBound("pruning dropped every block, some inside the surface and some "
@@ -162,6 +168,14 @@ def mesh(scene: Scene, resolution: float | None = None, cells: int | None = None
             "saved": stats.saved, "leaves": stats.leaves, "method": method,
             "backend": backend, "seconds": time.perf_counter() - start}
     return Mesh(vertices, faces, rgb, info)
+
+
+def _evaluator(backend: str) -> intervals.Evaluate:
+    """The field of a program at float64 points on ``backend``: float32 on the
+    GPU, float64 in numpy."""
+    if backend == "gl":
+        return lambda program, points: gl.distance(program, points)
+    return lambda program, points: reference.evaluate(program, points)[:, 0]
 
 
 def _local_bound(scene: Scene, grid: Grid) -> LocalBound | None:

@@ -155,16 +155,22 @@ def clipped(grid: Grid, f: Field) -> Field:
 # The Lipschitz bound of f on each block: (origins in cells, side in cells) ->
 # one bound per block, never above the global one.
 LocalBound = Callable[[np.ndarray, int], np.ndarray]
+# Bounds of f over balls: ((N, 3) float64 centres, radius) -> (lo, hi), (N,)
+# each (``intervals.Ranges``).
+FieldRange = Callable[[np.ndarray, float], tuple[np.ndarray, np.ndarray]]
 
 
 def active_leaves(grid: Grid, f: Field, lipschitz: float, stats: Stats,
                   prune: bool = True, local: LocalBound | None = None,
-                  blocks_field: BlockField | None = None) -> np.ndarray:
+                  blocks_field: BlockField | None = None,
+                  ranges: FieldRange | None = None) -> np.ndarray:
     """Integer origins (in cells) of the leaf blocks that may hold surface, in
     x-major order; ``lipschitz`` bounds the slope of f, ``local`` (optional) bounds
     it block by block.  The blocks' centres are samples of the grid: f there
     comes from ``blocks_field`` where given (blocks of one sample: the program
-    that samples the leaves, so a mesh compiles one), else from ``f``.
+    that samples the leaves, so a mesh compiles one), else from ``f``.  With
+    ``ranges``, f's range over each block's ball comes from it instead (its
+    pieces evaluated at the centres; ``local`` and ``lipschitz`` unused).
 
     Soundness: a block lies within r (its half-diagonal) of its centre c, f is
     L-Lipschitz on it and the clip box 1-Lipschitz, so over the block
@@ -189,22 +195,27 @@ def active_leaves(grid: Grid, f: Field, lipschitz: float, stats: Stats,
     while True:
         middle = blocks + size // 2
         centres = grid.points(middle)
-        if not len(centres):
-            fc = np.zeros(0)
-        elif coords is not None:
-            fc = blocks_field(middle, coords, 0, None, None, None).astype(np.float64)
-        else:
-            fc = np.asarray(f(centres), dtype=np.float64)
         box = grid.clip(centres)
         stats.evaluated += len(blocks)
         radius = size * grid.h * math.sqrt(3) / 2
         bound = inherited
-        if local is not None:
-            bound = np.minimum(bound, local(blocks, size))
-        # Slack for the float32 rounding of the values.
-        reach = bound * radius * (1 + 1e-4) + 1e-6 * grid.h + 1e-6 * np.abs(fc)
-        lo = np.maximum(fc - reach, box - radius)
-        hi = np.maximum(fc + reach, box + radius)
+        if ranges is not None:
+            f_lo, f_hi = ranges(centres, radius * (1 + 1e-9))
+            f_lo, f_hi = f_lo - 1e-6 * grid.h, f_hi + 1e-6 * grid.h
+        else:
+            if not len(centres):
+                fc = np.zeros(0)
+            elif coords is not None:
+                fc = blocks_field(middle, coords, 0, None, None, None).astype(np.float64)
+            else:
+                fc = np.asarray(f(centres), dtype=np.float64)
+            if local is not None:
+                bound = np.minimum(bound, local(blocks, size))
+            # Slack for the float32 rounding of the values.
+            reach = bound * radius * (1 + 1e-4) + 1e-6 * grid.h + 1e-6 * np.abs(fc)
+            f_lo, f_hi = fc - reach, fc + reach
+        lo = np.maximum(f_lo, box - radius)
+        hi = np.maximum(f_hi, box + radius)
         outside, inside = lo > 0, hi < 0
         keep = ~(outside | inside)
         stats.pruned_inside |= bool(inside.any())
