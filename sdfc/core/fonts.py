@@ -48,13 +48,12 @@ class FontError(ValueError):
 
 
 class Font:
-    """A parsed font: its file's name (for messages), what layout reads of it,
-    and the glyph outlines and layouts made from it so far."""
+    """A parsed font (one per content: files of the same bytes share it): what
+    layout reads of it, and the glyph outlines and layouts made from it so far."""
 
-    def __init__(self, name: str, digest: str, tt: Any, em: float, cmap: dict,
-                 advances: dict, ascent: float, descent: float, line_height: float,
-                 kerning: Any, cubic: bool) -> None:
-        self.name = name
+    def __init__(self, digest: str, tt: Any, em: float, cmap: dict, advances: dict,
+                 ascent: float, descent: float, line_height: float, kerning: Any,
+                 cubic: bool) -> None:
         self.digest = digest        # the file's content hash
         self.tt = tt
         self.em = em
@@ -104,7 +103,7 @@ def read(path: str, where: str = "font") -> Font:
     name = path.replace("\\", "/").rsplit("/", 1)[-1]
     digest = assets.digest(data)
     try:
-        return assets.memo(("font", digest), lambda: _parse(data, name, digest))
+        return assets.memo(("font", digest), lambda: _parse(data, digest))
     except FontError as exc:
         raise SceneError(where, f"a {NOUN} fontTools reads ({name}: {exc})", name) from None
 
@@ -114,7 +113,7 @@ def _summary(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text[:160]}"
 
 
-def _parse(data: bytes, name: str, digest: str) -> Font:
+def _parse(data: bytes, digest: str) -> Font:
     try:
         tt = ttlib.TTFont(io.BytesIO(data), lazy=False, fontNumber=0)
         em = float(tt["head"].unitsPerEm)
@@ -138,7 +137,7 @@ def _parse(data: bytes, name: str, digest: str) -> Font:
     if not height > 0:
         height = em * 1.2
     try:
-        return Font(name, digest, tt, em, cmap, advances, ascent, descent, height, kerning, cubic)
+        return Font(digest, tt, em, cmap, advances, ascent, descent, height, kerning, cubic)
     except Exception as exc:
         raise FontError(_summary(exc)) from None
 

@@ -21,6 +21,8 @@ contour, some of them inside the fill, is a bound too.  Lipschitz 1 either way.
 
 from __future__ import annotations
 
+import os
+
 from .. import assets, fonts, outline_grid
 from ..errors import SceneError
 from ..params import Param
@@ -60,15 +62,16 @@ def _font(path: str) -> fonts.Font:
 
 def _layout(p: dict) -> tuple[fonts.Font, fonts.Layout]:
     font = _font(p["font"])
+    name = os.path.basename(p["font"])
     try:
         return font, fonts.layout(font, p["string"], p["align"], p["line_spacing"])
     except LookupError as exc:
-        raise _Problem("string", f"characters {font.name} has glyphs for ({exc.args[0]} "
+        raise _Problem("string", f"characters {name} has glyphs for ({exc.args[0]} "
                        "has none)") from None
     except ValueError as exc:
         raise _Problem("string", str(exc)) from None
     except fonts.FontError as exc:
-        raise _Problem("font", f"a {NOUN} fontTools reads ({font.name}: {exc})") from None
+        raise _Problem("font", f"a {NOUN} fontTools reads ({name}: {exc})") from None
 
 
 def _check(p: dict):
