@@ -590,10 +590,12 @@ def test_text_and_picture_fields():
     """The outlines' exact distance has fogleman's sign away from its pixels, and the
     same sizes."""
     font = _font()
-    for string, kw in (("Hello, world!", {}), ("jq", {"width": 2.0}), ("AV", {"height": 1.5})):
+    for string, kw in (("Hello, world!", {}), ("jq", {"width": 2.0}), ("AV", {"height": 1.5}),
+                       ("Hi", {"width": 2.0, "height": 0.4})):
         assert fg.measure_text(font, string, **kw) == pytest.approx(
             sdf.measure_text(font, string, **kw), rel=0.01)
         mine, theirs = fg.text(font, string, **kw), sdf.text(font, string, **kw)
+        assert "text" in {n.op for n in mine.__sdfc_node__().unique()}  # sdfc's own row
         w, h = fg.measure_text(font, string, **kw)
         pts = np.random.default_rng(3).uniform((-w / 2, -h / 2), (w / 2, h / 2), (4000, 2))
         a, b = mine(pts).ravel(), theirs(pts).ravel()

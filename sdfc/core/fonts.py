@@ -105,7 +105,7 @@ def read(path: str, where: str = "font") -> Font:
     try:
         return assets.memo(("font", digest), lambda: _parse(data, digest))
     except FontError as exc:
-        raise SceneError(where, f"a {NOUN} fontTools reads ({name}: {exc})", name) from None
+        raise SceneError(where, f"a {NOUN} fontTools reads ({name}: {exc})", name) from exc
 
 
 def _summary(exc: BaseException) -> str:

@@ -2,19 +2,21 @@
 ``measure_text`` and ``measure_image``.
 
 fogleman/sdf draws the text (or takes the picture), thresholds it and samples a
-distance transform of the pixels.  Here both become outlines, and each outline an
-sdfc ``polygon`` (the exact distance to it): a glyph's contours come from the
-font's own curves (read with fontTools, flattened within 1/2000 of the em), laid
-out by the font's advances and its ``kern`` table; a picture's are traced where
-its grey crosses the middle (marching squares over the picture as fogleman
-scales it, at most ``pixels`` pixels), simplified within half a pixel.
+distance transform of the pixels.  Here the text is sdfc's own ``text`` row:
+the exact distance to the font's curves (read with fontTools, kerned by the
+font's GPOS or ``kern`` pairs as the imaging library fogleman uses kerns), its
+box measured as that library measures it; a picture's outlines are traced
+where its grey crosses the middle (marching squares over the picture as
+fogleman scales it, at most ``pixels`` pixels), simplified within half a pixel,
+and each outline becomes an sdfc ``polygon`` (the exact distance to it).
 Contours wound one way are filled and those wound the other way (inside a
 filled one) are holes.  As in fogleman's, the ink's box (the text's, or the
 whole picture) spans ``width`` x ``height`` about the origin, by default 1 high
 and as wide as its aspect; so the shapes are fogleman's within about a pixel of
 its rendering, and the field is the exact distance to the outlines where
 fogleman's is its pixels' (scaled by the padded texture's width, not the
-ink's, so it reads low by its padding's share).
+ink's, so it reads low by its padding's share).  A text given both a width and
+a height that stretch it is scaled by axis (a bound, as fogleman's scale).
 """
 
 from __future__ import annotations
@@ -26,11 +28,12 @@ from typing import Any
 import numpy as np
 from PIL import Image
 
-from ..core.errors import UsageError
+from ..core import fonts
+from ..core.errors import SceneError, UsageError
+from ..core.ops import text as text_row
 from .core import SDF2, B
 
 PIXELS = 2 ** 22
-FLATNESS = 1 / 2000  # of the em: the largest gap between a glyph's curve and its chords
 SIMPLIFY = 0.5       # pixels: the largest gap between a picture's trace and its outline
 
 FONT_DIRS = ("/usr/share/fonts", "/usr/local/share/fonts", "~/.local/share/fonts", "~/.fonts",
@@ -130,120 +133,57 @@ def _font_path(name: str) -> Path:
                      "'DejaVu Sans' prints one)")
 
 
-def _load_font(name: str) -> Any:
-    try:
-        from fontTools.ttLib import TTFont
-    except ImportError:
-        raise UsageError("text needs fontTools, which is not installed: "
-                         "pip install fonttools") from None
+def _text_params(name: str, string: str) -> dict:
+    """The text row's parameters for ``string`` in the font ``name``, from the
+    start of its first baseline."""
     path = _font_path(name)
     try:
-        return TTFont(str(path), lazy=True)
-    except Exception as exc:  # a file that is not a font fontTools reads
-        raise UsageError(f"{path}: not a font fontTools reads ({exc})") from None
+        fonts.read(str(path))  # for its error; the row reads it from the cache
+    except SceneError as exc:
+        why = exc.__cause__ if isinstance(exc.__cause__, fonts.FontError) else exc.expected
+        raise UsageError(f"{path}: not a font fontTools reads ({why})") from None
+    return {"string": string, "font": str(path), "size": 1.0, "align": "left",
+            "line_spacing": 1.0}
 
 
-def _flattening_pen(tolerance: float) -> Any:
-    from fontTools.pens.basePen import BasePen
-
-    class Flatten(BasePen):
-        """The glyph's contours as closed polylines, each curve cut into chords
-        within ``tolerance`` of it."""
-
-        def __init__(self, glyphs: Any) -> None:
-            super().__init__(glyphs)
-            self.contours: list[list[tuple[float, float]]] = []
-
-        def _moveTo(self, pt: tuple) -> None:
-            self.contours.append([pt])
-
-        def _lineTo(self, pt: tuple) -> None:
-            self.contours[-1].append(pt)
-
-        def _curve(self, ctrl: np.ndarray, bend: float) -> None:
-            n = int(min(64, max(1, np.ceil(np.sqrt(bend / (8 * tolerance))))))
-            t = np.linspace(0, 1, n + 1)[1:, None]
-            if len(ctrl) == 3:
-                pts = (1 - t) ** 2 * ctrl[0] + 2 * (1 - t) * t * ctrl[1] + t ** 2 * ctrl[2]
-            else:
-                pts = ((1 - t) ** 3 * ctrl[0] + 3 * (1 - t) ** 2 * t * ctrl[1]
-                       + 3 * (1 - t) * t ** 2 * ctrl[2] + t ** 3 * ctrl[3])
-            self.contours[-1].extend(tuple(p) for p in pts)
-
-        def _qCurveToOne(self, pt1: tuple, pt2: tuple) -> None:
-            c = np.array([self._getCurrentPoint(), pt1, pt2], np.float64)
-            self._curve(c, 2 * float(np.linalg.norm(c[0] - 2 * c[1] + c[2])))
-
-        def _curveToOne(self, pt1: tuple, pt2: tuple, pt3: tuple) -> None:
-            c = np.array([self._getCurrentPoint(), pt1, pt2, pt3], np.float64)
-            bend = 6 * max(np.linalg.norm(c[0] - 2 * c[1] + c[2]),
-                           np.linalg.norm(c[1] - 2 * c[2] + c[3]))
-            self._curve(c, float(bend))
-
-        def _closePath(self) -> None:
-            pass
-
-        def _endPath(self) -> None:
-            pass
-
-    return Flatten
-
-
-def _kerning(font: Any) -> dict:
-    if "kern" not in font:
-        return {}
-    pairs: dict = {}
-    for table in getattr(font["kern"], "kernTables", []):
-        pairs.update(getattr(table, "kernTable", {}) or {})
-    return pairs
-
-
-def _text_contours(name: str, string: str) -> tuple[list[np.ndarray], tuple]:
-    """The string's glyph contours in font units, laid out along y = 0, and its box
-    as the imaging library fogleman uses measures it: across, from the pen's start
-    (or the ink, if it starts before) to its end after the last advance (or the
-    ink's end); up, the ink's."""
-    font = _load_font(name)
-    em = float(font["head"].unitsPerEm)
-    cmap = font.getBestCmap() or {}
-    glyphs = font.getGlyphSet()
-    metrics = font["hmtx"].metrics
-    kern = _kerning(font)
-    pen_type = _flattening_pen(FLATNESS * em)
-    contours: list[np.ndarray] = []
-    x, last = 0.0, None
-    for char in string:
-        glyph = cmap.get(ord(char), ".notdef")
-        if last is not None:
-            x += kern.get((last, glyph), 0)
-        pen = pen_type(glyphs)
-        glyphs[glyph].draw(pen)
-        contours += [np.array(c, np.float64) + (x, 0.0) for c in pen.contours if len(c) > 2]
-        x += metrics[glyph][0]
-        last = glyph
-    if not contours:
-        raise UsageError(f"text {string!r} draws nothing in this font")
-    every = np.concatenate(contours)
-    (x0, y0), (x1, y1) = every.min(axis=0), every.max(axis=0)
-    return contours, (min(0.0, float(x0)), float(y0), max(x, float(x1)), float(y1))
+def _text_box(params: dict) -> tuple[float, float, float, float]:
+    """The text's box in ems as the imaging library fogleman uses measures it:
+    across, from the pen's start (or the ink, if it starts before) to its end
+    after the last advance (or the ink's end); up, the ink's."""
+    try:
+        lay = text_row.layout_of(params)
+    except SceneError as exc:
+        raise UsageError(f"text {params['string']!r} in {params['font']}: {exc.detail()}") \
+            from None
+    x0, y0, x1, y1 = lay.ink
+    return (min(0.0, x0), y0, max(max(e for _, e, _ in lay.lines), x1), y1)
 
 
 def measure_text(name: str, text: str, width: float | None = None,
                  height: float | None = None) -> tuple[float, float]:
     """The (width, height) ``text`` takes: 1 high by default, as wide as its ink's
     aspect (or the other side from the one given)."""
-    _, (x0, y0, x1, y1) = _text_contours(name, text)
+    x0, y0, x1, y1 = _text_box(_text_params(name, text))
     return _size((x1 - x0) / (y1 - y0), width, height)
 
 
 def text(font_name: str, text: str, width: float | None = None, height: float | None = None,
          pixels: int = PIXELS, points: int = 512) -> SDF2:
     """``text`` in the font ``font_name`` (a file, or a font file's name in the system's
-    font folders) as a profile whose ink spans width x height about the origin.
-    ``pixels`` and ``points`` set fogleman's rendering and are not needed here:
-    the outlines are the font's own curves."""
-    contours, box = _text_contours(font_name, text)
-    node, _, _ = _shape(contours, width, height, box)
+    font folders) as a profile whose ink spans width x height about the origin:
+    sdfc's text row.  ``pixels`` and ``points`` set fogleman's rendering and are
+    not needed here: the outlines are the font's own curves."""
+    params = _text_params(font_name, text)
+    x0, y0, x1, y1 = _text_box(params)
+    w, h = _size((x1 - x0) / (y1 - y0), width, height)
+    sx, sy = w / (x1 - x0), h / (y1 - y0)
+    centre = ((x0 + x1) / 2, (y0 + y1) / 2)
+    if abs(sx - sy) <= 1e-12 * max(sx, sy):
+        node = B["text"](**{**params, "size": sx}).translate((-centre[0] * sx,
+                                                               -centre[1] * sx))
+    else:
+        node = B["text"](**params).translate((-centre[0], -centre[1])).scale_xyz(
+            factors=(sx, sy, min(sx, sy)))
     return SDF2(node)
 
 
