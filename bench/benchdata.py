@@ -54,6 +54,7 @@ BENCHMARKS: dict[str, tuple[str, str]] = {
     "trees": ("bench_trees.py", "The Trees scene of the Lipschitz Pruning paper"),
     "batch": ("bench_batch.py", "A turntable batch against warm frames"),
     "view": ("bench_view.py", "From saving a scene file to the new picture in `sdfc view`"),
+    "text": ("bench_text.py", "The text row: 4 glyphs against 40"),
 }
 
 

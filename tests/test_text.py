@@ -263,7 +263,7 @@ def test_cell_lists_hold_the_nearest_segment_and_stay_short():
     """For points all over the grid, the nearest segment (by dense sampling) is in
     the list of the point's cell, and the lists are as short for 40 glyphs as for 4."""
     font = fonts.read(str(FONT))
-    short, long_ = "Wave", "Sphinx of black quartz, judge my vow: 12"
+    short, long_ = "Wave", "TheQuickBrownFoxJumpsOverTheLazyDog12345"
     assert len(long_) == 40
     grids = {}
     for string in (short, long_):

@@ -31,6 +31,7 @@ near it are never in doubt; their winding numbers come exactly from
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -115,18 +116,14 @@ def build(quads: np.ndarray, is_line: np.ndarray) -> Grid:
     nearest, _ = tree.query(centres)
     reach = nearest + 2 * math.sqrt(2) * half + rmax + 2 * slack
 
-    cand_lists: list[np.ndarray] = []
-    n_cand = np.zeros(ncell, np.int64)
-    n_cross = np.zeros(ncell, np.int64)
-    n_lines = np.zeros(ncell, np.int64)
-    cross_from = np.zeros(ncell, np.int64)
+    kept_cell, kept_seg, kept_rank = [], [], []
     chunk = 2048
     for c0 in range(0, ncell, chunk):
         c1 = min(ncell, c0 + chunk)
         found = tree.query_ball_point(centres[c0:c1], reach[c0:c1], return_sorted=False)
-        sizes = np.fromiter((len(f) for f in found), np.int64, c1 - c0)
+        sizes = np.fromiter(map(len, found), np.int64, c1 - c0)
         cells_of = np.repeat(np.arange(c0, c1), sizes)
-        sample = np.fromiter((i for f in found for i in f), np.int64, int(sizes.sum()))
+        sample = np.fromiter(itertools.chain.from_iterable(found), np.int64, int(sizes.sum()))
         q = pts[sample] - centres[cells_of]
         # Distance from the sample to the cell (grown by the slack), and to its
         # farthest corner.
@@ -146,26 +143,25 @@ def build(quads: np.ndarray, is_line: np.ndarray) -> Grid:
                            reach[pair_cell] - math.sqrt(2) * (half + slack)) \
             - radius[pair_seg]
         upper = np.minimum.reduceat(far, heads)
-        bound = np.full(ncell, np.inf)
-        np.minimum.at(bound, pair_cell, upper)
-        keep = lower <= bound[pair_cell]
-        cross = lower <= slack
-        pc, ps, pk = pair_cell[keep], pair_seg[keep], cross[keep]
+        bound = np.full(c1 - c0, np.inf)
+        np.minimum.at(bound, pair_cell - c0, upper)
+        keep = lower <= bound[pair_cell - c0]
+        cross = (lower <= slack)[keep]
+        ps = pair_seg[keep]
+        kept_cell.append(pair_cell[keep])
+        kept_seg.append(ps)
         # Per cell: the lines that do not cross it, the lines that do, the
         # curves that do, the curves that do not; so the lines, the curves and
         # the crossing segments each make one run.
-        rank = np.where(is_line[ps], np.where(pk, 1, 0), np.where(pk, 2, 3))
-        order = np.lexsort((ps, rank, pc))
-        pc, ps, rank = pc[order], ps[order], rank[order]
-        starts = np.searchsorted(pc, np.arange(c0, c1 + 1))
-        for i in range(c0, c1):
-            a, b = starts[i - c0], starts[i - c0 + 1]
-            r = rank[a:b]
-            cand_lists.append(ps[a:b])
-            n_cand[i] = b - a
-            n_lines[i] = int(np.count_nonzero(r < 2))
-            cross_from[i] = int(np.count_nonzero(r == 0))
-            n_cross[i] = int(np.count_nonzero((r == 1) | (r == 2)))
+        kept_rank.append(np.where(is_line[ps], np.where(cross, 1, 0), np.where(cross, 2, 3)))
+    pc, ps, rank = (np.concatenate(x) for x in (kept_cell, kept_seg, kept_rank))
+    order = np.lexsort((ps, rank, pc))
+    pc, ps, rank = pc[order], ps[order], rank[order]
+    counts_of = np.stack([np.bincount(pc[rank == r], minlength=ncell) for r in range(4)])
+    n_cand = counts_of.sum(0)
+    n_lines = counts_of[0] + counts_of[1]
+    cross_from = counts_of[0]
+    n_cross = counts_of[1] + counts_of[2]
     if n_cand.max() > MAX_LIST:
         raise ValueError(f"a cell near {int(n_cand.max())} segments (at most {MAX_LIST})")
 
@@ -190,11 +186,11 @@ def build(quads: np.ndarray, is_line: np.ndarray) -> Grid:
     rows[segs_row:segs_row + 2 * n:2, 2:4] = quads[:, 2]
     rows[segs_row + 1:segs_row + 2 * n:2, 0:2] = quads[:, 1]
     rows[segs_row + 1:segs_row + 2 * n:2, 2] = is_line
+    # Each list from its own row: an entry's place is 4 (its list's row) + its rank in the list.
+    first_of = np.concatenate([[0], np.cumsum(n_cand)[:-1]])
+    where = 4 * (list_start[pc] - segs_row - 2 * n) + np.arange(len(pc)) - first_of[pc]
     flat = np.zeros(int(list_rows.sum()) * 4)
-    at = 0
-    for i, ids in enumerate(cand_lists):
-        flat[at:at + len(ids)] = ids
-        at += 4 * int(list_rows[i])
+    flat[where] = ps
     rows[segs_row + 2 * n:total - 1] = flat.reshape(-1, 4)
     hi_box = start + counts * cell
     return Grid(rows, (float(start[0]), float(start[1]), float(hi_box[0]), float(hi_box[1])),
