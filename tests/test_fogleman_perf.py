@@ -82,6 +82,13 @@ def test_ranges_hold_every_value_in_the_ball(name, backend, gl_ready):
         f = reference.evaluate(program, pts.reshape(-1, 3))[:, 0].reshape(len(centres), -1)
         assert np.all(f >= lo[:, None]), (r, (lo[:, None] - f).max())
         assert np.all(f <= hi[:, None]), (r, (f - hi[:, None]).max())
+        # The slope's bound on the ball holds between any two of its points.
+        slope = found.slope(centres, r)
+        other = _ball_points(centres, r, 64)
+        g = reference.evaluate(program, other.reshape(-1, 3))[:, 0].reshape(len(centres), -1)
+        gap = np.linalg.norm(pts - other, axis=2)
+        assert np.all(np.abs(f - g) <= slope[:, None] * gap * (1 + 1e-6) + 1e-6), r
+        assert np.all(slope <= program.lipschitz * (1 + 1e-9))
         # Never wider than the global test, and centred on the field's value.
         v = reference.evaluate(program, centres)[:, 0]
         reach = program.lipschitz * r
@@ -105,12 +112,23 @@ def test_ranges_are_narrow_where_the_steep_part_is_away(gl_ready):
     assert np.median(width[ramp]) < program.lipschitz / 3
 
 
-@pytest.mark.parametrize("name", ["pawn_sections", "knurl", "folds"])
-def test_a_mesh_pruned_by_ranges_is_the_dense_mesh(name, gl_ready):
-    scene = sdfc.Scene(SCENES[name](fg).node)
-    dense = scene.mesh(cells=48, prune=False)
-    pruned = scene.mesh(cells=48)
-    assert pruned.stats["evaluations"] < dense.stats["evaluations"]
+PLAIN = {  # bound 1 and beyond, no ranges: sub-blocks by the global bound
+    "gear": lambda m: (m.sphere(1.6) & m.slab(z0=-0.4, z1=0.4).k(0.1)) - m.cylinder(0.2)
+    .circular_array(12, 1.1).k(0.05),
+    "torus": lambda m: m.torus(1, 0.25).translate((0.1, 0, 0)),
+    "twisted": lambda m: m.box((0.5, 0.3, 1.4)).twist(1.0).scale((1, 1.3, 1)),
+}
+
+
+@pytest.mark.parametrize("backend", ["gl", "numpy"])
+@pytest.mark.parametrize("name", ["pawn_sections", "knurl", "folds", *PLAIN])
+def test_a_pruned_mesh_is_the_dense_mesh(name, backend, gl_ready):
+    """Ranges, the leaves and their sub-blocks leave out only what a dense grid
+    meshes to nothing: the same vertices and triangles, fewer evaluations."""
+    scene = sdfc.Scene((SCENES.get(name) or PLAIN[name])(fg).node)
+    dense = scene.mesh(cells=56, prune=False, backend=backend)
+    pruned = scene.mesh(cells=56, backend=backend)
+    assert pruned.stats["evaluations"] < 0.8 * dense.stats["evaluations"]
     assert np.array_equal(pruned.faces, dense.faces)
     assert np.array_equal(pruned.vertices, dense.vertices)
 

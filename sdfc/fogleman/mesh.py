@@ -165,13 +165,24 @@ def _surface(sdf: SDF3, step: Any, bounds: Any, samples: int | None, verbose: bo
         print(f"max {x1:g}, {y1:g}, {z1:g}")
         print(f"step {steps[0]:g}, {steps[1]:g}, {steps[2]:g}")
     out = _mesh(sdf, bounds, h)
-    mesh = meshing.Mesh(out.vertices @ TO_SDFC, out.faces, None, out.stats)
+    mesh = meshing.Mesh(_to_fogleman(out.vertices), out.faces, None, out.stats)
     if verbose:
         cells = out.stats.get("cells", ())
         print(f"{'x'.join(str(c) for c in cells)} cells, {out.stats.get('evaluations', 0)} "
               f"samples ({out.stats.get('backend', '')})")
         print(f"{len(out.faces)} triangles in {time.perf_counter() - start:g} seconds")
     return mesh
+
+
+def _to_fogleman(v: np.ndarray) -> np.ndarray:
+    """Points of sdfc's frame in fogleman's, v @ TO_SDFC ((x, y, z) to (x, -z,
+    y)), column by column (a BLAS product of a tall (n, 3) array by a 3x3 one
+    spins OpenBLAS's threads)."""
+    out = np.empty_like(v)
+    out[:, 0] = v[:, 0]
+    np.negative(v[:, 2], out=out[:, 1])
+    out[:, 2] = v[:, 1]
+    return out
 
 
 def save(path: str, sdf: SDF3, *args: Any, **kwargs: Any) -> None:

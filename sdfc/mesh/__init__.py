@@ -34,6 +34,7 @@ from .grid import (
     Grid,
     LocalBound,
     Stats,
+    Thin,
     active_leaves,
     leaf_values,
     make_grid,
@@ -153,13 +154,17 @@ def mesh(scene: Scene, resolution: float | None = None, cells: int | None = None
         if progress:
             progress(done[0], len(leaves))
 
+    # Within the leaves, the samples of the sub-blocks the same test keeps,
+    # by the bound on each leaf (from the ranges' slopes where they are).
+    thin = Thin(bound, local if field_range is None else _slopes(grid, field_range)) \
+        if prune else None
     if method == "marching-cubes":
-        samples = sample_leaves(grid, f, leaves, stats, blocks)
+        samples = sample_leaves(grid, f, leaves, stats, blocks, thin)
         vertices, faces = marching_cubes(grid, samples, prune, advance)
     else:
         keys = leaf_keys(grid, leaves) if prune else None
         vertices, faces = dual_contouring(grid, leaf_values(grid, f, leaves, stats,
-                                                            blocks=blocks),
+                                                            blocks=blocks, thin=thin),
                                           _clipped_gradient(scene, grid, backend),
                                           keys, advance)
     rgb = _colors(scene, vertices, backend) if colors else None
@@ -168,6 +173,14 @@ def mesh(scene: Scene, resolution: float | None = None, cells: int | None = None
             "saved": stats.saved, "leaves": stats.leaves, "method": method,
             "backend": backend, "seconds": time.perf_counter() - start}
     return Mesh(vertices, faces, rgb, info)
+
+
+def _slopes(grid: Grid, ranges: intervals.Ranges) -> LocalBound:
+    """The ranges' bound of the slope on each block (its ball)."""
+    def local(origins: np.ndarray, size: int) -> np.ndarray:
+        return ranges.slope(grid.points(origins + size // 2),
+                            size * grid.h * math.sqrt(3) / 2 * (1 + 1e-9))
+    return local
 
 
 def _evaluator(backend: str) -> intervals.Evaluate:

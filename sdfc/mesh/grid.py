@@ -335,13 +335,20 @@ class Samples:
 
 
 def sample_leaves(grid: Grid, f: Field, leaves: np.ndarray, stats: Stats,
-                  blocks: BlockField | None = None) -> Samples:
+                  blocks: BlockField | None = None, thin: Thin | None = None) -> Samples:
     """Evaluate g at the samples of ``leaves`` (x-major, as ``active_leaves`` gives
     them): each sample is owned by one leaf (see _REGION), so every sample
-    needed is evaluated once, and without sorting sample indices: all owned
+    needed is evaluated once, and without sorting sample indices: the owned
     samples of the leaves (by ``blocks`` where given, which makes the points
     and the clip itself, else by ``f`` at points made here and clipped here),
-    and those of the inactive leaves above them that their faces reach."""
+    and those of the inactive leaves above them that their faces reach.
+
+    With ``thin`` (the bound of pruning), only the samples of the sub-blocks
+    that may hold surface: each leaf's eight blocks of 2^3 cells are tested as
+    pruning tests a block (``_sub_blocks``), and a sample every one of whose
+    sub-blocks passes the test takes, in place of its value, a number of the
+    sign all its sub-block's samples share (no cell it is a corner of is
+    crossed, and marching cubes reads only the signs of such cells)."""
     leaf_dims = np.array(grid.n) // LEAF + 1  # one more: the neighbours above
     strides = np.array([leaf_dims[1] * leaf_dims[2], leaf_dims[2], 1])
     n = len(leaves)
@@ -357,13 +364,18 @@ def sample_leaves(grid: Grid, f: Field, leaves: np.ndarray, stats: Stats,
                           extra % leaf_dims[2]], axis=-1) * LEAF
 
     tables = _Tables(grid)
+    q32 = [q.astype(np.float32) for q in tables.q] if blocks is not None else None
+    if thin is not None and n:
+        values, counted = _thinned(grid, f, leaves, owners, extra_ijk, tables, blocks, q32,
+                                   thin)
+        stats.evaluated += counted
+        return Samples(leaves, keys, owners, values, strides)
     values = np.empty((n + len(extra), LEAF, LEAF, LEAF), np.float32)
     # Samples no leaf needs: +inf, so they take no part in the clip test.
     rest = values[n:].reshape(-1)
     rest[...] = np.inf
     at = np.flatnonzero(wanted)
     if blocks is not None:
-        q32 = [q.astype(np.float32) for q in tables.q]
         blocks(leaves, tables.coord, LEAF_BITS, values[:n].reshape(-1), None, q32)
         rest[at] = blocks(extra_ijk, tables.coord, LEAF_BITS, None, at, q32)
     else:
@@ -373,6 +385,130 @@ def sample_leaves(grid: Grid, f: Field, leaves: np.ndarray, stats: Stats,
         tables.clip(values, np.concatenate([leaves, extra_ijk]))
     stats.evaluated += n * LEAF ** 3 + len(at)
     return Samples(leaves, keys, owners, values, strides)
+
+
+@dataclass(frozen=True)
+class Thin:
+    """What ``sample_leaves`` tests sub-blocks with: the bound of the field's
+    slope, per leaf where ``local`` gives one (the bound on the leaf)."""
+
+    lipschitz: float
+    local: LocalBound | None = None
+
+
+SUB = 2  # cells along a sub-block's side
+# A leaf's sub-blocks: their first samples' offsets, and their centres' (a sample).
+_SUB_FIRST = CHILDREN * SUB
+_SUB_CENTRE = _SUB_FIRST + SUB // 2
+# Each sub-block's centre's place among its leaf's LEAF^3 samples (C order).
+_SUB_PLACE = (_SUB_CENTRE[:, 0] * LEAF + _SUB_CENTRE[:, 1]) * LEAF + _SUB_CENTRE[:, 2]
+
+
+def _sub_blocks(grid: Grid, f: Field, leaves: np.ndarray, blocks: BlockField | None,
+                tables: _Tables, q32: list | None, thin: Thin
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Per leaf and sub-block (n, 8): 0 where the sub-block may hold surface,
+    else a number of the sign all its samples share (float32, never 0); and g
+    at the sub-blocks' centres (samples the mesh keeps), (n, 8).  The test is
+    active_leaves': g within max(L, 1) r of its centre's value over the ball
+    of radius r = sqrt(3) h that holds the sub-block's samples, L the leaf's
+    bound."""
+    n = len(leaves)
+    radius = SUB * grid.h * math.sqrt(3) / 2
+    # The centres are owned samples of their leaves.
+    at = (np.arange(n)[:, None] * LEAF ** 3 + _SUB_PLACE[None]).reshape(-1)
+    if blocks is not None:
+        exact = blocks(leaves, tables.coord, LEAF_BITS, None, at, q32)
+    else:
+        exact = np.maximum(_evaluate(f, tables.sample_points(leaves, at)),
+                           tables.sample_clip(leaves, at).astype(np.float32))
+    g = exact.astype(np.float64)
+    bound = np.full(n, float(thin.lipschitz))
+    if thin.local is not None:
+        bound = np.minimum(bound, thin.local(leaves, LEAF))
+    # g = max(f, box): its slope is at most max(L, 1).
+    bound = np.repeat(np.maximum(bound, 1.0), 8)
+    reach = bound * radius * (1 + 1e-4) + 1e-6 * grid.h + 1e-6 * np.abs(g)
+    lo, hi = g - reach, g + reach
+    sign = np.where(lo > 0, np.maximum(lo, 1e-20), np.where(hi < 0, np.minimum(hi, -1e-20), 0))
+    return sign.astype(np.float32).reshape(n, 8), exact.reshape(n, 8)
+
+
+def _thinned(grid: Grid, f: Field, leaves: np.ndarray, owners: np.ndarray,
+             extra_ijk: np.ndarray, tables: _Tables, blocks: BlockField | None,
+             q32: list | None, thin: Thin) -> tuple[np.ndarray, int]:
+    """The owners' values (see ``sample_leaves``' ``thin``) and the evaluations made.
+
+    Per owner, three masks of its LEAF^3 samples (a bit each, as _REGION): those
+    some open sub-block holds (to evaluate), and those closed ones hold with
+    each sign; a leaf's sub-blocks reach its own samples and the first layers
+    of the owners above it (_SUB_MASKS)."""
+    n = len(leaves)
+    total = n + len(extra_ijk)
+    sign, exact = _sub_blocks(grid, f, leaves, blocks, tables, q32, thin)
+    masks = [np.zeros(total, np.uint64) for _ in range(3)]  # open, negative, positive
+    kinds = (sign == 0, sign < 0, sign > 0)
+    for d in range(8):
+        rows = slice(None) if d == 0 else owners[:, d]
+        for mask, kind in zip(masks, kinds, strict=True):
+            bits = np.zeros(n, np.uint64)
+            for s in range(8):
+                if _SUB_MASKS[d, s]:
+                    bits |= np.where(kind[:, s], _SUB_MASKS[d, s], np.uint64(0))
+            if d == 0:
+                mask[:n] |= bits
+            else:  # one leaf a row per offset: no row twice
+                mask[rows] |= bits
+    # The centres' values, kept.
+    centre_bits = np.bitwise_or.reduce(np.uint64(1) << _SUB_PLACE.astype(np.uint64))
+    masks[0][:n] &= ~centre_bits
+    need, negative, positive = (_unpack(m) for m in masks)
+    # A number of the shared sign where closed sub-blocks hold a sample; +inf
+    # where no leaf reads it (it takes no part in the clip test).
+    values = np.where(negative, np.float32(-1), np.where(positive, np.float32(1),
+                                                            np.float32(np.inf)))
+    values[:n, _SUB_PLACE] = exact
+    counted = exact.size
+    flat = values.reshape(-1)
+    for first, origins in ((0, leaves), (n, extra_ijk)):
+        at = np.flatnonzero(need[first:first + len(origins)])
+        if not len(at):
+            continue
+        base = first * LEAF ** 3
+        if blocks is not None:
+            flat[base + at] = blocks(origins, tables.coord, LEAF_BITS, None, at, q32)
+        else:
+            flat[base + at] = np.maximum(_evaluate(f, tables.sample_points(origins, at)),
+                                         tables.sample_clip(origins, at).astype(np.float32))
+        counted += len(at)
+    return values.reshape(total, LEAF, LEAF, LEAF), counted
+
+
+def _unpack(mask: np.ndarray) -> np.ndarray:
+    """(n, LEAF^3) bool: bit b of each uint64 mask at column b."""
+    bytes_ = np.ascontiguousarray(mask, "<u8").view(np.uint8).reshape(len(mask), 8)
+    return np.unpackbits(bytes_, axis=1, bitorder="little").view(bool)
+
+
+def _sub_masks() -> np.ndarray:
+    """[d, s]: the samples of the owner at offset d (CHILDREN) from a leaf that
+    the leaf's sub-block s holds, as a bit mask over the owner's LEAF^3 samples
+    (bit (i LEAF + j) LEAF + k for sample (i, j, k))."""
+    out = np.zeros((8, 8), np.uint64)
+    for d, step in enumerate(CHILDREN.tolist()):
+        for s, first in enumerate(_SUB_FIRST.tolist()):
+            bits = 0
+            for b, own in enumerate(_OWN.tolist()):
+                # The sample's place among the leaf's (LEAF + 1)^3 corners.
+                corner = [o + LEAF * k for o, k in zip(own, step, strict=True)]
+                if all(c0 <= c <= c0 + SUB and c <= LEAF for c, c0 in
+                       zip(corner, first, strict=True)):
+                    bits |= 1 << b
+            out[d, s] = bits
+    return out
+
+
+_SUB_MASKS = _sub_masks()
 
 
 # Leaf ids up to which the owners are found through a table over all of them
@@ -408,13 +544,13 @@ def _owners(keys: np.ndarray, need: np.ndarray, total: int
 
 
 def leaf_values(grid: Grid, f: Field, leaves: np.ndarray, stats: Stats,
-                batch: int = BATCH_LEAVES, blocks: BlockField | None = None
-                ) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+                batch: int = BATCH_LEAVES, blocks: BlockField | None = None,
+                thin: Thin | None = None) -> Iterator[tuple[np.ndarray, np.ndarray]]:
     """For batches of leaves (x-major, as ``active_leaves`` gives them): their
     origins and g = max(f, clip box) at their (LEAF + 1)^3 samples, shape (leaves,
-    LEAF + 1, LEAF + 1, LEAF + 1); the field is evaluated (by ``sample_leaves``)
-    when the first batch is asked for."""
-    samples = sample_leaves(grid, f, leaves, stats, blocks)
+    LEAF + 1, LEAF + 1, LEAF + 1) (with ``thin``, as ``sample_leaves`` says); the
+    field is evaluated (by ``sample_leaves``) when the first batch is asked for."""
+    samples = sample_leaves(grid, f, leaves, stats, blocks, thin)
     for start in range(0, len(leaves), batch):
         yield leaves[start:start + batch], samples.blocks(start, start + batch)
 
@@ -473,6 +609,13 @@ class _Tables:
             index = np.ascontiguousarray(origins[:, a]).take(leaf) + _OWN[:, a].take(place)
             out[:, a] = self.coord[a].take(index)
         return out
+
+    def sample_clip(self, origins: np.ndarray, at: np.ndarray) -> np.ndarray:
+        """The clip box's exact distance (float64, as ``clip``) at the samples
+        ``at`` (flat indices into (leaves, LEAF^3))."""
+        leaf, place = np.divmod(at, LEAF ** 3)
+        return _box_distance([self.q[a].take(np.ascontiguousarray(origins[:, a]).take(leaf)
+                                             + _OWN[:, a].take(place)) for a in range(3)])
 
     def clip(self, values: np.ndarray, origins: np.ndarray) -> None:
         """values = max(values, clip box), in place, for leaves with these origins.

@@ -53,7 +53,8 @@ from ..core.ops.deformations import twist_factor
 
 # (program, (N, 3) float64 points) -> (N,) values: the backend's evaluation.
 Evaluate = Callable[[Program, np.ndarray], np.ndarray]
-Range = tuple[np.ndarray, np.ndarray, np.ndarray]  # value at the centre, lo, hi
+# The value at the centre, lo and hi over the ball, and a bound of the slope on it.
+Range = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 MAX_LEAVES = 64  # subtrees compiled on their own at most; past it, no ranges
 SLACK = 1e-5  # relative widening of a leaf's range (float32 values and points)
@@ -70,19 +71,37 @@ def _helper(name: str, *types: str) -> Callable:
 
 class Ranges:
     """``ranges(centres, radius)``: (lo, hi), (N,) float64 bounds of the field over
-    the balls of ``radius`` around ``centres`` ((N, 3) float64); see the module
-    docstring.  ``leaves``: the subtrees evaluated on their own."""
+    the balls of ``radius`` around ``centres`` ((N, 3) float64); ``slope(centres,
+    radius)``: a bound of its slope on each ball; see the module docstring.
+    ``leaves``: the subtrees evaluated on their own."""
 
     def __init__(self, root: _Piece, leaves: int) -> None:
         self.root = root
         self.leaves = leaves
 
-    def __call__(self, centres: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
-        if not len(centres):
-            return np.zeros(0), np.zeros(0)
+    def _range(self, centres: np.ndarray, radius: float) -> Range:
+        p = np.asarray(centres, np.float64)
+        if not len(p):
+            return (np.zeros(0),) * 4
         with np.errstate(all="ignore"):
-            _, lo, hi = self.root.range(np.asarray(centres, np.float64), float(radius))
+            return self.root.range(p, _size(p), float(radius))
+
+    def __call__(self, centres: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+        _, lo, hi, _ = self._range(centres, radius)
         return lo, hi
+
+    def slope(self, centres: np.ndarray, radius: float) -> np.ndarray:
+        return self._range(centres, radius)[3]
+
+
+def _size(p: np.ndarray) -> np.ndarray:
+    """max(|x|, |y|, |z|) of each point (column by column: numpy's fast loops)."""
+    return np.maximum(np.maximum(np.abs(p[:, 0]), np.abs(p[:, 1])), np.abs(p[:, 2]))
+
+
+def _length(v: np.ndarray) -> np.ndarray:
+    """|v| of each row of (N, 3) ``v``, column by column."""
+    return np.sqrt(v[:, 0] * v[:, 0] + v[:, 1] * v[:, 1] + v[:, 2] * v[:, 2])
 
 
 def ranges(lowered: Lowered, evaluate: Evaluate, accel: str = "auto") -> Ranges | None:
@@ -133,8 +152,10 @@ class _TooMany(Exception):
 
 
 class _Piece:
-    def range(self, p: np.ndarray, r: float) -> Range:
-        """(value at p, lo, hi over the balls of radius r around p), float64."""
+    def range(self, p: np.ndarray, size: np.ndarray, r: float) -> Range:
+        """(value at p, lo, hi over the balls of radius r around p, a bound of
+        the slope on them), float64; ``size``: each point's largest
+        coordinate's magnitude."""
         raise NotImplementedError
 
 
@@ -148,14 +169,14 @@ class _Leaf(_Piece):
         self.local = _twist_slope(node) if node.kind is NodeKind.WARP and \
             node.op == "twist" else None
 
-    def range(self, p: np.ndarray, r: float) -> Range:
+    def range(self, p: np.ndarray, size: np.ndarray, r: float) -> Range:
         v = np.asarray(self.evaluate(self.program, p), np.float64)
-        slope = np.full(len(p), self.node.lipschitz)
         if self.local is not None:
-            slope = np.minimum(slope, self.local(p, r))
-        size = np.abs(p).max(axis=1) + r
-        reach = slope * r + SLACK * (np.abs(v) + slope * size)
-        return v, v - reach, v + reach
+            slope = np.minimum(self.node.lipschitz, self.local(p, r))
+        else:
+            slope = np.full(len(p), self.node.lipschitz)
+        reach = slope * (r + SLACK * (size + r)) + SLACK * np.abs(v)
+        return v, v - reach, v + reach, slope
 
 
 def _twist_slope(node: LNode) -> Callable[[np.ndarray, float], np.ndarray] | None:
@@ -172,17 +193,20 @@ def _twist_slope(node: LNode) -> Callable[[np.ndarray, float], np.ndarray] | Non
 
     def slope(p: np.ndarray, r: float) -> np.ndarray:
         h = p @ axis
-        rho = np.linalg.norm(p - h[:, None] * axis, axis=1)
+        rho = _length(p - h[:, None] * axis)
         x = abs(rate) * np.minimum(rho + r, radius) / 2  # as twist_factor, per ball
         return np.maximum(1.0, child * (x + np.sqrt(1 + x * x)) * (1 + 1e-9))
 
     return slope
 
 
-def _met(node: LNode, v: np.ndarray, lo: np.ndarray, hi: np.ndarray, r: float) -> Range:
-    """The range met with v +- the node's own bound r (never wider than that)."""
+def _met(node: LNode, v: np.ndarray, lo: np.ndarray, hi: np.ndarray, slope: np.ndarray,
+         r: float) -> Range:
+    """The range met with v +- the node's own bound r, the slope with that bound
+    (never wider than the global test)."""
     reach = node.lipschitz * r + SLACK * np.abs(v)
-    return v, np.maximum(lo, v - reach), np.minimum(hi, v + reach)
+    return (v, np.maximum(lo, v - reach), np.minimum(hi, v + reach),
+            np.minimum(slope, node.lipschitz))
 
 
 _FLOAT4 = ("float", "float", "float", "float")
@@ -190,7 +214,11 @@ _FLOAT4 = ("float", "float", "float", "float")
 
 class _Fold(_Piece):
     """A union, intersection, difference, their smooth forms or a morph, folded
-    left over its children as its lines are."""
+    left over its children as its lines are.  The slope on a ball is the
+    larger child's (min, max and the smooth forms move between their
+    children's gradients), or one child's where the other is farther than the
+    smoothing radius above it (a union) or below it (the others) across the
+    whole ball: the fold is that child there."""
 
     def __init__(self, node: LNode, children: list[_Piece]):
         self.node, self.children = node, children
@@ -198,30 +226,40 @@ class _Fold(_Piece):
         self.smooth = _helper("sdc_smooth_union" if op == "smooth_union" else
                               "sdc_smooth_intersection", *_FLOAT4) \
             if op.startswith("smooth_") else None
+        self.k = float(node.args[0]) if self.smooth is not None else 0.0
 
     def _step(self, a: Range, b: Range) -> Range:
         op, args = self.node.op, self.node.args
         if op in ("difference", "smooth_difference"):  # max(a, -b), smoothly
-            b = (-b[0], -b[2], -b[1])
-        if self.smooth is not None:
-            return tuple(self.smooth(x, y, *args) for x, y in zip(a, b, strict=True))
-        if op == "union":
-            return tuple(np.minimum(x, y) for x, y in zip(a, b, strict=True))
+            b = (-b[0], -b[2], -b[1], b[3])
         if op == "morph":
             (t,) = args
-            v = (1 - t) * a[0] + t * b[0]
-            return v, (1 - t) * a[1] + t * b[1], (1 - t) * a[2] + t * b[2]
-        return tuple(np.maximum(x, y) for x, y in zip(a, b, strict=True))
+            return tuple((1 - t) * x + t * y for x, y in zip(a, b, strict=True))
+        if self.smooth is not None:
+            v, lo, hi = (self.smooth(x, y, *args) for x, y in zip(a[:3], b[:3], strict=True))
+        elif op == "union":
+            v, lo, hi = (np.minimum(x, y) for x, y in zip(a[:3], b[:3], strict=True))
+        else:
+            v, lo, hi = (np.maximum(x, y) for x, y in zip(a[:3], b[:3], strict=True))
+        if op in ("union", "smooth_union"):
+            a_only, b_only = a[2] + self.k < b[1], b[2] + self.k < a[1]
+        else:
+            a_only, b_only = a[1] > b[2] + self.k, b[1] > a[2] + self.k
+        slope = np.where(a_only, a[3], np.where(b_only, b[3], np.maximum(a[3], b[3])))
+        return v, lo, hi, slope
 
-    def range(self, p: np.ndarray, r: float) -> Range:
-        out = self.children[0].range(p, r)
+    def range(self, p: np.ndarray, size: np.ndarray, r: float) -> Range:
+        out = self.children[0].range(p, size, r)
         for child in self.children[1:]:
-            out = self._step(out, child.range(p, r))
+            out = self._step(out, child.range(p, size, r))
         return _met(self.node, *out, r)
 
 
 class _Transition(_Piece):
-    """transition_linear and transition_radial (shaders/solids.glsl)."""
+    """transition_linear and transition_radial (shaders/solids.glsl).  The slope
+    of (1 - w) a + w b on a ball: max over its w of |1 - w| Sa + |w| Sb, plus,
+    where t is not clamped over all of it, S |grad t| max |b - a| (w moves by
+    at most S |grad t| per unit); then at least the ball term's 1."""
 
     def __init__(self, node: LNode, children: list[_Piece]):
         self.node, self.children = node, children
@@ -231,60 +269,64 @@ class _Transition(_Piece):
             self.start = np.asarray(start, np.float64)
             self.ab = np.asarray(end, np.float64) - self.start
             self.gain = 1 / float(np.linalg.norm(self.ab))  # |grad t|
-            self.value = _helper("sdc_transition_linear", "float", "float", "vec3", "vec3",
-                                 "vec3", "float", "vec3", "float")
         else:
             r0, r1, kind, centre, radius = node.args
             self.r0, self.r1 = float(r0), float(r1)
             self.gain = 1 / abs(self.r1 - self.r0)
-            self.value = _helper("sdc_transition_radial", "float", "float", "vec3", "float",
-                                 "float", "float", "vec3", "float")
         self.kind = float(kind)
         self.centre, self.radius = np.asarray(centre, np.float64), float(radius)
         self.curve = ease.curve(ease.EASINGS[int(round(self.kind))])
         self.ease = HELPERS["sdc_ease"]
-        self.ball = HELPERS["sdc_ball_point"]
 
-    def range(self, p: np.ndarray, r: float) -> Range:
-        a, b = (c.range(p, r) for c in self.children)
-        v = self.value(a[0], b[0], p, *self.node.args)
-        q = self.ball(p, self.centre, self.radius)
+    def range(self, p: np.ndarray, size: np.ndarray, r: float) -> Range:
+        a, b = (c.range(p, size, r) for c in self.children)
+        # The point the ramp reads: p clamped to the ball (sdc_ball_point).
+        off = p - self.centre
+        d = _length(off)
+        q = self.centre + off * np.minimum(1.0, self.radius / np.maximum(d, 1e-300))[:, None]
         if self.linear:
             t = (q - self.start) @ self.ab / float(self.ab @ self.ab)
         else:
             t = (np.hypot(q[:, 0], q[:, 2]) - self.r0) / (self.r1 - self.r0)
+        d -= self.radius
+        # The value at the centre, as sdc_transition_mix: max(mix(a, b, w), d).
+        w0 = self.ease(np.clip(t, 0.0, 1.0), self.kind)
+        v = np.maximum(a[0] + w0 * (b[0] - a[0]), d)
         span = r * self.gain * (1 + 1e-9)
         t_lo, t_hi = np.clip(t - span, 0.0, 1.0), np.clip(t + span, 0.0, 1.0)
         e_lo, e_hi = self.ease(t_lo, self.kind), self.ease(t_hi, self.kind)
         mid = (e_lo + e_hi) / 2
         half = self.curve.steepest * (t_hi - t_lo) / 2 + 1e-9
         w = (np.maximum(mid - half, self.curve.low), np.minimum(mid + half, self.curve.high))
-        mixes = [x + y * (z - x) for x in a[1:] for z in b[1:] for y in w]
+        mixes = [x + y * (z - x) for x in a[1:3] for z in b[1:3] for y in w]
         lo, hi = np.minimum.reduce(mixes), np.maximum.reduce(mixes)
-        d = np.linalg.norm(p - self.centre, axis=1) - self.radius
-        return _met(self.node, v, np.maximum(lo, d - r), np.maximum(hi, d + r), r)
+        mix = np.maximum.reduce([np.abs(1 - y) * a[3] + np.abs(y) * b[3] for y in w])
+        spread = np.maximum(np.abs(b[2] - a[1]), np.abs(a[2] - b[1]))
+        ramp = np.where(t_hi > t_lo, self.curve.steepest * self.gain * spread, 0.0)
+        slope = np.maximum(mix + ramp, 1.0) * (1 + 1e-9)
+        return _met(self.node, v, np.maximum(lo, d - r), np.maximum(hi, d + r), slope, r)
 
 
 class _Shift(_Piece):
-    """offset (d - r) and shell (|d| - t / 2)."""
+    """offset (d - r) and shell (|d| - t / 2): the child's slope."""
 
     def __init__(self, node: LNode, child: _Piece):
         self.node, self.child = node, child
 
-    def range(self, p: np.ndarray, r: float) -> Range:
-        v, lo, hi = self.child.range(p, r)
+    def range(self, p: np.ndarray, size: np.ndarray, r: float) -> Range:
+        v, lo, hi, slope = self.child.range(p, size, r)
         (k,) = self.node.args
         if self.node.op == "offset":
-            return _met(self.node, v - k, lo - k, hi - k, r)
+            return _met(self.node, v - k, lo - k, hi - k, slope, r)
         low = np.where((lo < 0) & (hi > 0), 0.0, np.minimum(np.abs(lo), np.abs(hi)))
         return _met(self.node, np.abs(v) - k, low - k, np.maximum(np.abs(lo), np.abs(hi)) - k,
-                    r)
+                    slope, r)
 
 
 class _Transform(_Piece):
     """A translation or an affine map: the ball taken to the child's space (an
     affine map's grown by its largest singular value), the value times the
-    distance factor."""
+    distance factor, the slope times both."""
 
     def __init__(self, node: LNode, child: _Piece):
         self.node, self.child = node, child
@@ -296,10 +338,12 @@ class _Transform(_Piece):
         self.stretch = float(np.linalg.norm(self.matrix, 2)) * (1 + 1e-12)
         self.factor = 1.0 if node.scale is None else float(node.scale)
 
-    def range(self, p: np.ndarray, r: float) -> Range:
-        v, lo, hi = self.child.range(p @ self.matrix.T + self.offset, r * self.stretch)
+    def range(self, p: np.ndarray, size: np.ndarray, r: float) -> Range:
+        q = p + self.offset if self.node.kind is NodeKind.TRANSLATE else \
+            p @ self.matrix.T + self.offset
+        v, lo, hi, slope = self.child.range(q, _size(q), r * self.stretch)
         f = self.factor
-        return v * f, lo * f, hi * f
+        return v * f, lo * f, hi * f, slope * (f * self.stretch)
 
 
 __all__ = ["MAX_LEAVES", "Ranges", "ranges"]
