@@ -168,9 +168,10 @@ float sdc_text(vec3 p, float first, vec4 box, vec2 cells, float cell, float segs
         vec4 bl = sdc_data(s + 1.0);
         best = min(best, sdc_text_quad(q, ac.xy, bl.xy, ac.zw));
     }
-    float d = sqrt(best) * (abs(wind) > 0.5 ? -1.0 : 1.0);
-    vec2 e = x - q;
+    // In scene units from here: x - q squared may overflow for a tiny size.
+    float d = sqrt(best) * (abs(wind) > 0.5 ? -1.0 : 1.0) * size;
+    vec2 e = p.xy - q * size;
     float e2 = dot(e, e);
-    if (e2 > 0.0) d = sqrt(e2 + d * d);
-    return d * size;
+    if (x.x != q.x || x.y != q.y) d = sqrt(e2 + d * d);
+    return d;
 }
