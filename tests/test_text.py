@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import ROOT, run_cli
+from fontTools.feaLib.builder import addOpenTypeFeaturesFromString
 from fontTools.fontBuilder import FontBuilder
 from fontTools.pens.basePen import BasePen
 from fontTools.pens.t2CharStringPen import T2CharStringPen
@@ -305,9 +306,10 @@ def test_reference_points_carry_the_exact_winding():
 # ------------------------------------------------------------------ fonts made here
 
 def _font_file(tmp_path: Path, name: str, draw: dict, cff: bool = False,
-               kern: dict | None = None) -> Path:
+               kern: dict | None = None, features: str = "") -> Path:
     """A font of 1000 units to the em whose glyphs ``draw`` draws (name -> a
-    function of a pen), mapped from their names' characters."""
+    function of a pen), mapped from their names' characters, with a ``kern``
+    table of those pairs and the OpenType ``features`` (feature file syntax)."""
     order = [".notdef", *draw]
     fb = FontBuilder(1000, isTTF=not cff)
     fb.setupGlyphOrder(order)
@@ -343,6 +345,8 @@ def _font_file(tmp_path: Path, name: str, draw: dict, cff: bool = False,
         sub.version, sub.coverage, sub.kernTable = 0, 1, dict(kern)
         table.kernTables = [sub]
         fb.font["kern"] = table
+    if features:
+        addOpenTypeFeaturesFromString(fb.font, features)
     path = tmp_path / name
     fb.save(str(path))
     return path
@@ -424,6 +428,46 @@ def test_a_kern_table_kerns_where_there_is_no_gpos(tmp_path):
     assert sdfc.measure_text("AB", str(path))[0] == pytest.approx(1.08)
     assert sdfc.measure_text("BA", str(path))[0] == pytest.approx(1.2)
     assert sdfc.measure_text("AB", str(path))[0] == pytest.approx(raqm_length("AB", path))
+
+
+def test_gpos_pairs_of_both_formats_over_a_kern_table(tmp_path):
+    """Glyph pairs (PairPos format 1) and class pairs (format 2) of the kern
+    feature; the kern table the font also has is left aside, as HarfBuzz does."""
+    box = _square(50, 0, 550, 700)
+    features = """
+    languagesystem DFLT dflt;
+    languagesystem latn dflt;
+    @LEFT = [C D];
+    @RIGHT = [A];
+    feature kern {
+        pos A B -80;
+        pos @LEFT @RIGHT -50;
+    } kern;
+    """
+    path = _font_file(tmp_path, "gpos.ttf", {c: box for c in "ABCD"},
+                      kern={("A", "B"): -120}, features=features)
+    gpos = TTFont(str(path))["GPOS"].table
+    assert sorted(st.Format for lk in gpos.LookupList.Lookup for st in lk.SubTable) == [1, 2]
+    assert fonts.read(str(path)).kerning.source == "GPOS"
+    for string, want in (("AB", 1.12), ("BA", 1.2), ("CA", 1.15), ("DA", 1.15), ("AC", 1.2),
+                         ("ABDA", 2.27)):
+        w = sdfc.measure_text(string, str(path))[0]
+        assert w == pytest.approx(want), string
+        assert w == pytest.approx(raqm_length(string, path)), string
+
+
+@pytest.mark.skipif(not FULL.is_file(), reason=f"no font at {FULL}")
+def test_composite_glyphs_draw_their_components():
+    """DejaVu Sans' accented letters are composites (a base and a mark)."""
+    tt = TTFont(str(FULL))
+    assert tt["glyf"][tt.getBestCmap()[ord("\u00e9")]].isComposite()
+    string = "caf\u00e9 \u00c5"
+    node = sdfc.text(string, font=str(FULL))
+    grid, lo, hi = grid_box(string, FULL)
+    p = np.random.default_rng(9).uniform(lo, hi, (1200, 2))
+    f, b = plane(node, p), brute_field(p, brute_outline(string, FULL))
+    assert np.max(np.abs(f - b)) < 2 * TOL
+    assert np.mean(f < 0) > 0.05
 
 
 # ------------------------------------------------------------------ errors

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import io
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -74,8 +75,8 @@ class Layout:
     """A string set in a font, in ems: its segments (``quads[i]`` the start,
     control and end point; a line's control point is its midpoint), which are
     lines, the contour each belongs to, the box of the ink, each line's pen
-    start and end (x) and baseline (y), and whether contours cross or lie in
-    one another's fill (then the distance to them is only a bound)."""
+    start and end (x) and baseline (y); and, asked, whether contours cross or
+    lie in one another's fill (then the distance to them is only a bound)."""
 
     quads: np.ndarray       # (n, 3, 2)
     is_line: np.ndarray     # (n,) bool
@@ -84,7 +85,11 @@ class Layout:
     lines: tuple[tuple[float, float, float], ...]  # (start x, end x, baseline y)
     ascent: float
     descent: float
-    overlapping: bool
+
+    @cached_property
+    def overlapping(self) -> bool:
+        """Whether some contour is not the boundary of the fill (``overlapping``)."""
+        return overlapping(self.quads, self.is_line, self.contour)
 
     @property
     def advance_box(self) -> tuple[float, float, float, float]:
@@ -486,8 +491,7 @@ def layout(font: Font, string: str, align: str = "center",
         ink = ink - np.concatenate([centre, centre])
         lines_em = [(s - centre[0], e - centre[0], b - centre[1]) for s, e, b in lines_em]
     out = Layout(quads, is_line, contour, tuple(float(v) for v in ink), tuple(lines_em),
-                 font.ascent / em, font.descent / em,
-                 overlapping(quads, is_line, contour))
+                 font.ascent / em, font.descent / em)
     if len(cache) > 32:
         cache.clear()
     cache[key] = out
