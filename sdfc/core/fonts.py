@@ -48,6 +48,14 @@ class FontError(ValueError):
     """A font file fontTools cannot read, or one without what text needs."""
 
 
+class NoGlyph(LookupError):
+    """A character of the string that the font has no glyph for."""
+
+
+class Blank(ValueError):
+    """A string that draws nothing."""
+
+
 class Font:
     """A parsed font (one per content: files of the same bytes share it): what
     layout reads of it, and the glyph outlines and layouts made from it so far."""
@@ -120,7 +128,9 @@ def _summary(exc: BaseException) -> str:
 
 def _parse(data: bytes, digest: str) -> Font:
     try:
-        tt = ttlib.TTFont(io.BytesIO(data), lazy=False, fontNumber=0)
+        # Tables are read when first used (a glyph's at its drawing, whose
+        # errors are caught there): a large font's unused glyphs cost nothing.
+        tt = ttlib.TTFont(io.BytesIO(data), fontNumber=0)
         em = float(tt["head"].unitsPerEm)
         cmap = tt.getBestCmap() or {}
         advances = {g: float(m[0]) for g, m in tt["hmtx"].metrics.items()}
@@ -413,7 +423,7 @@ def quad_box(quads: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 # ------------------------------------------------------------------ layout
 
 def glyph_of(font: Font, string: str) -> list[str | None]:
-    """The glyph of each character (None for "\\n"); FontError naming the first
+    """The glyph of each character (None for "\\n"); NoGlyph naming the first
     character the font has none for."""
     out: list[str | None] = []
     for i, ch in enumerate(string):
@@ -422,7 +432,7 @@ def glyph_of(font: Font, string: str) -> list[str | None]:
             continue
         glyph = font.cmap.get(ord(ch))
         if glyph is None:
-            raise LookupError(f"{ch!r} (U+{ord(ch):04X}, character {i} of the string)")
+            raise NoGlyph(f"{ch!r} (U+{ord(ch):04X}, character {i} of the string)")
         out.append(glyph)
     return out
 
@@ -451,8 +461,8 @@ def layout(font: Font, string: str, align: str = "center",
     "center" puts the centre of the ink's box at the origin (each line centred
     on the others by its advance); "left" starts every line at x = 0 and
     "right" ends every line's last advance at x = 0, the first baseline at
-    y = 0.  LookupError for a character without a glyph, ValueError for a
-    string that draws nothing."""
+    y = 0.  NoGlyph for a character without a glyph, Blank for a string that
+    draws nothing, FontError for a glyph fontTools cannot draw."""
     key = (string, align, line_spacing)
     cache = font.layouts
     if key in cache:
@@ -478,7 +488,7 @@ def layout(font: Font, string: str, align: str = "center",
                 parts.append((quads + (x + shift, base), is_line, contour + contours_so_far))
             contours_so_far += count
     if not parts:
-        raise ValueError("a string that draws something (every character here is blank)")
+        raise Blank("a string that draws something (every character here is blank)")
     quads = np.concatenate([q for q, _, _ in parts]) / em
     is_line = np.concatenate([s for _, s, _ in parts])
     contour = np.concatenate([c for _, _, c in parts])
@@ -654,6 +664,6 @@ def measure(font: Font, string: str, line_spacing: float = 1.0) -> tuple[float, 
     return (box[2] - box[0], box[3] - box[1])
 
 
-__all__ = ["ALIGNS", "CUBIC_TOLERANCE", "MAX_FONT_BYTES", "Font", "FontError", "Layout",
-           "flatten", "glyph_of", "layout", "measure", "overlapping", "quad_box", "read",
-           "sample", "winding"]
+__all__ = ["ALIGNS", "CUBIC_TOLERANCE", "MAX_FONT_BYTES", "Blank", "Font", "FontError",
+           "Layout", "NoGlyph", "flatten", "glyph_of", "layout", "measure", "overlapping",
+           "quad_box", "read", "sample", "winding"]

@@ -24,7 +24,7 @@ from __future__ import annotations
 import os
 
 from .. import assets, fonts, outline_grid
-from ..errors import SceneError
+from ..errors import SceneError, one_line
 from ..params import Param
 from .core import Op
 from .shapes2d import flat_box
@@ -65,13 +65,16 @@ def _layout(p: dict) -> tuple[fonts.Font, fonts.Layout]:
     name = os.path.basename(p["font"])
     try:
         return font, fonts.layout(font, p["string"], p["align"], p["line_spacing"])
-    except LookupError as exc:
+    except fonts.NoGlyph as exc:
         raise _Problem("string", f"characters {name} has glyphs for ({exc.args[0]} "
                        "has none)") from None
-    except ValueError as exc:
+    except fonts.Blank as exc:
         raise _Problem("string", str(exc)) from None
     except fonts.FontError as exc:
         raise _Problem("font", f"a {NOUN} fontTools reads ({name}: {exc})") from None
+    except Exception as exc:  # a table fontTools reads only when it is used
+        raise _Problem("font", f"a {NOUN} fontTools reads ({name}: "
+                       f"{type(exc).__name__}: {one_line(str(exc))[:160]})") from None
 
 
 def _check(p: dict):
