@@ -131,10 +131,11 @@ TEXT = Op(
     "lines by \\n), the em `size` high in scene units",
     PARAMS, glsl="sdc_text", prepare=_args, bounds=_bounds, check=_check,
     exact=lambda p, kids: False, dim=2,
-    exact_doc="bound: the exact distance within the ink's box grown by 1/4 em where no two "
-    "contours overlap (Layout.overlapping); beyond that box sqrt(|p - q|^2 + d(q)^2), q the "
-    "box's nearest point, a lower bound equal to the distance on the box; where contours "
-    "overlap, the distance to every contour, some inside the fill",
+    exact_doc="bound: the exact distance to the glyphs' contours (of a CFF font, to their "
+    "quadratics, within 1/1000 em) within the ink's box grown by 1/4 em, where no two contours "
+    "overlap; beyond that box sqrt(|p - q|^2 + d(q)^2), q the box's nearest point, a lower "
+    "bound equal to the distance on the box; where contours overlap, the distance to every "
+    "contour, some inside the fill",
     lipschitz_doc="1")
 
 ROWS: tuple[Op, ...] = (TEXT,)
