@@ -125,7 +125,7 @@ EXACT_PRIMITIVES = [n for n in PRIMITIVES if op_scene(n).exact]
 
 def test_exact_primitives_are_declared_exact():
     assert set(PRIMITIVES) - set(EXACT_PRIMITIVES) == {"ellipsoid", "pyramid", "mesh_file",
-                                                        "text"}
+                                                        "text", "image"}
 
 
 @pytest.mark.parametrize("name", EXACT_PRIMITIVES)
