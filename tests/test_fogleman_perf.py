@@ -14,7 +14,7 @@ import sdfc
 import sdfc.fogleman as fg
 from sdfc.cpu import reference
 from sdfc.gl import runner as gl
-from sdfc.mesh import intervals
+from sdfc.mesh import grid, intervals
 
 rng = np.random.default_rng(11)
 
@@ -120,15 +120,19 @@ PLAIN = {  # bound 1 and beyond, no ranges: sub-blocks by the global bound
 }
 
 
+@pytest.mark.parametrize("fine", [False, True])
 @pytest.mark.parametrize("backend", ["gl", "numpy"])
 @pytest.mark.parametrize("name", ["pawn_sections", "knurl", "folds", *PLAIN])
-def test_a_pruned_mesh_is_the_dense_mesh(name, backend, gl_ready):
-    """Ranges, the leaves and their sub-blocks leave out only what a dense grid
-    meshes to nothing: the same vertices and triangles, fewer evaluations."""
+def test_a_pruned_mesh_is_the_dense_mesh(name, backend, fine, gl_ready, monkeypatch):
+    """Ranges, the leaves and their sub-blocks (and with ``fine`` the passes
+    that find the samples marching cubes reads) leave out only what a dense
+    grid meshes to nothing: the same vertices and triangles, fewer
+    evaluations."""
+    monkeypatch.setattr(grid, "FINE_COST", 0.0 if fine else np.inf)
     scene = sdfc.Scene((SCENES.get(name) or PLAIN[name])(fg).node)
     dense = scene.mesh(cells=56, prune=False, backend=backend)
     pruned = scene.mesh(cells=56, backend=backend)
-    assert pruned.stats["evaluations"] < 0.8 * dense.stats["evaluations"]
+    assert pruned.stats["evaluations"] < (0.6 if fine else 0.8) * dense.stats["evaluations"]
     assert np.array_equal(pruned.faces, dense.faces)
     assert np.array_equal(pruned.vertices, dense.vertices)
 

@@ -18,6 +18,7 @@ would give it, so the pruned mesh is the dense one.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
@@ -394,6 +395,16 @@ class Thin:
 
     lipschitz: float
     local: LocalBound | None = None
+    # Within the open sub-blocks, only the samples marching cubes reads (see
+    # _refined): always, never, or (None) where the field costs more than
+    # FINE_COST seconds a sample on the leaves' first samples.
+    fine: bool | None = None
+
+
+# Seconds a sample above which the passes of _refined cost less than the
+# samples they save (measured on 2 cores: their numpy work is about a
+# microsecond a sample saved).
+FINE_COST = 2e-6
 
 
 SUB = 2  # cells along a sub-block's side
@@ -406,32 +417,35 @@ _SUB_PLACE = (_SUB_CENTRE[:, 0] * LEAF + _SUB_CENTRE[:, 1]) * LEAF + _SUB_CENTRE
 
 def _sub_blocks(grid: Grid, f: Field, leaves: np.ndarray, blocks: BlockField | None,
                 tables: _Tables, q32: list | None, thin: Thin
-                ) -> tuple[np.ndarray, np.ndarray]:
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """Per leaf and sub-block (n, 8): 0 where the sub-block may hold surface,
-    else a number of the sign all its samples share (float32, never 0); and g
-    at the sub-blocks' centres (samples the mesh keeps), (n, 8).  The test is
-    active_leaves': g within max(L, 1) r of its centre's value over the ball
-    of radius r = sqrt(3) h that holds the sub-block's samples, L the leaf's
-    bound."""
+    else a number of the sign all its samples share (float32, never 0); g at
+    the sub-blocks' centres (samples the mesh keeps), (n, 8); the leaves'
+    bounds of g's slope; and the seconds a sample the centres took.  The test
+    is active_leaves': g within max(L, 1) r of its centre's value over the
+    ball of radius r = sqrt(3) h that holds the sub-block's samples, L the
+    leaf's bound."""
     n = len(leaves)
     radius = SUB * grid.h * math.sqrt(3) / 2
     # The centres are owned samples of their leaves.
     at = (np.arange(n)[:, None] * LEAF ** 3 + _SUB_PLACE[None]).reshape(-1)
+    start = time.perf_counter()
     if blocks is not None:
         exact = blocks(leaves, tables.coord, LEAF_BITS, None, at, q32)
     else:
         exact = np.maximum(_evaluate(f, tables.sample_points(leaves, at)),
                            tables.sample_clip(leaves, at).astype(np.float32))
+    cost = (time.perf_counter() - start) / max(len(at), 1)
     g = exact.astype(np.float64)
     bound = np.full(n, float(thin.lipschitz))
     if thin.local is not None:
         bound = np.minimum(bound, thin.local(leaves, LEAF))
     # g = max(f, box): its slope is at most max(L, 1).
-    bound = np.repeat(np.maximum(bound, 1.0), 8)
-    reach = bound * radius * (1 + 1e-4) + 1e-6 * grid.h + 1e-6 * np.abs(g)
+    bound = np.repeat(np.maximum(bound, 1.0) * (1 + 1e-4), 8)
+    reach = bound * radius + 1e-6 * grid.h + 1e-6 * np.abs(g)
     lo, hi = g - reach, g + reach
     sign = np.where(lo > 0, np.maximum(lo, 1e-20), np.where(hi < 0, np.minimum(hi, -1e-20), 0))
-    return sign.astype(np.float32).reshape(n, 8), exact.reshape(n, 8)
+    return sign.astype(np.float32).reshape(n, 8), exact.reshape(n, 8), bound[::8], cost
 
 
 def _thinned(grid: Grid, f: Field, leaves: np.ndarray, owners: np.ndarray,
@@ -445,7 +459,10 @@ def _thinned(grid: Grid, f: Field, leaves: np.ndarray, owners: np.ndarray,
     of the owners above it (_SUB_MASKS)."""
     n = len(leaves)
     total = n + len(extra_ijk)
-    sign, exact = _sub_blocks(grid, f, leaves, blocks, tables, q32, thin)
+    sign, exact, bound, cost = _sub_blocks(grid, f, leaves, blocks, tables, q32, thin)
+    if thin.fine or (thin.fine is None and cost > FINE_COST):
+        return _refined(grid, f, leaves, owners, extra_ijk, tables, blocks, q32, sign, exact,
+                        bound)
     masks = [np.zeros(total, np.uint64) for _ in range(3)]  # open, negative, positive
     kinds = (sign == 0, sign < 0, sign > 0)
     for d in range(8):
@@ -482,6 +499,132 @@ def _thinned(grid: Grid, f: Field, leaves: np.ndarray, owners: np.ndarray,
                                          tables.sample_clip(origins, at).astype(np.float32))
         counted += len(at)
     return values.reshape(total, LEAF, LEAF, LEAF), counted
+
+
+# A leaf's (LEAF + 1)^3 corners: which sub-blocks hold each (float32, for
+# products), and the corners of the even lattice (every coordinate even).
+_CORNER = np.stack(np.meshgrid(*[np.arange(_SIDE)] * 3, indexing="ij"), -1).reshape(-1, 3)
+_HOLDS = np.all((_CORNER[None] >= _SUB_FIRST[:, None]) &
+                (_CORNER[None] <= _SUB_FIRST[:, None] + SUB), axis=2).astype(np.float32)
+_EVEN = np.all(_CORNER % 2 == 0, axis=1).reshape(_SIDE, _SIDE, _SIDE)
+_REGIONS = [(tuple(slice(0, 1) if k else slice(0, LEAF) for k in step),
+             tuple(slice(LEAF, _SIDE) if k else slice(0, LEAF) for k in step))
+            for step in CHILDREN.tolist()]  # per offset: the owner's part, the leaf's
+
+
+def _gather(owners: np.ndarray, data: np.ndarray) -> np.ndarray:
+    """``data`` (owners, LEAF, LEAF, LEAF) at each leaf's (LEAF + 1)^3 corners."""
+    n = len(owners)
+    out = np.empty((n, _SIDE, _SIDE, _SIDE), data.dtype)
+    for d, (src, dst) in enumerate(_REGIONS):
+        rows = slice(0, n) if d == 0 else owners[:, d]
+        out[(slice(None), *dst)] = data[(rows, *src)]
+    return out
+
+
+def _scatter(owners: np.ndarray, mask: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """``out`` (owners, LEAF, LEAF, LEAF) bool, or'd with each leaf's corner mask
+    ``mask`` (n, LEAF + 1, ...) at its owners (one leaf a row per offset)."""
+    n = len(owners)
+    for d, (src, dst) in enumerate(_REGIONS):
+        rows = slice(0, n) if d == 0 else owners[:, d]
+        out[(rows, *src)] |= mask[(slice(None), *dst)]
+    return out
+
+
+def _shifted(a: np.ndarray, axis: int, step: int, fill: bool = False) -> np.ndarray:
+    """a moved by ``step`` (+1 or -1) along ``axis`` of its corners: out[p] = a[p +
+    step e_axis], ``fill`` past the edge."""
+    out = np.full_like(a, fill)
+    take = [slice(None)] * a.ndim
+    put = [slice(None)] * a.ndim
+    take[axis] = slice(1, None) if step > 0 else slice(0, -1)
+    put[axis] = slice(0, -1) if step > 0 else slice(1, None)
+    out[tuple(put)] = a[tuple(take)]
+    return out
+
+
+def _refined(grid: Grid, f: Field, leaves: np.ndarray, owners: np.ndarray,
+             extra_ijk: np.ndarray, tables: _Tables, blocks: BlockField | None,
+             q32: list | None, sign: np.ndarray, exact: np.ndarray, bound: np.ndarray
+             ) -> tuple[np.ndarray, int]:
+    """``_thinned`` with ``Thin.fine``: of the open sub-blocks' samples, only
+    those marching cubes reads (the ends of the grid edges the surface
+    crosses), found in passes over the leaves' corners:
+
+    1. the sub-blocks' centres (the odd lattice), which ``_sub_blocks`` took;
+    2. the open sub-blocks' corners (the even lattice);
+    3. of the rest, those whose sign no evaluated neighbour h away settles
+       (|g| above the leaf's bound times h there: they share its sign), each
+       such corner lying h from a sample of 1. or 2. in its open sub-block;
+    4. where two neighbours' signs (evaluated, settled, or from a closed
+       sub-block) differ, the ends not yet evaluated.
+    Every other sample takes a number of its known sign."""
+    n = len(leaves)
+    total = n + len(extra_ijk)
+    shape = (total, LEAF, LEAF, LEAF)
+    values = np.zeros(shape, np.float32)
+    done = np.zeros(shape, bool)  # evaluated
+    known = np.zeros(shape, np.int8)  # -1, 1: the sign a closed sub-block or a neighbour settles
+    flat, flat_done = values.reshape(-1), done.reshape(-1)
+    counted = [0]
+
+    def evaluate(need: np.ndarray) -> None:
+        need &= ~done
+        for first, origins in ((0, leaves), (n, extra_ijk)):
+            at = np.flatnonzero(need[first:first + len(origins)])
+            if not len(at):
+                continue
+            base = first * LEAF ** 3
+            if blocks is not None:
+                flat[base + at] = blocks(origins, tables.coord, LEAF_BITS, None, at, q32)
+            else:
+                flat[base + at] = np.maximum(
+                    _evaluate(f, tables.sample_points(origins, at)),
+                    tables.sample_clip(origins, at).astype(np.float32))
+            flat_done[base + at] = True
+            counted[0] += len(at)
+
+    # 1. The centres.
+    values.reshape(total, -1)[:n, _SUB_PLACE] = exact
+    done.reshape(total, -1)[:n, _SUB_PLACE] = True
+    counted[0] += exact.size
+    corners = (n, _SIDE, _SIDE, _SIDE)
+    open5 = ((sign == 0).astype(np.float32) @ _HOLDS > 0).reshape(corners)
+    for s_value, k in ((1, sign > 0), (-1, sign < 0)):
+        closed5 = (k.astype(np.float32) @ _HOLDS > 0).reshape(corners)
+        hit = _scatter(owners, closed5, np.zeros(shape, bool))
+        known[hit] = s_value
+    # 2. The even lattice of the open sub-blocks.
+    evaluate(_scatter(owners, open5 & _EVEN, np.zeros(shape, bool)))
+    # 3. Signs settled by a neighbour h away.
+    v5, d5 = _gather(owners, values), _gather(owners, done)
+    reach = (bound * grid.h + 1e-6 * grid.h)[:, None, None, None]
+    margin = np.abs(v5) * (1 - 1e-6) - reach
+    above = d5 & (margin > 0) & (v5 > 0)
+    below = d5 & (margin > 0) & (v5 < 0)
+    up, down = np.zeros(corners, bool), np.zeros(corners, bool)
+    for axis in (1, 2, 3):
+        for step in (1, -1):
+            up |= _shifted(above, axis, step)
+            down |= _shifted(below, axis, step)
+    settled = open5 & ~d5 & (up | down)
+    for s_value, k in ((1, settled & up), (-1, settled & down)):
+        known[_scatter(owners, k, np.zeros(shape, bool))] = s_value
+    evaluate(_scatter(owners, open5 & ~d5 & ~(up | down), np.zeros(shape, bool)))
+    # 4. The ends of the edges whose ends' signs differ.
+    v5, d5, k5 = _gather(owners, values), _gather(owners, done), _gather(owners, known)
+    s5 = np.where(d5, np.where(v5 < 0, -1, 1), k5).astype(np.int8)
+    ends = np.zeros(corners, bool)
+    for axis in (1, 2, 3):
+        cross = (s5 != _shifted(s5, axis, 1)) & (_shifted(s5, axis, 1) != 0) & (s5 != 0)
+        ends |= cross | _shifted(cross, axis, -1)
+    evaluate(_scatter(owners, ends & ~d5, np.zeros(shape, bool)))
+    # The rest: their known sign, or +inf where no leaf reads them.
+    rest = ~done
+    values[rest] = np.where(known[rest] < 0, np.float32(-1),
+                            np.where(known[rest] > 0, np.float32(1), np.float32(np.inf)))
+    return values, counted[0]
 
 
 def _unpack(mask: np.ndarray) -> np.ndarray:
