@@ -3,6 +3,7 @@
     python scripts/gallery.py            # docs/showcase.png, docs/gallery/*.png
     python scripts/gallery.py curvature  # only docs/gallery/curvature.png
     python scripts/gallery.py scale      # only docs/gallery/molecule.png, spheres.png
+    python scripts/gallery.py files      # only the text, picture and mesh showcases
 
 The showcase at 800x600, the modelling showcases at 480x360, the showcase in
 curvature shading at 480x360 with 4 samples per pixel and a labelled contact
@@ -24,7 +25,9 @@ from tqdm import tqdm  # noqa: E402
 import sdfc  # noqa: E402
 from sdfc.core import files, outputs  # noqa: E402
 
-SHOWCASES = ("twisted_column", "blob_creature", "noisy_rock", "colonnade", "profile_part")
+SHOWCASES = ("twisted_column", "blob_creature", "noisy_rock", "colonnade", "profile_part",
+             "engraved_text", "picture_relief", "mesh_csg")
+FROM_FILES = ("engraved_text", "picture_relief", "mesh_csg")  # a font, a picture, a mesh
 TILE = (160, 120)
 
 
@@ -63,7 +66,14 @@ def scale(gallery: Path) -> None:
     _png(gallery / "spheres.png", family(10000).render(480, 360, samples=4)["color"])
 
 
-PARTS = {"curvature": curvature, "scale": scale}
+def from_files(gallery: Path) -> None:
+    """The showcases of shapes read from files (a font, a picture, a mesh)."""
+    for name in FROM_FILES:
+        _png(gallery / f"{name}.png", sdfc.load(ROOT / "scenes" / f"{name}.json")
+             .render(480, 360)["color"])
+
+
+PARTS = {"curvature": curvature, "scale": scale, "files": from_files}
 
 
 def main() -> None:

@@ -210,9 +210,19 @@ def render_shadertoy(code: str, size: tuple[int, int], mouse=(0.0, 0.0, 0.0, 0.0
     return rgba[::-1, :, :3]
 
 
+# The Shadertoy code inlines every number of the scene, a font's cells and a
+# picture's or a mesh's grid among them, as one constant array; past a few
+# thousand vec4s llvmpipe draws it for minutes (a 48^3 mesh grid: over ten),
+# so the gallery's file-based scenes are checked by glslang above, not drawn.
+DRAWN_DATA_LIMIT = 2000
+
+
 @pytest.mark.parametrize("path", SCENES, ids=scene_ids(SCENES))
 def test_shadertoy_code_renders_like_sdfc(gl_ready, path):
     scene = sdfc.load(path)
+    inlined = export.standalone(scene).program.slots
+    if inlined > DRAWN_DATA_LIMIT:
+        pytest.skip(f"{inlined} vec4s of inlined data: too slow to draw on llvmpipe")
     own = scene.render(*SIZE)
     assert own["hit"].any(), "the scene shows nothing"
     got = render_shadertoy(sdfc.compile(scene, target="shadertoy"), SIZE)
