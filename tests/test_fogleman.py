@@ -606,6 +606,7 @@ def test_text_and_picture_fields():
     picture = (blob * 255).astype(np.uint8)
     assert fg.measure_image(picture) == pytest.approx(sdf.measure_image(picture))
     mine, theirs = fg.image(picture, width=2), sdf.image(picture, width=2)
+    assert "image" in {n.op for n in mine.__sdfc_node__().unique()}  # sdfc's own row
     pts = np.random.default_rng(4).uniform((-1, -0.6), (1, 0.6), (4000, 2))
     a, b = mine(pts).ravel(), theirs(pts).ravel()
     clear = np.abs(a) > 2 * 2 / 200  # two pixels
