@@ -263,7 +263,7 @@ def shrink(data):
 
 
 def scratch(folder: Path) -> Path:
-    """A folder with shrunk copies of scenes/ and examples/."""
+    """A folder with shrunk copies of scenes/ and examples/ (their files as they are)."""
     for name in ("scenes", "examples"):
         (folder / name).mkdir(parents=True, exist_ok=True)
         for src in (ROOT / name).iterdir():
@@ -272,6 +272,8 @@ def scratch(folder: Path) -> Path:
                 (folder / name / src.name).write_text(json.dumps(data, indent=1))
             elif src.is_file():
                 shutil.copyfile(src, folder / name / src.name)
+            elif src.is_dir():  # scenes/assets: the fonts, pictures and meshes scenes name
+                shutil.copytree(src, folder / name / src.name, dirs_exist_ok=True)
     return folder
 
 
