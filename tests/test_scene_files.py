@@ -3,9 +3,12 @@ folder, refused outside it unless allowed, read with a size cap, cached by conte
 
 from __future__ import annotations
 
+import json
 import os
+import shutil
 
 import pytest
+from conftest import ROOT, run_cli
 
 from sdfc.core import assets
 from sdfc.core.errors import SceneError, UsageError
@@ -106,3 +109,67 @@ def test_memo_keys_by_content(folder):
 def test_schema_of_a_file_parameter():
     assert FONT.schema()["type"] == "string"
     assert FONT.expected() == "the path of a font file"
+
+
+# ------------------------------------------------------------------ through the commands
+
+def _scene_outside(tmp_path):
+    """A scene in its own folder whose text names a font beside the folder, and
+    one whose picture is a link out of it."""
+    scenes = tmp_path / "scenes"
+    scenes.mkdir()
+    shutil.copyfile(ROOT / "scenes" / "assets" / "DejaVuSans-ASCII.ttf", tmp_path / "font.ttf")
+    os.symlink(ROOT / "scenes" / "assets" / "logo.png", scenes / "logo.png")
+    text = {"scene": {"op": "extrude", "height": 0.2, "children": [
+        {"op": "text", "string": "a", "font": "../font.ttf", "size": 1.0}]}}
+    picture = {"scene": {"op": "extrude", "height": 0.2, "children": [
+        {"op": "image", "path": "logo.png", "width": 1.0, "resolution": 16}]}}
+    (scenes / "text.json").write_text(json.dumps(text))
+    (scenes / "picture.json").write_text(json.dumps(picture))
+    return scenes
+
+
+def test_commands_refuse_files_outside_unless_allowed(tmp_path):
+    scenes = _scene_outside(tmp_path)
+    out = tmp_path / "x.glsl"
+    env = {k: v for k, v in os.environ.items() if k != assets.ALLOW_ENV}
+    for name, field in (("text", "/scene/children/0/font"), ("picture",
+                                                            "/scene/children/0/path")):
+        res = run_cli("compile", scenes / f"{name}.json", "-o", out, env=env)
+        assert res.returncode == 2, res.stderr
+        line = res.stderr.strip().splitlines()[-1]
+        assert f"{name}.json: {field}: " in line and "--allow-outside" in line, line
+        assert not out.exists(), "nothing written"
+        res = run_cli("--allow-outside", "compile", scenes / f"{name}.json", "-o", out, env=env)
+        assert res.returncode == 0, res.stderr
+        assert out.exists()
+        out.unlink()
+
+
+def test_batch_workers_inherit_the_permission(tmp_path):
+    scenes = _scene_outside(tmp_path)
+    manifest = tmp_path / "scenes" / "batch.json"
+    manifest.write_text(json.dumps({"scenes": ["text.json"], "sizes": ["24x18"],
+                                    "output": "out/{scene}.png"}))
+    env = {k: v for k, v in os.environ.items() if k != assets.ALLOW_ENV}
+    res = run_cli("batch", manifest, "-q", env=env)
+    assert res.returncode != 0 and "--allow-outside" in res.stderr + res.stdout
+    res = run_cli("--allow-outside", "batch", manifest, "-q", "--jobs", "2", env=env)
+    assert res.returncode == 0, res.stderr
+    assert (scenes / "out" / "text.png").exists()
+
+
+def test_the_view_resolves_in_the_scene_folder(tmp_path, monkeypatch):
+    from sdfc.view.build import build
+
+    scenes = _scene_outside(tmp_path)
+    monkeypatch.chdir(tmp_path)  # the working folder plays no part
+    inside = scenes / "inside.json"
+    (scenes / "assets").mkdir()
+    shutil.copyfile(ROOT / "scenes" / "assets" / "logo.png", scenes / "assets" / "logo.png")
+    inside.write_text(json.dumps({"scene": {"op": "extrude", "height": 0.2, "children": [
+        {"op": "image", "path": "assets/logo.png", "width": 1.0, "resolution": 16}]}}))
+    assert "sdc_picture" in build(inside.read_text(), str(inside))["fragment"]
+    monkeypatch.delenv(assets.ALLOW_ENV, raising=False)
+    with pytest.raises(SceneError, match="--allow-outside"):
+        build((scenes / "text.json").read_text(), str(scenes / "text.json"))
