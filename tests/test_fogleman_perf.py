@@ -14,7 +14,7 @@ import sdfc
 import sdfc.fogleman as fg
 from sdfc.cpu import reference
 from sdfc.gl import runner as gl
-from sdfc.mesh import grid, intervals
+from sdfc.mesh import UnsoundBound, grid, intervals
 
 rng = np.random.default_rng(11)
 
@@ -165,3 +165,28 @@ def test_a_twist_s_bound_on_a_ball_covers_its_jacobian():
     bound = slope(centres, r) / node.children[0].lipschitz
     assert np.all(sigma <= bound * (1 + 1e-6))
     assert np.any(sigma > 0.99 * bound)  # attained: the test sees a smaller one
+
+
+@pytest.mark.parametrize("fine", [False, True])
+def test_a_sub_block_proved_of_the_wrong_sign_is_caught(fine, gl_ready, monkeypatch):
+    """Every leaf kept, so only the sub-blocks' test prunes: with the field's
+    bound the mesh is the full grid's; with a bound of 1, below the slope of a
+    ramp 0.02 long between radii 0.5 and 0.3 (about 10), a sub-block is proved
+    of one sign where a sample of it has the other, and the mesher says so."""
+    from sdfc.mesh.extract import marching_cubes
+    from sdfc.mesh.grid import LEAF, Stats, Thin, make_grid, sample_leaves
+
+    monkeypatch.setattr(grid, "FINE_COST", 0.0 if fine else np.inf)
+    steep = fg.cylinder(0.5).transition_linear(fg.cylinder(0.3), fg.Z * 0.0, fg.Z * 0.02)
+    sc = sdfc.Scene((steep & fg.slab(z0=-0.5, z1=0.5)).node)
+    g = make_grid(sc.bounds, cells=64, pad=True)
+    axes = [np.arange(0, x, LEAF) for x in g.n]
+    every = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+
+    def f(p):
+        return sc.distance(p, "gl")
+    full = marching_cubes(g, sample_leaves(g, f, every, Stats()))
+    thin = marching_cubes(g, sample_leaves(g, f, every, Stats(), thin=Thin(sc.lipschitz)))
+    assert np.array_equal(full[1], thin[1]) and np.array_equal(full[0], thin[0])
+    with pytest.raises(UnsoundBound, match="proved of one sign"):
+        sample_leaves(g, f, every, Stats(), thin=Thin(1.0))

@@ -17,7 +17,7 @@ import numpy as np
 from ..core import threads
 from ..core.errors import SdfcError
 from . import tables
-from .grid import BATCH_LEAVES, LEAF, Grid, Samples
+from .grid import BATCH_LEAVES, LEAF, Grid, Samples, UnsoundBound
 from .tables import CORNERS, EDGE_AXIS, EDGE_CORNERS
 
 # A crossing is kept this far (in edges) from the edge's ends, so that two crossings
@@ -25,11 +25,6 @@ from .tables import CORNERS, EDGE_AXIS, EDGE_CORNERS
 _END = 1e-4
 
 MAX_TRIANGLES = 100_000_000  # documented cap on a mesh's size
-
-
-class UnsoundBound(SdfcError):
-    """The surface runs into a block that pruning proved empty: the scene's
-    Lipschitz bound is too small (a bug in an operation's bound)."""
 
 
 class TooLarge(SdfcError):

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core import threads
-from ..core.errors import UsageError
+from ..core.errors import SdfcError, UsageError
 
 LEAF = 4  # cells along a leaf block's side
 TOP = 64  # cells along a block's side at the first pruning level
@@ -45,6 +45,11 @@ Field = Callable[[np.ndarray], np.ndarray]
 BlockField = Callable[[np.ndarray, list, int, np.ndarray | None, np.ndarray | None, list],
                       np.ndarray]
 LEAF_BITS = LEAF.bit_length() - 1
+
+
+class UnsoundBound(SdfcError):
+    """The surface runs into a block that pruning proved empty: the scene's
+    Lipschitz bound is too small (a bug in an operation's bound)."""
 
 
 @dataclass(frozen=True)
@@ -498,7 +503,27 @@ def _thinned(grid: Grid, f: Field, leaves: np.ndarray, owners: np.ndarray,
             flat[base + at] = np.maximum(_evaluate(f, tables.sample_points(origins, at)),
                                          tables.sample_clip(origins, at).astype(np.float32))
         counted += len(at)
+    # A sample of a block proved of one sign, evaluated for an open one beside
+    # it, has that sign: else the bound is too small.
+    need[:n, _SUB_PLACE] = True
+    _agree(grid, (negative & positive) |
+           (need & ((negative & (values >= 0)) | (positive & (values <= 0)))), leaves,
+           extra_ijk)
     return values.reshape(total, LEAF, LEAF, LEAF), counted
+
+
+def _agree(grid: Grid, wrong: np.ndarray, leaves: np.ndarray, extra_ijk: np.ndarray
+           ) -> None:
+    """Raise UnsoundBound where ``wrong`` (owners, LEAF^3) marks a sample whose
+    sign contradicts one a block or a neighbour proved for it."""
+    if not wrong.any():
+        return
+    owner, place = np.divmod(int(np.flatnonzero(wrong)[0]), LEAF ** 3)
+    origin = leaves[owner] if owner < len(leaves) else extra_ijk[owner - len(leaves)]
+    where = grid.points(origin + _OWN[place])
+    raise UnsoundBound("a sample of a block of cells that the scene's Lipschitz bound "
+                       f"proved of one sign has the other (near "
+                       f"{', '.join(f'{x:.4g}' for x in where)}): the bound is too small")
 
 
 # A leaf's (LEAF + 1)^3 corners: which sub-blocks hold each (float32, for
@@ -594,6 +619,7 @@ def _refined(grid: Grid, f: Field, leaves: np.ndarray, owners: np.ndarray,
     for s_value, k in ((1, sign > 0), (-1, sign < 0)):
         closed5 = (k.astype(np.float32) @ _HOLDS > 0).reshape(corners)
         hit = _scatter(owners, closed5, np.zeros(shape, bool))
+        _agree(grid, (hit & (known == -s_value)).reshape(total, -1), leaves, extra_ijk)
         known[hit] = s_value
     # 2. The even lattice of the open sub-blocks.
     evaluate(_scatter(owners, open5 & _EVEN, np.zeros(shape, bool)))
@@ -610,7 +636,9 @@ def _refined(grid: Grid, f: Field, leaves: np.ndarray, owners: np.ndarray,
             down |= _shifted(below, axis, step)
     settled = open5 & ~d5 & (up | down)
     for s_value, k in ((1, settled & up), (-1, settled & down)):
-        known[_scatter(owners, k, np.zeros(shape, bool))] = s_value
+        hit = _scatter(owners, k, np.zeros(shape, bool))
+        _agree(grid, (hit & (known == -s_value)).reshape(total, -1), leaves, extra_ijk)
+        known[hit] = s_value
     evaluate(_scatter(owners, open5 & ~d5 & ~(up | down), np.zeros(shape, bool)))
     # 4. The ends of the edges whose ends' signs differ.
     v5, d5, k5 = _gather(owners, values), _gather(owners, done), _gather(owners, known)
@@ -620,6 +648,8 @@ def _refined(grid: Grid, f: Field, leaves: np.ndarray, owners: np.ndarray,
         cross = (s5 != _shifted(s5, axis, 1)) & (_shifted(s5, axis, 1) != 0) & (s5 != 0)
         ends |= cross | _shifted(cross, axis, -1)
     evaluate(_scatter(owners, ends & ~d5, np.zeros(shape, bool)))
+    _agree(grid, (done & (((known < 0) & (values >= 0)) | ((known > 0) & (values <= 0))))
+           .reshape(total, -1), leaves, extra_ijk)
     # The rest: their known sign, or +inf where no leaf reads them.
     rest = ~done
     values[rest] = np.where(known[rest] < 0, np.float32(-1),
