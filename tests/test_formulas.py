@@ -10,7 +10,10 @@ import math
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
+import sdfc
+from sdfc.core import ops
 from sdfc.core.formulas import (
     HELPER_FILES,
     Helper,
@@ -19,6 +22,7 @@ from sdfc.core.formulas import (
     program_data,
     runtime,
     shader_file,
+    split_data,
 )
 from sdfc.core.formulas.runtime import Dual, seed
 from sdfc.core.formulas.syntax import FormulaError
@@ -292,6 +296,14 @@ def test_helper_in_float32_and_on_duals(request, name, types):
         texels = np.hypot(*np.meshgrid(np.arange(5.0) - 2, np.arange(4.0) - 1.5)) * 0.5 - 0.6
         args[1:] = [0.0, np.array([5.0, 4.0]), np.array([-1.0, -0.9]), np.array([0.5, 0.6])]
         scope = program_data(texels.reshape(-1, 4))
+        scope.__enter__()
+        request.addfinalizer(lambda: scope.__exit__(None, None, None))
+    if name == "sdc_text":  # the text row's own cells and segments of "o8" in the example font
+        node = sdfc.text("o8", font=str(ROOT / "scenes" / "assets" / "DejaVuSans-ASCII.ttf"))
+        prepared, data = split_data(ops.get("text").prepare(node.param_dict(), []))
+        args[1:] = [np.asarray(a, np.float64) if isinstance(a, tuple) else float(a)
+                    for a in prepared]
+        scope = program_data(data)
         scope.__enter__()
         request.addfinalizer(lambda: scope.__exit__(None, None, None))
     plain = Helper(lib, name, "numpy", ov)

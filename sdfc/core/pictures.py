@@ -44,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from . import assets, lazy
+from . import assets, files, lazy, outputs
 from .errors import SceneError, one_line
 
 Image = lazy.module("PIL.Image")
@@ -334,7 +334,8 @@ def resolution_for_pixels(cols: int, rows: int, pixels: int) -> int:
 
 def picture_file(thing: Any) -> str:
     """The path of a PNG file holding ``thing``: a Pillow picture, or an array of
-    grey, RGB or RGBA levels (8-bit integers, booleans, or floats in [0, 1]).
+    grey, RGB or RGBA levels (8-bit integers, booleans, or floats in [0, 1]), as
+    grey.
     It is written once, named by its content's hash, in the cache folder
     (``assets.cache_folder()``/pictures), so that a node made from a picture in
     memory names a file, as a scene file's node does."""
@@ -350,18 +351,13 @@ def picture_file(thing: Any) -> str:
             raise SceneError("image", "a picture, or an array of rows x columns (x 3 or 4) "
                              "levels", f"an array of shape {a.shape}", show_got=True)
         im = Image.fromarray(np.clip(a, 0, 255).astype(np.uint8))
-    if im.mode not in ("1", "L", "LA", "RGB", "RGBA", "P", "I;16", "I"):
-        im = im.convert("RGBA")
-    buf = io.BytesIO()
-    im.save(buf, "PNG")
-    data = buf.getvalue()
-    folder = assets.cache_folder() / "pictures"
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / f"{assets.digest(data)}.png"
+    # Grey, as fogleman/sdf reads a picture (its alpha left out), in sdfc's one PNG
+    # encoder; written whole or not at all, whoever writes it at once.
+    data = outputs.png_uint(np.asarray(im.convert("L"), np.uint8))
+    path = assets.cache_folder() / "pictures" / f"{assets.digest(data)}.png"
     if not path.is_file():
-        part = path.with_name(f"{path.name}.{os.getpid()}.part")
-        part.write_bytes(data)
-        os.replace(part, path)  # whole or not at all, whoever writes it at once
+        path.parent.mkdir(parents=True, exist_ok=True)
+        files.write_bytes(path, data)
     return str(path)
 
 
