@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import shutil
 import struct
+import sys
 import warnings
 from pathlib import Path
 
@@ -17,11 +18,13 @@ import numpy as np
 import pytest
 import sdf
 import trimesh
-from scipy.spatial import cKDTree
 
 import sdfc
 import sdfc.fogleman as fg
 from sdfc.fogleman.core import TO_SDFC
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "bench"))
+from bench_fogleman import surface_distance  # noqa: E402  (the benchmark's own measure)
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "shared" / "third_party" / \
     "fogleman-sdf-examples"
@@ -353,57 +356,6 @@ def test_save_writes_a_binary_stl_in_fogleman_s_frame(tmp_path):
 
 
 # ------------------------------------------------------------------ whole scripts
-
-def _point_triangle(p, a, b, c):
-    """Distance from each point to its triangle (rows of p, a, b, c), by the
-    triangle's Voronoi regions: inside its face, else the nearest edge."""
-    ab, ac = b - a, c - a
-    n = np.cross(ab, ac)
-    nn = np.einsum("ij,ij->i", n, n)
-    safe = np.where(nn > 0, nn, 1.0)
-    # barycentric coordinates of p's projection onto the plane
-    w = p - a
-    u = np.einsum("ij,ij->i", np.cross(w, ac), n) / safe
-    v = np.einsum("ij,ij->i", np.cross(ab, w), n) / safe
-    face = (u >= 0) & (v >= 0) & (u + v <= 1) & (nn > 0)
-    best = np.where(face, np.abs(np.einsum("ij,ij->i", w, n)) / np.sqrt(safe), np.inf)
-    for s, e in ((a, b), (b, c), (c, a)):
-        d = e - s
-        t = np.clip(np.einsum("ij,ij->i", p - s, d) / np.maximum(
-            np.einsum("ij,ij->i", d, d), 1e-300), 0, 1)
-        best = np.minimum(best, np.linalg.norm(p - s - d * t[:, None], axis=1))
-    return best
-
-
-def _distance_to(points: np.ndarray, tris: np.ndarray, k: int = 16) -> np.ndarray:
-    """Distance from each point to the mesh (an upper bound: the nearest of the
-    k triangles whose centres are nearest)."""
-    _, index = cKDTree(tris.mean(axis=1)).query(points, k=min(k, len(tris)))
-    index = index.reshape(len(points), -1)
-    best = np.full(len(points), np.inf)
-    for j in range(index.shape[1]):
-        t = tris[index[:, j]]
-        best = np.minimum(best, _point_triangle(points, t[:, 0], t[:, 1], t[:, 2]))
-    return best
-
-
-def _surface_points(tris: np.ndarray, n: int, seed: int) -> np.ndarray:
-    r = np.random.default_rng(seed)
-    area = np.linalg.norm(np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]), axis=1)
-    t = tris[r.choice(len(tris), n, p=area / area.sum())]
-    u, v = r.random(n), r.random(n)
-    flip = u + v > 1
-    u[flip], v[flip] = 1 - u[flip], 1 - v[flip]
-    return t[:, 0] + (t[:, 1] - t[:, 0]) * u[:, None] + (t[:, 2] - t[:, 0]) * v[:, None]
-
-
-def surface_distance(a: trimesh.Trimesh, b: trimesh.Trimesh, n: int = 4000) -> float:
-    """The symmetric surface distance: the largest distance from points spread
-    over either mesh to the other."""
-    ta, tb = a.vertices[a.faces], b.vertices[b.faces]
-    return float(max(_distance_to(_surface_points(ta, n, 0), tb).max(),
-                     _distance_to(_surface_points(tb, n, 1), ta).max()))
-
 
 def test_surface_distance_sees_a_shift():
     a = trimesh.creation.icosphere(3)
