@@ -91,12 +91,11 @@ class _Packer:
     def _put_array(self, key: tuple, rows: tuple) -> Slot:
         """An array of vec4s (a tuple of 4-tuples): whole slots of its own, in order."""
         i = len(self.used)
-        flat = tuple(float(v) for row in rows for v in row)
-        assert len(flat) == 4 * len(rows), "an array argument is made of vec4s"
-        for r in range(len(rows)):
-            self.used.append(4)
-            self.data.append(list(flat[4 * r:4 * r + 4]))
-        slot = Slot(i, 0, 4, flat, len(rows))
+        table = np.asarray(rows, np.float64)
+        assert table.shape == (len(rows), 4), "an array argument is made of vec4s"
+        self.used.extend([4] * len(rows))
+        self.data.extend(table.tolist())
+        slot = Slot(i, 0, 4, tuple(table.reshape(-1).tolist()), len(rows))
         self.memo[key] = slot
         return slot
 
