@@ -173,3 +173,23 @@ def test_the_view_resolves_in_the_scene_folder(tmp_path, monkeypatch):
     monkeypatch.delenv(assets.ALLOW_ENV, raising=False)
     with pytest.raises(SceneError, match="--allow-outside"):
         build((scenes / "text.json").read_text(), str(scenes / "text.json"))
+
+
+def test_file_digest_reads_an_unchanged_file_once(tmp_path, monkeypatch):
+    path = tmp_path / "part.stl"
+    path.write_bytes(b"solid one")
+    reads = []
+
+    def read():
+        reads.append(1)
+        return path.read_bytes()
+
+    # Just written: a rewrite within the clock's tick could keep its identity.
+    first = assets.file_digest(str(path), read)
+    assert first == (assets.digest(b"solid one"), b"solid one")
+    assert assets.file_digest(str(path), read)[0] == first[0] and len(reads) == 2
+    monkeypatch.setattr(assets, "RECENT", 0.0)  # settled: hashed once, then known
+    assets.file_digest(str(path), read)
+    assert assets.file_digest(str(path), read) == (first[0], None) and len(reads) == 3
+    path.write_bytes(b"solid two")  # a new size: read again
+    assert assets.file_digest(str(path), read)[0] == assets.digest(b"solid two")

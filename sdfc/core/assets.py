@@ -17,6 +17,7 @@ from __future__ import annotations
 import hashlib
 import os
 import stat
+import time
 from collections import OrderedDict
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -113,6 +114,35 @@ def read_bytes(path: str, where: str, limit: int, what: str = "file") -> bytes:
 def digest(data: bytes) -> str:
     """The content hash that keys what is made from a file."""
     return hashlib.sha256(data).hexdigest()
+
+
+# Content hashes by file identity (path, device, inode, size, times), so that an
+# unchanged file is hashed once.  A file changed in the last RECENT seconds is
+# hashed again: a rewrite within the clock's tick could keep its size and times.
+_DIGESTS: dict[tuple, str] = {}
+RECENT = 2.0
+
+
+def file_digest(path: str, read: Callable[[], bytes]) -> tuple[str, bytes | None]:
+    """The content hash of the file at ``path``, and its bytes when ``read()``
+    had to be called for it (None: the hash of the unchanged file was known)."""
+    try:
+        s = os.stat(path)
+        ident = (path, s.st_dev, s.st_ino, s.st_size, s.st_mtime_ns, s.st_ctime_ns)
+        if time.time() - max(s.st_mtime, s.st_ctime) < RECENT:
+            ident = None
+    except OSError:
+        ident = None
+    known = _DIGESTS.get(ident) if ident is not None else None
+    if known is not None:
+        return known, None
+    data = read()
+    found = digest(data)
+    if ident is not None:
+        if len(_DIGESTS) > 256:
+            _DIGESTS.clear()
+        _DIGESTS[ident] = found
+    return found, data
 
 
 T = TypeVar("T")

@@ -27,7 +27,6 @@ import json
 import math
 import os
 import struct
-import time
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -420,34 +419,12 @@ def cached_grid(data: bytes, name: str, suffix: str, shape: Shape) -> Grid:
     return grid
 
 
-# The content hash of each file read, by what stat says of it: a scene's nodes
-# ask for their grid several times (its check, bounds and numbers), and a large
-# file is hashed once.  A file changed in the last RECENT seconds is hashed
-# again: a rewrite within the clock's tick could keep its size and times.
-_DIGESTS: dict[tuple, str] = {}
-RECENT = 2.0
-
-
 def load(path: str, shape: Shape) -> Grid:
     """The grid of the mesh file at ``path`` (resolved already:
     ``assets.resolve``), from the caches where it was made before."""
     name = Path(path).name
-    try:
-        info = os.stat(path)
-        stamp = (path, info.st_size, info.st_mtime_ns, info.st_ctime_ns, info.st_ino)
-        if time.time() - max(info.st_mtime, info.st_ctime) < RECENT:
-            stamp = None
-    except OSError:
-        stamp = None
-    digest = _DIGESTS.get(stamp) if stamp is not None else None
-    data: bytes | None = None
-    if digest is None:
-        data = assets.read_bytes(path, "path", MAX_FILE_BYTES, "mesh file")
-        digest = assets.digest(data)
-        if stamp is not None:
-            if len(_DIGESTS) > 256:
-                _DIGESTS.clear()
-            _DIGESTS[stamp] = digest
+    digest, data = assets.file_digest(
+        path, lambda: assets.read_bytes(path, "path", MAX_FILE_BYTES, "mesh file"))
 
     def make() -> Grid:
         nonlocal data

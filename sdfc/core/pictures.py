@@ -37,7 +37,6 @@ from __future__ import annotations
 import io
 import math
 import os
-import time
 import warnings
 from dataclasses import dataclass
 from typing import Any
@@ -275,24 +274,6 @@ def _make(data: bytes, path: str, where: str, width: float, height: float,
     return Grid(values, lo, (tx, ty), (w, h), (nx, ny), packed)
 
 
-# The content hash of a file by its identity and times, so that a scene compiled
-# again reads an unchanged picture once.  A file changed within the last
-# seconds is hashed again each time: a rewrite of the same size within one tick
-# of the clock keeps its times (as git treats a racily clean file).
-_DIGESTS: dict[tuple, str] = {}
-_SETTLED_S = 2.0
-
-
-def _identity(path: str) -> tuple | None:
-    try:
-        s = os.stat(path)
-    except OSError:
-        return None
-    if time.time() - max(s.st_mtime, s.st_ctime) < _SETTLED_S:
-        return None
-    return (path, s.st_dev, s.st_ino, s.st_size, s.st_mtime_ns, s.st_ctime_ns)
-
-
 def grid(path: str, where: str = "path", width: float | None = None,
          height: float | None = None, threshold: float = 0.5, inside: str = "dark",
          resolution: int = DEFAULT_RESOLUTION) -> Grid:
@@ -302,16 +283,7 @@ def grid(path: str, where: str = "path", width: float | None = None,
     if inside not in ("dark", "light"):
         raise SceneError("inside", "one of 'dark', 'light'", inside)
     resolution = int(min(max(resolution, 2), MAX_RESOLUTION))
-    ident = _identity(path)
-    data = None
-    digest = _DIGESTS.get(ident) if ident is not None else None
-    if digest is None:
-        data = _read(path, where)
-        digest = assets.digest(data)
-        if ident is not None:
-            if len(_DIGESTS) > 256:
-                _DIGESTS.clear()
-            _DIGESTS[ident] = digest
+    digest, data = assets.file_digest(path, lambda: _read(path, where))
 
     def make() -> Grid:
         raw = data if data is not None else _read(path, where)
