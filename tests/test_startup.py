@@ -19,11 +19,15 @@ from sdfc.core import lazy
 SPHERE = {"scene": {"op": "sphere", "radius": 1.0}, "render": {"width": 32, "height": 24}}
 
 # Never on the path of a render: the mesher, the batch runner, the live view,
-# the numpy evaluators, and the libraries of videos and meshes.
+# the numpy evaluators and the parser of the helper files they translate, and
+# the libraries of videos and meshes.
+FORMULA_PARSER = ("sdfc.core.formulas.syntax", "sdfc.core.formulas.types",
+                  "sdfc.core.formulas.emit")
 NOT_FOR_RENDER = ("sdfc.mesh", "sdfc.batch", "sdfc.view", "sdfc.cpu", "sdfc.compare",
-                  "imageio", "scipy", "trimesh", "tqdm", "watchfiles", "http.server")
+                  "imageio", "scipy", "trimesh", "tqdm", "watchfiles", "http.server",
+                  *FORMULA_PARSER)
 NOT_FOR_MESH = ("sdfc.batch", "sdfc.view", "sdfc.cpu", "sdfc.compare", "imageio", "PIL",
-                "scipy", "trimesh", "tqdm", "watchfiles", "http.server")
+                "scipy", "trimesh", "tqdm", "watchfiles", "http.server", *FORMULA_PARSER)
 
 
 def modules_after(code: str) -> list[str]:

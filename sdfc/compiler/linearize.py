@@ -9,6 +9,7 @@ array of vec4s: the generated text depends on the shape of the scene only.
 
 from __future__ import annotations
 
+import itertools
 from collections import Counter
 
 import numpy as np
@@ -56,11 +57,13 @@ MAX_LINES = 4096
 
 class _Packer:
     """Best-fit packing of numbers into vec4 slots (a float fills the spare
-    component a vec3 left), in constant time per number."""
+    component a vec3 left), in constant time per number; an array argument
+    takes whole slots of its own, kept as one numpy block."""
 
     def __init__(self) -> None:
-        self.used: list[int] = []
-        self.data: list[list[float]] = []
+        self.used: list[int] = []  # per slot, the floats taken
+        self.rows: dict[int, list[float]] = {}  # the slots of single numbers
+        self.arrays: list[tuple[int, np.ndarray]] = []  # (first slot, its rows)
         self.memo: dict[tuple, Slot] = {}
         self.free: dict[int, list[int]] = {1: [], 2: [], 3: []}  # spare floats -> slots
 
@@ -76,11 +79,11 @@ class _Packer:
         if spare is None:
             i = len(self.used)
             self.used.append(0)
-            self.data.append([0.0] * 4)
+            self.rows[i] = [0.0] * 4
         else:
             i = self.free[spare].pop()
         off = self.used[i]
-        self.data[i][off:off + w] = vals
+        self.rows[i][off:off + w] = vals
         self.used[i] += w
         if self.used[i] < 4:
             self.free[4 - self.used[i]].append(i)
@@ -89,15 +92,25 @@ class _Packer:
         return slot
 
     def _put_array(self, key: tuple, rows: tuple) -> Slot:
-        """An array of vec4s (a tuple of 4-tuples): whole slots of its own, in order."""
+        """An array of vec4s (a tuple of 4-tuples): whole slots of its own, in order.
+        (A picture's texels are some 10^5 rows: no Python float is made per number.)"""
         i = len(self.used)
         table = np.asarray(rows, np.float64)
         assert table.shape == (len(rows), 4), "an array argument is made of vec4s"
         self.used.extend([4] * len(rows))
-        self.data.extend(table.tolist())
-        slot = Slot(i, 0, 4, tuple(table.reshape(-1).tolist()), len(rows))
+        self.arrays.append((i, table))
+        slot = Slot(i, 0, 4, tuple(itertools.chain.from_iterable(rows)), len(rows))
         self.memo[key] = slot
         return slot
+
+    def values(self) -> np.ndarray:
+        """The packed numbers, (slots, 4) float64."""
+        out = np.zeros((len(self.used), 4), np.float64)
+        if self.rows:
+            out[np.fromiter(self.rows, np.int64, len(self.rows))] = list(self.rows.values())
+        for first, table in self.arrays:
+            out[first:first + len(table)] = table
+        return out
 
 
 def schedule(lines: tuple[Line, ...] | list[Line], result: int) -> tuple[Line, ...]:
@@ -301,14 +314,14 @@ def linearize(lowered: Lowered, accel: str = "auto") -> Program:
 
     blends = {k: g for k, g in groups.items() if isinstance(g, accel_mod.BlendGroup)}
     bound = bound_functions(lowered, packer.put, set(groups) - set(blends), blends)
-    values = np.array(packer.data, dtype=np.float64).reshape(-1, 4)
+    values = packer.values()
     found = tuple(groups.values())
     heads = tuple(headers[g.name] for g in found)
     if len(values) > PARAM_VECTORS:
-        program = Program(tuple(functions), len(packer.data), values, lowered, bound, found,
+        program = Program(tuple(functions), len(values), values, lowered, bound, found,
                           accel_mod.table(list(found), values), group_base[0], heads)
     else:
-        program = Program(tuple(functions), len(packer.data), values, lowered, bound, found,
+        program = Program(tuple(functions), len(values), values, lowered, bound, found,
                           accel_mod.table(list(found)) if found else None, headers=heads)
     if verifying():
         verify(program)

@@ -6,12 +6,15 @@ raises decides what the user sees, in one place.
 
 from __future__ import annotations
 
-import difflib
 import re
 import signal
 import threading
 from collections.abc import Iterable, Sequence
 from typing import Any
+
+from . import lazy
+
+difflib = lazy.module("difflib")  # for a near miss, when a name is wrong
 
 
 class SdfcError(Exception):

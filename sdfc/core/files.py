@@ -10,19 +10,19 @@ from __future__ import annotations
 import json
 import os
 import re
-import secrets
-import socket
 import stat
 from collections.abc import Iterable
 from pathlib import Path
 
-from . import threads
+from . import lazy
 from .errors import BigNumber, UsageError, one_line
+
+threads = lazy.module("sdfc.core.threads")
 
 # Temporary names carry the writer's host and process id, so that a later run can
 # tell the leftovers of a killed writer (SIGKILL leaves no chance to clean up)
 # from the files of a writer still at work: .NAME.sdfc-PID@HOST.RANDOM.tmp
-_HOST = re.sub(r"[^A-Za-z0-9-]", "-", socket.gethostname())[:40] or "host"
+_HOST = re.sub(r"[^A-Za-z0-9-]", "-", os.uname().nodename)[:40] or "host"
 _TEMP_RE = re.compile(r"^\.(?P<name>.+)\.sdfc-(?P<pid>\d+)@(?P<host>[A-Za-z0-9-]+)\.[^.]+\.tmp$")
 
 
@@ -72,7 +72,7 @@ def write_parts(path: str | os.PathLike, parts: Iterable[bytes | memoryview]) ->
     # Named before it is made (mkstemp's file exists before its name is returned),
     # so that a signal at any point after leaves a name to remove; 64 random
     # bits and the process id make the name this writer's alone.
-    tmp = folder / f".{target.name}.sdfc-{os.getpid()}@{_HOST}.{secrets.token_hex(8)}.tmp"
+    tmp = folder / f".{target.name}.sdfc-{os.getpid()}@{_HOST}.{os.urandom(8).hex()}.tmp"
     try:
         # 0o666 less the umask, as any new file; O_EXCL: never an existing file.
         fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_CLOEXEC, 0o666)

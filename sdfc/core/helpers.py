@@ -18,31 +18,28 @@ class _Helpers(MutableMapping):
     translation until it is deleted."""
 
     def __init__(self) -> None:
-        self._own: dict[str, Callable] | None = None
-
-    def _table(self) -> dict[str, Callable]:
-        if self._own is None:
-            self._own = {**numpy_helpers(), "max": np.maximum}
-        return self._own
+        self._own: dict[str, Callable] = {"max": np.maximum}
 
     def __setitem__(self, name: str, fn: Callable) -> None:
-        self._table()[name] = fn
+        self._own[name] = fn
 
     def __delitem__(self, name: str) -> None:
-        table = self._table()
-        if name in numpy_helpers():
-            table[name] = numpy_helpers()[name]
+        if name in self._own:
+            del self._own[name]
+        elif name in numpy_helpers():
+            pass  # the translation stays: deleting restores it
         else:
-            del table[name]
+            raise KeyError(name)
 
     def __getitem__(self, name: str) -> Callable:
-        return self._table()[name]
+        found = self._own.get(name)
+        return numpy_helpers()[name] if found is None else found
 
     def __iter__(self) -> Iterator[str]:
-        return iter(self._table())
+        return iter({**dict.fromkeys(numpy_helpers()), **self._own})
 
     def __len__(self) -> int:
-        return len(self._table())
+        return len({**dict.fromkeys(numpy_helpers()), **self._own})
 
 
 HELPERS: MutableMapping[str, Callable] = _Helpers()

@@ -119,11 +119,28 @@ TABLE_CACHE = 8
 _tables: OrderedDict[tuple[int, tuple[int, ...], bytes], moderngl.Texture] = OrderedDict()
 
 
-def _table_texture(ctx: moderngl.Context, table: np.ndarray) -> moderngl.Texture:
-    data = np.ascontiguousarray(table, dtype=np.float32)
+# A program's table hashed once per program (a Program is never changed): a mesh
+# binds its program's table at each of some hundred draws, and hashing a
+# picture's 3 MB cost as much as a draw.
+_digests: dict[int, tuple[weakref.ref, bytes]] = {}
+
+
+def _digest(owner: Program, data: np.ndarray) -> bytes:
+    hit = _digests.get(id(owner))
+    if hit is not None and hit[0]() is owner:
+        return hit[1]
+    digest = hashlib.sha256(memoryview(data).cast("B")).digest()
+    key = id(owner)
+    _digests[key] = (weakref.ref(owner, lambda _, key=key: _digests.pop(key, None)), digest)
+    return digest
+
+
+def _table_texture(ctx: moderngl.Context, prog_ir: Program) -> moderngl.Texture:
+    """The texture of ``prog_ir``'s table."""
+    data = np.ascontiguousarray(prog_ir.table, dtype=np.float32)
     # Hashed and uploaded from the array's own memory: a copy of a large table
     # (260 MB at 10,000 children) cost as much as the hash.
-    key = (id(ctx), data.shape, hashlib.sha256(memoryview(data).cast("B")).digest())
+    key = (id(ctx), data.shape, _digest(prog_ir, data))
     if key in _tables:
         _tables.move_to_end(key)
         return _tables[key]
@@ -147,7 +164,7 @@ def _bind_table(ctx: moderngl.Context, prog: moderngl.Program, prog_ir: Program)
     unit 0."""
     if prog_ir.table is None or "sdc_table" not in prog:
         return
-    _table_texture(ctx, prog_ir.table).use(0)
+    _table_texture(ctx, prog_ir).use(0)
     prog["sdc_table"].value = 0
 
 

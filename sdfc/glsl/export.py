@@ -23,7 +23,6 @@ validate or to run them.
 from __future__ import annotations
 
 import base64
-import html as html_text
 import json
 import math
 import re
@@ -35,10 +34,13 @@ import numpy as np
 
 from ..compiler.interface import Frame, frame_modes, frame_uniforms
 from ..compiler.lower import lower
+from ..core import lazy
 from ..core.errors import UsageError
 from ..core.nodes import Node
 from ..frontend.settings import Camera
 from . import codegen as glsl
+
+html_text = lazy.module("html")  # the page target's escaping
 
 TARGETS = ("glsl", "webgl2", "shadertoy", "html")
 

@@ -298,9 +298,9 @@ _STEPS = np.arange(LEAF)
 # _WANTED[code]: the owned samples of a leaf that the leaves at offsets -CHILDREN[d]
 # need, for the d set in ``code`` (an upper neighbour of active leaves that is
 # not active itself needs only some of its first layers).
-_WANTED = ((np.array([np.bitwise_or.reduce(_REGION[[d for d in range(8) if code >> d & 1]])
-                       for code in range(256)], dtype=np.uint64)[:, None] >> _BITS)
-           & np.uint64(1)).astype(bool)
+_CODES = (np.arange(256)[:, None] >> np.arange(8) & 1).astype(bool)  # [code, d]: d in code
+_WANTED = ((np.bitwise_or.reduce(np.where(_CODES, _REGION, np.uint64(0)), axis=1)[:, None]
+            >> _BITS) & np.uint64(1)).astype(bool)
 CHUNK = 2 ** 20  # points per call of the field (bounds the GL buffers)
 
 
@@ -667,18 +667,13 @@ def _sub_masks() -> np.ndarray:
     """[d, s]: the samples of the owner at offset d (CHILDREN) from a leaf that
     the leaf's sub-block s holds, as a bit mask over the owner's LEAF^3 samples
     (bit (i LEAF + j) LEAF + k for sample (i, j, k))."""
-    out = np.zeros((8, 8), np.uint64)
-    for d, step in enumerate(CHILDREN.tolist()):
-        for s, first in enumerate(_SUB_FIRST.tolist()):
-            bits = 0
-            for b, own in enumerate(_OWN.tolist()):
-                # The sample's place among the leaf's (LEAF + 1)^3 corners.
-                corner = [o + LEAF * k for o, k in zip(own, step, strict=True)]
-                if all(c0 <= c <= c0 + SUB and c <= LEAF for c, c0 in
-                       zip(corner, first, strict=True)):
-                    bits |= 1 << b
-            out[d, s] = bits
-    return out
+    # [d, b]: owned sample b of the owner at offset d, as a place among the
+    # leaf's (LEAF + 1)^3 corners; held[d, s, b] where sub-block s holds it.
+    corner = _OWN[None] + LEAF * CHILDREN[:, None]
+    first = _SUB_FIRST[None, :, None]
+    held = np.all((corner[:, None] >= first) & (corner[:, None] <= first + SUB)
+                  & (corner[:, None] <= LEAF), axis=3)
+    return np.bitwise_or.reduce(held.astype(np.uint64) << _BITS, axis=2)
 
 
 _SUB_MASKS = _sub_masks()

@@ -12,7 +12,8 @@ carries colour; ``Helper.overload`` picks another.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+import re
+from collections.abc import Iterator, MutableMapping
 from contextlib import contextmanager
 from contextvars import ContextVar
 from functools import cache, partial
@@ -20,9 +21,14 @@ from pathlib import Path
 
 import numpy as np
 
-from . import emit, runtime
-from .syntax import FormulaError, parse
-from .types import Checker, Overload, Type
+from .. import lazy
+
+# The parser, checker and translator run when a numpy or dual form is first asked
+# for: the GPU path (render, mesh, export) reads only the helper files' text.
+emit = lazy.module("sdfc.core.formulas.emit")
+runtime = lazy.module("sdfc.core.formulas.runtime")
+syntax = lazy.module("sdfc.core.formulas.syntax")
+types = lazy.module("sdfc.core.formulas.types")
 
 # An installed wheel carries the helpers as sdfc/shaders; a checkout has them in
 # shaders/ beside the package.
@@ -86,26 +92,64 @@ def split_data(args: tuple) -> tuple[tuple, np.ndarray | None]:
     return tuple(out), (np.asarray(rows, np.float64) if rows else None)
 
 
-class Library:
-    """The checked helper functions and their Python forms, made on demand."""
+# A helper file's top level is function definitions ("TYPE name(" at the start of
+# a line, shaders/): read without parsing, they say which file defines a name
+# and which names each file calls.
+_DEFINED = re.compile(r"^[a-z][a-z0-9]*\s+(\w+)\s*\(", re.M)
+_CALLED = re.compile(r"\b(\w+)\s*\(")
 
-    def __init__(self, files: dict[str, str]) -> None:
-        self.checker = Checker()
+
+class Library:
+    """The checked helper functions and their Python forms, made on demand.  A
+    file is parsed and checked when a name it defines is first asked for, after
+    the files it calls into (a helper calls those above it): a plain scene's
+    numpy evaluation reads the primitives' file, not the fonts'.  ``eager``:
+    every file at once (its errors raised here)."""
+
+    def __init__(self, files: dict[str, str], eager: bool = True) -> None:
+        self.files = files
+        self.checker = types.Checker()
+        self.parsed: set[str] = set()
+        self.homes: dict[str, list[str]] = {}
         for file, text in files.items():
-            for fn in parse(text, file):
-                self.checker.add(fn)
+            for name in _DEFINED.findall(text):
+                if file not in self.homes.setdefault(name, []):
+                    self.homes[name].append(file)
+        # The files each file calls into (itself included).
+        self.reaches = {file: {home for name in _CALLED.findall(text)
+                               for home in self.homes.get(name, ())}
+                        | {file} for file, text in files.items()}
         self.sources: dict[str, str] = {}
         self.spaces = {"numpy": {"_M": runtime.NUMPY, "np": np, "_data": _read_data},
                        "dual": {"_M": runtime.DUAL, "np": np, "_data": _read_data}}
+        if eager:
+            self._load(set(files))
+
+    def _load(self, wanted: set[str]) -> None:
+        """Parse and check the files ``wanted`` and those they reach, in file order."""
+        todo, need = list(wanted), set()
+        while todo:
+            file = todo.pop()
+            if file not in need and file not in self.parsed:
+                need.add(file)
+                todo.extend(self.reaches[file])
+        for file, text in self.files.items():
+            if file in need:
+                for fn in syntax.parse(text, file):
+                    self.checker.add(fn)
+                self.parsed.add(file)
 
     @property
     def names(self) -> list[str]:
+        self._load(set(self.files))
         return list(self.checker.overloads)
 
-    def overloads(self, name: str) -> list[Overload]:
+    def overloads(self, name: str) -> list[types.Overload]:
+        if any(f not in self.parsed for f in self.homes.get(name, ())):
+            self._load(set(self.homes[name]))
         return self.checker.overloads[name]
 
-    def need(self, ov: Overload, varying: tuple[bool, ...]) -> str:
+    def need(self, ov: types.Overload, varying: tuple[bool, ...]) -> str:
         """The Python name of ``ov`` specialized on ``varying``, its text made
         (with its callees') if it is not yet."""
         name = emit.spec_name(ov, varying)
@@ -116,7 +160,7 @@ class Library:
                                   emit.source(ov, varying, name, self.need))
         return name
 
-    def function(self, mode: str, ov: Overload, varying: tuple[bool, ...]):
+    def function(self, mode: str, ov: types.Overload, varying: tuple[bool, ...]):
         name = self.need(ov, varying)
         space = self.spaces[mode]
         if name not in space:
@@ -126,7 +170,7 @@ class Library:
         return space[name]
 
 
-def _varies(t: Type, x) -> bool:
+def _varies(t: types.Type, x) -> bool:
     """Whether an argument holds one value per point."""
     if t.array is not None:
         return any(_varies(t.element(), e) for e in x)
@@ -138,7 +182,8 @@ def _varies(t: Type, x) -> bool:
 class Helper:
     """A helper name as a Python callable over arrays (see the module docstring)."""
 
-    def __init__(self, lib: Library, name: str, mode: str, ov: Overload | None = None) -> None:
+    def __init__(self, lib: Library, name: str, mode: str,
+                 ov: types.Overload | None = None) -> None:
         self.lib = lib
         self.name = name
         self.mode = mode
@@ -199,23 +244,55 @@ class Helper:
 
 @cache
 def library() -> Library:
-    return Library({name: shader_file(name) for name in HELPER_FILES})
+    return Library({name: shader_file(name) for name in HELPER_FILES}, eager=False)
+
+
+class Helpers(MutableMapping):
+    """Helper name -> its Python form on ``mode`` ("numpy" or "dual"), each made
+    (and its file parsed) when first asked for.  An entry set (a test putting a
+    broken helper in place) stands until it is deleted."""
+
+    def __init__(self, lib: Library, mode: str) -> None:
+        self.lib = lib
+        self.mode = mode
+        self.made: dict[str, Helper] = {}
+
+    def __getitem__(self, name: str) -> Helper:
+        helper = self.made.get(name)
+        if helper is None:
+            if name not in self.lib.homes:
+                raise KeyError(name)
+            helper = self.made[name] = Helper(self.lib, name, self.mode)
+        return helper
+
+    def __setitem__(self, name: str, helper: Helper) -> None:
+        self.made[name] = helper
+
+    def __delitem__(self, name: str) -> None:
+        del self.made[name]
+
+    def __contains__(self, name: object) -> bool:
+        return name in self.lib.homes or name in self.made
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.lib.names)
+
+    def __len__(self) -> int:
+        return len(self.lib.names)
 
 
 @cache
-def numpy_helpers() -> dict[str, Helper]:
+def numpy_helpers() -> Helpers:
     """Helper name -> its numpy evaluation, for every helper in ``HELPER_FILES``."""
-    lib = library()
-    return {name: Helper(lib, name, "numpy") for name in lib.names}
+    return Helpers(library(), "numpy")
 
 
 @cache
-def dual_helpers() -> dict[str, Helper]:
+def dual_helpers() -> Helpers:
     """Helper name -> its evaluation on dual numbers (``runtime.Dual``)."""
-    lib = library()
-    return {name: Helper(lib, name, "dual") for name in lib.names}
+    return Helpers(library(), "dual")
 
 
-__all__ = ["DATA_READER", "HELPER_FILES", "SHADER_DIR", "FormulaError", "Helper", "Library",
+__all__ = ["DATA_READER", "HELPER_FILES", "SHADER_DIR", "Helper", "Helpers", "Library",
            "dual_helpers", "library", "numpy_helpers", "program_data", "shader_file",
            "split_data"]

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 from ..errors import SdfcError
 
@@ -169,8 +170,8 @@ _TOKEN = re.compile(r"""
 """, re.VERBOSE | re.DOTALL)
 
 
-@dataclass(frozen=True)
-class Token:
+class Token(NamedTuple):
+    # A tuple: the helper files make some 30,000 of them a process.
     kind: str
     text: str
     line: int
@@ -179,16 +180,18 @@ class Token:
 def tokenize(text: str, file: str) -> list[Token]:
     out: list[Token] = []
     line, pos = 1, 0
-    while pos < len(text):
-        m = _TOKEN.match(text, pos)
-        if m is None:
-            raise FormulaError(f"{file}:{line}", f"unexpected character {text[pos]!r}")
+    for m in _TOKEN.finditer(text):
+        if m.start() != pos:  # finditer skipped what no token matches
+            break
         kind = m.lastgroup
         tok = m.group()
         if kind in ("num", "name", "op"):
             out.append(Token(kind, tok, line))
-        line += tok.count("\n")
+        elif kind != "space":
+            line += tok.count("\n")
         pos = m.end()
+    if pos < len(text):
+        raise FormulaError(f"{file}:{line}", f"unexpected character {text[pos]!r}")
     out.append(Token("end", "", line))
     return out
 
@@ -198,6 +201,7 @@ def tokenize(text: str, file: str) -> list[Token]:
 # Binary operators by precedence, loosest first (C's, as GLSL has them).
 _LEVELS = (("||",), ("^^",), ("&&",), ("|",), ("^",), ("&",), ("==", "!="),
            ("<", ">", "<=", ">="), ("<<", ">>"), ("+", "-"), ("*", "/", "%"))
+_PRECEDENCE = {op: level for level, ops in enumerate(_LEVELS) for op in ops}
 _ASSIGN_OPS = ("=", "+=", "-=", "*=", "/=", "%=", "&=", "|=", "^=", "<<=", ">>=")
 
 
@@ -388,13 +392,15 @@ class _Parser:
         return cond
 
     def binary(self, level: int) -> Expr:
-        if level == len(_LEVELS):
-            return self.unary()
-        left = self.binary(level + 1)
-        while self.tok.kind == "op" and self.tok.text in _LEVELS[level]:
-            tok = self.take()
-            left = Binary(tok.line, tok.text, left, self.binary(level + 1))
-        return left
+        """Operators of ``level`` and tighter, left to right (precedence climbing)."""
+        left = self.unary()
+        while True:
+            tok = self.tok
+            prec = _PRECEDENCE.get(tok.text, -1) if tok.kind == "op" else -1
+            if prec < level:
+                return left
+            self.i += 1
+            left = Binary(tok.line, tok.text, left, self.binary(prec + 1))
 
     def unary(self) -> Expr:
         tok = self.tok
