@@ -7,6 +7,7 @@ form giving the same values and derivatives that match central differences."""
 from __future__ import annotations
 
 import math
+import zlib
 
 import numpy as np
 import pytest
@@ -296,7 +297,8 @@ def test_a_lazy_library_reports_a_broken_file_when_it_is_read():
 def test_helper_in_float32_and_on_duals(request, name, types):
     lib = library()
     ov = next(o for o in lib.overloads(name) if tuple(t.name for t in o.params) == types)
-    rng = np.random.default_rng(abs(hash((name, types))) % 2 ** 32)
+    # Seeded by the name (crc32: str's hash() differs from process to process).
+    rng = np.random.default_rng(zlib.crc32(f"{name}{types}".encode()))
     args = _args_for(list(ov.params), 300, rng, varying_first=True)
     if name == "sdc_polygon":  # a hexagon, two vertices a vec4, read by sdc_data from row 0
         ring = [(np.cos(a), np.sin(a)) for a in np.linspace(0, 2 * np.pi, 7)[:-1]]

@@ -9,7 +9,6 @@ array of vec4s: the generated text depends on the shape of the scene only.
 
 from __future__ import annotations
 
-import itertools
 from collections import Counter
 
 import numpy as np
@@ -30,6 +29,7 @@ from ..core.ir import (
     ValueType,
     callees_first,
 )
+from ..core.rows import Rows, as_array, is_array
 from .accel import build as accel_mod
 from .accel.header import header
 from .lower import LNode, Lowered
@@ -71,7 +71,7 @@ class _Packer:
         key = (owner, k)
         if key in self.memo:
             return self.memo[key]
-        if isinstance(value, tuple) and value and isinstance(value[0], tuple):
+        if is_array(value):
             return self._put_array(key, value)
         vals = tuple(float(v) for v in value) if isinstance(value, tuple) else (float(value),)
         w = len(vals)
@@ -91,15 +91,14 @@ class _Packer:
         self.memo[key] = slot
         return slot
 
-    def _put_array(self, key: tuple, rows: tuple) -> Slot:
-        """An array of vec4s (a tuple of 4-tuples): whole slots of its own, in order.
-        (A picture's texels are some 10^5 rows: no Python float is made per number.)"""
+    def _put_array(self, key: tuple, rows: Rows | tuple) -> Slot:
+        """An array of vec4s (``Rows`` or a tuple of 4-tuples): whole slots of its
+        own, in order, its value the Rows."""
         i = len(self.used)
-        table = np.asarray(rows, np.float64)
-        assert table.shape == (len(rows), 4), "an array argument is made of vec4s"
-        self.used.extend([4] * len(rows))
-        self.arrays.append((i, table))
-        slot = Slot(i, 0, 4, tuple(itertools.chain.from_iterable(rows)), len(rows))
+        value = rows if isinstance(rows, Rows) else Rows(as_array(rows))
+        self.used.extend([4] * len(value))
+        self.arrays.append((i, value.array))
+        slot = Slot(i, 0, 4, value, len(value))
         self.memo[key] = slot
         return slot
 

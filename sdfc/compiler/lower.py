@@ -43,6 +43,7 @@ from ..core.ir import TRANSFORM_KINDS, LNode, Lowered, NodeKind, kind_of
 from ..core.nodes import Node, build
 from ..core.ops import Box
 from ..core.ops.core import translated
+from ..core.rows import Rows
 from .fold import Folder
 from .verify import verify_lowered, verifying
 
@@ -299,6 +300,8 @@ def _count(root: LNode) -> int:
 
 
 def _pack(value) -> bytes:
+    if isinstance(value, Rows):  # an array argument held by numpy: hashed once
+        return b"[" + value.digest + b"]"
     if isinstance(value, tuple):
         if not any(isinstance(v, tuple) for v in value):  # a flat tuple: one pack
             return b"(" + struct.pack(f"<{len(value)}d", *map(float, value)) + b")"

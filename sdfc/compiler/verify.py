@@ -53,6 +53,7 @@ from ..core.ir import (
     group_type,
     row_helpers,
 )
+from ..core.rows import Rows
 from .accel import build as accel
 from .accel.header import header
 
@@ -290,10 +291,10 @@ def _slot_problem(program: Program, slot: object) -> str:
                 slot.width != 4 or not 0 <= slot.index <= program.slots - slot.count:
             return (f"an array of {slot.count!r} vec4s from {slot.index!r} out of "
                     f"Program.slots ({program.slots})")
-        if not isinstance(slot.value, tuple) or len(slot.value) != 4 * slot.count:
-            return f"holds {len(slot.value)} numbers, not {4 * slot.count}"
-        stored = program.values[slot.index:slot.index + slot.count].reshape(-1)
-        if not np.array_equal(stored, np.asarray(slot.value, dtype=np.float64)):
+        if not isinstance(slot.value, Rows) or len(slot.value) != slot.count:
+            return f"holds {slot.value!r}, not Rows of {slot.count} vec4s"
+        stored = program.values[slot.index:slot.index + slot.count]
+        if not np.array_equal(stored, slot.value.array):
             return f"holds numbers that Program.values[{slot.index}:] does not"
         return ""
     if not isinstance(slot.index, int) or not 0 <= slot.index < program.slots:

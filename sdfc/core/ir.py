@@ -25,6 +25,7 @@ import numpy as np
 
 from . import ops
 from .ops import Box
+from .rows import Rows
 
 # ------------------------------------------------------------------ vocabulary
 
@@ -392,13 +393,13 @@ def group_type(group: Group | BlendGroup) -> ValueType:
 class Slot:
     """A number (``width`` floats) stored at ``index``.xyzw[offset:], or with
     ``count`` an array of ``count`` vec4s stored from ``index`` on (``width`` 4,
-    ``value`` their 4 ``count`` numbers in order: a polygon's vertices), which
+    ``value`` their ``Rows``: a polygon's vertices, a picture's texels), which
     its helper receives as that index and reads with sdc_data (shaders/shapes2d.glsl)."""
 
     index: int
     offset: int
     width: int
-    value: tuple
+    value: tuple | Rows
     count: int = 0
 
     def swizzle(self) -> str:

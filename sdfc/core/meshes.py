@@ -37,6 +37,7 @@ import numpy as np
 from . import assets, files
 from .errors import SceneError, SdfcError, one_line
 from .params import MAX_MAGNITUDE
+from .rows import Rows
 
 MAX_FILE_BYTES = 256 << 20   # a mesh file's size, checked before it is read
 MAX_TRIANGLES = 2_000_000
@@ -103,7 +104,7 @@ class Grid:
         k, j, i = np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")
         return self.origin + self.step * np.stack([i, j, k], axis=-1).astype(np.float64)
 
-    def vec4s(self) -> tuple[tuple[float, float, float, float], ...]:
+    def vec4s(self) -> Rows:
         """The samples four to a vec4 along x, each line of x padded with its
         last sample (shaders/meshfile.glsl): the row's array argument (made on
         each call, once a program: the grids the cache keeps stay arrays)."""
@@ -112,7 +113,7 @@ class Grid:
         padded = np.empty((nz, ny, wide))
         padded[:, :, :nx] = self.values
         padded[:, :, nx:] = self.values[:, :, -1:]
-        return tuple(map(tuple, padded.reshape(-1, 4).tolist()))
+        return Rows(padded)
 
 
 # ---------------------------------------------------------------- reading a mesh

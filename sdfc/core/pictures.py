@@ -45,6 +45,7 @@ import numpy as np
 
 from . import assets, files, lazy, outputs
 from .errors import SceneError, one_line
+from .rows import Rows
 
 Image = lazy.module("PIL.Image")
 ndimage = lazy.module("scipy.ndimage")
@@ -269,7 +270,7 @@ def _make(data: bytes, path: str, where: str, width: float, height: float,
     lo = (-w / 2 + (c0 - 0.5) * tx, -h / 2 + (r0 - 0.5) * ty)
     flat = np.zeros(-(-values.size // 4) * 4)
     flat[:values.size] = values.ravel()
-    packed = tuple(map(tuple, flat.reshape(-1, 4).tolist()))
+    packed = Rows(flat)
     values.setflags(write=False)
     return Grid(values, lo, (tx, ty), (w, h), (nx, ny), packed)
 

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import lazy
+from ..rows import as_array, is_array
 
 # The parser, checker and translator run when a numpy or dual form is first asked
 # for: the GPU path (render, mesh, export) reads only the helper files' text.
@@ -78,18 +79,22 @@ def _read_data(dt: np.dtype, k) -> np.ndarray:
 
 
 def split_data(args: tuple) -> tuple[tuple, np.ndarray | None]:
-    """A row's helper arguments as the tree walk has them (an array argument a
-    tuple of 4-tuples) made ready to call: each array replaced by the index of its
-    first row in the data returned for ``program_data`` (None: no array)."""
-    rows: list[tuple] = []
+    """A row's helper arguments as the tree walk has them (an array argument
+    ``Rows`` or a tuple of 4-tuples) made ready to call: each array replaced by
+    the index of its first row in the data returned for ``program_data`` (None:
+    no array)."""
+    parts: list[np.ndarray] = []
+    first = 0
     out = []
     for a in args:
-        if isinstance(a, tuple) and a and isinstance(a[0], tuple):
-            out.append(float(len(rows)))
-            rows.extend(a)
+        if is_array(a):
+            table = as_array(a)
+            out.append(float(first))
+            parts.append(table)
+            first += len(table)
         else:
             out.append(a)
-    return tuple(out), (np.asarray(rows, np.float64) if rows else None)
+    return tuple(out), (np.concatenate(parts) if parts else None)
 
 
 # A helper file's top level is function definitions ("TYPE name(" at the start of

@@ -26,6 +26,7 @@ import os
 from .. import assets, fonts, outline_grid
 from ..errors import SceneError, one_line
 from ..params import Param
+from ..rows import Rows
 from .core import Op
 from .shapes2d import flat_box
 
@@ -115,7 +116,7 @@ def grid_of(p: dict) -> outline_grid.Grid:
 def _args(p: dict, kids) -> tuple:
     grid = grid_of(p)
     rows = assets.memo(("text rows", *_key(_layout(p)[0], p)),
-                       lambda: tuple(tuple(r) for r in grid.rows.tolist()))
+                       lambda: Rows(grid.rows))
     return (rows, grid.box, (float(grid.cells[0]), float(grid.cells[1])), grid.cell,
             float(grid.segs), p["size"])
 
