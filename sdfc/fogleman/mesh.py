@@ -17,7 +17,7 @@ threads and always prunes."""
 
 from __future__ import annotations
 
-import multiprocessing
+import os
 import time
 from typing import Any
 
@@ -32,7 +32,7 @@ gl = lazy.module("sdfc.gl.runner")
 meshing = lazy.module("sdfc.mesh")
 scenes = lazy.module("sdfc.scene")
 
-WORKERS = multiprocessing.cpu_count()
+WORKERS = os.cpu_count() or 1  # fogleman's default: multiprocessing.cpu_count()
 SAMPLES = 2 ** 22
 BATCH_SIZE = 32
 

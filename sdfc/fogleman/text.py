@@ -25,12 +25,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from PIL import Image
 
-from ..core import assets, fonts, pictures
+from ..core import assets, fonts, lazy, pictures
 from ..core.errors import SceneError, UsageError
 from ..core.ops import text as text_row
 from .core import SDF2, B
+
+Image = lazy.module("PIL.Image")  # a picture given as an array or a Pillow image
 
 PIXELS = 2 ** 22
 
