@@ -6,6 +6,7 @@ Exit codes: see ``sdfc.core.errors.EXIT_CODES`` (``sdfc --help`` lists them).
 from __future__ import annotations
 
 import dataclasses
+import gc
 import json
 import os
 import re
@@ -736,4 +737,10 @@ def run() -> None:
     warnings.simplefilter("once", SceneWarning)
     warnings.simplefilter("once", TracerWarning)
     warnings.showwarning = _show_warning
-    main()
+    try:
+        main()
+    finally:
+        # The command is done: the interpreter's last garbage collection would
+        # walk every object the process made (some 25 ms after the imports of
+        # `sdfc mesh`), to free memory the process is about to give back whole.
+        gc.freeze()
