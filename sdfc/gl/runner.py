@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import sys
 import weakref
 from collections import OrderedDict
 from collections.abc import Callable
@@ -39,6 +40,8 @@ INSTALL_HINT = ("install Mesa's EGL (Debian/Ubuntu: apt-get install libegl1 libe
                 "libgl1-mesa-dri) or your GPU vendor's driver")
 
 _contexts: dict[int | None, moderngl.Context] = {}
+# The EGL and GL libraries' sonames on Linux (what find_library gives there).
+DEFAULT_LIBRARIES = {"libegl": "libEGL.so.1", "libgl": "libGL.so.1"}
 _programs: dict[bytes, moderngl.Program] = {}
 
 
@@ -56,15 +59,25 @@ def context(device: int | None = None) -> moderngl.Context:
     kwargs: dict = {"backend": "egl", "require": 330}
     if device is not None:
         kwargs["device_index"] = device
-    for env, key in (("SDFC_LIBEGL", "libegl"), ("SDFC_LIBGL", "libgl")):
-        if os.environ.get(env):
-            kwargs[key] = os.environ[env]
-    try:
-        ctx = moderngl.create_standalone_context(**kwargs)
-    except Exception as exc:  # moderngl raises plain Exceptions for loader failures
-        detail = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise GLContextError(f"no usable OpenGL 3.3 context through EGL ({detail}); "
-                             f"{INSTALL_HINT}") from None
+    given = {key: os.environ[env] for env, key in (("SDFC_LIBEGL", "libegl"),
+                                                    ("SDFC_LIBGL", "libgl"))
+             if os.environ.get(env)}
+    # The libraries by the names the loader knows them by first (glvnd's and
+    # Mesa's alike): left unnamed, glcontext asks ctypes.util.find_library,
+    # which runs ldconfig twice (a few milliseconds of every command).
+    tries = [{**DEFAULT_LIBRARIES, **given}, given] if sys.platform.startswith("linux") \
+        and len(given) < len(DEFAULT_LIBRARIES) else [given]
+    for k, names in enumerate(tries):
+        try:
+            ctx = moderngl.create_standalone_context(**kwargs, **names)
+            break
+        except Exception as exc:  # moderngl raises plain Exceptions for loader failures
+            if k + 1 < len(tries):
+                continue
+            detail = str(exc).strip().splitlines()[0] if str(exc).strip() \
+                else type(exc).__name__
+            raise GLContextError(f"no usable OpenGL 3.3 context through EGL ({detail}); "
+                                 f"{INSTALL_HINT}") from None
     _contexts[device] = ctx
     return ctx
 
