@@ -267,16 +267,16 @@ def test_the_helpers_are_the_files_functions():
             assert name in lib.names, (file, name)
 
 
-def test_a_file_is_parsed_when_a_name_it_defines_is_first_asked_for():
-    """The shipped library reads a file when one of its names is needed, after the
-    files it calls into, and the helpers then are those of the whole library."""
+def test_a_function_is_parsed_when_its_name_is_first_asked_for():
+    """The shipped library reads a function when its name is needed, after the
+    functions it calls, and the helpers then are those of the whole library."""
     files = {name: shader_file(name) for name in HELPER_FILES}
     lib = Library(files, eager=False)
     assert lib.parsed == set()
     lib.overloads("sdc_sphere")
-    assert "sdf.glsl" in lib.parsed and "text.glsl" not in lib.parsed
+    assert lib.parsed_files == {"sdf.glsl"} and len(lib.parsed) < 4
     lib.overloads("sdc_text")
-    assert {"text.glsl", "shapes2d.glsl"} <= lib.parsed  # text calls the 2D helpers
+    assert {"text.glsl", "shapes2d.glsl"} <= lib.parsed_files  # text calls the 2D helpers
     whole = Library(files)
     assert sorted(lib.names) == sorted(whole.names)
     for name in whole.names:
@@ -284,11 +284,11 @@ def test_a_file_is_parsed_when_a_name_it_defines_is_first_asked_for():
             [o.params for o in whole.overloads(name)]
 
 
-def test_a_lazy_library_reports_a_broken_file_when_it_is_read():
-    lib = Library({"a.glsl": "float a(float x) {\n  return x;\n}\n",
-                   "b.glsl": "float b(float x) {\n  return q;\n}\n"}, eager=False)
+def test_a_lazy_library_reports_a_broken_function_where_it_is_written():
+    lib = Library({"a.glsl": "float a(float x) {\n  return x;\n}\n"
+                             "// b: broken\nfloat b(float x) {\n  return q;\n}\n"}, eager=False)
     assert Helper(lib, "a", "numpy")(np.float64(2.0)) == 2.0
-    with pytest.raises(FormulaError, match=r"b\.glsl:2: q is not declared"):
+    with pytest.raises(FormulaError, match=r"a\.glsl:6: q is not declared"):
         lib.overloads("b")
 
 

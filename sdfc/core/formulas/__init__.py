@@ -98,59 +98,72 @@ def split_data(args: tuple) -> tuple[tuple, np.ndarray | None]:
 
 
 # A helper file's top level is function definitions ("TYPE name(" at the start of
-# a line, shaders/): read without parsing, they say which file defines a name
-# and which names each file calls.
+# a line, shaders/): read without parsing, they say where each function starts
+# and which names each one calls.
 _DEFINED = re.compile(r"^[a-z][a-z0-9]*\s+(\w+)\s*\(", re.M)
 _CALLED = re.compile(r"\b(\w+)\s*\(")
 
 
+def _pieces(file: str, text: str) -> list[tuple[str, int, str]]:
+    """``text`` cut before each function's definition but the first: (file, the
+    piece's first line, its text), together the whole text."""
+    cuts = [m.start() for m in _DEFINED.finditer(text)][1:]
+    bounds = list(zip([0, *cuts], [*cuts, len(text)], strict=True))
+    return [(file, text.count("\n", 0, a) + 1, text[a:b]) for a, b in bounds]
+
+
 class Library:
     """The checked helper functions and their Python forms, made on demand.  A
-    file is parsed and checked when a name it defines is first asked for, after
-    the files it calls into (a helper calls those above it): a plain scene's
-    numpy evaluation reads the primitives' file, not the fonts'.  ``eager``:
-    every file at once (its errors raised here)."""
+    function is parsed and checked when its name is first asked for, after the
+    functions it calls (a helper calls those above it): a sphere's numpy
+    evaluation reads sdc_sphere and what it calls, not the fonts' helpers.
+    ``eager``: every function at once (the files' errors raised here)."""
 
     def __init__(self, files: dict[str, str], eager: bool = True) -> None:
         self.files = files
         self.checker = types.Checker()
-        self.parsed: set[str] = set()
-        self.homes: dict[str, list[str]] = {}
-        for file, text in files.items():
+        self.pieces = [p for file, text in files.items() for p in _pieces(file, text)]
+        self.parsed: set[int] = set()  # the pieces parsed and checked
+        self.homes: dict[str, list[int]] = {}  # a name's pieces (one per overload)
+        for k, (_, _, text) in enumerate(self.pieces):
             for name in _DEFINED.findall(text):
-                if file not in self.homes.setdefault(name, []):
-                    self.homes[name].append(file)
-        # The files each file calls into (itself included).
-        self.reaches = {file: {home for name in _CALLED.findall(text)
+                self.homes.setdefault(name, []).append(k)
+        # The pieces each piece calls into (itself included).
+        self.reaches = [{k} | {home for name in _CALLED.findall(text)
                                for home in self.homes.get(name, ())}
-                        | {file} for file, text in files.items()}
+                        for k, (_, _, text) in enumerate(self.pieces)]
         self.sources: dict[str, str] = {}
         self.spaces = {"numpy": {"_M": runtime.NUMPY, "np": np, "_data": _read_data},
                        "dual": {"_M": runtime.DUAL, "np": np, "_data": _read_data}}
         if eager:
-            self._load(set(files))
+            self._load(set(range(len(self.pieces))))
 
-    def _load(self, wanted: set[str]) -> None:
-        """Parse and check the files ``wanted`` and those they reach, in file order."""
+    def _load(self, wanted: set[int]) -> None:
+        """Parse and check the pieces ``wanted`` and those they reach, in order."""
         todo, need = list(wanted), set()
         while todo:
-            file = todo.pop()
-            if file not in need and file not in self.parsed:
-                need.add(file)
-                todo.extend(self.reaches[file])
-        for file, text in self.files.items():
-            if file in need:
-                for fn in syntax.parse(text, file):
-                    self.checker.add(fn)
-                self.parsed.add(file)
+            k = todo.pop()
+            if k not in need and k not in self.parsed:
+                need.add(k)
+                todo.extend(self.reaches[k])
+        for k in sorted(need):
+            file, line, text = self.pieces[k]
+            for fn in syntax.parse(text, file, line):
+                self.checker.add(fn)
+            self.parsed.add(k)
+
+    @property
+    def parsed_files(self) -> set[str]:
+        """The files of which some function is parsed."""
+        return {self.pieces[k][0] for k in self.parsed}
 
     @property
     def names(self) -> list[str]:
-        self._load(set(self.files))
+        self._load(set(range(len(self.pieces))))
         return list(self.checker.overloads)
 
     def overloads(self, name: str) -> list[types.Overload]:
-        if any(f not in self.parsed for f in self.homes.get(name, ())):
+        if any(k not in self.parsed for k in self.homes.get(name, ())):
             self._load(set(self.homes[name]))
         return self.checker.overloads[name]
 

@@ -177,9 +177,10 @@ class Token(NamedTuple):
     line: int
 
 
-def tokenize(text: str, file: str) -> list[Token]:
+def tokenize(text: str, file: str, line: int = 1) -> list[Token]:
+    """The tokens of ``text``, whose first line is line ``line`` of ``file``."""
     out: list[Token] = []
-    line, pos = 1, 0
+    pos = 0
     for m in _TOKEN.finditer(text):
         if m.start() != pos:  # finditer skipped what no token matches
             break
@@ -206,8 +207,8 @@ _ASSIGN_OPS = ("=", "+=", "-=", "*=", "/=", "%=", "&=", "|=", "^=", "<<=", ">>="
 
 
 class _Parser:
-    def __init__(self, text: str, file: str) -> None:
-        self.toks = tokenize(text, file)
+    def __init__(self, text: str, file: str, line: int = 1) -> None:
+        self.toks = tokenize(text, file, line)
         self.i = 0
         self.file = file
 
@@ -455,6 +456,7 @@ class _Parser:
         raise self.fail(f"expected an expression, found {tok.text or 'the end'!r}")
 
 
-def parse(text: str, file: str) -> list[Function]:
-    """The functions of one helper file."""
-    return _Parser(text, file).functions()
+def parse(text: str, file: str, line: int = 1) -> list[Function]:
+    """The functions of one helper file (or of a part of it that starts at line
+    ``line``)."""
+    return _Parser(text, file, line).functions()
