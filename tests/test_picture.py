@@ -392,6 +392,29 @@ def test_a_picture_in_memory_becomes_one_cached_file(tmp_path, monkeypatch, disc
     assert pictures.resolution_for_pixels(8000, 4000, 2 ** 22) == pictures.MAX_RESOLUTION
 
 
+@pytest.mark.parametrize("tx, ty", [(0.1, 0.1), (0.1, 0.13)], ids=["square", "stretched"])
+def test_distances_are_the_brute_force_nearest_texels(tx, ty):
+    """Each texel's distance to the nearest texel of the other kind, against every
+    pair of centres: square texels by edt's whole squared texels, stretched ones
+    by scipy's weighted transform."""
+    rng = np.random.default_rng(11)
+    far = rng.uniform(size=(23, 31)) > 0.08
+    far[0, 0] = False
+    got = pictures._distance(far, tx, ty)
+    jj, ii = np.nonzero(np.ones_like(far))
+    centres = np.stack([jj * ty, ii * tx], 1)
+    near = centres[~far.ravel()]
+    want = np.sqrt(((centres[:, None] - near[None]) ** 2).sum(-1).min(1)).reshape(far.shape)
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=0)
+
+
+def test_a_picture_of_square_texels_needs_no_scipy():
+    from test_startup import modules_after, under
+
+    found = modules_after(f"from sdfc.core import pictures\npictures.grid({str(LOGO)!r})")
+    assert "edt" in found and under(found, ("scipy",)) == []
+
+
 def test_import_sdfc_leaves_pillow_and_scipy_alone():
     from test_startup import modules_after, under
 

@@ -14,8 +14,10 @@ A picture becomes a 2D shape in four steps:
    square);
 3. threshold: inside where the grey is below ``threshold`` (``inside`` dark) or
    above it (light);
-4. distance: scipy's exact Euclidean distance transform of the inside and of
-   the outside, measured between texel centres in scene units; a texel's value
+4. distance: the exact Euclidean distance transform of the inside and of the
+   outside, measured between texel centres in scene units (edt's, in whole
+   texels squared, where the texels are square; scipy's, weighted by the two
+   spacings, where they are not); a texel's value
    is its distance to the nearest texel of the other side less half a texel,
    negative inside, so the zero set runs midway between an inside and an
    outside texel.  One ring of background texels borders the grid, which is
@@ -28,7 +30,7 @@ the two halves' difference), which bounds the bilinear field's gradient by
 sqrt(2) (``LIPSCHITZ``; the derivative along each axis is a mix of such
 differences over the spacing).
 
-Pillow and scipy are imported on first use; what is made is cached by the
+Pillow, edt and scipy are imported on first use; what is made is cached by the
 file's content hash and the parameters (``assets.memo``).
 """
 
@@ -48,7 +50,8 @@ from .errors import SceneError, one_line
 from .rows import Rows
 
 Image = lazy.module("PIL.Image")
-ndimage = lazy.module("scipy.ndimage")
+edt = lazy.module("edt")
+ndimage = lazy.module("scipy.ndimage")  # for texels that are not square
 
 MAX_BYTES = 64 * 2 ** 20       # a picture file's most bytes
 MAX_PIXELS = 64 * 10 ** 6      # a picture's most pixels, by its header
@@ -212,11 +215,20 @@ def _signed(inside: np.ndarray, tx: float, ty: float) -> np.ndarray:
     bottom), bordered by one ring of outside texels: each texel's distance to the
     nearest texel of the other side, less half the larger spacing."""
     mask = np.pad(inside, 1, constant_values=False)
-    spacing = (ty, tx)
-    to_inside = ndimage.distance_transform_edt(~mask, sampling=spacing)
-    to_outside = ndimage.distance_transform_edt(mask, sampling=spacing)
+    to_inside, to_outside = _distance(~mask, tx, ty), _distance(mask, tx, ty)
     half = max(tx, ty) / 2
     return np.where(mask, half - to_outside, to_inside - half)
+
+
+def _distance(far: np.ndarray, tx: float, ty: float) -> np.ndarray:
+    """Each texel's distance to the nearest texel where ``far`` is False, in
+    scene units, exact in float64.  Square texels: edt's squared distances in
+    whole texels are whole numbers (exact below 2^24, and a grid has at most
+    about 2 x 1026^2), scaled once; it is four times faster than scipy's,
+    whose import costs a quarter of a second."""
+    if abs(tx - ty) <= 1e-12 * max(tx, ty):
+        return np.sqrt(edt.edtsq(far, black_border=False).astype(np.float64)) * tx
+    return ndimage.distance_transform_edt(far, sampling=(ty, tx))
 
 
 def _make(data: bytes, path: str, where: str, width: float, height: float,
