@@ -456,6 +456,20 @@ def test_gpos_pairs_of_both_formats_over_a_kern_table(tmp_path):
         assert w == pytest.approx(raqm_length(string, path)), string
 
 
+def test_a_font_s_pairs_are_read_when_first_looked_up(tmp_path):
+    """A glyph's kerning pairs are read from the font when a string first sets
+    that glyph before another (a large font's GPOS is mostly never read)."""
+    box = _square(50, 0, 550, 700)
+    features = "languagesystem DFLT dflt;\nfeature kern {\n pos A B -80;\n pos C A -30;\n} kern;\n"
+    path = _font_file(tmp_path, "pairs.ttf", {c: box for c in "ABC"}, features=features)
+    font = fonts.read(str(path))
+    table = next(t for subs in font.kerning.lookups for t in subs if t.sub.Format == 1)
+    assert table.sets == {}
+    assert font.kerning.adjust("A", "B")[1] == -80
+    assert list(table.sets) == [table.coverage["A"]]
+    assert font.kerning.adjust("C", "A")[1] == -30 and len(table.sets) == 2
+
+
 @pytest.mark.skipif(not FULL.is_file(), reason=f"no font at {FULL}")
 def test_composite_glyphs_draw_their_components():
     """DejaVu Sans' accented letters are composites (a base and a mark)."""

@@ -128,9 +128,11 @@ def _summary(exc: BaseException) -> str:
 
 def _parse(data: bytes, digest: str) -> Font:
     try:
-        # Tables are read when first used (a glyph's at its drawing, whose
-        # errors are caught there): a large font's unused glyphs cost nothing.
-        tt = ttlib.TTFont(io.BytesIO(data), fontNumber=0)
+        # Tables and their parts are read when first used (a glyph's at its
+        # drawing, a kerning pair's at its lookup, whose errors are caught
+        # there): a large font's unused glyphs and pairs cost nothing (all of
+        # DejaVu Sans's GPOS: 0.13 s).
+        tt = ttlib.TTFont(io.BytesIO(data), fontNumber=0, lazy=True)
         em = float(tt["head"].unitsPerEm)
         cmap = tt.getBestCmap() or {}
         advances = {g: float(m[0]) for g, m in tt["hmtx"].metrics.items()}
@@ -188,6 +190,16 @@ class _Kerning:
         key = (left, right)
         if key in self.cache:
             return self.cache[key]
+        try:
+            out = self._adjust(left, right)
+        except Exception as exc:  # a malformed table, read only now
+            raise FontError(f"kerning of {left!r} and {right!r}: {_summary(exc)}") from None
+        if len(self.cache) < 65536:
+            self.cache[key] = out
+        return out
+
+    def _adjust(self, left: str, right: str) -> tuple[float, float, float, float]:
+        key = (left, right)
         if not self.lookups:
             out = (0.0, float(self.pairs.get(key, 0)), 0.0, 0.0)
         else:
@@ -197,8 +209,6 @@ class _Kerning:
                 if found is not None:
                     total = [a + b for a, b in zip(total, found, strict=True)]
             out = tuple(total)
-        if len(self.cache) < 65536:
-            self.cache[key] = out
         return out  # type: ignore[return-value]
 
 
@@ -253,9 +263,8 @@ class _PairTable:
     def __init__(self, sub: Any) -> None:
         self.sub = sub
         self.coverage = {g: i for i, g in enumerate(sub.Coverage.glyphs)}
-        if sub.Format == 1:
-            self.sets: list[dict] = [
-                {r.SecondGlyph: r for r in (s.PairValueRecord or [])} for s in sub.PairSet]
+        if sub.Format == 1:  # a first glyph's pairs, read when first asked for
+            self.sets: dict[int, dict] = {}
         else:
             self.class1 = sub.ClassDef1.classDefs if sub.ClassDef1 else {}
             self.class2 = sub.ClassDef2.classDefs if sub.ClassDef2 else {}
@@ -265,7 +274,11 @@ class _PairTable:
         if i is None:
             return None
         if self.sub.Format == 1:
-            record = self.sets[i].get(right)
+            pairs = self.sets.get(i)
+            if pairs is None:
+                pairs = self.sets[i] = {r.SecondGlyph: r for r in
+                                        (self.sub.PairSet[i].PairValueRecord or [])}
+            record = pairs.get(right)
             if record is None:
                 return None
             v1, v2 = getattr(record, "Value1", None), getattr(record, "Value2", None)
