@@ -102,29 +102,28 @@ def test_no_egl_is_exit_3_with_install_hint(tmp_path):
 
 def test_egl_by_soname_first_then_as_glcontext_finds_it(monkeypatch, gl_ready):
     """The context is asked for with the libraries' sonames (no ldconfig run),
-    and where those do not load, as glcontext finds them itself."""
+    and where those do not load, as glcontext finds them itself.  (The second
+    try hands back the process's context: a new one would become current.)"""
     import moderngl
 
     from sdfc.gl import runner
 
-    real = moderngl.create_standalone_context
+    existing = runner.context()
     asked = []
 
     def create(**kwargs):
         asked.append({k: kwargs.get(k) for k in ("libegl", "libgl")})
         if kwargs.get("libegl") == "libEGL.so.1":
             raise Exception("libEGL.so.1 not loaded")
-        return real(**kwargs)
+        return existing
 
     monkeypatch.setattr(moderngl, "create_standalone_context", create)
     monkeypatch.setattr(runner, "_contexts", {})
     monkeypatch.delenv("SDFC_LIBEGL", raising=False)
     monkeypatch.delenv("SDFC_LIBGL", raising=False)
-    ctx = runner.context()
+    assert runner.context() is existing
     assert asked == [{"libegl": "libEGL.so.1", "libgl": "libGL.so.1"},
                      {"libegl": None, "libgl": None}]
-    assert ctx.info["GL_VERSION"]
-    ctx.release()
 
 
 def test_outputs_get_the_usual_permissions(tmp_path):
