@@ -3,8 +3,9 @@ source of the GPU code and, translated, of the numpy evaluation and of the
 analytic gradients.
 
 ``library()`` parses and type-checks the helper files (``HELPER_FILES``, in
-order: a helper calls those above it), and ``numpy_helpers()`` /
-``dual_helpers()`` give, per helper name, a Python callable that evaluates it
+order: a helper calls those above it), each function when its name is first
+needed, and ``numpy_helpers()`` / ``dual_helpers()`` give, per helper name, a
+Python callable that evaluates it
 over arrays of points (see ``emit``) on numbers or on dual numbers.  A name
 with several overloads (a float and a vec4 form) calls the widest, the one that
 carries colour; ``Helper.overload`` picks another.
