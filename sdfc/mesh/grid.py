@@ -435,11 +435,7 @@ def _sub_blocks(grid: Grid, f: Field, leaves: np.ndarray, blocks: BlockField | N
     # The centres are owned samples of their leaves.
     at = (np.arange(n)[:, None] * LEAF ** 3 + _SUB_PLACE[None]).reshape(-1)
     start = time.perf_counter()
-    if blocks is not None:
-        exact = blocks(leaves, tables.coord, LEAF_BITS, None, at, q32)
-    else:
-        exact = np.maximum(_evaluate(f, tables.sample_points(leaves, at)),
-                           tables.sample_clip(leaves, at).astype(np.float32))
+    exact = _values_at(f, blocks, tables, q32, leaves, at)
     cost = (time.perf_counter() - start) / max(len(at), 1)
     g = exact.astype(np.float64)
     bound = np.full(n, float(thin.lipschitz))
@@ -490,19 +486,8 @@ def _thinned(grid: Grid, f: Field, leaves: np.ndarray, owners: np.ndarray,
     values = np.where(negative, np.float32(-1), np.where(positive, np.float32(1),
                                                             np.float32(np.inf)))
     values[:n, _SUB_PLACE] = exact
-    counted = exact.size
-    flat = values.reshape(-1)
-    for first, origins in ((0, leaves), (n, extra_ijk)):
-        at = np.flatnonzero(need[first:first + len(origins)])
-        if not len(at):
-            continue
-        base = first * LEAF ** 3
-        if blocks is not None:
-            flat[base + at] = blocks(origins, tables.coord, LEAF_BITS, None, at, q32)
-        else:
-            flat[base + at] = np.maximum(_evaluate(f, tables.sample_points(origins, at)),
-                                         tables.sample_clip(origins, at).astype(np.float32))
-        counted += len(at)
+    counted = exact.size + _evaluate_marked(values.reshape(-1), need, leaves, extra_ijk, f,
+                                            blocks, tables, q32)
     # A sample of a block proved of one sign, evaluated for an open one beside
     # it, has that sign: else the bound is too small.
     need[:n, _SUB_PLACE] = True
@@ -510,6 +495,31 @@ def _thinned(grid: Grid, f: Field, leaves: np.ndarray, owners: np.ndarray,
            (need & ((negative & (values >= 0)) | (positive & (values <= 0)))), leaves,
            extra_ijk)
     return values.reshape(total, LEAF, LEAF, LEAF), counted
+
+
+def _values_at(f: Field, blocks: BlockField | None, tables: _Tables, q32: list | None,
+               origins: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """g at the samples ``at`` (flat indices over the LEAF^3 samples, C order, of
+    the leaf blocks at ``origins``): on the GPU's block sampler where there is
+    one, else f at the points, clipped by the box."""
+    if blocks is not None:
+        return blocks(origins, tables.coord, LEAF_BITS, None, at, q32)
+    return np.maximum(_evaluate(f, tables.sample_points(origins, at)),
+                      tables.sample_clip(origins, at).astype(np.float32))
+
+
+def _evaluate_marked(flat: np.ndarray, need: np.ndarray, leaves: np.ndarray,
+                     extra_ijk: np.ndarray, f: Field, blocks: BlockField | None,
+                     tables: _Tables, q32: list | None) -> int:
+    """Into ``flat`` (the owners' samples: the leaves', then the extra owners'),
+    g at the samples ``need`` marks (an owner a row); how many were evaluated."""
+    count = 0
+    for first, origins in ((0, leaves), (len(leaves), extra_ijk)):
+        at = np.flatnonzero(need[first:first + len(origins)])
+        if len(at):
+            flat[first * LEAF ** 3 + at] = _values_at(f, blocks, tables, q32, origins, at)
+            count += len(at)
+    return count
 
 
 def _agree(grid: Grid, wrong: np.ndarray, leaves: np.ndarray, extra_ijk: np.ndarray
@@ -591,24 +601,13 @@ def _refined(grid: Grid, f: Field, leaves: np.ndarray, owners: np.ndarray,
     values = np.zeros(shape, np.float32)
     done = np.zeros(shape, bool)  # evaluated
     known = np.zeros(shape, np.int8)  # -1, 1: the sign a closed sub-block or a neighbour settles
-    flat, flat_done = values.reshape(-1), done.reshape(-1)
+    flat = values.reshape(-1)
     counted = [0]
 
     def evaluate(need: np.ndarray) -> None:
         need &= ~done
-        for first, origins in ((0, leaves), (n, extra_ijk)):
-            at = np.flatnonzero(need[first:first + len(origins)])
-            if not len(at):
-                continue
-            base = first * LEAF ** 3
-            if blocks is not None:
-                flat[base + at] = blocks(origins, tables.coord, LEAF_BITS, None, at, q32)
-            else:
-                flat[base + at] = np.maximum(
-                    _evaluate(f, tables.sample_points(origins, at)),
-                    tables.sample_clip(origins, at).astype(np.float32))
-            flat_done[base + at] = True
-            counted[0] += len(at)
+        counted[0] += _evaluate_marked(flat, need, leaves, extra_ijk, f, blocks, tables, q32)
+        done[need] = True
 
     # 1. The centres.
     values.reshape(total, -1)[:n, _SUB_PLACE] = exact
