@@ -303,25 +303,7 @@ def _pack(value) -> bytes:
     if isinstance(value, Rows):  # an array argument held by numpy: hashed once
         return b"[" + value.digest + b"]"
     if isinstance(value, tuple):
-        if not any(isinstance(v, tuple) for v in value):  # a flat tuple: one pack
+        if not any(isinstance(v, (tuple, Rows)) for v in value):  # flat numbers: one pack
             return b"(" + struct.pack(f"<{len(value)}d", *map(float, value)) + b")"
-        rows = _array(value)
-        if rows is not None:  # an array argument: its rows' bytes in one numpy pass
-            out = np.empty((len(value), 34), np.uint8)
-            out[:, 0], out[:, 33], out[:, 1:33] = ord("("), ord(")"), rows.view(np.uint8)
-            return b"(" + out.tobytes() + b")"
         return b"(" + b"".join(_pack(v) for v in value) + b")"
     return struct.pack("<d", float(value))
-
-
-def _array(value: tuple) -> np.ndarray | None:
-    """``value`` as an (N, 4) little-endian float64 array if it is an array
-    argument (a tuple of 4-tuples of numbers: a polygon's vertices, a font's cells,
-    a picture's texels, up to 10^5 rows), else None."""
-    if len(value) <= 8 or type(value[0]) is not tuple:
-        return None
-    try:
-        rows = np.asarray(value, "<f8")
-    except (ValueError, TypeError):  # rows of other lengths, or not numbers
-        return None
-    return rows if rows.shape == (len(value), 4) else None

@@ -5,8 +5,9 @@ made into Python tuples and back they cost more than the draw of a mesh's
 first block.  ``Rows`` keeps them as a (N, 4) float64 array, hashed once, and
 the compiler places them as they are (``compiler.lower``'s node digest, the
 program's numbers in ``compiler.linearize``, ``formulas.split_data`` for the
-tree walks).  A short array (a polygon's vertices) may stay a tuple of
-4-tuples: every consumer takes both.
+tree walks).  Every row that has an array argument gives it as Rows (a
+polygon's vertices too); a tuple of 4-tuples, which the consumers also take,
+is for arrays written by hand.
 """
 
 from __future__ import annotations

@@ -31,6 +31,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..params import Param
+from ..rows import Rows
 from . import ease
 from .core import INF_BOX, Box, Op, Post, bounded, need_bounded
 from .transforms import sector_margin
@@ -255,8 +256,7 @@ def _polygon_args(p: dict, kids) -> tuple:
     pts = outline(p["points"])
     flat = np.zeros((len(pts) + 1) // 2 * 4)
     flat[:2 * len(pts)] = pts.reshape(-1)
-    rows = flat.reshape(-1, 4)
-    return (tuple(tuple(float(x) for x in row) for row in rows), float(len(pts)))
+    return (Rows(flat), float(len(pts)))
 
 
 POLYGON = _shape(
