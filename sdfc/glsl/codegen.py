@@ -22,7 +22,15 @@ import numpy as np
 
 from ..compiler.accel import TEX_SHIFT, TEX_WIDTH
 from ..core import shading
-from ..core.formulas import DATA_READER, HELPER_FILES, shader_file
+from ..core.formulas import (
+    COMMENT,
+    DATA_READER,
+    FUNCTION_START,
+    HELPER_FILES,
+    IDENTIFIER,
+    chunks,
+    shader_file,
+)
 from ..core.ir import FORMS, LEAF, Callee, Form, Function, Line, Program, Slot, ValueType
 from ..core.literals import literal32
 from ..frontend.settings import SHADINGS, TRACERS
@@ -300,7 +308,7 @@ def scene_code(program: Program, inline: bool = False,
         parts.append(f"uniform vec4 sdc_p[{program.slots}];\n")
     if program.groups or base is not None:
         parts.append(accel_glsl.TABLE_DECL)
-    used = set(_IDENT_RE.findall("".join(functions)))
+    used = set(IDENTIFIER.findall("".join(functions)))
     if bound:  # the tracer that follows clips its rays with it
         used.add("sdc_box_span")
     if DATA_READER in _reached(used):
@@ -324,46 +332,10 @@ def data_reader(program: Program, inline: bool, base: int | None) -> str:
     return f"vec4 {DATA_READER}(float k) {{ return sdc_p[int(k)]; }}\n"
 
 
-_IDENT_RE = re.compile(r"\b[A-Za-z_]\w*")
-_COMMENT_RE = re.compile(r"//[^\n]*")
-# The first line of a function definition in a helper file: type, name and
-# "(" (a ";" before any "{" makes it a prototype).  Anything else at the top
-# level is always kept.
-_FUNC_RE = re.compile(r"^[A-Za-z_][\w ]*?\b(\w+)\s*\([^;{]*(\{|$)")
-
-
 @cache
 def _helper_chunks(name: str) -> tuple[tuple[str | None, str], ...]:
-    """A helper file cut into top-level pieces: (function name, its text with
-    the comment lines right above it), or (None, other text)."""
-    chunks: list[tuple[str | None, str]] = []
-    pending: list[str] = []
-    lines = shader_file(name).splitlines(keepends=True)
-    i = 0
-    while i < len(lines):
-        m = _FUNC_RE.match(lines[i])
-        if m is None:
-            pending.append(lines[i])
-            i += 1
-            continue
-        body: list[str] = []
-        depth, opened = 0, False
-        while i < len(lines):
-            code = lines[i].split("//")[0]
-            depth += code.count("{") - code.count("}")
-            opened = opened or "{" in code
-            body.append(lines[i])
-            i += 1
-            if opened and depth == 0:
-                break
-        k = len(pending)
-        while k > 0 and pending[k - 1].lstrip().startswith("//"):
-            k -= 1
-        chunks.append((None, "".join(pending[:k])))
-        chunks.append((m.group(1), "".join(pending[k:] + body)))
-        pending = []
-    chunks.append((None, "".join(pending)))
-    return tuple(chunks)
+    """A helper file cut into top-level pieces (``formulas.chunks``)."""
+    return chunks(shader_file(name))
 
 
 def helpers(used: set[str]) -> list[str]:
@@ -374,8 +346,8 @@ def helpers(used: set[str]) -> list[str]:
     files = [_helper_chunks(name) for name in HELPER_FILES]
     reached = _reached(used) - {DATA_READER}  # each program writes its own (data_reader)
     out = []
-    for chunks in files:
-        kept = [(fn, text) for fn, text in chunks if fn is None or fn in reached]
+    for pieces in files:
+        kept = [(fn, text) for fn, text in pieces if fn is None or fn in reached]
         if not any(fn for fn, _ in kept) and not any(
                 line.strip() and not line.strip().startswith("//")
                 for _, text in kept for line in text.splitlines()):
@@ -396,14 +368,14 @@ def _reached(used: Iterable[str]) -> set[str]:
             continue
         reached.add(name)
         for code in _helper_code(name):
-            todo.extend(w for w in _IDENT_RE.findall(code) if w in bodies and w not in reached)
+            todo.extend(w for w in IDENTIFIER.findall(code) if w in bodies and w not in reached)
     return reached
 
 
 @cache
 def _helper_code(name: str) -> tuple[str, ...]:
     """The code of each definition of helper ``name``, its comments taken out."""
-    return tuple(_COMMENT_RE.sub("", text) for text in _helper_bodies().get(name, ()))
+    return tuple(COMMENT.sub("", text) for text in _helper_bodies().get(name, ()))
 
 
 # Tracer structures: "loops" (shaders/trace.frag) inlines the scene at each
@@ -466,12 +438,12 @@ def _body_size(text: str, name: str) -> int:
     size, trips, started = 0, [1], False
     for i, (line, code) in enumerate(zip(text.splitlines(), lines, strict=True)):
         if not started:  # the comment lines above the definition, then its first line
-            started = bool(_FUNC_RE.match(line))
+            started = bool(FUNCTION_START.match(line))
             if not started:
                 continue
             code = code[code.find("("):]  # the name itself is no call
         calls = sum(helper_size(w, text if w == name else "")
-                    for w in _IDENT_RE.findall(code) if w in bodies)
+                    for w in IDENTIFIER.findall(code) if w in bodies)
         if code and code != "}":
             size += trips[-1] * (1 + calls)
         opened = code.count("{") - code.count("}")
@@ -491,7 +463,7 @@ def _unrolled_trips(lines: list[str], i: int) -> int:
     depth = 0
     for code in lines[i:]:
         depth += code.count("{") - code.count("}")
-        if "break" in _IDENT_RE.findall(code):
+        if "break" in IDENTIFIER.findall(code):
             return 1
         if depth <= 0:
             break

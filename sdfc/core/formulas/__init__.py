@@ -98,19 +98,59 @@ def split_data(args: tuple) -> tuple[tuple, np.ndarray | None]:
     return tuple(out), (np.concatenate(parts) if parts else None)
 
 
-# A helper file's top level is function definitions ("TYPE name(" at the start of
-# a line, shaders/): read without parsing, they say where each function starts
-# and which names each one calls.
-_DEFINED = re.compile(r"^[a-z][a-z0-9]*\s+(\w+)\s*\(", re.M)
-_CALLED = re.compile(r"\b(\w+)\s*\(")
+# The text of the helper files, read without parsing them (the GLSL writer cuts
+# them the same way, sdfc/glsl/codegen.py).
+IDENTIFIER = re.compile(r"\b[A-Za-z_]\w*")
+COMMENT = re.compile(r"//[^\n]*")
+# The first line of a function definition in a helper file: type, name and
+# "(" (a ";" before any "{" makes it a prototype).  Anything else at the top
+# level is always kept.
+FUNCTION_START = re.compile(r"^[A-Za-z_][\w ]*?\b(\w+)\s*\([^;{]*(\{|$)")
 
 
-def _pieces(file: str, text: str) -> list[tuple[str, int, str]]:
-    """``text`` cut before each function's definition but the first: (file, the
-    piece's first line, its text), together the whole text."""
-    cuts = [m.start() for m in _DEFINED.finditer(text)][1:]
-    bounds = list(zip([0, *cuts], [*cuts, len(text)], strict=True))
-    return [(file, text.count("\n", 0, a) + 1, text[a:b]) for a, b in bounds]
+def chunks(text: str) -> tuple[tuple[str | None, str], ...]:
+    """A helper file's text cut into top-level pieces: (function name, its text
+    with the comment lines right above it), or (None, other text); together
+    the whole text, in order."""
+    out: list[tuple[str | None, str]] = []
+    pending: list[str] = []
+    lines = text.splitlines(keepends=True)
+    i = 0
+    while i < len(lines):
+        m = FUNCTION_START.match(lines[i])
+        if m is None:
+            pending.append(lines[i])
+            i += 1
+            continue
+        body: list[str] = []
+        depth, opened = 0, False
+        while i < len(lines):
+            code = lines[i].split("//")[0]
+            depth += code.count("{") - code.count("}")
+            opened = opened or "{" in code
+            body.append(lines[i])
+            i += 1
+            if opened and depth == 0:
+                break
+        k = len(pending)
+        while k > 0 and pending[k - 1].lstrip().startswith("//"):
+            k -= 1
+        out.append((None, "".join(pending[:k])))
+        out.append((m.group(1), "".join(pending[k:] + body)))
+        pending = []
+    out.append((None, "".join(pending)))
+    return tuple(out)
+
+
+def _pieces(file: str, text: str) -> list[tuple[str | None, str, int, str]]:
+    """``chunks`` of a file with their places: (function name or None, file,
+    first line, text)."""
+    out, line = [], 1
+    for name, piece in chunks(text):
+        if piece:
+            out.append((name, file, line, piece))
+            line += piece.count("\n")
+    return out
 
 
 class Library:
@@ -121,18 +161,17 @@ class Library:
     ``eager``: every function at once (the files' errors raised here)."""
 
     def __init__(self, files: dict[str, str], eager: bool = True) -> None:
-        self.files = files
         self.checker = types.Checker()
         self.pieces = [p for file, text in files.items() for p in _pieces(file, text)]
         self.parsed: set[int] = set()  # the pieces parsed and checked
         self.homes: dict[str, list[int]] = {}  # a name's pieces (one per overload)
-        for k, (_, _, text) in enumerate(self.pieces):
-            for name in _DEFINED.findall(text):
+        for k, (name, _, _, _) in enumerate(self.pieces):
+            if name is not None:
                 self.homes.setdefault(name, []).append(k)
-        # The pieces each piece calls into (itself included).
-        self.reaches = [{k} | {home for name in _CALLED.findall(text)
-                               for home in self.homes.get(name, ())}
-                        for k, (_, _, text) in enumerate(self.pieces)]
+        # The pieces each piece calls into (itself included), read from its code.
+        self.reaches = [{k} | {home for w in IDENTIFIER.findall(COMMENT.sub("", text))
+                               for home in self.homes.get(w, ())}
+                        for k, (_, _, _, text) in enumerate(self.pieces)]
         self.sources: dict[str, str] = {}
         self.spaces = {"numpy": {"_M": runtime.NUMPY, "np": np, "_data": _read_data},
                        "dual": {"_M": runtime.DUAL, "np": np, "_data": _read_data}}
@@ -148,7 +187,7 @@ class Library:
                 need.add(k)
                 todo.extend(self.reaches[k])
         for k in sorted(need):
-            file, line, text = self.pieces[k]
+            _, file, line, text = self.pieces[k]
             for fn in syntax.parse(text, file, line):
                 self.checker.add(fn)
             self.parsed.add(k)
@@ -156,7 +195,7 @@ class Library:
     @property
     def parsed_files(self) -> set[str]:
         """The files of which some function is parsed."""
-        return {self.pieces[k][0] for k in self.parsed}
+        return {self.pieces[k][1] for k in self.parsed}
 
     @property
     def names(self) -> list[str]:
@@ -312,6 +351,7 @@ def dual_helpers() -> Helpers:
     return Helpers(library(), "dual")
 
 
-__all__ = ["DATA_READER", "HELPER_FILES", "SHADER_DIR", "Helper", "Helpers", "Library",
+__all__ = ["COMMENT", "DATA_READER", "FUNCTION_START", "HELPER_FILES", "IDENTIFIER",
+           "SHADER_DIR", "Helper", "Helpers", "Library", "chunks",
            "dual_helpers", "library", "numpy_helpers", "program_data", "shader_file",
            "split_data"]
