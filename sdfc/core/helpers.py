@@ -35,11 +35,14 @@ class _Helpers(MutableMapping):
         found = self._own.get(name)
         return numpy_helpers()[name] if found is None else found
 
+    def _names(self) -> dict[str, None]:
+        return {**dict.fromkeys(numpy_helpers()), **dict.fromkeys(self._own)}
+
     def __iter__(self) -> Iterator[str]:
-        return iter({**dict.fromkeys(numpy_helpers()), **self._own})
+        return iter(self._names())
 
     def __len__(self) -> int:
-        return len({**dict.fromkeys(numpy_helpers()), **self._own})
+        return len(self._names())
 
 
 HELPERS: MutableMapping[str, Callable] = _Helpers()
