@@ -110,12 +110,20 @@ def sync_wanted() -> bool:
     return raw == "1"
 
 
+# Below this size a replaced file's blocks are freed in well under a millisecond.
+FREE_LATER_BYTES = 1 << 20
+
+
 def _open_replaced(target: Path) -> int | None:
     """A read descriptor of the regular file ``target`` about to be replaced, or
-    None.  The file system frees a replaced file's blocks when its last
-    descriptor closes (for a 14 MB file on ext4, 7 ms the rename would take),
-    so the replacing thread need not wait for it (see ``_close_later``)."""
+    None (none there, or smaller than FREE_LATER_BYTES).  The file system frees a
+    replaced file's blocks when its last descriptor closes (for a 14 MB file on
+    ext4, 7 ms the rename would take), so the replacing thread need not wait
+    for it (see ``_close_later``)."""
     try:
+        st = os.lstat(target)
+        if not stat.S_ISREG(st.st_mode) or st.st_size < FREE_LATER_BYTES:
+            return None
         return os.open(target, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
     except OSError:  # none yet, not readable: the rename frees it
         return None

@@ -14,7 +14,6 @@ import io
 import json
 import math
 import os
-import shutil
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -52,6 +51,7 @@ CURVATURE_AOVS = ("curvature", "curvature_raw")  # need the tracer's curvature
 
 # The encoders' libraries, imported on first use (a mesh or a compile writes no image).
 Image = lazy.module("PIL.Image")
+shutil = lazy.module("shutil")  # to find ffmpeg, for a video
 ImageDraw = lazy.module("PIL.ImageDraw")
 ImageFont = lazy.module("PIL.ImageFont")
 iio = lazy.module("imageio.v3")
@@ -165,18 +165,22 @@ def png(rgb: np.ndarray, bits: int = 8, level: int = 6) -> bytes:
 
 
 def png_uint(pixels: np.ndarray, level: int = 6) -> bytes:
-    """PNG of an (H, W) greyscale or (H, W, 3) RGB array of uint8 or uint16."""
-    if pixels.dtype == np.uint8:
-        mode = "L" if pixels.ndim == 2 else "RGB"
-        buf = io.BytesIO()
-        Image.fromarray(np.ascontiguousarray(pixels), mode).save(buf, format="PNG",
-                                                                 compress_level=level)
-        return buf.getvalue()
+    """PNG of an (H, W) greyscale or (H, W, 3) RGB array of uint8 or uint16.
+
+    pypng writes both depths: its rows go to zlib unfiltered, a few percent
+    larger than Pillow's adaptive filters at a third of the time, and without
+    Pillow's import (its plugins load at the first save) on a render's path."""
+    if pixels.dtype not in (np.uint8, np.uint16):
+        raise TypeError(f"a PNG holds uint8 or uint16 pixels, not {pixels.dtype}")
     h, w = pixels.shape[:2]
     planes = 1 if pixels.ndim == 2 else pixels.shape[2]
-    writer = pypng.Writer(w, h, greyscale=planes == 1, bitdepth=16, compression=level)
+    writer = pypng.Writer(w, h, greyscale=planes == 1, bitdepth=pixels.itemsize * 8,
+                          compression=level)
     buf = io.BytesIO()
-    writer.write_array(buf, np.ascontiguousarray(pixels, dtype=np.uint16).reshape(-1))
+    if pixels.dtype == np.uint8:
+        writer.write(buf, np.ascontiguousarray(pixels).reshape(h, w * planes))
+    else:
+        writer.write_array(buf, np.ascontiguousarray(pixels).reshape(-1))
     return buf.getvalue()
 
 

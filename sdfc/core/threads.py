@@ -7,20 +7,22 @@ from __future__ import annotations
 import os
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import ThreadPoolExecutor
 from typing import TypeVar
 
+from . import lazy
 from .errors import UsageError, one_line
+
+futures = lazy.module("concurrent.futures")  # with the first pool: not on a render's path
 
 T = TypeVar("T")
 R = TypeVar("R")
 
 # The most worker threads $SDFC_NUMPY_THREADS may ask for.
 MAX_THREADS = 256
-_workers: dict[int, tuple[ThreadPoolExecutor | None, int]] = {}
+_workers: dict[int, tuple[futures.ThreadPoolExecutor | None, int]] = {}
 
 
-def _workers_here() -> tuple[ThreadPoolExecutor | None, int]:
+def _workers_here() -> tuple[futures.ThreadPoolExecutor | None, int]:
     """This process's pool and its thread count: $SDFC_NUMPY_THREADS threads,
     default the CPU count, no pool for one.  One pool per process id: a
     forked child has none of its parent's threads."""
@@ -32,11 +34,12 @@ def _workers_here() -> tuple[ThreadPoolExecutor | None, int]:
                              f"{MAX_THREADS}, got {one_line(raw)!r}")
         count = int(raw) if raw else (os.cpu_count() or 1)
         _workers.clear()
-        _workers[pid] = (ThreadPoolExecutor(count, "sdfc-numpy") if count > 1 else None, count)
+        workers = futures.ThreadPoolExecutor(count, "sdfc-numpy") if count > 1 else None
+        _workers[pid] = (workers, count)
     return _workers[pid]
 
 
-def pool() -> ThreadPoolExecutor | None:
+def pool() -> futures.ThreadPoolExecutor | None:
     """The worker threads (None for one: work runs in the calling thread)."""
     return _workers_here()[0]
 

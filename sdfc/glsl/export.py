@@ -22,7 +22,6 @@ validate or to run them.
 
 from __future__ import annotations
 
-import base64
 import json
 import math
 import re
@@ -41,6 +40,7 @@ from ..frontend.settings import Camera
 from . import codegen as glsl
 
 html_text = lazy.module("html")  # the page target's escaping
+base64 = lazy.module("base64")  # the page target's table
 
 TARGETS = ("glsl", "webgl2", "shadertoy", "html")
 
