@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import re
+import subprocess
+import sys
 
 import numpy as np
 from conftest import ROOT, run_cli
@@ -101,29 +103,49 @@ def test_no_egl_is_exit_3_with_install_hint(tmp_path):
 
 
 def test_egl_by_soname_first_then_as_glcontext_finds_it(monkeypatch, gl_ready):
-    """The context is asked for with the libraries' sonames (no ldconfig run),
-    and where those do not load, as glcontext finds them itself.  (The second
-    try hands back the process's context: a new one would become current.)"""
-    import moderngl
-
+    """The context is asked of glcontext's EGL backend with the libraries'
+    sonames (no ctypes.util, no ldconfig run), and where those do not load,
+    of moderngl as glcontext finds them itself; with one of glcontext's own
+    variables set, of moderngl only.  (The stand-in hands back the process's
+    context: a new one would become current.)"""
     from sdfc.gl import runner
 
     existing = runner.context()
     asked = []
 
-    def create(**kwargs):
-        asked.append({k: kwargs.get(k) for k in ("libegl", "libgl")})
-        if kwargs.get("libegl") == "libEGL.so.1":
+    def create(device, names, direct):
+        asked.append((names, direct))
+        if direct:
             raise Exception("libEGL.so.1 not loaded")
         return existing
 
-    monkeypatch.setattr(moderngl, "create_standalone_context", create)
+    monkeypatch.setattr(runner, "_create", create)
     monkeypatch.setattr(runner, "_contexts", {})
     monkeypatch.delenv("SDFC_LIBEGL", raising=False)
     monkeypatch.delenv("SDFC_LIBGL", raising=False)
     assert runner.context() is existing
-    assert asked == [{"libegl": "libEGL.so.1", "libgl": "libGL.so.1"},
-                     {"libegl": None, "libgl": None}]
+    assert asked == [({"libegl": "libEGL.so.1", "libgl": "libGL.so.1"}, True), ({}, False)]
+    asked.clear()
+    monkeypatch.setattr(runner, "_contexts", {})
+    monkeypatch.setenv("GLCONTEXT_DEVICE_INDEX", "0")
+    assert runner.context() is existing
+    assert asked == [({}, False)]
+
+
+def test_the_direct_egl_context_draws(gl_ready):
+    """A context made by glcontext's EGL backend and handed to moderngl, as the
+    first try makes it, is a working OpenGL 3.3 context (in a process of its
+    own: a second context would become this one's current)."""
+    code = ("from sdfc.gl import runner; import moderngl; "
+            "ctx = runner._create(None, dict(runner.DEFAULT_LIBRARIES), True); "
+            "fbo = ctx.simple_framebuffer((4, 4)); fbo.use(); ctx.clear(0.25, 0.5, 1.0, 1.0); "
+            "print(ctx.version_code, list(fbo.read(components=4)[:4]))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    version, pixel = done.stdout.split(" ", 1)
+    assert int(version) >= 330
+    assert pixel.strip() == "[64, 128, 255, 255]"
 
 
 def test_outputs_get_the_usual_permissions(tmp_path):

@@ -6,7 +6,9 @@ frames that differ only in numbers reuse one program), sets the uniforms from
 ``interface.frame_uniforms`` and reads the images back.
 
 Environment: ``SDFC_DEVICE`` picks the EGL device index on machines with
-several GPUs; ``SDFC_LIBEGL`` / ``SDFC_LIBGL`` name the libraries to load.
+several GPUs; ``SDFC_LIBEGL`` / ``SDFC_LIBGL`` name the libraries to load;
+glcontext's own ``GLCONTEXT_*`` variables, where set, are honoured (see
+``context``).
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ from ..compiler.interface import (
     wants_curvature,
 )
 from ..compiler.linearize import Program
+from ..core import lazy
 from ..core.errors import GLContextError, ShaderError
 from ..frontend.settings import RenderSettings
 from ..glsl import codegen as glsl
@@ -40,6 +43,7 @@ INSTALL_HINT = ("install Mesa's EGL (Debian/Ubuntu: apt-get install libegl1 libe
                 "libgl1-mesa-dri) or your GPU vendor's driver")
 
 _contexts: dict[int | None, moderngl.Context] = {}
+glcontext_egl = lazy.module("glcontext.egl")  # where it fails to load: exit 3, as any EGL failure
 # The EGL and GL libraries' sonames on Linux (what find_library gives there).
 DEFAULT_LIBRARIES = {"libegl": "libEGL.so.1", "libgl": "libGL.so.1"}
 _programs: dict[bytes, moderngl.Program] = {}
@@ -56,20 +60,21 @@ def context(device: int | None = None) -> moderngl.Context:
                                  f"{os.environ['SDFC_DEVICE']!r}") from None
     if device in _contexts:
         return _contexts[device]
-    kwargs: dict = {"backend": "egl", "require": 330}
-    if device is not None:
-        kwargs["device_index"] = device
     given = {key: os.environ[env] for env, key in (("SDFC_LIBEGL", "libegl"),
                                                     ("SDFC_LIBGL", "libgl"))
              if os.environ.get(env)}
-    # The libraries by the names the loader knows them by first (glvnd's and
-    # Mesa's alike): left unnamed, glcontext asks ctypes.util.find_library,
-    # which runs ldconfig twice (a few milliseconds of every command).
-    tries = [{**DEFAULT_LIBRARIES, **given}, given] if sys.platform.startswith("linux") \
-        and len(given) < len(DEFAULT_LIBRARIES) else [given]
+    # First the libraries by the names the loader knows them by (glvnd's and
+    # Mesa's alike), to glcontext's EGL backend itself: its Python wrapper
+    # imports ctypes.util and, for a library left unnamed, runs ldconfig twice
+    # through find_library (some 10 ms of every command).  Then, where those do
+    # not load or glcontext's own variables are set, as glcontext finds them.
+    tries = [given]
+    if sys.platform.startswith("linux") and len(given) < len(DEFAULT_LIBRARIES) \
+            and not any(k.startswith("GLCONTEXT_") for k in os.environ):
+        tries.insert(0, {**DEFAULT_LIBRARIES, **given})
     for k, names in enumerate(tries):
         try:
-            ctx = moderngl.create_standalone_context(**kwargs, **names)
+            ctx = _create(device, names, direct=k + 1 < len(tries))
             break
         except Exception as exc:  # moderngl raises plain Exceptions for loader failures
             if k + 1 < len(tries):
@@ -80,6 +85,18 @@ def context(device: int | None = None) -> moderngl.Context:
                                  f"{INSTALL_HINT}") from None
     _contexts[device] = ctx
     return ctx
+
+
+def _create(device: int | None, names: dict[str, str], direct: bool) -> moderngl.Context:
+    """A standalone OpenGL 3.3 context on EGL ``device`` from the libraries
+    ``names``: ``direct``, made by glcontext's EGL backend and handed to
+    moderngl; else by moderngl through glcontext's wrapper."""
+    options = {"device_index": device} if device is not None else {}
+    if direct:
+        egl = glcontext_egl.create_context(mode="standalone", glversion=330, **names,
+                                           **options)
+        return moderngl.create_standalone_context(require=330, context=egl)
+    return moderngl.create_standalone_context(require=330, backend="egl", **names, **options)
 
 
 def info(device: int | None = None) -> dict[str, str]:
