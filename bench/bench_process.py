@@ -31,6 +31,13 @@ the run's own, ``PYTHONPYCACHEPREFIX``) and read by every timed process, for
 both sides; ``PYTHONDONTWRITEBYTECODE``, where it is set, would make every
 process compile sdfc's source again.
 
+- the floor under any Python program that draws the showcase with moderngl:
+  a fresh process that imports numpy and moderngl, makes the EGL context and
+  links the render program ``sdfc render`` links (from Mesa's cache as the
+  command finds it), and nothing of sdfc; with the draw it is the least a
+  fresh Python process can take, and the targets table gives that as a ratio
+  to the draw beside ``sdfc render``'s.
+
 A second table holds the whole-process targets: ``sdfc mesh`` at least 4x
 faster than fogleman's script, ``sdfc render`` at most 1.5x its draw, ``import
 sdfc`` (less a bare start) under 0.15 s.
@@ -61,6 +68,7 @@ import benchdata  # noqa: E402
 EXAMPLES = benchdata.THIRD_PARTY / "fogleman-sdf-examples"
 SHOWCASE = ROOT / "scenes" / "showcase.json"
 COLD = {"MESA_SHADER_CACHE_DISABLE": "true"}
+FLOOR_CASE = "python: numpy, moderngl, EGL context, the render program (no sdfc)"
 
 
 def _timed(cmd: list[str], cwd: Path, env: dict[str, str]) -> float:
@@ -95,6 +103,34 @@ for _ in range(3):
     times.append(time.perf_counter() - t0)
 print(statistics.median(times))
 """
+
+
+# The floor: what any Python process drawing the scene with moderngl pays
+# before its draw, sdfc not imported.
+FLOOR = """
+import sys
+import numpy
+import moderngl
+ctx = moderngl.create_standalone_context(backend="egl", libegl="libEGL.so.1",
+                                         libgl="libGL.so.1")
+with open(sys.argv[1]) as vs, open(sys.argv[2]) as fs:
+    ctx.program(vertex_shader=vs.read(), fragment_shader=fs.read())
+"""
+
+
+def write_render_program(folder: Path) -> list[str]:
+    """The vertex and fragment sources of the program ``sdfc render`` draws the
+    showcase with, written to ``folder``: their paths."""
+    import sdfc
+    from sdfc.compiler.interface import frame_modes
+    from sdfc.glsl import codegen as glsl
+
+    frame = sdfc.load(SHOWCASE).frame
+    paths = [folder / "render.vert", folder / "render.frag"]
+    paths[0].write_text(glsl.vertex())
+    paths[1].write_text(glsl.fragment(frame.program, len(frame.lights),
+                                      frame_modes(frame.settings, False)))
+    return [str(p) for p in paths]
 
 
 def draw_seconds(py: str, cwd: Path, env: dict[str, str]) -> float:
@@ -136,6 +172,7 @@ def figures(repeats: int) -> benchdata.Result:
                 "-q"]
         render = [py, "-m", "sdfc", "render", str(SHOWCASE), "-o", str(folder / "out.png"),
                   "-q"]
+        floor = [py, "-c", FLOOR, *write_render_program(folder)]
         cases: dict[str, tuple[list[str], dict[str, str], str]] = {
             "python -c pass": ([py, "-c", "pass"], env, "as it is"),
             "python -c 'import numpy'": ([py, "-c", "import numpy"], env, "as it is"),
@@ -146,6 +183,7 @@ def figures(repeats: int) -> benchdata.Result:
             "sdfc mesh (README example, 2^22 samples), cold": (mesh, dict(env, **COLD), "off"),
             "sdfc render scenes/showcase.json": (render, env, "as a user has it"),
             "sdfc render scenes/showcase.json, cold": (render, dict(env, **COLD), "off"),
+            FLOOR_CASE: (floor, dict(env, OPENBLAS_NUM_THREADS="1"), "as a user has it"),
         }
         if not why:
             work = folder / "fogleman"
@@ -189,6 +227,9 @@ def figures(repeats: int) -> benchdata.Result:
                        ("cache cold", "sdfc render scenes/showcase.json, cold")):
         ratio = med[key] / draw
         goals.add(f"`sdfc render` / its draw, {label} (x)", ratio, "<= 1.5", ratio <= 1.5)
+    least = (med[FLOOR_CASE] + draw) / draw
+    goals.add("the floor plus the draw / the draw: the least any fresh Python process "
+              "drawing it with moderngl can take (x)", least, "-", "-")
     fog = "fogleman/sdf example.py (README example, 2^22 samples)"
     if fog in med:
         for label, key in (("as a user has the cache", "sdfc mesh (README example, 2^22 "
