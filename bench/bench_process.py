@@ -230,6 +230,13 @@ def figures(repeats: int) -> benchdata.Result:
     least = (med[FLOOR_CASE] + draw) / draw
     goals.add("the floor plus the draw / the draw: the least any fresh Python process "
               "drawing it with moderngl can take (x)", least, "-", "-")
+    above = med["sdfc render scenes/showcase.json"] - med[FLOOR_CASE] - draw
+    goals.notes.append(
+        f"A fresh process that only imports numpy and moderngl, makes the EGL context and "
+        f"links the render program takes {med[FLOOR_CASE]:.3f} s: with the draw, "
+        f"{least:.2f}x the draw. `sdfc render` takes {above:.3f} s more than that floor and "
+        f"the draw together (its imports, the scene, the GLSL, the first draw's set-up, the "
+        f"PNG).")
     fog = "fogleman/sdf example.py (README example, 2^22 samples)"
     if fog in med:
         for label, key in (("as a user has the cache", "sdfc mesh (README example, 2^22 "
