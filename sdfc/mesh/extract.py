@@ -130,8 +130,9 @@ def _case_tables() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
               for a, m in enumerate(_LOW)).reshape(-1)
     tri = tables.TRIANGLES
     assert tri.shape[1] == _SLOTS
-    edge = np.maximum(tri, 0)[:, :, None, :] + (np.arange(_CELLS) * 12)[None, None, :, None]
-    code = (_EDGE_LEAF[edge] << 8 | _EDGE_OWNED[edge]).astype(np.int32)
+    # [cell, local edge] -> code, gathered at each case's edges: (case, slot, cell, corner).
+    per_cell = (_EDGE_LEAF << 8 | _EDGE_OWNED).astype(np.int32).reshape(_CELLS, 12)
+    code = np.ascontiguousarray(per_cell[:, np.maximum(tri, 0)].transpose(1, 2, 0, 3))
     return (tables.COUNT.astype(np.uint8), crossed.astype(bool), low,
             code.reshape(-1, 3))
 
