@@ -28,6 +28,7 @@ from ..core.formulas import (
     FUNCTION_START,
     HELPER_FILES,
     IDENTIFIER,
+    calls,
     chunks,
     shader_file,
 )
@@ -367,9 +368,14 @@ def _reached(used: Iterable[str]) -> set[str]:
         if name in reached:
             continue
         reached.add(name)
-        for code in _helper_code(name):
-            todo.extend(w for w in IDENTIFIER.findall(code) if w in bodies and w not in reached)
+        todo.extend(w for w in _helper_calls(name) if w in bodies and w not in reached)
     return reached
+
+
+@cache
+def _helper_calls(name: str) -> frozenset[str]:
+    """The names the definitions of helper ``name`` may call (``formulas.calls``)."""
+    return frozenset(w for text in _helper_bodies().get(name, ()) for w in calls(text))
 
 
 @cache

@@ -108,6 +108,12 @@ COMMENT = re.compile(r"//[^\n]*")
 FUNCTION_START = re.compile(r"^[A-Za-z_][\w ]*?\b(\w+)\s*\([^;{]*(\{|$)")
 
 
+def calls(code: str) -> list[str]:
+    """The names a helper's code may call: its identifiers, comments left out
+    (the numpy library and the GLSL writer both read what a helper reaches so)."""
+    return IDENTIFIER.findall(COMMENT.sub("", code))
+
+
 def chunks(text: str) -> tuple[tuple[str | None, str], ...]:
     """A helper file's text cut into top-level pieces: (function name, its text
     with the comment lines right above it), or (None, other text); together
@@ -169,8 +175,7 @@ class Library:
             if name is not None:
                 self.homes.setdefault(name, []).append(k)
         # The pieces each piece calls into (itself included), read from its code.
-        self.reaches = [{k} | {home for w in IDENTIFIER.findall(COMMENT.sub("", text))
-                               for home in self.homes.get(w, ())}
+        self.reaches = [{k} | {home for w in calls(text) for home in self.homes.get(w, ())}
                         for k, (_, _, _, text) in enumerate(self.pieces)]
         self.sources: dict[str, str] = {}
         self.spaces = {"numpy": {"_M": runtime.NUMPY, "np": np, "_data": _read_data},
@@ -352,6 +357,6 @@ def dual_helpers() -> Helpers:
 
 
 __all__ = ["COMMENT", "DATA_READER", "FUNCTION_START", "HELPER_FILES", "IDENTIFIER",
-           "SHADER_DIR", "Helper", "Helpers", "Library", "chunks",
+           "SHADER_DIR", "Helper", "Helpers", "Library", "calls", "chunks",
            "dual_helpers", "library", "numpy_helpers", "program_data", "shader_file",
            "split_data"]
