@@ -120,16 +120,15 @@ with open(sys.argv[1]) as vs, open(sys.argv[2]) as fs:
 
 def write_render_program(folder: Path) -> list[str]:
     """The vertex and fragment sources of the program ``sdfc render`` draws the
-    showcase with, written to ``folder``: their paths."""
+    showcase with (``runner.render_sources``), written to ``folder``: their paths."""
     import sdfc
-    from sdfc.compiler.interface import frame_modes
-    from sdfc.glsl import codegen as glsl
+    from sdfc.gl import runner
 
-    frame = sdfc.load(SHOWCASE).frame
+    scene = sdfc.load(SHOWCASE)
     paths = [folder / "render.vert", folder / "render.frag"]
-    paths[0].write_text(glsl.vertex())
-    paths[1].write_text(glsl.fragment(frame.program, len(frame.lights),
-                                      frame_modes(frame.settings, False)))
+    for path, text in zip(paths, runner.render_sources(scene.frame, scene.settings),
+                          strict=True):
+        path.write_text(text)
     return [str(p) for p in paths]
 
 

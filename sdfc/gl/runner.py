@@ -421,6 +421,13 @@ def _scratch_framebuffer(ctx: moderngl.Context) -> moderngl.Framebuffer:
     return _scratch[id(ctx)]
 
 
+def render_sources(scene: Frame, opts: RenderSettings, curvature: bool = False,
+                   structure: str | None = None) -> tuple[str, str]:
+    """The vertex and fragment shaders ``render`` draws ``scene`` with."""
+    return glsl.vertex(), glsl.fragment(scene.program, len(scene.lights),
+                                        frame_modes(opts, curvature), structure=structure)
+
+
 def render(scene: Frame, opts: RenderSettings,
            progress: Callable[[int, int], None] | None = None, curvature: bool = False,
            offset: tuple[float, float] | None = None,
@@ -433,9 +440,7 @@ def render(scene: Frame, opts: RenderSettings,
     Gaussian curvature at the hits.  ``progress(rows done, rows)`` counts the
     rows of every pass.  ``structure`` forces the tracer's structure
     (``glsl.STRUCTURES``; default: chosen by the scene function's size)."""
-    prog = program(glsl.vertex(), glsl.fragment(scene.program, len(scene.lights),
-                                                frame_modes(opts, curvature),
-                                                structure=structure))
+    prog = program(*render_sources(scene, opts, curvature, structure))
     if offset is not None:
         return _trace(prog, scene, opts, curvature, offset, progress, 0, opts.height)
     passes = 1 + (len(subpixel_offsets(opts.samples)) if opts.samples > 1 else 0)
