@@ -26,6 +26,10 @@ def test_rows_are_equal_by_their_numbers_and_read_only():
     assert rows.array[0, 0] == 0.0
     with pytest.raises(ValueError):
         rows.array[0, 0] = 1.0
+    copied = np.array(rows, copy=True)  # a copy asked for is the caller's own
+    copied[0, 0] = 5.0
+    assert copied.flags.writeable and rows.array[0, 0] == 0.0
+    assert np.asarray(rows) is rows.array
     assert is_array(rows) and is_array(((1.0, 2.0, 3.0, 4.0),)) and not is_array((1.0, 2.0))
     np.testing.assert_array_equal(as_array(((1, 2, 3, 4), (5, 6, 7, 8))),
                                   [[1, 2, 3, 4], [5, 6, 7, 8]])

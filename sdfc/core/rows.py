@@ -32,7 +32,9 @@ class Rows:
         return len(self.array)
 
     def __array__(self, dtype: object = None, copy: object = None) -> np.ndarray:
-        return self.array if dtype is None else self.array.astype(dtype)
+        if dtype is not None:
+            return self.array.astype(dtype)
+        return self.array.copy() if copy else self.array
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Rows) and other.digest == self.digest
