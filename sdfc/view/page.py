@@ -6,16 +6,13 @@ from __future__ import annotations
 
 import html as html_text
 import json
-from pathlib import Path
 from typing import Any
 
+from ..core.formulas import shader_file
 from ..core.outputs import heat_glsl
 from ..frontend.settings import SHADINGS, TRACERS
 from ..glsl.export import common_script, fill
 
-# Where sdfc's shaders are: sdfc/shaders in a wheel, shaders/ in the repository.
-_HERE = Path(__file__).resolve().parent.parent
-SHADER_DIR = _HERE / "shaders" if (_HERE / "shaders").is_dir() else _HERE.parent / "shaders"
 TEMPLATE = "view.html"
 CSP = ("default-src 'none'; script-src 'unsafe-inline'; style-src 'unsafe-inline'; "
        "connect-src @CONNECT@; img-src data:; base-uri 'none'; form-action 'none'")
@@ -37,7 +34,7 @@ def page(state: dict[str, Any], title: str, token: str | None = None,
               "tracers": list(TRACERS), "shadings": list(SHADINGS)}
     # No network: a standalone page may connect nowhere, a served one only home.
     csp = CSP.replace("@CONNECT@", "'self'" if token is not None else "'none'")
-    return fill((SHADER_DIR / TEMPLATE).read_text(), {
+    return fill(shader_file(TEMPLATE), {
         "@SDC_CSP@": html_text.escape(csp, quote=False), "@SDC_TITLE@": html_text.escape(title),
         "@SDC_COMMON_JS@": common_script(), "@SDC_CONFIG@": script_json(config),
         "@SDC_HEAT_GLSL@": heat_glsl().rstrip("\n")})

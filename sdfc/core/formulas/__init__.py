@@ -32,11 +32,9 @@ runtime = lazy.module("sdfc.core.formulas.runtime")
 syntax = lazy.module("sdfc.core.formulas.syntax")
 types = lazy.module("sdfc.core.formulas.types")
 
-# An installed wheel carries the helpers as sdfc/shaders; a checkout has them in
-# shaders/ beside the package.
+# The GLSL helpers and page templates: sdfc/shaders, the files themselves in a
+# wheel and a link to the repository's shaders/ in a checkout.
 SHADER_DIR = Path(__file__).resolve().parents[2] / "shaders"
-if not SHADER_DIR.is_dir():
-    SHADER_DIR = Path(__file__).resolve().parents[3] / "shaders"
 
 HELPER_FILES = ("noise.glsl", "ease.glsl", "sdf.glsl", "curves.glsl", "segment.glsl",
                 "shapes2d.glsl", "solids.glsl", "picture.glsl",
