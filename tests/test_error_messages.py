@@ -82,17 +82,40 @@ def test_a_misspelt_name_suggests_the_closest(tmp_path, data, path, typed, meant
     assert f": {path}: unknown {typed} (did you mean {meant}?); expected " in message, message
 
 
+# A misspelt name whose value is an object or an array of arrays (what an animated
+# value looks like) or an array holding one: the name is what is wrong, not the value.
+@pytest.mark.parametrize(("data", "path", "typed", "meant"), [
+    ({"scene": {"op": "displace", "amplitude": 0.1, "child": SPHERE}}, "/scene/child",
+     "parameter 'child'", "'children'"),
+    ({"scene": {"op": "displace", "amplitude": 0.1, "chldren": [SPHERE]}}, "/scene/chldren",
+     "parameter 'chldren'", "'children'"),
+    ({"scene": {"op": "translate", "offst": [1, {"keys": [[0, 0], [1, 1]]}, 0],
+                "children": [SPHERE]}}, "/scene/offst", "parameter 'offst'", "'offset'"),
+    ({"scene": SPHERE, "camera": {"eey": [[0, [1, 2, 3]], [1, [2, 3, 4]]]}}, "/camera/eey",
+     "field 'eey'", "'eye'"),
+    ({"scene": SPHERE, "lights": [{"directon": [[0, [1, 1, 1]], [1, [0, 1, 0]]]}]},
+     "/lights/0/directon", "field 'directon'", "'direction'"),
+    ({"scene": SPHERE, "render": {"widht": {"keys": [[0, 64], [1, 32]]}}}, "/render/widht",
+     "field 'widht'", "'width'"),
+])
+def test_a_misspelt_name_with_an_animated_looking_value_is_named(tmp_path, data, path, typed,
+                                                                 meant):
+    message = load_error(data, tmp_path)
+    assert f": {path}: unknown {typed} (did you mean {meant}?); expected " in message, message
+
+
 def test_an_unknown_name_far_from_every_name_suggests_nothing(tmp_path):
     message = load_error({"scene": {"op": "qqqqq"}}, tmp_path)
     assert "unknown op 'qqqqq'; expected one of sphere" in message
 
 
 def test_an_animated_scene_keeps_the_suggestion_with_its_time(tmp_path):
-    data = {"scene": {"op": "spherre", "radius": [[0, 1], [1, 2]]}}
+    data = {"scene": {"op": "union", "children": [{"op": "spherre"},
+                                                  {"op": "sphere", "radius": [[0, 1], [1, 2]]}]}}
     with pytest.raises(SceneError) as err:
         Animation(data, "a.json").scene(0.5)
-    assert str(err.value).startswith("a.json at t=0.5 s: /scene/op: unknown op 'spherre' "
-                                     "(did you mean 'sphere'?)")
+    assert str(err.value).startswith("a.json at t=0.5 s: /scene/children/0/op: unknown op "
+                                     "'spherre' (did you mean 'sphere'?)")
 
 
 def test_the_python_api_suggests_too():

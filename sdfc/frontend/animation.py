@@ -296,8 +296,11 @@ def _is_keys(value: Any) -> bool:
 
 
 def _tracks_of(value: Any, where: tuple, param: Param | None):
-    """Tracks of one field's value: none if it is a plain value."""
-    kind = param.kind if param is not None else None
+    """Tracks of one field's value: none if it is a plain value, or if the field
+    is unknown (the loader then names it and its near miss, whatever its value)."""
+    if param is None:
+        return
+    kind = param.kind
     integer = kind == "int"
     if kind in LIST_KINDS:  # lists of numbers (a polyline's points) are not animated
         return
@@ -307,7 +310,7 @@ def _tracks_of(value: Any, where: tuple, param: Param | None):
                              value)
         yield _track(value, where, vector=None, integer=integer)
     elif isinstance(value, list) and any(isinstance(v, (dict, list)) for v in value):
-        width = param.width if param is not None and param.width > 1 else 3
+        width = param.width if param.width > 1 else 3
         if len(value) != width:
             raise SceneError(_pointer(where), f"an array of {width} numbers, each a number or "
                              "animated", value)
