@@ -152,6 +152,26 @@ def test_the_command_runs_openblas_on_one_thread_unless_asked(asked, threads):
     assert done.stdout.strip().splitlines()[-1] == f"blas threads {threads}"
 
 
+GC_PROBE = """
+import gc, json
+import sdfc  # the package first, as python -m sdfc imports it
+before = sum(g["collections"] for g in gc.get_stats())
+import sdfc.__main__
+print(json.dumps([sum(g["collections"] for g in gc.get_stats()) - before, gc.isenabled(),
+                  gc.get_freeze_count()]))
+"""
+
+
+def test_the_command_loads_with_the_collector_off_and_freezes_what_it_loaded():
+    done = subprocess.run([sys.executable, "-c", GC_PROBE], capture_output=True, text=True,
+                          cwd=ROOT, timeout=300)
+    assert done.returncode == 0, done.stderr
+    collections, enabled, frozen = json.loads(done.stdout.strip().splitlines()[-1])
+    assert collections == 0  # none while the command's modules loaded
+    assert enabled  # and on again for the command's work
+    assert frozen > 10_000  # the modules' objects, out of its walks
+
+
 def test_a_mesh_compiles_one_program_whose_textures_keep_one_state(gl_ready, monkeypatch):
     """A process's first mesh pays for one program: the pruning reads the
     blocks' centres through the program that samples the leaves, and every
