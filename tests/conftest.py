@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +17,11 @@ from sdfc.core.errors import SceneError
 from sdfc.core.nodes import Node, make
 
 os.environ["SDFC_VERIFY"] = "1"  # the compiler checks its IR between passes (verify.py)
+# A cache folder of the run's own (grids of pictures, mesh files and texts), for
+# the commands the tests start too: no test reads what an earlier run left.
+_CACHE = tempfile.mkdtemp(prefix="sdfc-test-cache-")
+os.environ["SDFC_CACHE_DIR"] = _CACHE
+atexit.register(shutil.rmtree, _CACHE, True)
 ROOT = Path(__file__).resolve().parent.parent
 SCENES = sorted((ROOT / "scenes").glob("*.json"))
 

@@ -16,7 +16,7 @@ from conftest import ROOT, run_cli
 from scipy.interpolate import RegularGridInterpolator
 
 import sdfc
-from sdfc.core import assets, meshes
+from sdfc.core import assets, disk_cache, meshes
 from sdfc.core.ops import meshfile
 from sdfc.cpu import reference
 from sdfc.glsl import export, validate
@@ -431,7 +431,7 @@ def test_a_grid_is_computed_once_in_a_process_and_once_on_disk(tmp_path, monkeyp
     sdfc.Scene(sdfc.mesh_file(path, resolution=9)).distance(np.zeros((1, 3)))
     assert len(calls) == 1  # check, bounds and numbers of two nodes: one computation
     files = list((cache_dir / "meshes").iterdir())
-    assert len(files) == 1 and files[0].suffix == ".grid"
+    assert len(files) == 1 and files[0].suffix == ".bin"
     # Another process (the disk layer, without the process's memo): read, not made.
     data = open(path, "rb").read()
     shape = meshes.Shape(9, "signed", 0.0, "y")
@@ -462,13 +462,13 @@ def test_a_damaged_cache_file_is_made_again(tmp_path, monkeypatch, cache_dir, da
         raw = bytearray()
     else:  # a grid of other parameters under this one's name
         other = meshes.cached_grid(data, "ball.stl", ".stl", meshes.Shape(8, "signed", 0.0, "y"))
-        raw = bytearray(meshes._encode(other, "0" * 64))
+        raw = bytearray(disk_cache.encode("0" * 64, *meshes._fields(other)))
     cached.write_bytes(bytes(raw))
     before = len(calls)
     got = meshes.cached_grid(data, "ball.stl", ".stl", shape)
     assert len(calls) == before + 1
     np.testing.assert_array_equal(got.values, want.values)
-    assert meshes._read_cache(cached, shape.key(assets.digest(data))) is not None  # rewritten
+    assert meshes._read_cache(shape.key(assets.digest(data))) is not None  # rewritten
 
 
 def test_an_unwritable_cache_only_costs_the_computation(tmp_path, monkeypatch):

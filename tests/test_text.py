@@ -11,6 +11,8 @@ from __future__ import annotations
 import json
 import math
 import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -576,3 +578,85 @@ def test_shadertoy_export_of_text_passes_glslang():
     code = sdfc.compile(scene, target="shadertoy")
     assert "sdc_text(" in code and "const vec4 sdc_values[" in code
     validate.validate(export.shadertoy_harness(code), "frag")
+
+
+# ------------------------------------------------------------------ the grid's cache
+def _counting_builds(monkeypatch) -> list:
+    calls = []
+    build = outline_grid.build
+
+    def counted(quads, is_line):
+        calls.append(len(quads))
+        return build(quads, is_line)
+
+    monkeypatch.setattr(outline_grid, "build", counted)
+    return calls
+
+
+def _grid_fields(grid: outline_grid.Grid) -> list:
+    return [grid.rows, grid.box, grid.cells, grid.cell, grid.segs, grid.candidates,
+            grid.crossing, grid.lines]
+
+
+def test_a_text_grid_is_built_once_on_disk_for_every_process(tmp_path, monkeypatch):
+    monkeypatch.setenv("SDFC_CACHE_DIR", str(tmp_path / "cache"))
+    calls = _counting_builds(monkeypatch)
+    node = sdfc.text("Kiwi", font=str(FONT))
+    made = text_row.grid_of(node.param_dict())
+    (cached,) = (tmp_path / "cache" / outline_grid.CACHE_KIND).iterdir()
+    monkeypatch.setattr(text_row.assets, "_MEMO", type(text_row.assets._MEMO)())  # a new process
+    again = text_row.grid_of(node.param_dict())
+    assert calls == [len(text_row._layout(node.param_dict())[1].quads)]
+    for a, b in zip(_grid_fields(made), _grid_fields(again), strict=True):
+        np.testing.assert_array_equal(a, b)
+    # Another string is another grid.
+    text_row.grid_of(sdfc.text("Kiwis", font=str(FONT)).param_dict())
+    assert len(calls) == 2 and cached.is_file()
+
+
+@pytest.mark.parametrize("damage", ["flip", "truncate", "cell", "empty"])
+def test_a_damaged_text_grid_file_is_built_again(tmp_path, monkeypatch, damage):
+    monkeypatch.setenv("SDFC_CACHE_DIR", str(tmp_path / "cache"))
+    lay = text_row._layout(sdfc.text("Ox", font=str(FONT)).param_dict())[1]
+    want = outline_grid.cached_build(lay.quads, lay.is_line)
+    (cached,) = (tmp_path / "cache" / outline_grid.CACHE_KIND).iterdir()
+    raw = bytearray(cached.read_bytes())
+    if damage == "flip":
+        raw[-9] ^= 0x10
+    elif damage == "truncate":
+        raw = raw[:len(raw) * 2 // 3]
+    elif damage == "cell":
+        raw = raw.replace(b'"cell": ', b'"cell": -', 1)
+    else:
+        raw = bytearray()
+    cached.write_bytes(bytes(raw))
+    calls = _counting_builds(monkeypatch)
+    got = outline_grid.cached_build(lay.quads, lay.is_line)
+    assert len(calls) == 1
+    for a, b in zip(_grid_fields(want), _grid_fields(got), strict=True):
+        np.testing.assert_array_equal(a, b)
+    outline_grid.cached_build(lay.quads, lay.is_line)
+    assert len(calls) == 1  # written again whole
+
+
+TEXT_PROBE = """
+import atexit, json, runpy, sys
+atexit.register(lambda: print("\\n" + json.dumps("scipy.spatial" in sys.modules)))
+sys.argv = ["sdfc", "render", {scene!r}, "-q", "-o", {out!r}]
+runpy.run_module("sdfc", run_name="__main__")
+"""
+
+
+def test_a_second_process_renders_a_text_from_the_cached_grid(tmp_path, gl_ready):
+    env = dict(os.environ, SDFC_CACHE_DIR=str(tmp_path / "cache"))
+    scene = ROOT / "scenes" / "text.json"
+    built = []
+    for k in range(2):
+        out = tmp_path / f"{k}.png"
+        done = subprocess.run([sys.executable, "-c", TEXT_PROBE.format(scene=str(scene),
+                                                                       out=str(out))],
+                              capture_output=True, text=True, env=env, cwd=ROOT, timeout=300)
+        assert done.returncode == 0, done.stderr
+        built.append(json.loads(done.stdout.strip().splitlines()[-1]))
+    assert built == [True, False]  # the k-d tree of the outline only in the first
+    assert (tmp_path / "0.png").read_bytes() == (tmp_path / "1.png").read_bytes()

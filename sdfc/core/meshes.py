@@ -13,19 +13,17 @@ w is -1 inside, is read the right way round); for any surface, with ``mode
 "unsigned"``, the distance alone (the row takes a thickness off it: a shell).
 
 A grid is cached by the file's content hash and the parameters that shape it:
-in the process (``assets.memo``) and on disk under ``assets.cache_folder() /
-"meshes"`` (written atomically; a file that does not check out is made again),
+in the process (``assets.memo``) and on disk (``disk_cache``, kind "meshes":
+written atomically; a file that does not check out is made again),
 so a live view, an animation's frames and a batch's processes make it once.
 """
 
 from __future__ import annotations
 
-import hashlib
 import importlib
 import io
 import json
 import math
-import os
 import struct
 import warnings
 from dataclasses import dataclass
@@ -34,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from . import assets, files
+from . import assets, disk_cache
 from .errors import SceneError, SdfcError, one_line
 from .params import MAX_MAGNITUDE
 from .rows import Rows
@@ -53,7 +51,6 @@ UPS = ("y", "z")
 # What the cache files' contents depend on besides the parameters: bump it when
 # the sampling changes.
 CACHE_VERSION = 1
-_MAGIC = b"sdfc-mesh-grid\n"
 
 
 def _optional(module: str) -> Any:
@@ -274,9 +271,8 @@ class Shape:
     up: str
 
     def key(self, digest: str) -> str:
-        text = json.dumps([CACHE_VERSION, digest, self.resolution, self.mode,
-                           repr(float(self.thickness)), self.up])
-        return hashlib.sha256(text.encode()).hexdigest()
+        return disk_cache.key(CACHE_VERSION, digest, self.resolution, self.mode,
+                              repr(float(self.thickness)), self.up)
 
 
 def layout(lo: np.ndarray, hi: np.ndarray, resolution: int, name: str
@@ -340,83 +336,48 @@ def compute(vertices: np.ndarray, faces: np.ndarray, shape: Shape, name: str) ->
 # ---------------------------------------------------------------- caches
 
 
-def cache_path(key: str) -> Path:
-    """The file of the grid whose key is ``key``."""
-    return assets.cache_folder() / "meshes" / f"{key}.grid"
+CACHE_KIND = "meshes"  # the cache's folder (disk_cache)
 
 
-def _encode(grid: Grid, key: str) -> bytes:
-    payload = np.ascontiguousarray(grid.values, dtype="<f8").tobytes()
-    head = {"key": key, "origin": [float(x) for x in grid.origin], "step": grid.step,
-            "shape": list(grid.shape), "triangles": grid.triangles,
-            "box": [[float(x) for x in b] for b in grid.box],
-            "sha256": hashlib.sha256(payload).hexdigest()}
-    text = json.dumps(head).encode() + b"\n"
-    return _MAGIC + text + payload
+def _fields(grid: Grid) -> tuple[dict, dict]:
+    """A grid as the plain fields and arrays of a cache file."""
+    return ({"origin": [float(x) for x in grid.origin], "step": grid.step,
+             "triangles": grid.triangles, "box": [[float(x) for x in b] for b in grid.box]},
+            {"values": np.asarray(grid.values, dtype="<f8")})
 
 
-def _decode(data: bytes, key: str) -> Grid | None:
-    """The grid a cache file holds, or None where it is not one of ``key``
-    whole and intact."""
-    if not data.startswith(_MAGIC):
+def _read_cache(key: str) -> Grid | None:
+    """The grid of ``key`` on disk, or None where it is not there whole, intact
+    and sane."""
+    found = disk_cache.read(CACHE_KIND, key, 8 * MAX_SAMPLES + 65536)
+    if found is None:
         return None
-    end = data.find(b"\n", len(_MAGIC), len(_MAGIC) + 4096)
-    if end < 0:
-        return None
+    fields, arrays = found
     try:
-        head = json.loads(data[len(_MAGIC):end])
-        nx, ny, nz = (int(n) for n in head["shape"])
-        origin = np.array(head["origin"], dtype=np.float64).reshape(3)
-        step = float(head["step"])
-        box = tuple(np.array(b, dtype=np.float64).reshape(3) for b in head["box"])
-        triangles = int(head["triangles"])
-        if head["key"] != key or min(nx, ny, nz) < 2 or nx * ny * nz > MAX_SAMPLES:
-            return None
+        values = arrays["values"]
+        origin = np.array(fields["origin"], dtype=np.float64).reshape(3)
+        step = float(fields["step"])
+        box = tuple(np.array(b, dtype=np.float64).reshape(3) for b in fields["box"])
+        triangles = int(fields["triangles"])
     except (ValueError, KeyError, TypeError):
         return None
-    payload = data[end + 1:]
-    if len(payload) != 8 * nx * ny * nz or hashlib.sha256(payload).hexdigest() != head["sha256"]:
+    if not (values.ndim == 3 and min(values.shape) >= 2 and values.size <= MAX_SAMPLES
+            and values.dtype == np.float64 and np.all(np.isfinite(values))
+            and math.isfinite(step) and step > 0 and np.all(np.isfinite(origin))):
         return None
-    values = np.frombuffer(payload, dtype="<f8").reshape(nz, ny, nx).astype(np.float64)
-    if not (np.all(np.isfinite(values)) and math.isfinite(step) and step > 0
-            and np.all(np.isfinite(origin))):
-        return None
-    values.flags.writeable = False
     return Grid(origin, step, values, triangles, box)  # type: ignore[arg-type]
-
-
-def _read_cache(path: Path, key: str) -> Grid | None:
-    try:
-        with open(path, "rb") as fh:
-            if os.fstat(fh.fileno()).st_size > 8 * MAX_SAMPLES + 65536:
-                return None
-            data = fh.read()
-    except OSError:
-        return None
-    return _decode(data, key)
-
-
-def _write_cache(path: Path, grid: Grid, key: str) -> None:
-    """Keep ``grid`` on disk where that can be done; a cache that cannot be
-    written (a read-only home) only costs the next process the computation."""
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        files.write_bytes(path, _encode(grid, key))
-    except (OSError, SdfcError):
-        pass
 
 
 def cached_grid(data: bytes, name: str, suffix: str, shape: Shape) -> Grid:
     """The grid of the mesh file whose bytes are ``data``: from the disk cache,
     or computed and written there."""
     key = shape.key(assets.digest(data))
-    path = cache_path(key)
-    found = _read_cache(path, key)
+    found = _read_cache(key)
     if found is not None:
         return found
     vertices, faces = read_mesh(data, name, suffix)
     grid = compute(turned_up(vertices, shape.up), faces, shape, name)
-    _write_cache(path, grid, key)
+    disk_cache.write(CACHE_KIND, key, *_fields(grid))
     return grid
 
 

@@ -27,6 +27,10 @@ lattice in the cell farthest from the contours) where a centre lies within
 ``MARGIN`` of a cell's side of a contour, so that on the GPU the crossings
 near it are never in doubt; their winding numbers come exactly from
 ``fonts.winding``.
+
+``cached_build`` keeps each grid on disk (``disk_cache``, kind "text"), keyed
+by the contours it was built from: a text is laid out in every process (the
+font is read), but its grid, the costly part, is made once.
 """
 
 from __future__ import annotations
@@ -37,7 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import fonts, lazy
+from . import assets, disk_cache, fonts, lazy
 
 spatial = lazy.module("scipy.spatial")
 
@@ -47,6 +51,11 @@ MAX_CELLS = 1 << 16
 MAX_LIST = 4096         # segments a cell may list (the helper's loops' bound)
 SPACING = 1 / 8         # of a cell: the largest gap between a segment's samples
 MARGIN = 0.05           # of a cell: how far a reference point stays from the contours
+# What the grids on disk depend on besides their contours: bump it when build's
+# result changes.
+CACHE_VERSION = 1
+CACHE_KIND = "text"
+_CACHE_LIMIT = 1 << 30  # bytes of a cache file read
 
 
 @dataclass(frozen=True)
@@ -195,6 +204,42 @@ def build(quads: np.ndarray, is_line: np.ndarray) -> Grid:
     hi_box = start + counts * cell
     return Grid(rows, (float(start[0]), float(start[1]), float(hi_box[0]), float(hi_box[1])),
                 (nx, ny), float(cell), segs_row, n_cand, n_cross, n_lines)
+
+
+def cached_build(quads: np.ndarray, is_line: np.ndarray) -> Grid:
+    """``build``'s grid, read from the disk cache where a process made it before
+    (and written there when it is made)."""
+    quads = np.ascontiguousarray(quads, dtype="<f8")
+    is_line = np.ascontiguousarray(is_line, dtype="|u1")
+    name = disk_cache.key(CACHE_VERSION, list(quads.shape),
+                          assets.digest(quads.tobytes() + is_line.tobytes()))
+    found = disk_cache.read(CACHE_KIND, name, _CACHE_LIMIT)
+    grid = _from_cache(*found) if found is not None else None
+    if grid is None:
+        grid = build(quads, is_line.astype(bool))
+        disk_cache.write(CACHE_KIND, name, {
+            "box": list(grid.box), "cells": list(grid.cells), "cell": grid.cell,
+            "segs": grid.segs}, {"rows": grid.rows, "candidates": grid.candidates,
+                                 "crossing": grid.crossing, "lines": grid.lines})
+    return grid
+
+
+def _from_cache(fields: dict, arrays: dict) -> Grid | None:
+    """The grid of a cache file's fields and arrays, or None where they are not
+    one ``build`` makes."""
+    try:
+        box = tuple(float(x) for x in fields["box"])
+        nx, ny = (int(n) for n in fields["cells"])
+        cell, segs = float(fields["cell"]), int(fields["segs"])
+        rows, lists = arrays["rows"], [arrays[k] for k in ("candidates", "crossing", "lines")]
+    except (ValueError, KeyError, TypeError):
+        return None
+    sane = (len(box) == 4 and all(map(math.isfinite, box)) and math.isfinite(cell) and cell > 0
+            and 0 < nx * ny <= MAX_CELLS and rows.ndim == 2 and rows.shape[1] == 4
+            and rows.dtype == np.float64 and np.all(np.isfinite(rows))
+            and 0 <= segs <= len(rows)
+            and all(a.shape == (nx * ny,) and a.dtype.kind == "i" for a in lists))
+    return Grid(rows, box, (nx, ny), cell, segs, *lists) if sane else None  # type: ignore[arg-type]
 
 
 def _reference_points(centres: np.ndarray, cell: float, tree,

@@ -105,7 +105,7 @@ def grid_of(p: dict) -> outline_grid.Grid:
 
     def make() -> outline_grid.Grid:
         try:
-            return outline_grid.build(lay.quads, lay.is_line)
+            return outline_grid.cached_build(lay.quads, lay.is_line)
         except ValueError as exc:
             raise SceneError("string", f"a text the grid can hold ({exc})", p["string"]) \
                 from None
