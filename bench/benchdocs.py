@@ -132,8 +132,58 @@ def provenance(path: Path, run: dict, quick: bool) -> str:
             f"cores{mem}{load}; {renderer}; {kind}.")
 
 
-def section(name: str, path: Path, run: dict) -> str:
-    """The Markdown of one benchmark's section, markers included."""
+HISTORY_RUNS = 12  # the newest full runs a section's history of its targets shows
+
+
+def history(name: str, key: str, runs: list[tuple[Path, dict]]) -> list[str]:
+    """Markdown lines: the targets table ``key`` of benchmark ``name`` as every
+    full run of it measured it, newest first (a run measures on a machine whose
+    speed drifts; one run is one draw)."""
+    rows = []
+    for path, run in reversed(runs):
+        rec = run.get("benchmarks", {}).get(name, {})
+        if rec.get("status") != "ok" or rec.get("quick", run.get("quick")):
+            continue
+        table = next((benchdata.Table.from_dict(t) for t in rec.get("tables", [])
+                      if t.get("key") == key), None)
+        if table is not None:
+            rows.append((path, run, table))
+    if len(rows) < 2:
+        return []
+    shown = rows[:HISTORY_RUNS]
+    names = [c[0] for c in shown[0][2].columns]
+    measured, met_at = names.index("measured"), names.index("met")
+    targets = [r[0] for r in shown[0][2].rows]
+    spec = shown[0][2].columns[measured][1]
+    head = ["run", "commit", *targets]
+    lines = [f"**The targets in the newest {len(shown)} full runs of {len(rows)}**", "",
+             "| " + " | ".join(head) + " |",
+             "| " + " | ".join(["---", "---"] + ["---:"] * len(targets)) + " |"]
+    met = dict.fromkeys(targets, 0)
+    goals = [r[0] for r in shown[0][2].rows if isinstance(r[met_at], bool)]
+    for path, run, table in shown:
+        by_target = {r[0]: r for r in table.rows
+                     if [c[0] for c in table.columns] == names}
+        cells = []
+        for target in targets:
+            row = by_target.get(target)
+            if row is None:
+                cells.append("")
+                continue
+            met[target] += row[met_at] is True
+            cells.append(benchdata.cell(row[measured], spec)
+                         + (" (met)" if row[met_at] is True else ""))
+        commit = run.get("short", "?") + (" (dirty)" if run.get("dirty") else "")
+        lines.append("| " + " | ".join([f"`{path.name}`", commit, *cells]) + " |")
+    lines += ["", "Met in these runs: " + "; ".join(
+        f"{t}: {met[t]} of {len(shown)}" for t in goals) + ".", ""]
+    return lines
+
+
+def section(name: str, path: Path, run: dict,
+            runs: list[tuple[Path, dict]] | None = None) -> str:
+    """The Markdown of one benchmark's section, markers included; a targets
+    table (a "met" column) is followed by its history over ``runs``."""
     rec = run["benchmarks"][name]
     lines = [f"<!-- bench:begin {name} -->", f"## {rec.get('title', name)} (`{name}`)", ""]
     quick = bool(rec.get("quick", run.get("quick")))
@@ -152,6 +202,8 @@ def section(name: str, path: Path, run: dict) -> str:
         lines += ["", benchdata.markdown(table), ""]
         for note in table.notes:
             lines += [note, ""]
+        if runs and "met" in dict(table.columns):
+            lines += history(name, table.key, runs)
     if status == "ok" and rec.get("skipped"):
         lines += ["Left out of this run: " + "; ".join(rec["skipped"]) + ".", ""]
     lines.append(f"<!-- bench:end {name} -->")
@@ -161,9 +213,10 @@ def section(name: str, path: Path, run: dict) -> str:
 def sections(files: list[Path]) -> dict[str, str]:
     """Every benchmark's section made from ``files``, in the runner's order."""
     order = list(benchdata.BENCHMARKS)
-    chosen = choose(load(files))
+    runs = load(files)
+    chosen = choose(runs)
     names = sorted(chosen, key=lambda n: (order.index(n) if n in order else len(order), n))
-    return {name: section(name, *chosen[name]) for name in names}
+    return {name: section(name, *chosen[name], runs) for name in names}
 
 
 BLOCK = re.compile(r"<!-- bench:begin (\S+) -->.*?<!-- bench:end \1 -->", re.S)

@@ -115,3 +115,30 @@ def test_a_benchmark_that_cannot_run_says_why(tmp_path):
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
     assert "does not have" in json.loads(out.read_text())["skipped"]
+
+
+def _run_with_goals(path, date: str, short: str, measured: list, quick: bool = False):
+    table = benchdata.Table("goals", "Targets", [("target", ""), ("measured", ".2f"),
+                                                 ("goal", ""), ("met", "")])
+    table.add("speed-up (x)", measured[0], ">= 4", measured[0] >= 4)
+    table.add("a floor (x)", measured[1], "-", "-")
+    path.write_text(json.dumps({
+        "date": date, "commit": short * 5, "short": short, "dirty": False, "quick": quick,
+        "benchmarks": {"process": {"title": "Whole processes", "status": "ok", "quick": quick,
+                                   "tables": [table.to_dict()]}}}))
+    return path
+
+
+def test_a_targets_table_is_followed_by_every_full_run_s_measure(tmp_path):
+    files = [_run_with_goals(tmp_path / "a.json", "2026-01-01", "aaaaaaa", [4.4, 1.5]),
+             _run_with_goals(tmp_path / "b.json", "2026-01-02", "bbbbbbb", [3.7, 1.4]),
+             _run_with_goals(tmp_path / "q.json", "2026-01-03", "ccccccc", [9.0, 1.0], True),
+             _run_with_goals(tmp_path / "c.json", "2026-01-04", "ddddddd", [4.1, 1.6])]
+    section = benchdocs.sections(files)["process"]
+    history = section[section.index("**The targets in the newest"):]
+    lines = [line for line in history.splitlines() if line.startswith("| `")]
+    # Newest first; the quick run is not one of them; the floor is shown, never "met".
+    assert [line.split(" | ")[1] for line in lines] == ["ddddddd", "bbbbbbb", "aaaaaaa"]
+    assert lines[0].endswith("| 4.10 (met) | 1.60 |") and lines[1].endswith("| 3.70 | 1.40 |")
+    assert "full runs of 3**" in history
+    assert "Met in these runs: speed-up (x): 2 of 3." in history
