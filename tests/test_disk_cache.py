@@ -25,6 +25,7 @@ def test_what_is_written_reads_back_equal_and_read_only(tmp_path, monkeypatch):
     assert fields == FIELDS and list(arrays) == list(ARRAYS)
     for name, array in ARRAYS.items():
         assert arrays[name].dtype == array.dtype and not arrays[name].flags.writeable
+        assert arrays[name].flags.aligned and arrays[name].flags.c_contiguous
         np.testing.assert_array_equal(arrays[name], array)
     assert disk_cache.read("things", KEY, 100) is None  # past the size asked for
     assert disk_cache.read("things", disk_cache.key(2, "content", [2, 3]), 1 << 20) is None

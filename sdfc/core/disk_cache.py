@@ -84,7 +84,11 @@ def decode(data: bytes, name: str) -> tuple[dict[str, Any], Arrays] | None:
         size = np.dtype(dtype).itemsize * int(np.prod(shape, dtype=np.int64))
         if at + size > len(payload):
             return None
-        arrays[label] = np.frombuffer(payload[at:at + size], dtype).reshape(shape)
+        array = np.frombuffer(payload[at:at + size], dtype).reshape(shape)
+        if not array.flags.aligned:  # the header's length sets the bytes' offset
+            array = array.copy()
+            array.flags.writeable = False
+        arrays[label] = array
         at += size
     if at != len(payload):
         return None
