@@ -52,10 +52,12 @@ def _with_head(change) -> bytes:
     lambda: _with_head(lambda h: h["arrays"][0].update(dtype="|O")),
     lambda: _with_head(lambda h: h["arrays"][1].update(dtype="<i8")),
     lambda: _with_head(lambda h: h.update(sha256="0" * 64)),
+    lambda: _with_head(lambda h: h["fields"].update(step=-0.5)),
     lambda: _with_head(lambda h: h.update(fields=[1, 2])),
     lambda: _with_head(lambda h: h.pop("arrays")),
 ], ids=["empty", "magic only", "short", "long", "other key", "endless header", "not an object",
         "huge shape", "negative shape", "object dtype", "other dtype", "other digest",
+        "a field changed",
         "fields not an object", "no arrays"])
 def test_a_file_that_does_not_check_out_reads_as_absent(make):
     assert disk_cache.decode(make(), KEY) is None

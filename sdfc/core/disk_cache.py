@@ -3,8 +3,8 @@
 result depends on (``key``).
 
 A file is a magic line, a JSON header (the key, the result's plain fields,
-each array's dtype and shape, the sha256 of the arrays' bytes) on one line,
-then the arrays' bytes.  A file that is not whole, not intact or not of its
+each array's dtype and shape, and the sha256 of all of these and the arrays'
+bytes) on one line, then the arrays' bytes.  A file that is not whole, not intact or not of its
 key reads as absent, so the result is made again; a cache that cannot be
 written (a read-only home) costs only the computation.
 """
@@ -53,8 +53,15 @@ def encode(name: str, fields: dict[str, Any], arrays: Arrays) -> bytes:
         specs.append({"name": label, "dtype": dtype.str, "shape": list(data.shape)})
     payload = b"".join(blobs)
     head = {"key": name, "fields": fields, "arrays": specs,
-            "sha256": hashlib.sha256(payload).hexdigest()}
+            "sha256": _digest(fields, specs, payload)}
     return MAGIC + json.dumps(head).encode() + b"\n" + payload
+
+
+def _digest(fields: dict[str, Any], specs: list, payload: bytes | memoryview) -> str:
+    """The hash of what a file holds: its fields, its arrays' layout and bytes."""
+    h = hashlib.sha256(json.dumps([fields, specs], sort_keys=True).encode())
+    h.update(payload)
+    return h.hexdigest()
 
 
 def decode(data: bytes, name: str) -> tuple[dict[str, Any], Arrays] | None:
@@ -71,11 +78,10 @@ def decode(data: bytes, name: str) -> tuple[dict[str, Any], Arrays] | None:
             return None
         specs = [(str(s["name"]), str(s["dtype"]), tuple(int(n) for n in s["shape"]))
                  for s in head["arrays"]]
-        digest = str(head["sha256"])
+        payload = memoryview(data)[end + 1:]
+        if _digest(head["fields"], head["arrays"], payload) != head["sha256"]:
+            return None
     except (ValueError, KeyError, TypeError):
-        return None
-    payload = memoryview(data)[end + 1:]
-    if hashlib.sha256(payload).hexdigest() != digest:
         return None
     arrays, at = {}, 0
     for label, dtype, shape in specs:

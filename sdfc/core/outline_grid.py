@@ -235,7 +235,8 @@ def _from_cache(fields: dict, arrays: dict) -> Grid | None:
     except (ValueError, KeyError, TypeError):
         return None
     sane = (len(box) == 4 and all(map(math.isfinite, box)) and math.isfinite(cell) and cell > 0
-            and 0 < nx * ny <= MAX_CELLS and rows.ndim == 2 and rows.shape[1] == 4
+            and nx >= 1 and ny >= 1 and nx * ny <= MAX_CELLS
+            and rows.ndim == 2 and rows.shape[1] == 4
             and rows.dtype == np.float64 and np.all(np.isfinite(rows))
             and 0 <= segs <= len(rows)
             and all(a.shape == (nx * ny,) and a.dtype.kind == "i" for a in lists))
