@@ -162,8 +162,8 @@ def history(name: str, key: str, runs: list[tuple[Path, dict]]) -> list[str]:
     met = dict.fromkeys(targets, 0)
     goals = [r[0] for r in shown[0][2].rows if isinstance(r[met_at], bool)]
     for path, run, table in shown:
-        by_target = {r[0]: r for r in table.rows
-                     if [c[0] for c in table.columns] == names}
+        same = [c[0] for c in table.columns] == names  # rows of another layout: blank
+        by_target = {r[0]: r for r in table.rows} if same else {}
         cells = []
         for target in targets:
             row = by_target.get(target)

@@ -448,10 +448,10 @@ def _body_size(text: str, name: str) -> int:
             if not started:
                 continue
             code = code[code.find("("):]  # the name itself is no call
-        calls = sum(helper_size(w, text if w == name else "")
-                    for w in IDENTIFIER.findall(code) if w in bodies)
+        called = sum(helper_size(w, text if w == name else "")
+                     for w in IDENTIFIER.findall(code) if w in bodies)
         if code and code != "}":
-            size += trips[-1] * (1 + calls)
+            size += trips[-1] * (1 + called)
         opened = code.count("{") - code.count("}")
         if opened > 0:
             trips.append(trips[-1] * _unrolled_trips(lines, i))
