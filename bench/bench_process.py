@@ -32,8 +32,9 @@ both sides; ``PYTHONDONTWRITEBYTECODE``, where it is set, would make every
 process compile sdfc's source again.
 
 - the floor under any Python program that draws the showcase with moderngl:
-  a fresh process that imports numpy and moderngl, makes the EGL context and
-  links the render program ``sdfc render`` links (from Mesa's cache as the
+  a fresh process that imports numpy and moderngl, makes the EGL context as
+  sdfc's runner makes it (glcontext's EGL backend, the libraries by their
+  sonames) and links the render program ``sdfc render`` links (from Mesa's cache as the
   command finds it), and nothing of sdfc; with the draw it is the least a
   fresh Python process can take, and the targets table gives that as a ratio
   to the draw beside ``sdfc render``'s.
@@ -106,21 +107,25 @@ print(statistics.median(times))
 
 
 # The floor: what any Python process drawing the scene with moderngl pays
-# before its draw, sdfc not imported.
+# before its draw, sdfc not imported; its context made as sdfc's runner makes
+# it (glcontext's EGL backend with the libraries' sonames, argv 3 and 4).
 FLOOR = """
 import sys
 import numpy
 import moderngl
-ctx = moderngl.create_standalone_context(backend="egl", libegl="libEGL.so.1",
-                                         libgl="libGL.so.1")
+import glcontext.egl
+egl = glcontext.egl.create_context(mode="standalone", glversion=330, libegl=sys.argv[3],
+                                   libgl=sys.argv[4])
+ctx = moderngl.create_standalone_context(require=330, context=egl)
 with open(sys.argv[1]) as vs, open(sys.argv[2]) as fs:
     ctx.program(vertex_shader=vs.read(), fragment_shader=fs.read())
 """
 
 
-def write_render_program(folder: Path) -> list[str]:
-    """The vertex and fragment sources of the program ``sdfc render`` draws the
-    showcase with (``runner.render_sources``), written to ``folder``: their paths."""
+def floor_args(folder: Path) -> list[str]:
+    """FLOOR's arguments: the vertex and fragment sources of the program ``sdfc
+    render`` draws the showcase with (``runner.render_sources``), written to
+    ``folder``, and the EGL and GL sonames the runner loads."""
     import sdfc
     from sdfc.gl import runner
 
@@ -129,7 +134,8 @@ def write_render_program(folder: Path) -> list[str]:
     for path, text in zip(paths, runner.render_sources(scene.frame, scene.settings),
                           strict=True):
         path.write_text(text)
-    return [str(p) for p in paths]
+    return [*map(str, paths), runner.DEFAULT_LIBRARIES["libegl"],
+            runner.DEFAULT_LIBRARIES["libgl"]]
 
 
 def draw_seconds(py: str, cwd: Path, env: dict[str, str]) -> float:
@@ -171,7 +177,7 @@ def figures(repeats: int) -> benchdata.Result:
                 "-q"]
         render = [py, "-m", "sdfc", "render", str(SHOWCASE), "-o", str(folder / "out.png"),
                   "-q"]
-        floor = [py, "-c", FLOOR, *write_render_program(folder)]
+        floor = [py, "-c", FLOOR, *floor_args(folder)]
         cases: dict[str, tuple[list[str], dict[str, str], str]] = {
             "python -c pass": ([py, "-c", "pass"], env, "as it is"),
             "python -c 'import numpy'": ([py, "-c", "import numpy"], env, "as it is"),
