@@ -37,6 +37,8 @@ SCENES = {
         m.box((0.3, 0.3, 1.6)).rotate(m.pi / 4).circular_array(8, 0.6).twist(1.5)).k(0.05)),
     "twist_moved": lambda m: m.box((0.6, 0.3, 1.2)).twist(2.0).rotate(0.4, (1, 1, 0))
     .translate((0.2, -0.1, 0.3)),
+    "twist_quarter_turn": lambda m: m.box((0.6, 0.3, 1.2)).twist(2.0).rotate(m.pi / 2, m.X)
+    .translate((0.2, -0.1, 0.3)),
     "folds": lambda m: m.intersection(
         m.difference(m.sphere(0.9).twist(1.2), m.box(0.5).twist(2), k=0.1),
         m.slab(z0=-0.5).k(0.1), m.box(1.5).twist(0.5)),

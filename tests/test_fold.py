@@ -6,6 +6,7 @@ that folds is a new shader."""
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -34,6 +35,10 @@ IDENTITIES = [
     ("translate 0", SPHERE.translate((0, 0, 0)), SPHERE),
     ("rotate 0", BOX.rotate((1, 2, 3), 0), BOX),
     ("rotate_x 0", BOX.rotate_x(0), BOX),
+    ("rotate 360", BOX.rotate_y(360), BOX),
+    ("rotate_z -720", BOX.rotate_z(-720), BOX),
+    ("quarter turns that cancel", BOX.rotate_x(90).rotate_y(180).rotate_x(90).rotate_y(180),
+     BOX),
     ("scale 1", BOX.scale(1), BOX),
     ("scale_xyz 1", BOX.scale_xyz((1, 1, 1)), BOX),
     ("matrix I", sdfc.matrix([1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0], BOX), BOX),
@@ -50,7 +55,8 @@ IDENTITIES = [
 # Nodes that must stay: close to the identity, or of zero amount but another field.
 KEPT = [
     ("translate 1e-9", SPHERE.translate((1e-9, 0, 0))),
-    ("rotate 360", BOX.rotate_y(360)),
+    ("rotate 1e-9", BOX.rotate_y(1e-9)),
+    ("rotate 90.0000001", BOX.rotate_y(90.0000001)),
     ("scale 1.0000001", BOX.scale(1.0000001)),
     ("offset 1e-9", sdfc.offset(BOX, radius=1e-9)),
     ("displace 1e-9", sdfc.displace(TORUS, amplitude=1e-9, falloff=0.5, radius=0.5, **NOISE)),
@@ -254,7 +260,9 @@ def test_a_scene_of_identity_nodes_compiles_shorter_to_the_same_field(gl_ready):
     text, before = scene.compile(), export.compile(plain, "glsl")
     assert len(text) < len(before)
     body = text.split("vec4 sdc_scene(", 1)[1].split("\n}\n", 1)[0]
-    assert body.count("sdc_affine(") == 1  # the torus's quarter turn
+    # The torus's quarter turn takes (x, z, -y): no matrix, no number.
+    assert "sdc_affine(" not in body
+    assert re.search(r"vec3\((sdc_v\d+)\.x, \1\.z, -\1\.y\)", body), body
     for op in ("sdc_scale_dist", "sdc_offset", "sdc_displace", "sdc_warp_noise",
                "sdc_elongate"):
         assert op + "(" not in body, op
@@ -273,7 +281,7 @@ def test_a_scene_of_identity_nodes_compiles_shorter_to_the_same_field(gl_ready):
 # ------------------------------------------------------------------ animations
 
 ANIMATED = {
-    # A turntable starts at angle 0: a rotation by 0 at t = 0 only.
+    # A turntable starts at angle 0: a rotation by 0 at t = 0, by quarter turns at t = 1, 2, 3.
     "turntable": {"scene": {"op": "box", "size": [1, 0.5, 0.8]},
                   "camera": {"path": {"type": "turntable", "period": 4}},
                   "animation": {"duration": 4, "fps": 2}},
@@ -311,8 +319,9 @@ def test_animated_numbers_are_never_folded(name):
     anim = Animation(ANIMATED[name])
     scenes = [anim.frame(f) for f in anim.frames]
     assert len({s.compile() for s in scenes}) == 1
-    # The same trees compiled without the animation's marks fold at some frame.
-    assert len({sdfc.Scene(s.root).compile() for s in scenes}) == 2
+    # The same trees compiled without the animation's marks fold at some frame
+    # (a turntable at each quarter turn).
+    assert len({sdfc.Scene(s.root).compile() for s in scenes}) >= 2
     table = anim.uniform_table()
     assert len(table["time"]) == len(anim.frames)
     for s in scenes:  # held or not, the field is the same

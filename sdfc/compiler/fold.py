@@ -12,6 +12,11 @@ The rules come from the operation table (``Op.identity``, ``Op.flatten``):
 - a transform that is the identity (a translation by 0, a rotation by 0
   degrees, a scale by 1) is its child, and so is one that closes a chain whose
   fused matrix is exactly the identity with no distance factor other than 1;
+- a fused rotation by quarter turns about the axes (an inverse matrix whose
+  linear part is a signed permutation) is a ``permute`` node: its code takes
+  the coordinates in another order and sign, and reads and multiplies no
+  number (the offset after it, if not 0, is a translation's); a chain of
+  rotations that cancel leaves a translation;
 - a plain, unpainted child of the same op gives an ``any`` combinator (union,
   intersection) its children in its place: min and max are associative, and the
   last of equal children wins in either grouping, colour included; a ``first``
@@ -51,7 +56,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..core.ir import TRANSFORM_KINDS, LNode, NodeKind
+from ..core.ir import TRANSFORM_KINDS, LNode, NodeKind, signed_axes
 from ..core.nodes import Node
 from .accel.build import regroup
 from .verify import check_node, verifying
@@ -121,6 +126,8 @@ def fold(node: Node, kids: Sequence[LNode], low: LNode, held: bool = False,
             child = kids[index] if index is not None else None
         if child is not None and _same_bounds(low, child):
             return child
+        if spec.category == "transform" and not _fused_live(kids, low, live):
+            low = _permuted(low)
         if spec.lean is not None:
             params = node.param_dict()
             if spec.lean.when(params):
@@ -146,6 +153,25 @@ def _is_identity(low: LNode) -> bool:
     if low.kind is NodeKind.TRANSLATE:
         return not any(low.args[0])
     return low.args == _IDENTITY_ROWS
+
+
+def _permuted(low: LNode) -> LNode:
+    """An affine node whose matrix turns by quarter turns as a ``permute`` node
+    (a ``translate`` one where the turns cancel), else ``low``: the same field,
+    bit for bit (a product by 0 or 1 and a sum with 0 change no float), the
+    same box and bounds."""
+    if low.kind is not NodeKind.AFFINE or low.scale is not None:
+        return low
+    rows = np.asarray(low.args, dtype=np.float64)
+    offset = tuple(float(-x) for x in rows[:, 3])
+    if np.array_equal(rows[:, :3], _EYE4[:3, :3]):
+        return replace(low, kind=NodeKind.TRANSLATE, op=NodeKind.TRANSLATE, args=(offset,),
+                       digest=b"")
+    axes = signed_axes(rows[:, :3])
+    if axes is None:
+        return low
+    return replace(low, kind=NodeKind.PERMUTE, op=axes, args=(offset,) if any(offset) else (),
+                   digest=b"")
 
 
 def _same_bounds(low: LNode, child: LNode) -> bool:

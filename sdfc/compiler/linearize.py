@@ -33,7 +33,7 @@ from ..core.rows import Rows, as_array, is_array
 from .accel import build as accel_mod
 from .accel.header import header
 from .lower import LNode, Lowered
-from .segment import bound_functions
+from .segment import bound_functions, permute
 from .verify import verify, verifying
 
 POINT, DIST, FIELD, SCALAR = ValueType.POINT, ValueType.DIST, ValueType.FIELD, ValueType.SCALAR
@@ -215,10 +215,10 @@ def linearize(lowered: Lowered, accel: str = "auto") -> Program:
         counter = [1]
 
         def emit(type_: ValueType, op: str, args: tuple, slots: tuple = (), callee: str = "",
-                 helper: str = "", wrap: str = "") -> int:
+                 helper: str = "", wrap: str = "", axes: str = "") -> int:
             dst = counter[0]
             counter[0] += 1
-            lines.append(Line(dst, type_, op, args, slots, callee, helper, wrap))
+            lines.append(Line(dst, type_, op, args, slots, callee, helper, wrap, axes))
             return dst
 
         results: list[int] = []
@@ -278,6 +278,9 @@ def linearize(lowered: Lowered, accel: str = "auto") -> Program:
                 elif node.kind is NodeKind.AFFINE:
                     inner = _builtin(emit, Builtin.AFFINE, (point,), slots)
                     work.append(("eval", node.children[0], inner, False))
+                elif node.kind is NodeKind.PERMUTE:
+                    inner = permute(emit, node, point, slots)
+                    work.append(("eval", node.children[0], inner, False))
                 elif node.kind is NodeKind.WARP:
                     inner = emit(POINT, node.op, (point,), slots, helper=node.helper)
                     work.append(("eval", node.children[0], inner, False))
@@ -292,8 +295,8 @@ def linearize(lowered: Lowered, accel: str = "auto") -> Program:
                 dst = _finish(node, point, slots, kids, emit, packer)
                 memo[(node.digest, point)] = dst
                 results.append(dst)
-        return Function(name, schedule(lines, results[-1]), results[-1], f"{top.op}",
-                        top.digest)
+        comment = f"{top.kind} {top.op}" if top.kind is NodeKind.PERMUTE else top.op
+        return Function(name, schedule(lines, results[-1]), results[-1], comment, top.digest)
 
     main = body(lowered.root, "sdc_scene")
     done: dict[str, Function] = {}

@@ -12,7 +12,7 @@ packed numbers as ``sdc_scene``:
   smooth blends move between their children's gradients);
 - modifiers add their own slope, the difference of their global bound and
   their child's (displacement adds a w L_noise; offset and shell add nothing);
-- translations and matrices map the segment (start and direction) into the
+- translations, permutations and matrices map the segment (start and direction) into the
   child's space and keep the distance factor;
 - any subtree without a local rule below it, and every warp, is a constant:
   its global bound times |d| (warps bend the segment into a curve).
@@ -28,6 +28,7 @@ from collections.abc import Callable
 from ..core import ops
 from ..core.ir import (
     BUILTINS,
+    TRANSFORM_KINDS,
     Builtin,
     Form,
     Function,
@@ -78,13 +79,22 @@ def local_digests(root: LNode) -> set[bytes]:
             # The max of the children's bounds holds for a node whose global bound
             # is theirs (min, max, the blends), not for a mix whose weight varies.
             rule = rule and node.lipschitz <= max(c.lipschitz for c in node.children)
-        elif node.kind in (NodeKind.TRANSLATE, NodeKind.AFFINE, NodeKind.PAINT):
+        elif node.kind in (*TRANSFORM_KINDS, NodeKind.PAINT):
             rule = any(c.digest in local for c in node.children)
         else:  # warps bend the segment
             rule = False
         if rule:
             local.add(node.digest)
     return local
+
+
+def permute(emit, node: LNode, point: int, slots: tuple) -> int:
+    """The lines of the point a ``permute`` node gives its child: the
+    coordinates by its axes, less its offset where it has one (``slots``).
+    ``emit(type, op, args, slots, axes=...)`` writes a line (``linearize``'s
+    or the local bound's)."""
+    inner = emit(ValueType.POINT, Form.PERMUTE, (point,), axes=node.op)
+    return emit(ValueType.POINT, Form.TRANSLATE, (inner,), slots) if slots else inner
 
 
 def bound_functions(lowered: Lowered, put: Callable, constant: set[bytes] = frozenset(),
@@ -118,9 +128,9 @@ def bound_functions(lowered: Lowered, put: Callable, constant: set[bytes] = froz
         memo: dict[tuple, int] = {}
 
         def emit(type_: ValueType, op: str, args: tuple, slots: tuple = (), helper: str = "",
-                 callee: str = "") -> int:
+                 callee: str = "", axes: str = "") -> int:
             dst = len(lines)
-            lines.append(Line(dst, type_, op, args, slots, callee, helper))
+            lines.append(Line(dst, type_, op, args, slots, callee, helper, axes=axes))
             return dst
 
         def builtin(op: Builtin, args: tuple, slots: tuple = ()) -> int:
@@ -179,6 +189,9 @@ def bound_functions(lowered: Lowered, put: Callable, constant: set[bytes] = froz
                 return bound(child, a, d)
             if node.kind is NodeKind.TRANSLATE:
                 return bound(child, emit(_P, Form.TRANSLATE, (a,), node_slots(node)), d)
+            if node.kind is NodeKind.PERMUTE:  # the segment turned, its length kept
+                return bound(child, permute(emit, node, a, node_slots(node)),
+                             emit(_P, Form.PERMUTE, (d,), axes=node.op))
             rows = node_slots(node)  # affine: the inverse matrix's rows
             k = bound(child, builtin(Builtin.AFFINE, (a,), rows),
                       builtin(Builtin.LINEAR, (d,), rows))

@@ -30,6 +30,7 @@ import numpy as np
 from ..core import ops
 from ..core.errors import SdfcError, UsageError, one_line
 from ..core.ir import (
+    AXES,
     BUILTINS,
     FORMS,
     ROW_KINDS,
@@ -202,6 +203,11 @@ class _Checker:
         if line.wrap != wrap:
             self.fail(i, line, f"wrapped in {line.wrap or 'nothing'!r}, expected "
                                f"{wrap or 'no wrap'!r}")
+        if form is Form.PERMUTE and not _is_axes(line.axes):
+            self.fail(i, line, f"its axes {line.axes!r} are no signed permutation of x, y and "
+                               f"z but the identity (such as '+y-x+z')")
+        if form is not Form.PERMUTE and line.axes:
+            self.fail(i, line, f"a {form} line takes no axes, it has {line.axes!r}")
         self.operands(i, line, args)
         if line.type not in results:
             self.fail(i, line, f"computes a {line.type}, expected {' or '.join(results)}")
@@ -224,7 +230,7 @@ class _Checker:
                                f"builtin, nor a form")
         if row.category == "transform":
             self.fail(i, line, f"{line.op} is a transform row: transforms are fused into "
-                               f"translate and affine lines")
+                               f"translate, permute and affine lines")
         specs = ROW_SIGNATURES.get((self.scope, NodeKind(row.category)), ())
         fit = [k for k in specs if k.sig.result == line.type
                and (row.category != "combinator" or len(k.sig.args) == 2 + row.point)]
@@ -498,7 +504,11 @@ def check_node(node: LNode) -> None:
         if node.kind is not NodeKind.BLEND and any(fields):
             raise VerifyError(where, "a field below a node that is no blend")
         return
-    if node.op != node.kind:
+    if node.kind is NodeKind.PERMUTE:
+        if not _is_axes(node.op):
+            raise VerifyError(where, f"a permute node's op is its signed axes (such as "
+                                     f"'+y-x+z'), not {node.op!r}")
+    elif node.op != node.kind:
         raise VerifyError(where, f"a {node.kind} node's op is {node.kind}")
     if n != 1:
         raise VerifyError(where, f"{n} children, a {node.kind} node has 1")
@@ -508,12 +518,21 @@ def check_node(node: LNode) -> None:
         ok = len(node.args) == 1 and _numbers(node.args[0], 3)
     elif node.kind is NodeKind.AFFINE:
         ok = len(node.args) == 3 and all(_numbers(row, 4) for row in node.args)
+    elif node.kind is NodeKind.PERMUTE:
+        ok = node.args == () or (len(node.args) == 1 and _numbers(node.args[0], 3))
     else:  # paint
         ok = len(node.args) == 1 and _numbers(node.args[0], 3)
     if not ok:
         shape = {NodeKind.TRANSLATE: "(offset,)", NodeKind.AFFINE: "three rows of 4 numbers",
-                 NodeKind.PAINT: "(colour,)"}[node.kind]
+                 NodeKind.PERMUTE: "() or (offset,)", NodeKind.PAINT: "(colour,)"}[node.kind]
         raise VerifyError(where, f"its arguments are {shape}, got {node.args!r}")
+
+
+def _is_axes(axes: object) -> bool:
+    """Whether ``axes`` is the signed axes of a permutation other than the identity."""
+    if not isinstance(axes, str) or len(axes) != 6 or axes == "+x+y+z":
+        return False
+    return (all(s in "+-" for s in axes[::2]) and sorted(axes[1::2]) == list(AXES))
 
 
 def _numbers(x: object, n: int) -> bool:

@@ -33,9 +33,11 @@ from .rows import Rows
 class NodeKind(StrEnum):
     """A lowered node's kind: the category of its row (``ops.CATEGORIES``;
     ``op`` names the row, ``args`` holds its helper's numbers), or one of the
-    compiler's forms: ``translate`` and ``affine`` (the transform rows, fused:
-    ``args`` holds the offset, or the inverse matrix's three rows; ``scale``
-    the distance factor or None) and ``paint`` (``args`` holds the colour)."""
+    compiler's forms: ``translate``, ``affine`` and ``permute`` (the transform
+    rows, fused: ``args`` holds the offset, or the inverse matrix's three rows;
+    ``scale`` the distance factor or None; a permute's ``op`` is its signed
+    axes, see ``signed_axes``, and its ``args`` the offset subtracted after
+    them, or none) and ``paint`` (``args`` holds the colour)."""
 
     PRIMITIVE = "primitive"
     COMBINATOR = "combinator"
@@ -45,6 +47,7 @@ class NodeKind(StrEnum):
     BLEND = "blend"
     TRANSLATE = "translate"
     AFFINE = "affine"
+    PERMUTE = "permute"
     PAINT = "paint"
 
 
@@ -52,8 +55,50 @@ class NodeKind(StrEnum):
 # transforms, which lower to TRANSFORM_KINDS (NodeKind raises here if a
 # category has no kind).
 ROW_KINDS = frozenset(NodeKind(c) for c in ops.CATEGORIES if c != "transform")
-TRANSFORM_KINDS = (NodeKind.TRANSLATE, NodeKind.AFFINE)
+TRANSFORM_KINDS = (NodeKind.TRANSLATE, NodeKind.AFFINE, NodeKind.PERMUTE)
 assert ROW_KINDS | {*TRANSFORM_KINDS, NodeKind.PAINT} == set(NodeKind)
+
+
+# A signed permutation of the coordinates, written as the point it makes:
+# "+y-x+z" is (p.y, -p.x, p.z).  A rotation by quarter turns about the axes is
+# one; its code reads no number and multiplies nothing.
+AXES = "xyz"
+
+
+def signed_axes(linear: np.ndarray) -> str | None:
+    """The signed axes of a 3x3 matrix whose rows each hold one 1 or -1 (the
+    rest exactly 0), in distinct columns; None for any other matrix and for the
+    identity."""
+    m = np.asarray(linear, dtype=np.float64)
+    nonzero = m != 0.0
+    if m.shape != (3, 3) or not (nonzero.sum(axis=0) == 1).all() \
+            or not (nonzero.sum(axis=1) == 1).all() or not (np.abs(m[nonzero]) == 1.0).all():
+        return None
+    cols = nonzero.argmax(axis=1)
+    axes = "".join(("+" if m[i, c] > 0 else "-") + AXES[c] for i, c in enumerate(cols))
+    return None if axes == "+x+y+z" else axes
+
+
+def axes_indices(axes: str) -> tuple[list[int], list[float]]:
+    """The coordinate each component of ``axes`` takes, and its sign."""
+    return [AXES.index(a) for a in axes[1::2]], [-1.0 if s == "-" else 1.0 for s in axes[::2]]
+
+
+def inverse_rows(node: LNode) -> tuple[tuple[float, ...], ...]:
+    """The three rows [A | b] of the map a transform node gives its child's
+    point, q = A p + b, whatever its kind."""
+    if node.kind is NodeKind.AFFINE:
+        return node.args
+    rows = np.zeros((3, 4))
+    if node.kind is NodeKind.TRANSLATE:
+        rows[:, :3] = np.eye(3)
+        offset = node.args[0]
+    else:
+        index, sign = axes_indices(node.op)
+        rows[range(3), index] = sign
+        offset = node.args[0] if node.args else (0.0, 0.0, 0.0)
+    rows[:, 3] = -np.asarray(offset, dtype=np.float64)
+    return tuple(tuple(float(x) for x in r) for r in rows)
 
 
 def kind_of(category: str) -> NodeKind:
@@ -90,6 +135,7 @@ class Form(StrEnum):
     INPUT = "input"              # a parameter of the function
     CALL = "call"                # the function ``callee`` of the program
     TRANSLATE = "translate"      # args[0] - slots[0]
+    PERMUTE = "permute"          # args[0]'s coordinates by the line's ``axes``
     GROUP = "group"              # the acceleration group ``callee``
     GROUP_BOUND = "group_bound"  # the local bound of the blend group ``callee``
     HELPER = "helper"
@@ -147,6 +193,7 @@ FORMS: dict[Form, FormSpec] = {f.form: f for f in (
     # The callee's result: a distance in the scene, a bound in the bound.
     FormSpec(Form.CALL, None, (_D, _S), Callee.FUNCTION, dist_variant=True),
     FormSpec(Form.TRANSLATE, (_P,), (_P,), slots=(3,)),
+    FormSpec(Form.PERMUTE, (_P,), (_P,)),
     # A union group's value is a distance, a blend group's the summed field.
     FormSpec(Form.GROUP, (_P,), (_D, _F), Callee.GROUP, scopes=(Scope.SCENE,),
              dist_variant=True),
@@ -415,10 +462,11 @@ class Line:
 
     ``type``: what the line computes (``ValueType``); ``op``: the special
     ``Form`` the line is (``input``, ``call`` of ``callee``, ``translate``:
-    p - offset, ``group``: an acceleration group ``callee``, see
-    sdfc/compiler/accel/build.py, ``group_bound``: that group's local bound),
-    else the table row or ``Builtin`` it comes from, its ``helper`` the GLSL
-    function (its numpy translation in the reference)."""
+    p - offset, ``permute``: the point's coordinates taken by the signed
+    ``axes``, see ``signed_axes``, ``group``: an acceleration group ``callee``,
+    see sdfc/compiler/accel/build.py, ``group_bound``: that group's local
+    bound), else the table row or ``Builtin`` it comes from, its ``helper``
+    the GLSL function (its numpy translation in the reference)."""
 
     dst: int
     type: ValueType
@@ -428,6 +476,7 @@ class Line:
     callee: str = ""
     helper: str = ""
     wrap: str = ""
+    axes: str = ""
 
     @property
     def form(self) -> Form:

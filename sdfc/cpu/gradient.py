@@ -26,6 +26,7 @@ from ..core.formulas.runtime import Dual, seed
 from ..core.ir import Function, Program
 from ..frontend.sceneio import deep_recursion
 from . import accel_numpy, geometry
+from .reference import permute_points
 
 METHODS = ("auto", "analytic", "central")
 GROUP_STEP = 1e-6
@@ -56,6 +57,8 @@ def _run(fns: dict, fn: Function, p: Dual) -> Dual:
             out = _group(fns[line.callee], args[0])
         elif line.op == "translate":
             out = args[0] - consts[0]
+        elif line.op == "permute":
+            out = permute_points(args[0], line.axes)
         else:
             out = helpers[line.helper](*args, *consts)
             if line.wrap:

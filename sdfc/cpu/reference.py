@@ -19,7 +19,7 @@ from ..compiler.lower import clip_info, clip_value, clips, lowered_nodes
 from ..core import ops, shading, threads
 from ..core.formulas import Helper, program_data, split_data
 from ..core.helpers import HELPERS
-from ..core.ir import Function, Program
+from ..core.ir import Function, Program, axes_indices
 from ..core.nodes import Node, build
 from ..frontend.sceneio import deep_recursion
 from ..frontend.settings import SHADINGS, TRACERS, RenderSettings
@@ -139,6 +139,9 @@ class _Plan:
                 return accel_numpy.evaluate(group, p, HELPERS)
         elif line.op == "translate":
             call, consts, wrap = _RowVector(consts[0]).subtract_from, (), None
+        elif line.op == "permute":
+            def call(p, axes=line.axes):
+                return permute_points(p, axes)
         elif line.helper == "sdc_affine" and not wrap:
             call, consts = _Affine.of(consts, dtype), ()
         else:
@@ -162,6 +165,15 @@ def _bound(helper: Callable, n_points: int, numbers: tuple, dtype: np.dtype) -> 
     if isinstance(helper, Helper):
         return helper.bound((True,) * n_points + (False,) * len(numbers), dtype, numbers)
     return helper
+
+
+def permute_points(p, axes: str):
+    """(N, 3) points (or duals of them) with their coordinates taken by the
+    signed ``axes`` (``ir.signed_axes``), as a permute line's GLSL takes them:
+    a negation by -1, which is exact."""
+    index, sign = axes_indices(axes)
+    q = p[:, index]
+    return q * np.asarray(sign, dtype=p.dtype) if "-" in axes else q
 
 
 class _RowVector:
@@ -243,6 +255,8 @@ def _run(fns: dict[str, Function], fn: Function, *inputs: np.ndarray) -> np.ndar
             out = accel_numpy.evaluate(fns[line.callee], args[0], HELPERS)
         elif line.op == "translate":
             out = args[0] - consts[0]
+        elif line.op == "permute":
+            out = permute_points(args[0], line.axes)
         elif line.helper == "sdc_affine" and not line.wrap:
             out = _Affine.of(consts, dtype)(args[0])
         else:

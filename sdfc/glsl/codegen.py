@@ -207,6 +207,8 @@ def _expr(line: Line, inline: bool, dist: bool = False, base: int | None = None)
     form = line.form
     if form is Form.TRANSLATE:
         return f"{a[0]} - {_slot(line.slots[0], inline, base)}"
+    if form is Form.PERMUTE:
+        return permuted(a[0], line.axes)
     if form is not Form.HELPER:  # a function of the program: ir.FORMS[form].callee
         return f"{_callee(line, dist)}({', '.join(a)})"
     s = [_slot(x, inline, base) for x in line.slots]
@@ -216,6 +218,15 @@ def _expr(line: Line, inline: bool, dist: bool = False, base: int | None = None)
     # adds the "no colour" of a distance value).
     return f"{line.wrap}({call})" if line.wrap and not (dist and line.wrap == LEAF) \
         else call
+
+
+def permuted(point: str, axes: str) -> str:
+    """GLSL of ``point``'s coordinates by the signed ``axes`` (``ir.signed_axes``):
+    a swizzle, with the negated components written out."""
+    if "-" not in axes:
+        return f"{point}.{axes[1::2]}"
+    return "vec3(" + ", ".join(f"{'-' if s == '-' else ''}{point}.{a}"
+                               for s, a in zip(axes[::2], axes[1::2], strict=True)) + ")"
 
 
 def _callee(line: Line, dist: bool) -> str:

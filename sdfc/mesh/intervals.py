@@ -47,7 +47,7 @@ import numpy as np
 
 from ..compiler.linearize import linearize
 from ..core.helpers import HELPERS
-from ..core.ir import LNode, Lowered, NodeKind, Program
+from ..core.ir import TRANSFORM_KINDS, LNode, Lowered, NodeKind, Program, inverse_rows
 from ..core.ops import ease
 from ..core.ops.deformations import twist_factor
 
@@ -129,7 +129,7 @@ def ranges(lowered: Lowered, evaluate: Evaluate, accel: str = "auto") -> Ranges 
             return _Transition(node, [build(c) for c in node.children])
         if steep and node.kind is NodeKind.MODIFIER and node.op in SHIFTS:
             return _Shift(node, build(node.children[0]))
-        if steep and node.kind in (NodeKind.TRANSLATE, NodeKind.AFFINE):
+        if steep and node.kind in TRANSFORM_KINDS:
             return _Transform(node, build(node.children[0]))
         if steep and node.kind is NodeKind.PAINT:
             return build(node.children[0])
@@ -324,17 +324,14 @@ class _Shift(_Piece):
 
 
 class _Transform(_Piece):
-    """A translation or an affine map: the ball taken to the child's space (an
-    affine map's grown by its largest singular value), the value times the
+    """A translation, permutation or affine map: the ball taken to the child's
+    space (an affine map's grown by its largest singular value), the value times the
     distance factor, the slope times both."""
 
     def __init__(self, node: LNode, child: _Piece):
         self.node, self.child = node, child
-        if node.kind is NodeKind.TRANSLATE:
-            self.matrix, self.offset = np.eye(3), -np.asarray(node.args[0], np.float64)
-        else:
-            rows = np.array(node.args, np.float64).reshape(3, 4)
-            self.matrix, self.offset = rows[:, :3], rows[:, 3]
+        rows = np.array(inverse_rows(node), np.float64)
+        self.matrix, self.offset = rows[:, :3], rows[:, 3]
         self.stretch = float(np.linalg.norm(self.matrix, 2)) * (1 + 1e-12)
         self.factor = 1.0 if node.scale is None else float(node.scale)
 

@@ -80,7 +80,15 @@ import numpy as np
 
 from ...core import ops, threads
 from ...core.helpers import HELPERS
-from ...core.ir import TRANSFORM_KINDS, BlendGroup, Group, Layout, LNode, NodeKind
+from ...core.ir import (
+    TRANSFORM_KINDS,
+    BlendGroup,
+    Group,
+    Layout,
+    LNode,
+    NodeKind,
+    inverse_rows,
+)
 from . import BLEND_MIN, GROUP_MIN, STRATEGIES, TEX_WIDTH  # noqa: F401 (quoted as build.*)
 
 KINDS = ("sphere", "box", "rounded_box", "capsule", "torus", "cylinder", "disc", "cone",
@@ -161,12 +169,7 @@ def _instance(child: LNode) -> _Inst | None:
         node, color = node.children[0], node.args[0]
     rows, factor, linear = _IDENTITY_ROWS, 1.0, False
     if node.kind in TRANSFORM_KINDS:
-        if node.kind is NodeKind.TRANSLATE:
-            off = node.args[0]
-            rows = ((1.0, 0.0, 0.0, -off[0]), (0.0, 1.0, 0.0, -off[1]),
-                    (0.0, 0.0, 1.0, -off[2]))
-        else:
-            rows, linear = node.args, True
+        rows, linear = inverse_rows(node), node.kind is not NodeKind.TRANSLATE
         factor = 1.0 if node.scale is None else node.scale
         node = node.children[0]
     half, rounding = None, 0.0

@@ -274,12 +274,28 @@ def leaf(d: np.ndarray) -> np.ndarray:
 
 
 
+_QUARTER_TURNS = ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))
+
+
+def _cos_sin(degrees: float) -> tuple[float, float]:
+    """cos and sin of ``degrees``, exact at whole quarter turns."""
+    if math.isfinite(degrees):
+        turn = math.fmod(degrees, 360.0)  # exact, as is every step below
+        if math.fmod(turn, 90.0) == 0.0:
+            return _QUARTER_TURNS[int(turn // 90.0) % 4]
+    a = math.radians(degrees)
+    return math.cos(a), math.sin(a)
+
+
 def rotation(axis: Sequence[float], degrees: float) -> np.ndarray:
-    """Right-handed rotation by ``degrees`` about ``axis`` (the course's R_u), 4x4."""
+    """Right-handed rotation by ``degrees`` about ``axis`` (the course's R_u), 4x4.
+    A whole number of quarter turns takes its cosine and sine exactly (0, 1 or
+    -1, where math.cos(math.radians(90)) is 6e-17): about a coordinate axis the
+    matrix is then a signed permutation, which the compiler writes as one
+    (``fold``)."""
     u = np.asarray(axis, dtype=np.float64)
     u = u / np.linalg.norm(u)
-    a = math.radians(degrees)
-    c, s = math.cos(a), math.sin(a)
+    c, s = _cos_sin(degrees)
     x, y, z = u
     r = np.array([
         [c + x * x * (1 - c), x * y * (1 - c) - z * s, x * z * (1 - c) + y * s],
