@@ -25,6 +25,7 @@ from sdfc.core.ops.core import rotation
 from sdfc.cpu import reference
 from sdfc.cpu.gradient import analytic_gradient
 from sdfc.gl import runner as gl
+from sdfc.glsl import export, validate
 from sdfc.mesh import intervals
 from sdfc.scene import Animation
 
@@ -118,9 +119,14 @@ def test_the_glsl_of_a_turn_is_a_swizzle():
                      r"    vec3 sdc_v\d+ = \1 - sdc_p\[\d\]\.\w+;", body), body
     # R_z(-90) R_y(-90) sends (x, y, z) to (y, z, x): its inverse takes (z, x, y).
     assert "sdc_v0.zxy;" in sdfc.Scene(BOX.rotate_y(270).rotate_z(270)).compile()
-    shadertoy = sdfc.Scene(BOX.translate((0.5, 0, 0)).rotate_z(90)).compile("shadertoy")
+    scene = sdfc.Scene(BOX.translate((0.5, 0, 0)).rotate_z(90))
+    shadertoy = scene.compile("shadertoy")
     assert "vec3(sdc_v0.y, -sdc_v0.x, sdc_v0.z);" in shadertoy
     assert "- vec3(0.5, 0.0, 0.0);" in shadertoy
+    # What every target writes, the Khronos compiler takes.
+    for target, inline in itertools.product(export.TARGETS, (False, True)):
+        for stage, source in export.shaders(scene.frame, target, inline):
+            validate.validate(source, stage)
 
 
 def test_an_animated_turn_stays_a_matrix():
