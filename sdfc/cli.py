@@ -360,8 +360,10 @@ def batch(manifest_file: str, dry_run: bool, output_root: str | None, allow_outs
 
     Exit codes: 0 every job done, 2 a bad manifest, 3 no GL context, 5 some jobs
     failed (the others are complete; the report lists each), 128 + N stopped by
-    signal N (run again with --resume).
+    signal N (run again with --resume).  SIGUSR1 to the batch process or to one
+    of its workers prints that process's stacks to standard error (it goes on).
     """
+    runner.show_stacks_on_sigusr1()
     plan = manifest.load(manifest_file, output_root, allow_outside)
     if report is None:
         stem = Path(manifest_file)

@@ -430,12 +430,42 @@ def test_sigterm_stops_workers_cleanly_and_resume_completes(tmp_path, gl_ready):
     assert contents(whole) == resumed and len(resumed) == 60
 
 
+def finish(proc: subprocess.Popen, timeout: float) -> str:
+    """The standard error of ``proc`` once it ends; if it has not ended within
+    ``timeout`` seconds, it and its workers print their stacks (SIGUSR1), it is
+    killed and the test fails with them."""
+    try:
+        return proc.communicate(timeout=timeout)[1]
+    except subprocess.TimeoutExpired:
+        for pid in (proc.pid, *worker_processes(proc.pid)):
+            os.kill(pid, signal.SIGUSR1)
+        time.sleep(3)
+        proc.kill()
+        err = proc.communicate()[1]
+        pytest.fail(f"the batch did not end in {timeout} s; its stacks:\n{err[-20000:]}")
+
+
+def test_sigusr1_shows_the_stacks_and_the_batch_goes_on(tmp_path, gl_ready):
+    _, _, out, proc, _ = start_two_workers(tmp_path, "40x30", 2)
+    workers = worker_processes(proc.pid)
+    assert len(workers) == 2
+    for pid in (proc.pid, workers[0]):
+        os.kill(pid, signal.SIGUSR1)
+    err = finish(proc, 300)
+    assert proc.returncode == 0, err
+    # faulthandler's dump of each thread: the batch's main thread waits on its
+    # workers, the worker's runs a job or waits for one.
+    assert err.count("Current thread 0x") == 2, err
+    assert "sdfc/batch/runner.py" in err and "concurrent/futures" in err, err
+    assert sorted(p.name for p in out.iterdir()) == [f"{f:04d}.png" for f in range(60)]
+
+
 def test_a_killed_worker_loses_nothing(tmp_path, gl_ready):
     _, _, out, proc, _ = start_two_workers(tmp_path, "48x36", 4)
     workers = worker_processes(proc.pid)
     assert workers, proc.communicate()[1]
     os.kill(workers[0], signal.SIGKILL)
-    _, err = proc.communicate(timeout=300)
+    err = finish(proc, 240)
     assert proc.returncode == 0, err   # the jobs it held ran again elsewhere
     assert not temporaries(tmp_path)
     assert sorted(p.name for p in out.iterdir()) == [f"{f:04d}.png" for f in range(60)]

@@ -15,11 +15,14 @@ temporary name and renamed when complete; Ctrl-C or SIGTERM stops the workers,
 removes their temporary files and still writes the report; the temporary files
 of a killed process (SIGKILL, out of memory) are removed by the next run.
 ``resume=True`` skips the jobs whose files all exist and are complete.  A job
-that fails is reported with its error and the others go on.
+that fails is reported with its error and the others go on.  SIGUSR1 to the
+batch process or to one of its workers prints the stack of each of its threads
+to standard error, for a batch that seems stuck (``show_stacks_on_sigusr1``).
 """
 
 from __future__ import annotations
 
+import faulthandler
 import json
 import multiprocessing
 import os
@@ -200,11 +203,20 @@ class InProcess:
         """Release what the executor holds."""
 
 
+def show_stacks_on_sigusr1() -> None:
+    """SIGUSR1 makes this process print every thread's Python stack to standard
+    error and go on (where the platform has the signal)."""
+    if hasattr(signal, "SIGUSR1"):
+        faulthandler.register(signal.SIGUSR1, all_threads=True)
+
+
 def _init_worker(devices: tuple[int, ...], counter: Any, parent: int) -> None:
     """A worker process's start: the parent handles Ctrl-C; SIGTERM ends the job at
-    hand cleanly (temporary files removed); pick this worker's device."""
+    hand cleanly (temporary files removed); SIGUSR1 shows its stacks; pick this
+    worker's device."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _stop)
+    show_stacks_on_sigusr1()
     threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True,
                      name="sdfc-parent-watch").start()
     if devices:
