@@ -9,7 +9,10 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
+from concurrent.futures import wait
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +21,7 @@ from conftest import ROOT, run_cli
 from PIL import Image
 
 import sdfc
-from sdfc.batch import manifest
+from sdfc.batch import manifest, runner
 from sdfc.core import files, outputs
 from sdfc.gl import runner as gl
 from sdfc.scene import Animation
@@ -470,6 +473,45 @@ def test_a_killed_worker_loses_nothing(tmp_path, gl_ready):
     assert not temporaries(tmp_path)
     assert sorted(p.name for p in out.iterdir()) == [f"{f:04d}.png" for f in range(60)]
     assert all(outputs.is_complete(p) for p in out.iterdir())
+
+
+def _die_holding_the_result_lock(marker: str) -> None:
+    """A worker's job: once its sibling is busy (``marker`` exists), take the
+    lock of the pool's result queue and die holding it, as a worker killed
+    while it sends a result back does."""
+    while not os.path.exists(marker):
+        time.sleep(0.01)
+    frame = sys._getframe()
+    while frame.f_code.co_name != "_process_worker":
+        frame = frame.f_back
+    frame.f_locals["result_queue"]._wlock.acquire()
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
+def _busy(marker: str) -> None:
+    Path(marker).touch()
+    time.sleep(3)
+
+
+def test_a_worker_left_waiting_on_a_dead_siblings_lock_is_reaped(tmp_path, monkeypatch):
+    """The sibling ends its job at the pool's SIGTERM, then waits forever on the
+    lock to send that back; the broken pool's shutdown waited for it."""
+    monkeypatch.setattr(runner, "REAP_SECONDS", 1.0)
+    ex = runner.Processes(2)
+    pool = ex._new_pool()
+    marker = str(tmp_path / "busy")
+    futures = [pool.submit(_die_holding_the_result_lock, marker), pool.submit(_busy, marker)]
+    wait(futures, timeout=120)
+    assert all(isinstance(f.exception(), BrokenProcessPool) for f in futures)
+    stuck = [p for p in pool._processes.values()]
+    renewed = threading.Event()
+    threading.Thread(target=lambda: (ex._new_pool(), renewed.set()), daemon=True).start()
+    if not renewed.wait(60):
+        for p in stuck:
+            p.kill()
+        pytest.fail("the broken pool's shutdown waits for a worker that never ends")
+    assert not any(p.is_alive() for p in stuck)
+    ex.close()
 
 
 def test_workers_end_with_a_killed_batch(tmp_path, gl_ready):

@@ -68,6 +68,9 @@ from ..scene import Animation
 from .manifest import Job, Plan, Sequence, check_report
 
 DIED = "its worker process died (killed, or out of memory)"
+# How long the workers of a broken pool have to end on their own (their jobs
+# stop at SIGTERM and remove their temporary files) before they are killed.
+REAP_SECONDS = 10.0
 
 
 # ------------------------------------------------------------------ one job
@@ -259,7 +262,8 @@ class Processes:
         self._pool: ProcessPoolExecutor | None = None
 
     def _new_pool(self) -> ProcessPoolExecutor:
-        if self._pool is not None:
+        if self._pool is not None:  # broken: a worker died
+            self._reap()
             self._pool.shutdown(wait=True, cancel_futures=True)
         self._pool = ProcessPoolExecutor(self.workers, mp_context=self._ctx,
                                          initializer=_init_worker,
@@ -317,6 +321,23 @@ class Processes:
                 except BrokenProcessPool:
                     yield _result(job, "failed", DIED)
                     pool = self._new_pool()
+
+    def _reap(self) -> None:
+        """End every process of the broken pool.  The pool's own thread asks them
+        to (SIGTERM) and waits until none is alive, but a worker killed while it
+        sent a result back holds the result queue's lock for good: a sibling
+        that then sends its own waits on that lock forever (and the SystemExit
+        of SIGTERM only makes it try again), and so would the pool's shutdown.
+        Those still alive after ``REAP_SECONDS`` are killed: their jobs run
+        again, and the batch's last sweep removes a temporary file one leaves."""
+        children = list((getattr(self._pool, "_processes", None) or {}).values())
+        deadline = time.monotonic() + REAP_SECONDS
+        for child in children:
+            child.join(timeout=max(0.0, deadline - time.monotonic()))
+        for child in children:
+            if child.is_alive():
+                child.kill()
+                child.join(timeout=5)
 
     def abort(self) -> None:
         """Stop the workers now: each removes the temporary file it was writing."""
