@@ -207,10 +207,16 @@ class InProcess:
 
 
 def show_stacks_on_sigusr1() -> None:
-    """SIGUSR1 makes this process print every thread's Python stack to standard
-    error and go on (where the platform has the signal)."""
-    if hasattr(signal, "SIGUSR1"):
-        faulthandler.register(signal.SIGUSR1, all_threads=True)
+    """SIGUSR1 makes this process print every thread's Python stack to its
+    standard error (the descriptor, whatever ``sys.stderr`` is now) and go on,
+    where the platform has the signal and the process a standard error."""
+    stream = sys.__stderr__
+    if not hasattr(signal, "SIGUSR1") or stream is None:
+        return
+    try:
+        faulthandler.register(signal.SIGUSR1, file=stream, all_threads=True)
+    except (OSError, ValueError):  # no descriptor behind it
+        pass
 
 
 def _init_worker(devices: tuple[int, ...], counter: Any, parent: int) -> None:
