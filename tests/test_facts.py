@@ -25,6 +25,7 @@ import pytest
 from click.testing import CliRunner
 
 import sdfc
+from sdfc.batch import runner
 from sdfc.compiler import accel
 from sdfc.compiler.accel import build
 from sdfc.core import errors, outputs
@@ -408,3 +409,8 @@ def test_the_commands_exit_with_the_table_s_codes(tmp_path):
     assert run("render", str(tmp_path / "missing.json")) == errors.SdfcError.exit_code
     assert run("render", str(ROOT / "scenes" / "showcase.json"), "--size", "0x9",
                "-o", str(tmp_path / "x.png")) == errors.UsageError.exit_code
+
+
+def test_the_reap_time_is_quoted_from_the_batch_runner():
+    found = re.findall(r"get (\d+(?:\.\d+)?) s to end", (ROOT / "docs" / "batch.md").read_text())
+    assert found == [f"{runner.REAP_SECONDS:g}"]
