@@ -157,9 +157,9 @@ def _is_identity(low: LNode) -> bool:
 
 def _permuted(low: LNode) -> LNode:
     """An affine node whose matrix turns by quarter turns as a ``permute`` node
-    (a ``translate`` one where the turns cancel), else ``low``: the same field,
-    bit for bit (a product by 0 or 1 and a sum with 0 change no float), the
-    same box and bounds."""
+    (a ``translate`` one where the turns cancel), else ``low``: the same field
+    at every finite point, bit for bit (a product of a finite float by 0 or 1,
+    and a sum with 0, change nothing), the same box and bounds."""
     if low.kind is not NodeKind.AFFINE or low.scale is not None:
         return low
     rows = np.asarray(low.args, dtype=np.float64)
