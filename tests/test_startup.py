@@ -23,11 +23,15 @@ SPHERE = {"scene": {"op": "sphere", "radius": 1.0}, "render": {"width": 32, "hei
 # the libraries of videos and meshes.
 FORMULA_PARSER = ("sdfc.core.formulas.syntax", "sdfc.core.formulas.types",
                   "sdfc.core.formulas.emit")
+# The readers of the shapes made from files, for a scene that has none.
+FILE_READERS = ("sdfc.core.fonts", "sdfc.core.outline_grid", "sdfc.core.pictures",
+                "sdfc.core.meshes")
 NOT_FOR_RENDER = ("sdfc.mesh", "sdfc.batch", "sdfc.view", "sdfc.cpu", "sdfc.compare",
                   "imageio", "scipy", "trimesh", "tqdm", "watchfiles", "http.server",
-                  *FORMULA_PARSER)
+                  *FORMULA_PARSER, *FILE_READERS)
 NOT_FOR_MESH = ("sdfc.batch", "sdfc.view", "sdfc.cpu", "sdfc.compare", "imageio", "PIL",
-                "scipy", "trimesh", "tqdm", "watchfiles", "http.server", *FORMULA_PARSER)
+                "scipy", "trimesh", "tqdm", "watchfiles", "http.server", *FORMULA_PARSER,
+                *FILE_READERS)
 
 
 def modules_after(code: str) -> list[str]:
@@ -72,6 +76,14 @@ def test_a_mesh_imports_no_view_batch_or_images(tmp_path, gl_ready):
     assert (tmp_path / "out.stl").stat().st_size > 0
     assert "sdfc.mesh.extract" in found
     assert under(found, NOT_FOR_MESH) == []
+
+
+def test_a_text_scene_loads_the_font_reader_when_it_needs_it(tmp_path, gl_ready):
+    scene = ROOT / "scenes" / "text.json"
+    found = command_modules("render", str(scene), "-o", str(tmp_path / "out.png"), "-q",
+                            "--size", "64x48")
+    assert (tmp_path / "out.png").stat().st_size > 0
+    assert under(found, FILE_READERS) == ["sdfc.core.fonts", "sdfc.core.outline_grid"]
 
 
 def test_help_imports_no_command_module():

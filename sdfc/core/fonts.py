@@ -32,6 +32,7 @@ import numpy as np
 
 from . import assets, lazy
 from .errors import SceneError, one_line
+from .file_shapes import ALIGNS, FONT_NOUN
 
 ttlib = lazy.module("fontTools.ttLib")
 recording = lazy.module("fontTools.pens.recordingPen")
@@ -40,8 +41,7 @@ cu2qu = lazy.module("fontTools.cu2qu")
 
 MAX_FONT_BYTES = 32 * 2 ** 20
 CUBIC_TOLERANCE = 1e-3  # of the em: CFF cubics to quadratics (cu2qu's max_err)
-ALIGNS = ("center", "left", "right")
-NOUN = "font file"
+NOUN = FONT_NOUN
 
 
 class FontError(ValueError):

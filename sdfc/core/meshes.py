@@ -34,6 +34,7 @@ import numpy as np
 
 from . import assets, disk_cache
 from .errors import SceneError, SdfcError, one_line
+from .file_shapes import MESH_FORMATS, MESH_MODES, MESH_RESOLUTIONS, MESH_UPS
 from .params import MAX_MAGNITUDE
 from .rows import Rows
 
@@ -44,10 +45,10 @@ MAX_TRIANGLES = 2_000_000
 MAX_SAMPLES = 1 << 22
 PAD = 2  # cells between the mesh's box and the grid's faces: d > 0 there
 SHELL_CELLS = math.sqrt(3.0) / 2  # an unsigned shell's least thickness, in cells
-RESOLUTIONS = (8, 256)
-FORMATS = {".stl": "stl", ".obj": "obj", ".ply": "ply", ".glb": "glb", ".gltf": "gltf"}
-MODES = ("signed", "unsigned")
-UPS = ("y", "z")
+RESOLUTIONS = MESH_RESOLUTIONS
+FORMATS = MESH_FORMATS
+MODES = MESH_MODES
+UPS = MESH_UPS
 # What the cache files' contents depend on besides the parameters: bump it when
 # the sampling changes.
 CACHE_VERSION = 1

@@ -47,6 +47,13 @@ import numpy as np
 
 from . import assets, files, lazy, outputs
 from .errors import SceneError, one_line
+from .file_shapes import (
+    DEFAULT_RESOLUTION,
+    MAX_RESOLUTION,
+    PICTURE_LIPSCHITZ,
+    PICTURE_NOUN,
+    PICTURE_SUFFIXES,
+)
 from .rows import Rows
 
 Image = lazy.module("PIL.Image")
@@ -55,16 +62,13 @@ ndimage = lazy.module("scipy.ndimage")  # for texels that are not square
 
 MAX_BYTES = 64 * 2 ** 20       # a picture file's most bytes
 MAX_PIXELS = 64 * 10 ** 6      # a picture's most pixels, by its header
-MAX_RESOLUTION = 1024          # the most texels along a grid's longer side
-DEFAULT_RESOLUTION = 256
 # Texels at most this much wider than high (or higher than wide): the bound's
 # derivation needs their sides within a factor 2 (the sign) and 3 (the slope).
 MAX_TEXEL_ASPECT = 1.5
-LIPSCHITZ = math.sqrt(2.0)
-NOUN = "picture file"
+LIPSCHITZ = PICTURE_LIPSCHITZ
+NOUN = PICTURE_NOUN
 FORMATS = ("PNG", "JPEG", "BMP", "GIF", "TIFF", "WEBP", "PPM")
-SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".gif", ".tif", ".tiff", ".webp", ".ppm",
-            ".pgm", ".pbm", ".pnm")
+SUFFIXES = PICTURE_SUFFIXES
 _WIDE = ("I;16", "I;16L", "I;16B", "I;16N", "I", "F")  # grey of more than 8 bits
 
 

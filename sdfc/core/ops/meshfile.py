@@ -27,27 +27,30 @@ import math
 
 import numpy as np
 
-from .. import meshes
+from .. import file_shapes, lazy
 from ..params import Param
 from .core import Box, Op
+
+# The mesh-file reader, loaded when a scene first uses a mesh file.
+meshes = lazy.module("sdfc.core.meshes")
 
 SQRT3 = math.sqrt(3.0)
 
 PARAMS = (
     Param("path", "file", "the mesh file: STL (binary or ASCII), OBJ, PLY, glTF (.glb, or "
           ".gltf with its buffers embedded); its own coordinates and units", noun="mesh file",
-          choices=tuple(meshes.FORMATS)),
+          choices=tuple(file_shapes.MESH_FORMATS)),
     Param("resolution", "int", "grid cells along the longest side of the mesh's box (the "
           "samples of the distance: each cell is that side / resolution)", 64,
-          minimum=meshes.RESOLUTIONS[0], maximum=meshes.RESOLUTIONS[1]),
+          minimum=file_shapes.MESH_RESOLUTIONS[0], maximum=file_shapes.MESH_RESOLUTIONS[1]),
     Param("mode", "enum", "'signed': the solid a closed mesh bounds; 'unsigned': any surface, "
           "closed or not, as a shell of `thickness` around it", "signed",
-          choices=meshes.MODES),
+          choices=file_shapes.MESH_MODES),
     Param("thickness", "float", "with mode 'unsigned': the distance of the shell's surface "
           "from the mesh (the shell is twice as thick); 0 with 'signed'", 0.0, minimum=0.0),
     Param("up", "enum", "the file's up axis: 'y' keeps its coordinates, 'z' (CAD and most STL "
           "files) turns its +Z to sdfc's +Y (its (x, y, z) is sdfc's (x, z, -y))", "y",
-          choices=meshes.UPS),
+          choices=file_shapes.MESH_UPS),
 )
 
 

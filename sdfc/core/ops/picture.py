@@ -16,14 +16,24 @@ where the bilinear field is linear between texels (at most 1).
 
 from __future__ import annotations
 
+from .. import lazy
+from ..file_shapes import (
+    DEFAULT_RESOLUTION,
+    MAX_RESOLUTION,
+    PICTURE_LIPSCHITZ,
+    PICTURE_NOUN,
+    PICTURE_SUFFIXES,
+)
 from ..params import Param
-from ..pictures import DEFAULT_RESOLUTION, LIPSCHITZ, MAX_RESOLUTION, NOUN, SUFFIXES, Grid, grid
 from .core import Op
 from .shapes2d import flat_box
 
+# The picture reader, loaded when a scene first uses a picture.
+pictures = lazy.module("sdfc.core.pictures")
 
-def _grid(p: dict) -> Grid:
-    return grid(p["path"], "path", p["width"], p["height"], p["threshold"], p["inside"],
+
+def _grid(p: dict) -> pictures.Grid:
+    return pictures.grid(p["path"], "path", p["width"], p["height"], p["threshold"], p["inside"],
                 p["resolution"])
 
 
@@ -45,7 +55,7 @@ IMAGE = Op(
     "image", "primitive", "a picture as a 2D shape centred on the origin: its dark (or light) "
     "pixels inside, `width` wide (or `height` high; 1 high when neither is given)",
     (Param("path", "file", "the picture (PNG, JPEG, BMP, GIF, TIFF, WebP or PNM; a scene "
-           "file's is relative to its folder)", noun=NOUN, choices=SUFFIXES),
+           "file's is relative to its folder)", noun=PICTURE_NOUN, choices=PICTURE_SUFFIXES),
      Param("width", "float", "width in scene units (0: by the height and the picture's "
            "aspect)", 0.0, minimum=0.0),
      Param("height", "float", "height in scene units (0: by the width and the picture's "
@@ -57,7 +67,7 @@ IMAGE = Op(
      Param("resolution", "int", "the most texels along the picture's longer side (a larger "
            "picture is resampled)", DEFAULT_RESOLUTION, minimum=4, maximum=MAX_RESOLUTION)),
     glsl="sdc_picture", prepare=_args, bounds=_bounds, check=_check, dim=2,
-    lipschitz=lambda p, kids: LIPSCHITZ, exact=lambda p, kids: False,
+    lipschitz=lambda p, kids: PICTURE_LIPSCHITZ, exact=lambda p, kids: False,
     exact_doc="bound: the bilinear interpolation of the exact Euclidean distance transform "
     "of the thresholded pixels (within about a texel of the distance to their outline, which "
     "runs midway between inside and outside texel centres); outside the grid's box, the "

@@ -23,15 +23,19 @@ from __future__ import annotations
 
 import os
 
-from .. import assets, fonts, outline_grid
+from .. import assets, file_shapes, lazy
 from ..errors import SceneError, one_line
 from ..params import Param
 from ..rows import Rows
 from .core import Op
 from .shapes2d import flat_box
 
+# The font reader and the outline grids, loaded when a scene first sets a text.
+fonts = lazy.module("sdfc.core.fonts")
+outline_grid = lazy.module("sdfc.core.outline_grid")
+
 MAX_CHARS = 1000
-NOUN = fonts.NOUN
+NOUN = file_shapes.FONT_NOUN
 
 PARAMS = (
     Param("string", "text", "the text; a newline (\\n) starts a line", min_items=1,
@@ -42,7 +46,7 @@ PARAMS = (
           minimum=0.0, exclusive=True),
     Param("align", "enum", "where the origin is: center, the centre of the ink's box; left, "
           "the start of the first line's baseline (lines start there); right, the end of "
-          "the first line's baseline (lines end there)", "center", choices=fonts.ALIGNS),
+          "the first line's baseline (lines end there)", "center", choices=file_shapes.ALIGNS),
     Param("line_spacing", "float", "the distance between baselines in the font's line "
           "heights", 1.0, minimum=0.0, maximum=100.0, exclusive=True),
 )
