@@ -32,7 +32,7 @@ import numpy as np
 
 from . import assets, lazy
 from .errors import SceneError, one_line
-from .file_shapes import ALIGNS, FONT_NOUN
+from .file_shapes import FONT_NOUN
 
 ttlib = lazy.module("fontTools.ttLib")
 recording = lazy.module("fontTools.pens.recordingPen")
@@ -41,7 +41,6 @@ cu2qu = lazy.module("fontTools.cu2qu")
 
 MAX_FONT_BYTES = 32 * 2 ** 20
 CUBIC_TOLERANCE = 1e-3  # of the em: CFF cubics to quadratics (cu2qu's max_err)
-NOUN = FONT_NOUN
 
 
 class FontError(ValueError):
@@ -112,13 +111,13 @@ class Layout:
 def read(path: str, where: str = "font") -> Font:
     """The font at ``path`` (resolved already), read once per content; a
     ``SceneError`` at ``where`` naming the file if it is too big or unreadable."""
-    data = assets.read_bytes(path, where, MAX_FONT_BYTES, NOUN)
+    data = assets.read_bytes(path, where, MAX_FONT_BYTES, FONT_NOUN)
     name = path.replace("\\", "/").rsplit("/", 1)[-1]
     digest = assets.digest(data)
     try:
         return assets.memo(("font", digest), lambda: _parse(data, digest))
     except FontError as exc:
-        raise SceneError(where, f"a {NOUN} fontTools reads ({name}: {exc})", name) from exc
+        raise SceneError(where, f"a {FONT_NOUN} fontTools reads ({name}: {exc})", name) from exc
 
 
 def _summary(exc: BaseException) -> str:
@@ -677,6 +676,6 @@ def measure(font: Font, string: str, line_spacing: float = 1.0) -> tuple[float, 
     return (box[2] - box[0], box[3] - box[1])
 
 
-__all__ = ["ALIGNS", "CUBIC_TOLERANCE", "MAX_FONT_BYTES", "Blank", "Font", "FontError",
+__all__ = ["CUBIC_TOLERANCE", "MAX_FONT_BYTES", "Blank", "Font", "FontError",
            "Layout", "NoGlyph", "flatten", "glyph_of", "layout", "measure", "overlapping",
            "quad_box", "read", "sample", "winding"]

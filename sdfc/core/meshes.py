@@ -34,7 +34,7 @@ import numpy as np
 
 from . import assets, disk_cache
 from .errors import SceneError, SdfcError, one_line
-from .file_shapes import MESH_FORMATS, MESH_MODES, MESH_RESOLUTIONS, MESH_UPS
+from .file_shapes import MESH_FORMATS
 from .params import MAX_MAGNITUDE
 from .rows import Rows
 
@@ -45,10 +45,6 @@ MAX_TRIANGLES = 2_000_000
 MAX_SAMPLES = 1 << 22
 PAD = 2  # cells between the mesh's box and the grid's faces: d > 0 there
 SHELL_CELLS = math.sqrt(3.0) / 2  # an unsigned shell's least thickness, in cells
-RESOLUTIONS = MESH_RESOLUTIONS
-FORMATS = MESH_FORMATS
-MODES = MESH_MODES
-UPS = MESH_UPS
 # What the cache files' contents depend on besides the parameters: bump it when
 # the sampling changes.
 CACHE_VERSION = 1
@@ -122,9 +118,9 @@ def read_mesh(data: bytes, name: str, suffix: str, noun: str = "mesh file"
     """Vertices (V, 3) float64 and triangles (F, 3) int64 of a mesh file's
     bytes (``suffix`` picks the format), duplicate vertices merged; a
     SceneError at ``path`` naming the file when it cannot be read."""
-    fmt = FORMATS.get(suffix.lower())
+    fmt = MESH_FORMATS.get(suffix.lower())
     if fmt is None:
-        raise SceneError("path", f"a {noun} ending in one of {', '.join(FORMATS)}", name)
+        raise SceneError("path", f"a {noun} ending in one of {', '.join(MESH_FORMATS)}", name)
     if fmt == "stl":
         _check_stl(data, name)
     elif fmt == "gltf":

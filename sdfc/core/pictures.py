@@ -27,7 +27,7 @@ Along an axis, neighbouring values differ by at most the texels' spacing
 (distances to a set of points are 1-Lipschitz; an inside texel and an outside
 neighbour are each other's nearest, so they differ by exactly the spacing less
 the two halves' difference), which bounds the bilinear field's gradient by
-sqrt(2) (``LIPSCHITZ``; the derivative along each axis is a mix of such
+sqrt(2) (``file_shapes.PICTURE_LIPSCHITZ``; the derivative along each axis is a mix of such
 differences over the spacing).
 
 Pillow, edt and scipy are imported on first use; what is made is cached by the
@@ -50,9 +50,7 @@ from .errors import SceneError, one_line
 from .file_shapes import (
     DEFAULT_RESOLUTION,
     MAX_RESOLUTION,
-    PICTURE_LIPSCHITZ,
     PICTURE_NOUN,
-    PICTURE_SUFFIXES,
 )
 from .rows import Rows
 
@@ -65,10 +63,7 @@ MAX_PIXELS = 64 * 10 ** 6      # a picture's most pixels, by its header
 # Texels at most this much wider than high (or higher than wide): the bound's
 # derivation needs their sides within a factor 2 (the sign) and 3 (the slope).
 MAX_TEXEL_ASPECT = 1.5
-LIPSCHITZ = PICTURE_LIPSCHITZ
-NOUN = PICTURE_NOUN
 FORMATS = ("PNG", "JPEG", "BMP", "GIF", "TIFF", "WEBP", "PPM")
-SUFFIXES = PICTURE_SUFFIXES
 _WIDE = ("I;16", "I;16L", "I;16B", "I;16N", "I", "F")  # grey of more than 8 bits
 
 
@@ -112,7 +107,7 @@ def _summary(exc: BaseException) -> str:
 
 
 def _refuse(where: str, path: str, why: str) -> SceneError:
-    return SceneError(where, f"a readable {NOUN} ({why})", os.path.basename(path))
+    return SceneError(where, f"a readable {PICTURE_NOUN} ({why})", os.path.basename(path))
 
 
 def _open(data: bytes, path: str, where: str) -> Any:
@@ -138,7 +133,7 @@ def _open(data: bytes, path: str, where: str) -> Any:
 
 
 def _read(path: str, where: str) -> bytes:
-    return assets.read_bytes(path, where, MAX_BYTES, NOUN)
+    return assets.read_bytes(path, where, MAX_BYTES, PICTURE_NOUN)
 
 
 def picture_size(path: str, where: str = "path") -> tuple[int, int]:
@@ -173,7 +168,7 @@ def measure_image(path: str | os.PathLike, width: float | None = None,
     picture's aspect, 1 high when neither is given.  ``path`` is relative to the
     working folder; only the file's header is decoded."""
     where = "path"
-    real = assets.resolve(os.fspath(path), where, NOUN)
+    real = assets.resolve(os.fspath(path), where, PICTURE_NOUN)
     for name, v in (("width", width), ("height", height)):
         if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
             raise SceneError(name, "a finite number >= 0 (0 or None: by the picture's aspect)",
@@ -350,6 +345,6 @@ def picture_file(thing: Any) -> str:
     return str(path)
 
 
-__all__ = ["DEFAULT_RESOLUTION", "FORMATS", "Grid", "LIPSCHITZ", "MAX_BYTES", "MAX_PIXELS",
-           "MAX_RESOLUTION", "SUFFIXES", "dimensions", "grid", "measure_image", "picture_file",
+__all__ = ["DEFAULT_RESOLUTION", "FORMATS", "Grid", "MAX_BYTES", "MAX_PIXELS",
+           "MAX_RESOLUTION", "dimensions", "grid", "measure_image", "picture_file",
            "picture_size", "resolution_for_pixels"]

@@ -157,7 +157,7 @@ def image(thing: Any, width: float | None = None, height: float | None = None,
         path = os.fspath(thing)
     else:
         path = pictures.picture_file(_load_image(thing))
-    cols, rows = pictures.picture_size(assets.resolve(path, "image", pictures.NOUN))
+    cols, rows = pictures.picture_size(assets.resolve(path, "image", pictures.PICTURE_NOUN))
     resolution = pictures.resolution_for_pixels(cols, rows, pixels)
     node = B["image"](path=path, width=width or 0.0, height=height or 0.0, inside="light",
                       resolution=resolution)
