@@ -490,7 +490,7 @@ def _die_holding_the_result_lock(marker: str) -> None:
 
 def _busy(marker: str) -> None:
     Path(marker).touch()
-    time.sleep(3)
+    time.sleep(60)  # still in its job when its sibling dies: the reap ends it
 
 
 def test_a_worker_left_waiting_on_a_dead_siblings_lock_is_reaped(tmp_path, monkeypatch):
@@ -503,7 +503,7 @@ def test_a_worker_left_waiting_on_a_dead_siblings_lock_is_reaped(tmp_path, monke
     futures = [pool.submit(_die_holding_the_result_lock, marker), pool.submit(_busy, marker)]
     wait(futures, timeout=120)
     assert all(isinstance(f.exception(), BrokenProcessPool) for f in futures)
-    stuck = [p for p in pool._processes.values()]
+    stuck = list(pool._processes.values())
     renewed = threading.Event()
     threading.Thread(target=lambda: (ex._new_pool(), renewed.set()), daemon=True).start()
     if not renewed.wait(60):
