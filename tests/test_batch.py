@@ -493,6 +493,22 @@ def _busy(marker: str) -> None:
     time.sleep(60)  # still in its job when its sibling dies: the reap ends it
 
 
+def test_a_new_pool_starts_every_worker_and_its_watcher_before_a_job():
+    """Spawned by the submits, a worker can join the pool after its manager
+    thread has listed the workers whose death it waits for: that worker's
+    death then wakes nothing, and the batch hangs where it held the result
+    queue's lock (the test below, at the wrong moment)."""
+    ex = runner.Processes(2)
+    try:
+        pool = ex._new_pool()
+        assert len(pool._processes) == 2
+        assert pool._executor_manager_thread.is_alive()
+        assert pool.submit(os.getpid).result(timeout=120) in pool._processes
+        assert len(pool._processes) == 2
+    finally:
+        ex.close()
+
+
 def test_a_worker_left_waiting_on_a_dead_siblings_lock_is_reaped(tmp_path, monkeypatch):
     """The sibling ends its job at the pool's SIGTERM, then waits forever on the
     lock to send that back; the broken pool's shutdown waited for it."""

@@ -274,6 +274,13 @@ class Processes:
         self._pool = ProcessPoolExecutor(self.workers, mp_context=self._ctx,
                                          initializer=_init_worker,
                                          initargs=(self.devices, self._counter, os.getpid()))
+        # Every worker and the pool's manager thread started before the first
+        # job, so that the manager watches all the workers from its first wait.
+        # Spawned on demand, the worker a submit starts can join after the
+        # manager has listed those it waits on: its death then wakes nothing (a
+        # hang where it held the result queue's lock, see _reap).
+        for start in ("_launch_processes", "_start_executor_manager_thread"):
+            getattr(self._pool, start, lambda: None)()
         return self._pool
 
     def run(self, jobs: list[Job]) -> Iterator[dict]:
