@@ -5,7 +5,6 @@ Exit codes: see ``sdfc.core.errors.EXIT_CODES`` (``sdfc --help`` lists them).
 
 from __future__ import annotations
 
-import dataclasses
 import gc
 import json
 import os
@@ -18,6 +17,7 @@ from pathlib import Path
 
 import click
 import numpy as np
+from msgspec import structs
 
 from .compiler.accel import STRATEGIES as ACCEL_STRATEGIES
 from .compiler.accel import TEX_WIDTH, strategies_help
@@ -642,7 +642,7 @@ def check(scene: str, size: str, points: int, tracer: str | None) -> None:
         sc = sc.replace(settings=sc.settings.replace(tracer=tracer))
     pts, extent, inside = compare.field_points(sc, points)
     field = compare.compare_fields(sc.distance(pts, "gl"), sc.distance(pts, "numpy"), extent)
-    results = [dataclasses.replace(field, text=f"{field.text} ({inside} of {len(pts)} points "
+    results = [structs.replace(field, text=f"{field.text} ({inside} of {len(pts)} points "
                                                   "inside)")]
     image = sc.render(w, h, backend="gl")
     results += compare.compare_images(image, sc.render(w, h, backend="numpy"))

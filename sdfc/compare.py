@@ -9,9 +9,8 @@ of the pixels within 8/255 in every channel.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
+from msgspec import Struct
 
 MASK_AGREEMENT = 0.995
 DEPTH_REL = 1e-3
@@ -24,8 +23,7 @@ GRID_COLOR = 8 / 255
 GRID_COLOR_FRACTION = 0.99
 
 
-@dataclass(frozen=True)
-class Check:
+class Check(Struct, frozen=True):
     name: str
     value: float
     limit: float

@@ -9,11 +9,12 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
 
 import numpy as np
+from msgspec import Struct, field
+from msgspec.structs import force_setattr
 
 from .compiler.interface import Frame, compile_program, frame_uniforms
 from .core import assets, files, lazy
@@ -44,9 +45,12 @@ DEFAULT_LIGHTS = (
 MAX_LIGHTS = 8  # with the step caps, keeps a pixel's loop within every driver's limits
 
 
-@dataclass(frozen=True)
-class Scene:
-    """A complete scene. ``root`` is the distance-field tree."""
+class Scene(Struct, frozen=True, dict=True):
+    """A complete scene. ``root`` is the distance-field tree.
+
+    Two scenes are equal where their tree, camera, lights, background and
+    settings are (``source`` and ``animated`` say where the scene came from and
+    how the compiler treats it, not what it is)."""
 
     root: Node
     camera: Camera = field(default_factory=Camera)
@@ -54,13 +58,13 @@ class Scene:
     background: Background = field(default_factory=Background)
     settings: RenderSettings = field(default_factory=RenderSettings)
     # The file the scene came from (errors of rules checked while compiling name it).
-    source: str | None = field(default=None, compare=False, repr=False)
+    source: str | None = None
     # Digests of the nodes whose numbers an animation moves: the compiler folds no
     # constant of theirs, so every frame has the same program (``Animation.scene``).
-    animated: frozenset[bytes] = field(default=frozenset(), compare=False, repr=False)
+    animated: frozenset[bytes] = frozenset()
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "root", api.as_node(self.root))  # sdfc.fogleman's shapes
+        force_setattr(self, "root", api.as_node(self.root))  # sdfc.fogleman's shapes
         if not isinstance(self.root, Node):
             raise SceneError("scene", "an sdfc node", self.root)
         if self.root.spec.category == "field":
@@ -73,9 +77,23 @@ class Scene:
         if self.root.depth > MAX_DEPTH:
             raise SceneError("/scene", f"nesting at most {MAX_DEPTH} nodes deep (this tree "
                              f"is {self.root.depth} deep)", show_got=False)
-        object.__setattr__(self, "lights", tuple(self.lights))
+        force_setattr(self, "lights", tuple(self.lights))
         if len(self.lights) > MAX_LIGHTS:
             raise SceneError("/lights", f"at most {MAX_LIGHTS} lights", len(self.lights))
+
+    def _what(self) -> tuple:
+        return self.root, self.camera, self.lights, self.background, self.settings
+
+    def __eq__(self, other: object) -> bool:
+        return self._what() == other._what() if type(other) is type(self) else NotImplemented
+
+    def __hash__(self) -> int:
+        return hash(self._what())
+
+    def __repr__(self) -> str:
+        return "Scene({})".format(", ".join(
+            f"{k}={v!r}" for k, v in zip(("root", "camera", "lights", "background", "settings"),
+                                        self._what(), strict=True)))
 
     # ------------------------------------------------------------ compiler
     @cached_property

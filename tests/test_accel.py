@@ -328,8 +328,9 @@ def sphere_cloud(seed: int, n: int = 60) -> sdfc.Scene:
 
 
 def test_a_table_at_a_freed_tables_address_gets_its_own_texture(gl_ready):
-    import dataclasses
     import gc
+
+    from msgspec import structs
 
     from sdfc.gl import runner as gl
 
@@ -345,7 +346,7 @@ def test_a_table_at_a_freed_tables_address_gets_its_own_texture(gl_ready):
     table = first.program.table
     assert table.shape == second.program.table.shape
     table[...] = second.program.table
-    moved = dataclasses.replace(second.program, table=table)
+    moved = structs.replace(second.program, table=table)
     np.testing.assert_allclose(gl.evaluate(moved, pts)[:, 0],
                                reference.evaluate(second.program, pts)[:, 0], atol=2e-5)
     # Scenes made and dropped one after another: each draws its own grid, and

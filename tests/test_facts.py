@@ -14,13 +14,13 @@ the places it knows, so that a reworded page cannot make it pass vacuously.
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import re
 import signal
 from functools import cache
 from pathlib import Path
 
+import msgspec
 import pytest
 from click.testing import CliRunner
 
@@ -352,9 +352,9 @@ def test_one_parser_of_sizes(tmp_path):
 @pytest.mark.parametrize("record", [settings.Camera, settings.Light, settings.Background,
                                     settings.RenderSettings], ids=lambda r: r.__name__)
 def test_each_record_s_defaults_are_its_fields(record):
-    """The dataclass's defaults (Python) are its Param rows' (files, schema, docs)."""
+    """The record's defaults (Python) are its Param rows' (files, schema, docs)."""
     params = {p.name: p for p in record.FIELDS}
-    fields = dataclasses.fields(record)
+    fields = msgspec.structs.fields(record)
     assert [f.name for f in fields] == list(params)
     for f in fields:
         assert f.default == params[f.name].default, f.name

@@ -186,6 +186,18 @@ def test_the_checks_catch_what_they_look_for():
     assert any("sdfc.core.nodes" in c and "sdfc.scene" in c for c in circles(files, edges))
 
 
+
+def test_the_records_are_structs():
+    """No module makes a dataclass: the records are msgspec Structs (see
+    tests/test_startup.py, RECORDS), so a command loads no class made by exec."""
+    bad = [f"{path.relative_to(PACKAGE.parent)}:{node.lineno}"
+           for path in sorted(PACKAGE.rglob("*.py"))
+           for node in ast.walk(ast.parse(path.read_text()))
+           if isinstance(node, ast.Import | ast.ImportFrom)
+           and "dataclasses" in ([a.name for a in node.names] if isinstance(node, ast.Import)
+                                 else [node.module])]
+    assert bad == []
+
 def test_lazy_modules_exist():
     """Every module named to ``lazy.module`` exists (a misspelt name would
     fail only when its first attribute is read)."""

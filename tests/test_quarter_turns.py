@@ -9,11 +9,11 @@ from __future__ import annotations
 
 import itertools
 import re
-from dataclasses import replace
 
 import numpy as np
 import pytest
 from conftest import ROOT
+from msgspec.structs import replace
 from test_segment import worst_ratio
 
 import sdfc

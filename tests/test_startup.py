@@ -26,12 +26,16 @@ FORMULA_PARSER = ("sdfc.core.formulas.syntax", "sdfc.core.formulas.types",
 # The readers of the shapes made from files, for a scene that has none.
 FILE_READERS = ("sdfc.core.fonts", "sdfc.core.outline_grid", "sdfc.core.pictures",
                 "sdfc.core.meshes")
+# The records are msgspec Structs, made without exec: Python 3.11 makes each of
+# a frozen dataclass's six methods with exec, some 1.2 ms a class here, and the
+# 33 records a mesh loads cost 45 ms of every command as dataclasses.
+RECORDS = ("dataclasses",)
 NOT_FOR_RENDER = ("sdfc.mesh", "sdfc.batch", "sdfc.view", "sdfc.cpu", "sdfc.compare",
                   "imageio", "scipy", "trimesh", "tqdm", "watchfiles", "http.server",
-                  *FORMULA_PARSER, *FILE_READERS)
+                  *FORMULA_PARSER, *FILE_READERS, *RECORDS)
 NOT_FOR_MESH = ("sdfc.batch", "sdfc.view", "sdfc.cpu", "sdfc.compare", "imageio", "PIL",
                 "scipy", "trimesh", "tqdm", "watchfiles", "http.server", *FORMULA_PARSER,
-                *FILE_READERS)
+                *FILE_READERS, *RECORDS)
 
 
 def modules_after(code: str) -> list[str]:

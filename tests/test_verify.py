@@ -4,13 +4,13 @@ message naming the function and line (or the group, or the node)."""
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import re
 
 import numpy as np
 import pytest
 from conftest import ROOT, SCENES, random_tree, run_cli, scene_ids
+from msgspec import structs
 
 import sdfc
 from sdfc.compiler import fold as fold_stage
@@ -181,12 +181,12 @@ def find(functions: tuple[Function, ...], test) -> tuple[Function, int, Line]:
 def with_line(program: Program, fn: Function, i: int, line: Line | None) -> Program:
     """``program`` with line ``i`` of ``fn`` replaced by ``line`` (None: removed)."""
     lines = fn.lines[:i] + ((line,) if line is not None else ()) + fn.lines[i + 1:]
-    new = dataclasses.replace(fn, lines=lines)
+    new = structs.replace(fn, lines=lines)
 
     def swap(fns):
         return tuple(new if f is fn else f for f in fns)
 
-    return dataclasses.replace(program, functions=swap(program.functions),
+    return structs.replace(program, functions=swap(program.functions),
                                bound=swap(program.bound))
 
 
@@ -212,13 +212,13 @@ def test_a_call_given_a_distance_for_its_point(program):
     fn, i, line = find(program.functions, lambda f, i, x: x.form is Form.CALL and any(
         y.type is ValueType.DIST for y in f.lines[:i]))
     dist = next(x.dst for x in fn.lines[:i] if x.type is ValueType.DIST)
-    bad = with_line(program, fn, i, dataclasses.replace(line, args=(dist,)))
+    bad = with_line(program, fn, i, structs.replace(line, args=(dist,)))
     caught(bad, names_line(fn, i), f"operand 0 (sdc_v{dist}) is a dist, expected a point")
 
 
 def test_a_call_typed_as_a_point(program):
     fn, i, line = find(program.functions, lambda f, i, x: x.form is Form.CALL)
-    bad = with_line(program, fn, i, dataclasses.replace(line, type=ValueType.POINT))
+    bad = with_line(program, fn, i, structs.replace(line, type=ValueType.POINT))
     caught(bad, names_line(fn, i), "computes a point, expected")
 
 
@@ -226,27 +226,27 @@ def test_a_value_read_before_it_is_defined(program):
     fn, i, line = find(program.functions,
                        lambda f, i, x: x.form is Form.HELPER and len(x.args) == 2)
     later = max(x.dst for x in fn.lines) + 1
-    bad = with_line(program, fn, i, dataclasses.replace(line, args=(line.args[0], later)))
+    bad = with_line(program, fn, i, structs.replace(line, args=(line.args[0], later)))
     caught(bad, names_line(fn, i), f"reads sdc_v{later} before it is defined")
     # Lines out of order: a value's line moved after a line that reads it.
     fn, i, line = find(program.functions,
                        lambda f, i, x: x.form is Form.HELPER and x.args[0] > 0)
     j = next(k for k, x in enumerate(fn.lines) if x.dst == line.args[0])
     lines = fn.lines[:j] + fn.lines[j + 1:i + 1] + (fn.lines[j],) + fn.lines[i + 1:]
-    bad = dataclasses.replace(program, functions=tuple(
-        dataclasses.replace(f, lines=lines) if f is fn else f for f in program.functions))
+    bad = structs.replace(program, functions=tuple(
+        structs.replace(f, lines=lines) if f is fn else f for f in program.functions))
     caught(bad, names_line(fn, i - 1), f"reads sdc_v{line.args[0]} before it is defined")
 
 
 def test_a_value_defined_twice(program):
     fn, i, line = find(program.functions, lambda f, i, x: x.form is Form.HELPER and x.dst > 2)
-    bad = with_line(program, fn, i, dataclasses.replace(line, dst=fn.lines[i - 1].dst))
+    bad = with_line(program, fn, i, structs.replace(line, dst=fn.lines[i - 1].dst))
     caught(bad, names_line(fn, i), "is defined a second time")
 
 
 def test_a_missing_callee(program):
     fn, i, line = find(program.functions, lambda f, i, x: x.form is Form.CALL)
-    bad = with_line(program, fn, i, dataclasses.replace(line, callee="sdc_node99"))
+    bad = with_line(program, fn, i, structs.replace(line, callee="sdc_node99"))
     caught(bad, names_line(fn, i), "calls 'sdc_node99', which is no function")
 
 
@@ -255,85 +255,85 @@ def test_a_callee_defined_after_its_caller(program):
     swapped = (program.functions[1], callee) + program.functions[2:]
     fn, i, line = find(swapped,
                        lambda f, i, x: x.form is Form.CALL and x.callee == callee.name)
-    caught(dataclasses.replace(program, functions=swapped), names_line(fn, i),
+    caught(structs.replace(program, functions=swapped), names_line(fn, i),
            f"calls {callee.name} before it is defined")
 
 
 def test_a_missing_group(program):
     fn, i, line = find(program.functions, lambda f, i, x: x.form is Form.GROUP)
-    bad = with_line(program, fn, i, dataclasses.replace(line, callee="sdc_group9"))
+    bad = with_line(program, fn, i, structs.replace(line, callee="sdc_group9"))
     caught(bad, names_line(fn, i), "reads the group 'sdc_group9', which is none of")
 
 
 def test_a_group_of_the_wrong_type(program):
     fn, i, line = find(program.functions,
                        lambda f, i, x: x.form is Form.GROUP and x.type is ValueType.FIELD)
-    bad = with_line(program, fn, i, dataclasses.replace(line, type=ValueType.DIST))
+    bad = with_line(program, fn, i, structs.replace(line, type=ValueType.DIST))
     caught(bad, names_line(fn, i), "computes a dist, expected field")
 
 
 def test_a_bad_slot_index(program):
     fn, i, line = find(program.functions, lambda f, i, x: bool(x.slots))
-    slot = dataclasses.replace(line.slots[0], index=program.slots)
-    bad = with_line(program, fn, i, dataclasses.replace(line, slots=(slot, *line.slots[1:])))
+    slot = structs.replace(line.slots[0], index=program.slots)
+    bad = with_line(program, fn, i, structs.replace(line, slots=(slot, *line.slots[1:])))
     caught(bad, names_line(fn, i), f"slot index {program.slots} out of Program.slots")
 
 
 def test_a_slot_that_does_not_hold_its_number(program):
     fn, i, line = find(program.functions, lambda f, i, x: bool(x.slots))
     s = line.slots[0]
-    slot = dataclasses.replace(s, value=tuple(v + 1.0 for v in s.value))
-    bad = with_line(program, fn, i, dataclasses.replace(line, slots=(slot, *line.slots[1:])))
+    slot = structs.replace(s, value=tuple(v + 1.0 for v in s.value))
+    bad = with_line(program, fn, i, structs.replace(line, slots=(slot, *line.slots[1:])))
     caught(bad, names_line(fn, i), "but Program.values")
 
 
 def test_a_wrong_arity(program):
     fn, i, line = find(program.functions, lambda f, i, x: x.op == "smooth_union")
-    bad = with_line(program, fn, i, dataclasses.replace(line, args=line.args[:1]))
+    bad = with_line(program, fn, i, structs.replace(line, args=line.args[:1]))
     caught(bad, names_line(fn, i), "takes 2 operands (dist, dist), has 1")
     fn, i, line = find(program.functions, lambda f, i, x: x.op == "sphere")
-    bad = with_line(program, fn, i, dataclasses.replace(line, slots=()))
+    bad = with_line(program, fn, i, structs.replace(line, slots=()))
     verify(bad)  # a row's numbers are its own: their count is not checked here
-    bad = with_line(program, fn, i, dataclasses.replace(line, args=(0, 0)))
+    bad = with_line(program, fn, i, structs.replace(line, args=(0, 0)))
     caught(bad, names_line(fn, i), "takes 1 operand (point), has 2")
 
 
 def test_a_type_or_form_that_is_no_member(program):
     fn, i, line = find(program.functions, lambda f, i, x: x.form is Form.HELPER)
-    caught(with_line(program, fn, i, dataclasses.replace(line, type="vec3")),
+    caught(with_line(program, fn, i, structs.replace(line, type="vec3")),
            names_line(fn, i), "its type 'vec3' is no ValueType")
-    caught(with_line(program, fn, i, dataclasses.replace(line, op="spehre")),
+    caught(with_line(program, fn, i, structs.replace(line, op="spehre")),
            names_line(fn, i), "'spehre' is neither a row of the operation table")
     fn, i, line = find(program.functions, lambda f, i, x: x.form is Form.CALL)
-    caught(with_line(program, fn, i, dataclasses.replace(line, op="call")),
+    caught(with_line(program, fn, i, structs.replace(line, op="call")),
            names_line(fn, i), "written as the string 'call'")
     fn, i, line = find(program.functions, lambda f, i, x: x.op == Builtin.MAX)
-    caught(with_line(program, fn, i, dataclasses.replace(line, op="max")),
+    caught(with_line(program, fn, i, structs.replace(line, op="max")),
            names_line(fn, i), "written as a string")
 
 
 def test_a_helper_or_wrap_that_is_not_the_rows(program):
     fn, i, line = find(program.functions, lambda f, i, x: x.op == "sphere")
-    caught(with_line(program, fn, i, dataclasses.replace(line, helper="sdc_box")),
+    caught(with_line(program, fn, i, structs.replace(line, helper="sdc_box")),
            names_line(fn, i), "calls 'sdc_box', expected 'sdc_sphere'")
-    caught(with_line(program, fn, i, dataclasses.replace(line, wrap="")),
+    caught(with_line(program, fn, i, structs.replace(line, wrap="")),
            names_line(fn, i), "wrapped in 'nothing', expected 'sdc_leaf'")
 
 
 def test_bound_lines(bounded):
     fn, i, line = find(bounded.bound, lambda f, i, x: x.op == Builtin.MAX)
-    caught(with_line(bounded, fn, i, dataclasses.replace(line, op=Builtin.PAINT)),
+    caught(with_line(bounded, fn, i, structs.replace(line, op=Builtin.PAINT)),
            names_line(fn, i), "paint is no builtin of bound functions")
     fn, i, line = find(bounded.bound, lambda f, i, x: x.form is Form.CALL)
-    caught(with_line(bounded, fn, i, dataclasses.replace(line, args=line.args[:2])),
+    caught(with_line(bounded, fn, i, structs.replace(line, args=line.args[:2])),
            names_line(fn, i), "takes 3 operands (point, point, scalar), has 2")
-    caught(with_line(bounded, fn, i, dataclasses.replace(line, type=ValueType.DIST)),
+    caught(with_line(bounded, fn, i, structs.replace(line, type=ValueType.DIST)),
            names_line(fn, i), "computes a dist, expected scalar")
     fn, i, line = find(bounded.bound, lambda f, i, x: x.form is Form.GROUP_BOUND)
-    caught(with_line(bounded, fn, i, dataclasses.replace(line, op=Form.GROUP)),
+    caught(with_line(bounded, fn, i, structs.replace(line, op=Form.GROUP)),
            names_line(fn, i), "a group line in a bound function")
     fn, i, line = find(bounded.bound, lambda f, i, x: x.op == "sphere")
-    caught(with_line(bounded, fn, i, dataclasses.replace(line, helper="sdc_sphere")),
+    caught(with_line(bounded, fn, i, structs.replace(line, helper="sdc_sphere")),
            names_line(fn, i), "calls 'sdc_sphere', expected 'sdc_seg_sphere'")
 
 
@@ -342,28 +342,28 @@ def test_inputs_and_result(program, bounded):
     caught(with_line(program, fn, 0, None), "sdc_scene, line 0 ",
            "reads sdc_v0 before it is defined")
     point = next(x for x in fn.lines if x.type is ValueType.POINT and x.form is not Form.INPUT)
-    caught(dataclasses.replace(program, functions=program.functions[:-1] + (
-        dataclasses.replace(fn, result=point.dst),)),
+    caught(structs.replace(program, functions=program.functions[:-1] + (
+        structs.replace(fn, result=point.dst),)),
         f"sdc_scene: a scene function returns a dist, its result sdc_v{point.dst} is a point")
     fn = bounded.bound[-1]
-    caught(dataclasses.replace(bounded, bound=bounded.bound[:-1] + (
-        dataclasses.replace(fn, result=10 ** 6),)),
+    caught(structs.replace(bounded, bound=bounded.bound[:-1] + (
+        structs.replace(fn, result=10 ** 6),)),
         "sdc_bound: its result sdc_v1000000 is no line of it")
     line = fn.lines[0]
-    caught(with_line(bounded, fn, 0, dataclasses.replace(line, type=ValueType.SCALAR)),
+    caught(with_line(bounded, fn, 0, structs.replace(line, type=ValueType.SCALAR)),
            "sdc_bound, line 0 ", "input 0 of a bound function is a point, not a scalar")
-    caught(dataclasses.replace(bounded, bound=bounded.bound[:-1]), "the bound functions",
+    caught(structs.replace(bounded, bound=bounded.bound[:-1]), "the bound functions",
            "the last one must be sdc_bound")
 
 
 def test_a_truncated_group_table(program):
-    caught(dataclasses.replace(program, table=program.table[:-1]), "Program.table")
+    caught(structs.replace(program, table=program.table[:-1]), "Program.table")
     flat = program.table.reshape(-1, 4).copy()
     g = program.groups[0]
     flat[g.base + 1, 1] += 1.0
-    caught(dataclasses.replace(program, table=flat.reshape(program.table.shape)),
+    caught(structs.replace(program, table=flat.reshape(program.table.shape)),
            "Program.table: texel", f"({g.name})")
-    caught(dataclasses.replace(program, table=program.table.astype(np.float64)),
+    caught(structs.replace(program, table=program.table.astype(np.float64)),
            "Program.table: a float32 array")
 
 
@@ -378,9 +378,9 @@ def test_a_truncated_group_table(program):
 @pytest.mark.parametrize("which", [accel.Group, accel.BlendGroup], ids=["union", "blend"])
 def test_a_group_whose_arrays_disagree(program, change, which):
     k, g = next((k, g) for k, g in enumerate(program.groups) if type(g) is which)
-    bad = dataclasses.replace(g, **change(g))
+    bad = structs.replace(g, **change(g))
     groups = program.groups[:k] + (bad,) + program.groups[k + 1:]
-    caught(dataclasses.replace(program, groups=groups), f"group {g.name}: ")
+    caught(structs.replace(program, groups=groups), f"group {g.name}: ")
 
 
 def test_a_group_header_that_does_not_hold_its_numbers(program):
@@ -388,19 +388,19 @@ def test_a_group_header_that_does_not_hold_its_numbers(program):
     name, slot = head[1]
     moved = program.headers[1][1][1]  # another group's number
     bad = (head[:1] + ((name, moved),) + head[2:],) + program.headers[1:]
-    caught(dataclasses.replace(program, headers=bad), f"the header of {program.groups[0].name}",
+    caught(structs.replace(program, headers=bad), f"the header of {program.groups[0].name}",
            f"{name}: holds")
-    caught(dataclasses.replace(program, headers=program.headers[1:]), "Program.headers")
+    caught(structs.replace(program, headers=program.headers[1:]), "Program.headers")
 
 
 def test_values_of_the_wrong_shape(program):
-    caught(dataclasses.replace(program, values=program.values[:-1]),
+    caught(structs.replace(program, values=program.values[:-1]),
            f"Program.values: an array of shape ({program.slots}, 4)")
 
 
 def test_every_message_is_one_line_naming_a_bug(program):
     fn, i, line = find(program.functions, lambda f, i, x: x.form is Form.CALL)
-    message = caught(with_line(program, fn, i, dataclasses.replace(line, callee="a\nb")))
+    message = caught(with_line(program, fn, i, structs.replace(line, callee="a\nb")))
     assert "\n" not in message and message.startswith("sdfc built an invalid program (a bug")
     assert issubclass(VerifyError, SdfcError) and VerifyError.exit_code == 4
 
@@ -425,23 +425,23 @@ def test_corrupted_lowered_nodes_are_caught():
     node = low.root
     with pytest.raises(VerifyError, match=r"lowered node 'union': 1 children, its row takes "
                                           r"2 or more"):
-        check_node(dataclasses.replace(node, children=node.children[:1]))
+        check_node(structs.replace(node, children=node.children[:1]))
     with pytest.raises(VerifyError, match="its kind 'comb' is no NodeKind"):
-        check_node(dataclasses.replace(node, kind="comb"))
+        check_node(structs.replace(node, kind="comb"))
     with pytest.raises(VerifyError, match="a combinator row in a node of kind modifier"):
-        check_node(dataclasses.replace(node, kind=NodeKind.MODIFIER))
+        check_node(structs.replace(node, kind=NodeKind.MODIFIER))
     with pytest.raises(VerifyError, match="'spehre': no row of the operation table"):
-        check_node(dataclasses.replace(node, op="spehre"))
+        check_node(structs.replace(node, op="spehre"))
     with pytest.raises(VerifyError, match="not interned"):
-        check_node(dataclasses.replace(node, digest=b""))
+        check_node(structs.replace(node, digest=b""))
     field = first(low.root, NodeKind.BLEND).children[0]
     with pytest.raises(VerifyError, match="a field below a node that is no blend"):
-        check_node(dataclasses.replace(node, children=(field, *node.children[1:])))
+        check_node(structs.replace(node, children=(field, *node.children[1:])))
     move = first(low.root, NodeKind.TRANSLATE)
     with pytest.raises(VerifyError, match="its arguments are"):
-        check_node(dataclasses.replace(move, args=((1.0, 2.0),)))
+        check_node(structs.replace(move, args=((1.0, 2.0),)))
     with pytest.raises(VerifyError, match="the DAG has"):
-        verify_lowered(dataclasses.replace(low, nodes_lowered=low.nodes_lowered + 1))
+        verify_lowered(structs.replace(low, nodes_lowered=low.nodes_lowered + 1))
 
 
 # ------------------------------------------------------------------ the debug mode
@@ -469,7 +469,7 @@ def test_sdfc_verify_runs_the_checks_in_each_stage(monkeypatch):
     def unrooted(node, intern):  # a union left with one child
         out = real(node, intern)
         if out.kind is NodeKind.COMBINATOR and out.op == "union":
-            return dataclasses.replace(out, children=out.children[:1], digest=b"")
+            return structs.replace(out, children=out.children[:1], digest=b"")
         return out
 
     monkeypatch.setattr(fold_stage, "regroup", unrooted)

@@ -17,9 +17,11 @@ import json
 import os
 import re
 import string
-from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
+
+from msgspec import Struct
+from msgspec.structs import replace
 
 from ..core import files
 from ..core.errors import ManifestError, SceneError, SdfcError, UsageError, one_line, quote
@@ -49,8 +51,7 @@ NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._=+,-]*$")
 FRAMES_RE = re.compile(r"^\s*(\d+)\s*(?::\s*(\d+)\s*(?::\s*(\d+)\s*)?)?$")
 
 
-@dataclass(frozen=True)
-class Job:
+class Job(Struct, frozen=True):
     """One frame of one variant of one scene, and the files it writes.
 
     ``data`` is the scene file's JSON with the manifest's camera and parameter
@@ -74,7 +75,7 @@ class Job:
     backend: str = "gl"
     key: str = ""
     source: str = ""
-    data: dict | None = field(default=None, repr=False, compare=False)
+    data: dict | None = None
     error: str | None = None
 
     def describe(self) -> dict:
@@ -84,8 +85,7 @@ class Job:
                 "size": list(self.size) if self.size else None}
 
 
-@dataclass(frozen=True)
-class Sequence:
+class Sequence(Struct, frozen=True):
     """A file made of the colour frames of one variant: a video or a contact sheet."""
 
     kind: str          # "video" | "contact_sheet"
@@ -97,8 +97,7 @@ class Sequence:
     width: int = 160
 
 
-@dataclass(frozen=True)
-class Plan:
+class Plan(Struct, frozen=True):
     """An expanded manifest: every job, the sequences made of them, the report path."""
 
     jobs: tuple[Job, ...]

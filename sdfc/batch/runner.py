@@ -43,13 +43,14 @@ from concurrent.futures import (
     wait,
 )
 from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass, replace
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 from urllib.parse import urlsplit
 
 import numpy as np
+from msgspec import Struct
+from msgspec.structs import replace
 from tqdm import tqdm
 
 from ..core import files, outputs
@@ -520,8 +521,7 @@ class Progress:
 
 
 # ------------------------------------------------------------------ the batch
-@dataclass
-class Outcome:
+class Outcome(Struct):
     """What a batch did: the report (as written), and how it ended."""
 
     report: dict

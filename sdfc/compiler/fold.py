@@ -52,9 +52,9 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Callable, Collection, Sequence
-from dataclasses import replace
 
 import numpy as np
+from msgspec.structs import replace
 
 from ..core.ir import TRANSFORM_KINDS, LNode, NodeKind, signed_axes
 from ..core.nodes import Node

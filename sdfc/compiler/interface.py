@@ -9,16 +9,15 @@ offsets...) and assemble their images the same way.
 
 from __future__ import annotations
 
-import dataclasses
 import itertools
 import math
 import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from functools import cache
 from typing import Any
 
 import numpy as np
+from msgspec import Struct, structs
 
 from ..core.errors import SceneError, TracerWarning
 from ..core.ir import Program
@@ -30,8 +29,7 @@ from .linearize import linearize
 from .lower import lower
 
 
-@dataclass(frozen=True)
-class Frame:
+class Frame(Struct, frozen=True):
     """What the stages after the compiler read of a scene: the tree, its compiled
     program and how it is viewed.  ``sdfc.Scene.frame`` makes one; the runners
     and exports take it instead of the ``Scene`` facade."""
@@ -55,9 +53,9 @@ class Frame:
 
     def replace(self, **changes: Any) -> Frame:
         """A copy with some fields changed, compiled again if the ``accel`` setting changes."""
-        out = dataclasses.replace(self, **changes)
+        out = structs.replace(self, **changes)
         if "program" not in changes and out.settings.accel != self.settings.accel:
-            out = dataclasses.replace(out, program=compile_program(out.root, out.settings.accel,
+            out = structs.replace(out, program=compile_program(out.root, out.settings.accel,
                                                                    out.source, out.animated))
         return out
 

@@ -36,6 +36,7 @@ from collections.abc import Collection
 from typing import NamedTuple
 
 import numpy as np
+from msgspec.structs import force_setattr
 
 from ..core import ops
 from ..core.errors import SceneError
@@ -71,7 +72,7 @@ class _Interner:
             h.update(c.digest)
         key = h.digest()
         if key not in self.nodes:
-            object.__setattr__(node, "digest", key)
+            force_setattr(node, "digest", key)
             self.nodes[key] = node
         return self.nodes[key]
 

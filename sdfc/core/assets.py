@@ -22,9 +22,10 @@ from collections import OrderedDict
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from contextvars import ContextVar
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeVar
+
+from msgspec import Struct
 
 from .errors import SceneError, UsageError, one_line
 
@@ -33,8 +34,7 @@ CACHE_ENV = "SDFC_CACHE_DIR"
 MAX_PATH_CHARS = 4096
 
 
-@dataclass(frozen=True)
-class _Root:
+class _Root(Struct, frozen=True):
     folder: Path  # real path of the scene file's folder
     allow_outside: bool
 

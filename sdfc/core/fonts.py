@@ -24,11 +24,11 @@ Everything made from a file is cached by its content hash (``assets.memo``).
 from __future__ import annotations
 
 import io
-from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
 
 import numpy as np
+from msgspec import Struct
 
 from . import assets, lazy
 from .errors import SceneError, one_line
@@ -77,8 +77,7 @@ class Font:
         self.layouts: dict[tuple, Layout] = {}
 
 
-@dataclass(frozen=True)
-class Layout:
+class Layout(Struct, frozen=True, dict=True):
     """A string set in a font, in ems: its segments (``quads[i]`` the start,
     control and end point; a line's control point is its midpoint), which are
     lines, the contour each belongs to, the box of the ink, each line's pen

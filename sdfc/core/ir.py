@@ -18,10 +18,11 @@ once, in ``FORMS``, ``BUILTINS`` and ``ROW_SIGNATURES``: the GLSL writer and
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from enum import StrEnum
+from typing import ClassVar
 
 import numpy as np
+from msgspec import Struct
 
 from . import ops
 from .ops import Box
@@ -159,8 +160,7 @@ class Callee(StrEnum):
     BLEND_GROUP = "blend group"  # one of ``Program.groups`` that is a BlendGroup
 
 
-@dataclass(frozen=True)
-class Signature:
+class Signature(Struct, frozen=True):
     """What a function or a line takes and gives: its operands' types and its
     result's."""
 
@@ -168,8 +168,7 @@ class Signature:
     result: ValueType
 
 
-@dataclass(frozen=True)
-class FormSpec:
+class FormSpec(Struct, frozen=True):
     """A line form: its operands' types (None: the callee's inputs), the
     types its result may have, what its ``callee`` names, the widths of the
     numbers it reads (None: any, as its helper's), the scopes whose
@@ -234,8 +233,7 @@ class Rule(StrEnum):
     LOCAL = "local"    # ``Op.local``
 
 
-@dataclass(frozen=True)
-class HelperSpec:
+class HelperSpec(Struct, frozen=True):
     """A helper line: its signature, the helper it calls (``helper``, or the
     row's by ``rule``), the widths of its numbers (None: the row's) and its
     wrap."""
@@ -307,8 +305,7 @@ def row_helpers(spec: ops.Op, rule: Rule) -> tuple[str, ...]:
 # ------------------------------------------------------------------ the DAG
 
 
-@dataclass(frozen=True, eq=False)
-class LNode:
+class LNode(Struct, frozen=True, eq=False):
     """A lowered node (``kind``: see ``NodeKind``)."""
 
     kind: NodeKind
@@ -319,7 +316,7 @@ class LNode:
     lipschitz: float = 1.0
     exact: bool = True
     bounds: Box = ops.INF_BOX
-    forward: np.ndarray | None = field(default=None, repr=False)  # xform: world matrix
+    forward: np.ndarray | None = None  # xform: world matrix
     lean: bool = False  # computed by the row's lean helper (``Op.lean``; ``args`` are its)
     digest: bytes = b""
 
@@ -334,8 +331,7 @@ class LNode:
         return spec.lean.glsl if self.lean else spec.glsl
 
 
-@dataclass(frozen=True)
-class Lowered:
+class Lowered(Struct, frozen=True):
     """The lowered DAG and what the compiler reports about it."""
 
     root: LNode
@@ -348,8 +344,7 @@ class Lowered:
 # ------------------------------------------------------------------ acceleration groups
 
 
-@dataclass(frozen=True)
-class Layout:
+class Layout(Struct, frozen=True):
     """Where a union child's numbers lie in its record, as float positions (4
     a texel): the translation (a centre, q = p - centre) or the 3x4 inverse
     rows, the code, the distance factor (affine records only), each kind's
@@ -366,8 +361,7 @@ class Layout:
     round: int | None = None
 
 
-@dataclass(frozen=True, eq=False)
-class Group:
+class Group(Struct, frozen=True, eq=False):
     """One accelerated union: its place in the table and its grid.
 
     Texels from ``base``: one per cell (``cells_base``: the absolute texel of
@@ -407,8 +401,7 @@ class Group:
         return self.layout.texels
 
 
-@dataclass(frozen=True, eq=False)
-class BlendGroup:
+class BlendGroup(Struct, frozen=True, eq=False):
     """An accelerated blend of point blobs: per cell, the blobs whose support
     meets it.  Two texels per blob: (centre, radius), (strength, 0, 0, 0)."""
 
@@ -424,7 +417,12 @@ class BlendGroup:
     data: np.ndarray             # (blobs, 2, 4)
     cells: np.ndarray
     lists: np.ndarray
-    stride: int = 2
+
+    STRIDE: ClassVar[int] = 2  # texels a blob
+
+    @property
+    def stride(self) -> int:
+        return self.STRIDE
 
 
 def group_type(group: Group | BlendGroup) -> ValueType:
@@ -436,8 +434,7 @@ def group_type(group: Group | BlendGroup) -> ValueType:
 # ------------------------------------------------------------------ the SSA program
 
 
-@dataclass(frozen=True)
-class Slot:
+class Slot(Struct, frozen=True):
     """A number (``width`` floats) stored at ``index``.xyzw[offset:], or with
     ``count`` an array of ``count`` vec4s stored from ``index`` on (``width`` 4,
     ``value`` their ``Rows``: a polygon's vertices, a picture's texels), which
@@ -456,8 +453,7 @@ class Slot:
 _FORM_OF: dict[str, Form] = {f.value: f for f in Form if f is not Form.HELPER}
 
 
-@dataclass(frozen=True)
-class Line:
+class Line(Struct, frozen=True):
     """``dst = wrap(helper(args..., slots...))``, or a form written inline.
 
     ``type``: what the line computes (``ValueType``); ``op``: the special
@@ -483,8 +479,7 @@ class Line:
         return _FORM_OF.get(self.op, Form.HELPER)
 
 
-@dataclass(frozen=True)
-class Function:
+class Function(Struct, frozen=True):
     name: str
     lines: tuple[Line, ...]
     result: int
@@ -492,8 +487,7 @@ class Function:
     digest: bytes = b""  # of the lowered node the function computes
 
 
-@dataclass(frozen=True)
-class Program:
+class Program(Struct, frozen=True, weakref=True):
     """The whole scene as SSA: ``functions[-1]`` is the scene function and
     ``bound`` its local Lipschitz bound along a segment (sdfc/compiler/segment.py)."""
 

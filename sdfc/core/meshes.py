@@ -26,11 +26,11 @@ import json
 import math
 import struct
 import warnings
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from msgspec import Struct
 
 from . import assets, disk_cache
 from .errors import SceneError, SdfcError, one_line
@@ -59,8 +59,7 @@ def _optional(module: str) -> Any:
                          "installed: pip install 'sdfc[mesh]'", show_got=False) from None
 
 
-@dataclass(frozen=True)
-class Grid:
+class Grid(Struct, frozen=True):
     """Samples of a mesh's distance: ``values[k, j, i]`` at ``origin + step (i,
     j, k)``, float64; ``triangles``, the mesh's; ``box``, the mesh's own box
     (lo, hi) in sdfc's coordinates."""
@@ -258,8 +257,7 @@ def closed_faces(vertices: np.ndarray, faces: np.ndarray, name: str) -> np.ndarr
 # ---------------------------------------------------------------- the grid
 
 
-@dataclass(frozen=True)
-class Shape:
+class Shape(Struct, frozen=True):
     """What shapes a grid, besides the file: its key in the caches."""
 
     resolution: int

@@ -37,9 +37,9 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
 
 import numpy as np
+from msgspec import Struct
 
 from . import assets, disk_cache, fonts, lazy
 
@@ -58,8 +58,7 @@ CACHE_KIND = "text"
 _CACHE_LIMIT = 1 << 30  # bytes of a cache file read
 
 
-@dataclass(frozen=True)
-class Grid:
+class Grid(Struct, frozen=True):
     """The numbers ``sdc_text`` reads (``rows``, four to a row) and its
     arguments: the grid's box (lo.x, lo.y, hi.x, hi.y), its columns and rows,
     the cell's side, the row of segment 0; and each cell's list lengths."""

@@ -12,8 +12,9 @@ import math
 import os
 import sys
 import warnings
-from dataclasses import dataclass
 from typing import Any
+
+from msgspec import Struct
 
 from . import assets
 from .errors import SceneError, one_line
@@ -36,8 +37,7 @@ KINDS = ("float", "vec2", "vec3", "int", "enum", "color", "floats", "vec2s", "ve
          "file")
 
 
-@dataclass(frozen=True)
-class Param:
+class Param(Struct, frozen=True):
     """One parameter of an operation.
 
     ``kind`` is one of ``float``, ``vec2``, ``vec3``, ``int``, ``enum``, ``color``,

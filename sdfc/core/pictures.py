@@ -40,10 +40,10 @@ import io
 import math
 import os
 import warnings
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from msgspec import Struct
 
 from . import assets, files, lazy, outputs
 from .errors import SceneError, one_line
@@ -67,8 +67,7 @@ FORMATS = ("PNG", "JPEG", "BMP", "GIF", "TIFF", "WEBP", "PPM")
 _WIDE = ("I;16", "I;16L", "I;16B", "I;16N", "I", "F")  # grey of more than 8 bits
 
 
-@dataclass(frozen=True)
-class Grid:
+class Grid(Struct, frozen=True):
     """A picture's signed distances at texel centres, in scene units.
 
     ``values`` is (rows, cols), row 0 at the bottom (y up); ``lo`` the centre of

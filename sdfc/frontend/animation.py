@@ -29,8 +29,9 @@ import bisect
 import contextlib
 import math
 import os
-from dataclasses import dataclass
 from typing import Any
+
+from msgspec import Struct
 
 from ..core import assets, files, ops
 from ..core.errors import SceneError, UsageError
@@ -81,8 +82,7 @@ _WRAPPED = "/scene/children/0/children/0/children/0"
 _RECORDS = ("camera", "background", "render")
 
 
-@dataclass(frozen=True)
-class Track:
+class Track(Struct, frozen=True):
     """One animated value: where it lives in the scene dict and its keys."""
 
     where: tuple[str | int, ...]
@@ -104,8 +104,7 @@ class Track:
         return int(out[0]) if self.integer else out[0]
 
 
-@dataclass(frozen=True)
-class CameraPath:
+class CameraPath(Struct, frozen=True):
     """A named camera path: ``orbit`` or ``turntable`` about ``axis`` through the target."""
 
     type: str
@@ -462,7 +461,11 @@ def _camera_path(camera: Any, duration: float | None) -> CameraPath | None:
 def _follow(path: CameraPath, camera: dict, root: Any, time: float) -> dict:
     """The camera (and for a turntable the scene) at ``time``."""
     fields = {p.name: p for p in Camera.FIELDS}
-    target = fields["target"].check(camera.get("target", list(Camera.target)), "/camera/target")
+
+    def given(name: str) -> tuple:  # the file's value of a camera field, or its default
+        return fields[name].check(camera.get(name, list(fields[name].default)), f"/camera/{name}")
+
+    target = given("target")
     angle = path.angle(time)
     if path.type == "turntable":
         if root is None:  # no scene: the loader says so
@@ -471,8 +474,7 @@ def _follow(path: CameraPath, camera: dict, root: Any, time: float) -> dict:
         turn = {"op": "rotate", "axis": list(path.axis), "angle": angle, "children": [inner]}
         return {"camera": camera,
                 "scene": {"op": "translate", "offset": list(target), "children": [turn]}}
-    eye = fields["eye"].check(camera.get("eye", list(Camera.eye)), "/camera/eye")
-    up = fields["up"].check(camera.get("up", list(Camera.up)), "/camera/up")
+    eye, up = given("eye"), given("up")
     offset = _rotate(tuple(e - t for e, t in zip(eye, target, strict=True)), path.axis, angle)
     camera = dict(camera)
     camera["eye"] = [t + o for t, o in zip(target, offset, strict=True)]

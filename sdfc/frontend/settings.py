@@ -8,10 +8,11 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, fields
 from typing import Any, ClassVar
 
 import numpy as np
+from msgspec import Struct
+from msgspec.structs import force_setattr
 
 from ..core.errors import SceneError, quote
 from ..core.grids import STRATEGIES as ACCEL_STRATEGIES
@@ -58,8 +59,8 @@ def check_size(width: int, height: int, got: object = None) -> tuple[int, int]:
     return width, height
 
 
-class Record:
-    """Mixin: a frozen dataclass whose fields are described by ``FIELDS``."""
+class Record(Struct, frozen=True):
+    """A frozen record whose fields are described by ``FIELDS``."""
 
     FIELDS: ClassVar[tuple[Param, ...]] = ()
 
@@ -87,10 +88,10 @@ class Record:
     def to_json(self) -> dict:
         known = {p.name: p for p in self.FIELDS}
         out = {}
-        for f in fields(self):  # type: ignore[arg-type]
-            value = getattr(self, f.name)
+        for name in self.__struct_fields__:
+            value = getattr(self, name)
             if value is not None:
-                out[f.name] = known[f.name].to_json(value)
+                out[name] = known[name].to_json(value)
         return out
 
     @classmethod
@@ -100,17 +101,16 @@ class Record:
                 "required": [p.name for p in cls.FIELDS if p.required]}
 
     def _checked(self) -> None:
-        """Validate values given from Python (the dataclass skips it)."""
+        """Validate values given from Python (the constructor checks no type)."""
         for p in self.FIELDS:
             value = getattr(self, p.name)
             if value is not None:
-                object.__setattr__(self, p.name, p.check(
+                force_setattr(self, p.name, p.check(
                     list(value) if isinstance(value, tuple) else value,
                     f"{type(self).__name__}.{p.name}"))
 
 
-@dataclass(frozen=True)
-class Camera(Record):
+class Camera(Record, frozen=True):
     """A pinhole camera: ``fov`` is the vertical field of view in degrees."""
 
     eye: tuple = (0.0, 1.5, 4.0)
@@ -149,8 +149,7 @@ class Camera(Record):
         return r * k, u * k, f
 
 
-@dataclass(frozen=True)
-class Light(Record):
+class Light(Record, frozen=True):
     """A directional light (``direction`` points from the scene towards the
     light) or a point light (``position``); exactly one of the two."""
 
@@ -174,8 +173,7 @@ class Light(Record):
                              show_got=False)
 
 
-@dataclass(frozen=True)
-class Background(Record):
+class Background(Record, frozen=True):
     """A vertical gradient behind the scene, from ``bottom`` to ``top``."""
 
     top: tuple = (0.55, 0.7, 0.9)
@@ -190,8 +188,7 @@ class Background(Record):
         self._checked()
 
 
-@dataclass(frozen=True)
-class RenderSettings(Record):
+class RenderSettings(Record, frozen=True):
     """How rays are traced and shaded."""
 
     width: int = DEFAULT_SIZE[0]
@@ -267,7 +264,7 @@ class RenderSettings(Record):
 
     def replace(self, **changes: Any) -> RenderSettings:
         """A copy with some fields changed (validated)."""
-        values = {f.name: getattr(self, f.name) for f in fields(self)}
+        values = {name: getattr(self, name) for name in self.__struct_fields__}
         values.update({k: v for k, v in changes.items() if v is not None})
         return RenderSettings(**values)
 

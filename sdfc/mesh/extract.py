@@ -9,10 +9,10 @@ dual-contouring vertex the cell it lies in.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
 from functools import cache
 
 import numpy as np
+from msgspec import Struct
 
 from ..core import threads
 from ..core.errors import SdfcError
@@ -236,8 +236,7 @@ def marching_cubes(grid: Grid, samples: Samples, check: bool = True,
     return vertices, faces
 
 
-@dataclass(frozen=True)
-class _Crossed:
+class _Crossed(Struct, frozen=True):
     """The crossed cells of a span of leaves: their leaf, place and case, the
     triangles of each; the vertices on the owned edges the surface crosses."""
 

@@ -9,12 +9,12 @@ from __future__ import annotations
 import importlib
 import os
 from collections.abc import Iterator
-from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from msgspec import Struct, field
 
 from ..core import files, threads
 from ..core.errors import UsageError, one_line
@@ -46,8 +46,7 @@ def file_format(path: str | os.PathLike) -> str:
     return FORMATS[ext]
 
 
-@dataclass
-class Mesh:
+class Mesh(Struct, dict=True):
     """A triangle mesh: ``vertices`` (V, 3) float64, ``faces`` (F, 3) int64
     (counter-clockwise seen from outside), ``colors`` (V, 3) float32 in [0, 1]
     or None; ``normals`` (V, 3), the unit area-weighted normals of the faces

@@ -20,9 +20,9 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
 
 import numpy as np
+from msgspec import Struct
 
 from ..core import threads
 from ..core.errors import SdfcError, UsageError
@@ -52,8 +52,7 @@ class UnsoundBound(SdfcError):
     Lipschitz bound is too small (a bug in an operation's bound)."""
 
 
-@dataclass(frozen=True)
-class Grid:
+class Grid(Struct, frozen=True):
     """Samples lo + (i, j, k) * h for 0 <= i, j, k <= n; the surface is clipped to
     [clip_lo, clip_hi]."""
 
@@ -130,8 +129,7 @@ def make_grid(bounds: tuple[np.ndarray, np.ndarray], resolution: float | None = 
     return Grid(lo, h, n_padded, lo + h / 2, lo + n * h - h / 2)
 
 
-@dataclass
-class Stats:
+class Stats(Struct):
     """What the sparse evaluation did."""
 
     dense: int = 0  # evaluations of a dense grid
@@ -304,8 +302,7 @@ _WANTED = ((np.bitwise_or.reduce(np.where(_CODES, _REGION, np.uint64(0)), axis=1
 CHUNK = 2 ** 20  # points per call of the field (bounds the GL buffers)
 
 
-@dataclass(frozen=True)
-class Samples:
+class Samples(Struct, frozen=True):
     """g = max(f, clip box) at every corner of the cells of a set of leaves, each
     sample evaluated once.  ``values[k]`` are the LEAF^3 samples owner k owns
     (its origin + 0..LEAF-1 along each axis): owners 0..len(leaves)-1 are the
@@ -393,8 +390,7 @@ def sample_leaves(grid: Grid, f: Field, leaves: np.ndarray, stats: Stats,
     return Samples(leaves, keys, owners, values, strides)
 
 
-@dataclass(frozen=True)
-class Thin:
+class Thin(Struct, frozen=True):
     """What ``sample_leaves`` tests sub-blocks with: the bound of the field's
     slope, per leaf where ``local`` gives one (the bound on the leaf)."""
 

@@ -39,11 +39,11 @@ tests/test_fogleman_perf.py measures every rule against dense samples.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Callable
 
 import numpy as np
+from msgspec import structs
 
 from ..compiler.linearize import linearize
 from ..core.helpers import HELPERS
@@ -116,7 +116,7 @@ def ranges(lowered: Lowered, evaluate: Evaluate, accel: str = "auto") -> Ranges 
     def compiled(node: LNode) -> Program:
         if node.digest not in memo:
             count[0] += 1
-            memo[node.digest] = linearize(dataclasses.replace(lowered, root=node), accel)
+            memo[node.digest] = linearize(structs.replace(lowered, root=node), accel)
         return memo[node.digest]
 
     def build(node: LNode) -> _Piece:

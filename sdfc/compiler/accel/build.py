@@ -74,9 +74,9 @@ without groups (the html page carries the table).
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
+from msgspec import Struct
 
 from ...core import ops, threads
 from ...core.helpers import HELPERS
@@ -141,8 +141,7 @@ def _layout(affine: bool, widths, smooth: bool, elong: bool = False,
                   round_at)
 
 
-@dataclass(frozen=True)
-class _Inst:
+class _Inst(Struct, frozen=True):
     """An eligible child: its primitive, the inverse rows and distance factor
     of its transform (``linear``: whether it has a matrix, not only an
     offset), its colour, an elongation's half sizes and a rounding."""
@@ -828,6 +827,6 @@ def build_blend(node: LNode, name: str, base: int) -> BlendGroup:
     ncells = len(cells)
     cells[:, 2] = clearance
     slope = float(sum(c.lipschitz for c in node.children))
-    cells_base = base + BlendGroup.stride * len(centres)
+    cells_base = base + BlendGroup.STRIDE * len(centres)
     return BlendGroup(name, base, cells_base, cells_base + ncells, lo, cell, dims, margin,
                       slope, data, cells, lists)

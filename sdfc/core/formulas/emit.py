@@ -18,7 +18,7 @@ values and, run on duals, their derivatives.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from msgspec import Struct, field
 
 from .syntax import (
     Assign,
@@ -55,8 +55,7 @@ def _var(name: str) -> str:
 
 # ---------------------------------------------------------------- uniformity
 
-@dataclass
-class _Flow:
+class _Flow(Struct):
     """What the uniformity pass learns of a function specialization."""
 
     varying: set[str]
@@ -139,7 +138,7 @@ def _pass(stmts: list[Stmt], flow: _Flow, masked: bool, loop: For | None) -> boo
 
 
 def _mark_outs(e: Expr, flow: _Flow, here: bool) -> None:
-    if not isinstance(e, Call) or not hasattr(e, "overload"):
+    if not isinstance(e, Call) or e.overload is None:
         return
     vary = here or any(_vary(a, flow.varying) for a in e.args)
     for p, a in zip(e.overload.fn.params, e.args, strict=True):
@@ -149,8 +148,7 @@ def _mark_outs(e: Expr, flow: _Flow, here: bool) -> None:
 
 # ---------------------------------------------------------------- emission
 
-@dataclass
-class _Ctx:
+class _Ctx(Struct):
     mask: str | None            # the points that run this code (None: all)
     loop_mask: str | None = None  # the mask at the top of the innermost loop body
     brk: str | None = None      # the innermost divergent loop's break mask
@@ -280,7 +278,7 @@ class _Emitter:
         raise self.fail(s, f"unknown statement {type(s).__name__}")
 
     def _has_out(self, e: Expr) -> bool:
-        return isinstance(e, Call) and hasattr(e, "overload") and any(
+        return isinstance(e, Call) and e.overload is not None and any(
             p.out for p in e.overload.fn.params)
 
     def call_with_outs(self, e: Call, ctx: _Ctx, depth: int) -> str:
@@ -514,7 +512,7 @@ class _Emitter:
             ctor = None
         if ctor is not None:
             return self.construct(e, ctor)
-        if hasattr(e, "overload"):
+        if e.overload is not None:
             ov = e.overload
             if any(p.out for p in ov.fn.params):
                 raise FormulaError(f"{self.ov.fn.file}:{e.line}", f"{e.name} has out "

@@ -11,8 +11,9 @@ file and line, so a helper that would not translate is refused where it is writt
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
 from typing import NamedTuple
+
+from msgspec import Struct
 
 from ..errors import SdfcError
 
@@ -27,68 +28,61 @@ class FormulaError(SdfcError, ValueError):
 
 # ---------------------------------------------------------------- syntax tree
 
-@dataclass(eq=False)
-class Expr:
+class _Typed(Struct, eq=False, kw_only=True):
+    type: object = None  # an expression's type, set by the checker
+
+
+class Expr(_Typed, eq=False):
     line: int
-    type: object = field(default=None, init=False, repr=False)  # set by the checker
 
 
-@dataclass(eq=False)
-class Num(Expr):
+class Num(Expr, eq=False):
     text: str  # as written: "1.0", "12u", "3"
 
 
-@dataclass(eq=False)
-class Name(Expr):
+class Name(Expr, eq=False):
     name: str
 
 
-@dataclass(eq=False)
-class Unary(Expr):
+class Unary(Expr, eq=False):
     op: str  # "-", "+", "!", "~"
     operand: Expr
 
 
-@dataclass(eq=False)
-class Binary(Expr):
+class Binary(Expr, eq=False):
     op: str
     left: Expr
     right: Expr
 
 
-@dataclass(eq=False)
-class Ternary(Expr):
+class Ternary(Expr, eq=False):
     cond: Expr
     then: Expr
     other: Expr
 
 
-@dataclass(eq=False)
-class Call(Expr):
+class Call(Expr, eq=False):
     name: str       # a function, a built-in or a type (a constructor)
     args: list[Expr]
     array: int | None = None  # ``float[6](...)``: an array constructor of this size
+    overload: object = None  # the function or built-in called, set by the checker
 
 
-@dataclass(eq=False)
-class Index(Expr):
+class Index(Expr, eq=False):
     base: Expr
     index: Expr
 
 
-@dataclass(eq=False)
-class Swizzle(Expr):
+class Swizzle(Expr, eq=False):
     base: Expr
     fields: str  # "x", "xz", "yzw"
 
 
-@dataclass(eq=False)
-class Stmt:
+class Stmt(Struct, eq=False):
     line: int
 
 
-@dataclass(eq=False)
-class Decl(Stmt):
+class Decl(Stmt, eq=False):
     type_name: str
     name: str
     array: int | None
@@ -96,27 +90,23 @@ class Decl(Stmt):
     const: bool = False
 
 
-@dataclass(eq=False)
-class Assign(Stmt):
+class Assign(Stmt, eq=False):
     target: Expr   # Name or Index of a Name
     op: str        # "=", "+=", ... ; "++"/"--" have no value
     value: Expr | None
 
 
-@dataclass(eq=False)
-class ExprStmt(Stmt):
+class ExprStmt(Stmt, eq=False):
     expr: Expr
 
 
-@dataclass(eq=False)
-class If(Stmt):
+class If(Stmt, eq=False):
     cond: Expr
     then: list[Stmt]
     other: list[Stmt]
 
 
-@dataclass(eq=False)
-class For(Stmt):
+class For(Stmt, eq=False):
     var: str
     start: Expr
     cond: Expr
@@ -124,26 +114,22 @@ class For(Stmt):
     body: list[Stmt]
 
 
-@dataclass(eq=False)
-class Return(Stmt):
+class Return(Stmt, eq=False):
     value: Expr | None
 
 
-@dataclass(eq=False)
-class Break(Stmt):
+class Break(Stmt, eq=False):
     pass
 
 
-@dataclass(frozen=True)
-class ParamDecl:
+class ParamDecl(Struct, frozen=True):
     type_name: str
     name: str
     array: int | None = None
     out: bool = False
 
 
-@dataclass(eq=False)
-class Function:
+class Function(Struct, eq=False):
     ret: str
     name: str
     params: list[ParamDecl]

@@ -9,7 +9,7 @@ stays legal as GLSL's implicit conversion makes it).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from msgspec import Struct
 
 from .syntax import (
     Assign,
@@ -36,8 +36,7 @@ from .syntax import (
 _PREFIX = {"float": "", "int": "i", "uint": "u", "bool": "b"}
 
 
-@dataclass(frozen=True)
-class Type:
+class Type(Struct, frozen=True):
     base: str         # "float" | "int" | "uint" | "bool" | "void"
     width: int = 1
     array: int | None = None
@@ -189,8 +188,7 @@ def builtin_type(name: str, args: list[Type]) -> Type | None:
 
 # ---------------------------------------------------------------- the checker
 
-@dataclass
-class Overload:
+class Overload(Struct):
     """A helper function with its resolved parameter and result types."""
 
     fn: Function
@@ -394,7 +392,7 @@ class Checker:
         if e.name in BUILTINS:
             raise FormulaError(where, f"no built-in {e.name}({', '.join(map(str, args))})")
         target = self.resolve(e.name, args, where)
-        e.overload = target  # type: ignore[attr-defined]
+        e.overload = target
         for i, (p, a) in enumerate(zip(target.fn.params, e.args, strict=True)):
             if p.out and not isinstance(a, Name):
                 raise FormulaError(where, f"argument {i + 1} of {e.name} is out: a variable")

@@ -54,10 +54,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
+from msgspec import Struct
+from msgspec.structs import force_setattr
 
 from ..errors import SceneError
 from ..formulas import numpy_helpers
@@ -88,8 +89,7 @@ def translated(glsl: str) -> Callable:
     return numpy_helpers()[glsl]
 
 
-@dataclass(frozen=True)
-class Post:
+class Post(Struct, frozen=True):
     """A warp's second helper, combined with the child's distance by ``mode``."""
 
     glsl: str
@@ -108,8 +108,7 @@ def _all_exact(p: dict, kids: Sequence[Info]) -> bool:
     return all(k.exact for k in kids)
 
 
-@dataclass(frozen=True)
-class Local:
+class Local(Struct, frozen=True):
     """A row's local bound along a segment: its GLSL helper."""
 
     glsl: str
@@ -119,8 +118,7 @@ class Local:
         return translated(self.glsl)
 
 
-@dataclass(frozen=True)
-class Lean:
+class Lean(Struct, frozen=True):
     """A row's cheaper helper, the same field where ``when`` holds for its parameters."""
 
     when: Callable[[dict], bool]
@@ -132,9 +130,8 @@ class Lean:
         return translated(self.glsl)
 
 
-@dataclass(frozen=True)
-class Op:
-    """One row of the operation table."""
+class Op(Struct, frozen=True, eq=False):
+    """One row of the operation table (each row is its own: rows compare by identity)."""
 
     name: str
     category: str
@@ -175,7 +172,7 @@ class Op:
     dim: int | str | None = None
     child_dim: int | None = None
     plane: Callable[[dict], tuple[str, str] | None] | None = None
-    param_index: dict = field(init=False, repr=False, compare=False)
+    param_index: dict = {}  # the params by name, made by __post_init__
 
     def __post_init__(self) -> None:
         assert self.category in CATEGORIES, self.category
@@ -185,9 +182,9 @@ class Op:
         # full helper's arguments.
         assert self.lean is None or (self.category in ("modifier", "warp")
                                      and self.local is None), self.name
-        object.__setattr__(self, "param_index", {p.name: p for p in self.params})
+        force_setattr(self, "param_index", {p.name: p for p in self.params})
         if self.dim is None:
-            object.__setattr__(self, "dim", AS_CHILDREN if self.category in (
+            force_setattr(self, "dim", AS_CHILDREN if self.category in (
                 "combinator", "transform") else 3)
         assert self.dim in (2, 3, AS_CHILDREN) and self.child_dim in (None, 2, 3), self.name
 
