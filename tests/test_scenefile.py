@@ -161,3 +161,23 @@ def test_distance_rejects_bad_points():
     scene = sdfc.Scene(sdfc.sphere(radius=1))
     with pytest.raises(sdfc.UsageError, match=r"\(N, 3\)"):
         scene.distance(np.zeros((4, 2)))
+
+
+def test_a_scene_from_a_file_equals_the_same_scene_built_in_python(tmp_path):
+    """Equality and hashing read what a scene is (tree, camera, lights,
+    background, settings), not where it came from: its source file and the
+    nodes an animation moves are left out, of its repr too."""
+    data = {"scene": {"op": "sphere", "radius": 0.75}, "camera": {"eye": [0, 1, 3]},
+            "render": {"width": 48, "height": 32}}
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps(data))
+    loaded = sdfc.load(path)
+    built = sdfc.Scene(sdfc.sphere(0.75), camera=sdfc.Camera(eye=(0, 1, 3)),
+                       settings=sdfc.RenderSettings(width=48, height=32))
+    assert loaded.source and not built.source
+    assert loaded == built and hash(loaded) == hash(built)
+    assert str(path) not in repr(loaded)
+    assert loaded != built.replace(camera=sdfc.Camera(eye=(0, 1, 2)))
+    assert loaded != built.replace(animated=frozenset({b"x"})).replace(
+        settings=sdfc.RenderSettings(width=40, height=32))
+    assert {loaded: 1}[built] == 1
