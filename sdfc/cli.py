@@ -191,8 +191,8 @@ def _batch_options(func):
     """The options `render` and `batch` share: where and how the jobs run."""
     options = [
         click.option("-j", "--jobs", type=click.IntRange(1, 256), default=1, show_default=True,
-                     help="Worker processes, each with its own EGL context (1: render in "
-                     "this process)."),
+                     help="Worker processes, each with its own EGL context, at most one "
+                     "a job (1: render in this process)."),
         click.option("--device", metavar="N[,N...]",
                      help="EGL device indices to pin the workers' contexts to, round-robin "
                      "(machines with several GPUs; default: $SDFC_DEVICE or the driver's)."),

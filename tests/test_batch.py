@@ -509,6 +509,19 @@ def test_a_new_pool_starts_every_worker_and_its_watcher_before_a_job():
         ex.close()
 
 
+def test_a_pool_for_fewer_jobs_than_workers_starts_one_worker_a_job(tmp_path, gl_ready):
+    plan = manifest.plan({"scenes": [str(SPHERE)], "frames": 0, "sizes": ["16x12"],
+                          "output": "{frame}.png"}, tmp_path)
+    assert len(plan.jobs) == 1
+    ex = runner.Processes(3)
+    try:
+        results = list(ex.run(plan.jobs))
+        assert [r["status"] for r in results] == ["ok"]
+        assert len(ex._pool._processes) == 1
+    finally:
+        ex.close()
+
+
 def test_a_worker_left_waiting_on_a_dead_siblings_lock_is_reaped(tmp_path, monkeypatch):
     """The sibling ends its job at the pool's SIGTERM, then waits forever on the
     lock to send that back; the broken pool's shutdown waited for it."""

@@ -268,11 +268,14 @@ class Processes:
         self._counter = self._ctx.Value("i", 0)
         self._pool: ProcessPoolExecutor | None = None
 
-    def _new_pool(self) -> ProcessPoolExecutor:
+    def _new_pool(self, jobs: int | None = None) -> ProcessPoolExecutor:
+        """A pool of ``self.workers`` processes, or fewer where there are fewer
+        ``jobs`` for them (each worker starts at once)."""
         if self._pool is not None:  # broken: a worker died
             self._reap()
             self._pool.shutdown(wait=True, cancel_futures=True)
-        self._pool = ProcessPoolExecutor(self.workers, mp_context=self._ctx,
+        workers = self.workers if jobs is None else max(1, min(self.workers, jobs))
+        self._pool = ProcessPoolExecutor(workers, mp_context=self._ctx,
                                          initializer=_init_worker,
                                          initargs=(self.devices, self._counter, os.getpid()))
         # Every worker and the pool's manager thread started before the first
@@ -289,7 +292,7 @@ class Processes:
         may have held are run again one at a time, so that only the job that kills
         its worker is reported as failed."""
         pending = deque(jobs)
-        pool = self._pool or self._new_pool()
+        pool = self._pool or self._new_pool(len(jobs))
         while pending:
             inflight: dict = {}
             suspects: list[Job] = []
