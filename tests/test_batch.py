@@ -522,6 +522,20 @@ def test_a_pool_for_fewer_jobs_than_workers_starts_one_worker_a_job(tmp_path, gl
         ex.close()
 
 
+def test_the_pool_after_a_death_has_no_more_workers_than_jobs_left(tmp_path, gl_ready):
+    plan = manifest.plan({"scenes": [str(SPHERE)], "frames": 0, "sizes": ["16x12"],
+                          "output": "{frame}.png"}, tmp_path)
+    ex = runner.Processes(3)
+    try:
+        first = ex._new_pool(len(plan.jobs))
+        for p in first._processes.values():  # the job then runs in a new pool
+            p.kill()
+        assert [r["status"] for r in ex.run(plan.jobs)] == ["ok"]
+        assert ex._pool is not first and len(ex._pool._processes) == 1
+    finally:
+        ex.close()
+
+
 def test_a_worker_left_waiting_on_a_dead_siblings_lock_is_reaped(tmp_path, monkeypatch):
     """The sibling ends its job at the pool's SIGTERM, then waits forever on the
     lock to send that back; the broken pool's shutdown waited for it."""

@@ -331,13 +331,15 @@ class Processes:
                     suspects.append(job)
                 except Exception as exc:
                     yield _result(job, "failed", f"{type(exc).__name__}: {exc}")
-            pool = self._new_pool()
+            left = len(pending) + len(suspects)  # the jobs a new pool has yet to run
+            pool = self._new_pool(left)
             for job in sorted(suspects, key=lambda j: j.index):
                 try:
                     yield pool.submit(run_job, job).result()
                 except BrokenProcessPool:
                     yield _result(job, "failed", DIED)
-                    pool = self._new_pool()
+                    pool = self._new_pool(left)
+                left -= 1
 
     def _reap(self) -> None:
         """End every process of the broken pool.  The pool's own thread asks them
