@@ -10,7 +10,7 @@ import math
 import os
 from collections.abc import Callable, Iterator
 from functools import cached_property
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from msgspec import Struct, field
@@ -81,8 +81,11 @@ class Scene(Struct, frozen=True, dict=True):
         if len(self.lights) > MAX_LIGHTS:
             raise SceneError("/lights", f"at most {MAX_LIGHTS} lights", len(self.lights))
 
+    # What a scene is, which its equality, hash and repr read.
+    WHAT: ClassVar[tuple[str, ...]] = ("root", "camera", "lights", "background", "settings")
+
     def _what(self) -> tuple:
-        return self.root, self.camera, self.lights, self.background, self.settings
+        return tuple(getattr(self, k) for k in self.WHAT)
 
     def __eq__(self, other: object) -> bool:
         return self._what() == other._what() if type(other) is type(self) else NotImplemented
@@ -91,9 +94,7 @@ class Scene(Struct, frozen=True, dict=True):
         return hash(self._what())
 
     def __repr__(self) -> str:
-        return "Scene({})".format(", ".join(
-            f"{k}={v!r}" for k, v in zip(("root", "camera", "lights", "background", "settings"),
-                                        self._what(), strict=True)))
+        return "Scene({})".format(", ".join(f"{k}={getattr(self, k)!r}" for k in self.WHAT))
 
     # ------------------------------------------------------------ compiler
     @cached_property
@@ -241,8 +242,7 @@ class Scene(Struct, frozen=True, dict=True):
 
     def replace(self, **changes: Any) -> Scene:
         """A copy with some of root, camera, lights, background, settings changed."""
-        values = {k: getattr(self, k) for k in ("root", "camera", "lights", "background",
-                                                 "settings", "source", "animated")}
+        values = {k: getattr(self, k) for k in self.__struct_fields__}
         values.update(changes)
         return Scene(**values)
 

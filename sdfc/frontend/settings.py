@@ -110,7 +110,7 @@ class Record(Struct, frozen=True):
                     f"{type(self).__name__}.{p.name}"))
 
 
-class Camera(Record, frozen=True):
+class Camera(Record):
     """A pinhole camera: ``fov`` is the vertical field of view in degrees."""
 
     eye: tuple = (0.0, 1.5, 4.0)
@@ -149,7 +149,7 @@ class Camera(Record, frozen=True):
         return r * k, u * k, f
 
 
-class Light(Record, frozen=True):
+class Light(Record):
     """A directional light (``direction`` points from the scene towards the
     light) or a point light (``position``); exactly one of the two."""
 
@@ -173,7 +173,7 @@ class Light(Record, frozen=True):
                              show_got=False)
 
 
-class Background(Record, frozen=True):
+class Background(Record):
     """A vertical gradient behind the scene, from ``bottom`` to ``top``."""
 
     top: tuple = (0.55, 0.7, 0.9)
@@ -188,7 +188,7 @@ class Background(Record, frozen=True):
         self._checked()
 
 
-class RenderSettings(Record, frozen=True):
+class RenderSettings(Record):
     """How rays are traced and shaded."""
 
     width: int = DEFAULT_SIZE[0]

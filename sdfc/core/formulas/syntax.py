@@ -32,48 +32,48 @@ class _Typed(Struct, eq=False, kw_only=True):
     type: object = None  # an expression's type, set by the checker
 
 
-class Expr(_Typed, eq=False):
+class Expr(_Typed):
     line: int
 
 
-class Num(Expr, eq=False):
+class Num(Expr):
     text: str  # as written: "1.0", "12u", "3"
 
 
-class Name(Expr, eq=False):
+class Name(Expr):
     name: str
 
 
-class Unary(Expr, eq=False):
+class Unary(Expr):
     op: str  # "-", "+", "!", "~"
     operand: Expr
 
 
-class Binary(Expr, eq=False):
+class Binary(Expr):
     op: str
     left: Expr
     right: Expr
 
 
-class Ternary(Expr, eq=False):
+class Ternary(Expr):
     cond: Expr
     then: Expr
     other: Expr
 
 
-class Call(Expr, eq=False):
+class Call(Expr):
     name: str       # a function, a built-in or a type (a constructor)
     args: list[Expr]
     array: int | None = None  # ``float[6](...)``: an array constructor of this size
     overload: object = None  # the function or built-in called, set by the checker
 
 
-class Index(Expr, eq=False):
+class Index(Expr):
     base: Expr
     index: Expr
 
 
-class Swizzle(Expr, eq=False):
+class Swizzle(Expr):
     base: Expr
     fields: str  # "x", "xz", "yzw"
 
@@ -82,7 +82,7 @@ class Stmt(Struct, eq=False):
     line: int
 
 
-class Decl(Stmt, eq=False):
+class Decl(Stmt):
     type_name: str
     name: str
     array: int | None
@@ -90,23 +90,23 @@ class Decl(Stmt, eq=False):
     const: bool = False
 
 
-class Assign(Stmt, eq=False):
+class Assign(Stmt):
     target: Expr   # Name or Index of a Name
     op: str        # "=", "+=", ... ; "++"/"--" have no value
     value: Expr | None
 
 
-class ExprStmt(Stmt, eq=False):
+class ExprStmt(Stmt):
     expr: Expr
 
 
-class If(Stmt, eq=False):
+class If(Stmt):
     cond: Expr
     then: list[Stmt]
     other: list[Stmt]
 
 
-class For(Stmt, eq=False):
+class For(Stmt):
     var: str
     start: Expr
     cond: Expr
@@ -114,11 +114,11 @@ class For(Stmt, eq=False):
     body: list[Stmt]
 
 
-class Return(Stmt, eq=False):
+class Return(Stmt):
     value: Expr | None
 
 
-class Break(Stmt, eq=False):
+class Break(Stmt):
     pass
 
 

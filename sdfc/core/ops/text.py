@@ -23,8 +23,9 @@ from __future__ import annotations
 
 import os
 
-from .. import assets, file_shapes, lazy
+from .. import assets, lazy
 from ..errors import SceneError, one_line
+from ..file_shapes import ALIGNS, FONT_NOUN
 from ..params import Param
 from ..rows import Rows
 from .core import Op
@@ -35,18 +36,17 @@ fonts = lazy.module("sdfc.core.fonts")
 outline_grid = lazy.module("sdfc.core.outline_grid")
 
 MAX_CHARS = 1000
-NOUN = file_shapes.FONT_NOUN
 
 PARAMS = (
     Param("string", "text", "the text; a newline (\\n) starts a line", min_items=1,
           max_items=MAX_CHARS),
-    Param("font", "file", "the font: a TrueType (.ttf) or OpenType (.otf) file", noun=NOUN,
+    Param("font", "file", "the font: a TrueType (.ttf) or OpenType (.otf) file", noun=FONT_NOUN,
           choices=(".ttf", ".otf")),
     Param("size", "float", "the em's height in scene units (the font's size)", 1.0,
           minimum=0.0, exclusive=True),
     Param("align", "enum", "where the origin is: center, the centre of the ink's box; left, "
           "the start of the first line's baseline (lines start there); right, the end of "
-          "the first line's baseline (lines end there)", "center", choices=file_shapes.ALIGNS),
+          "the first line's baseline (lines end there)", "center", choices=ALIGNS),
     Param("line_spacing", "float", "the distance between baselines in the font's line "
           "heights", 1.0, minimum=0.0, maximum=100.0, exclusive=True),
 )
@@ -76,9 +76,9 @@ def _layout(p: dict) -> tuple[fonts.Font, fonts.Layout]:
     except fonts.Blank as exc:
         raise _Problem("string", str(exc)) from None
     except fonts.FontError as exc:
-        raise _Problem("font", f"a {NOUN} fontTools reads ({name}: {exc})") from None
+        raise _Problem("font", f"a {FONT_NOUN} fontTools reads ({name}: {exc})") from None
     except Exception as exc:  # a table fontTools reads only when it is used
-        raise _Problem("font", f"a {NOUN} fontTools reads ({name}: "
+        raise _Problem("font", f"a {FONT_NOUN} fontTools reads ({name}: "
                        f"{type(exc).__name__}: {one_line(str(exc))[:160]})") from None
 
 
