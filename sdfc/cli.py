@@ -329,7 +329,7 @@ def _render_one(scene: str, output: str | None, wh: tuple[int, int] | None, back
             bar.update(done - bar.n)
 
         img = gl.render(sc, sc.settings.replace(width=w, height=h),
-                        progress=advance if bar else None)
+                        progress=advance if bar else None, geometry=False)
         if bar:
             bar.close()
     else:

@@ -73,3 +73,18 @@ def test_numbers_change_without_recompiling(gl_ready):
     assert len(gl._programs) == programs, "a new number must not compile a new program"
     assert img["hit"].mean() > b.render(16, 16)["hit"].mean()
     assert a.compile() != b.compile()
+
+
+@pytest.mark.parametrize("samples", [1, 4])
+def test_a_render_without_geometry_reads_the_same_colour_and_counts(gl_ready, samples):
+    # `sdfc render` writes the colour only: its pass (and every sub-pixel pass
+    # of a supersampled one) leaves the geometry layer unread.
+    scene = sdfc.load(SCENES[0])
+    opts = scene.settings.replace(width=40, height=30, samples=samples)
+    full = gl.render(scene.frame, opts)
+    lean = gl.render(scene.frame, opts, geometry=False)
+    assert {"depth", "normal", "t"} <= set(full) and not {"depth", "normal", "t"} & set(lean)
+    assert set(lean) == set(full) - {"depth", "normal", "t"}
+    for name in lean:
+        np.testing.assert_array_equal(lean[name], full[name], err_msg=name)
+    assert full["hit"].any() and not full["hit"].all()

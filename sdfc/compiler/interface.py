@@ -157,15 +157,15 @@ def wants_curvature(opts: RenderSettings, curvature: bool = False) -> bool:
     return curvature or opts.shading == "curvature"
 
 
-def images(color: np.ndarray, geom: np.ndarray, stats: np.ndarray,
+def images(color: np.ndarray, geom: np.ndarray | None, stats: np.ndarray,
            curvature: bool = False) -> dict[str, np.ndarray]:
     """The AOV dict from the three output layers (rows top to bottom): colour
     (rgb, a = hit), geometry (normal, ray distance where tracing stopped) and
     statistics (steps, evaluations, mean and Gaussian curvature).  With
     ``curvature`` it holds ``mean_curvature`` and ``gauss_curvature`` too (NaN
-    on misses)."""
+    on misses); without ``geom`` (None: not read back) it has no ``depth``,
+    ``normal`` or ``t``."""
     hit = color[..., 3] > 0.5
-    t = geom[..., 3].astype(np.float32)
     evals = stats[..., 1]
     cut = int(np.count_nonzero(evals < 0))  # the tracer negates them (see trace.frag)
     if cut:
@@ -173,11 +173,14 @@ def images(color: np.ndarray, geom: np.ndarray, stats: np.ndarray,
             f"the GL driver stopped the tracing loop early on {cut} of {evals.size} pixels; "
             f"they may be wrong (lower max_steps, or use the sphere or segment tracer)"),
             stacklevel=3)
-    depth = np.where(hit, t, np.inf).astype(np.float32)
-    normal = np.where(hit[..., None], geom[..., :3], 0.0).astype(np.float32)
-    out = {"color": np.clip(color[..., :3], 0, 1), "depth": depth, "normal": normal,
+    out = {"color": np.clip(color[..., :3], 0, 1),
            "steps": stats[..., 0].astype(np.int32), "evals": np.abs(evals).astype(np.int32),
-           "hit": hit, "t": t}
+           "hit": hit}
+    if geom is not None:
+        t = geom[..., 3].astype(np.float32)
+        out["depth"] = np.where(hit, t, np.inf).astype(np.float32)
+        out["normal"] = np.where(hit[..., None], geom[..., :3], 0.0).astype(np.float32)
+        out["t"] = t
     if curvature:
         out["mean_curvature"] = np.where(hit, stats[..., 2], np.nan).astype(np.float32)
         out["gauss_curvature"] = np.where(hit, stats[..., 3], np.nan).astype(np.float32)
@@ -230,15 +233,17 @@ def average_colors(colors: Sequence[np.ndarray]) -> np.ndarray:
     return ((acc / len(colors)) ** (1.0 / GAMMA)).astype(np.float32)
 
 
-def supersample(trace: Callable[[tuple[float, float]], dict[str, np.ndarray]],
+def supersample(trace: Callable[[tuple[float, float], bool], dict[str, np.ndarray]],
                 opts: RenderSettings) -> dict[str, np.ndarray]:
-    """A frame of ``opts.samples`` passes: ``trace(offset)`` renders the whole
-    image with the rays moved by ``offset`` pixels.  Every image but the
+    """A frame of ``opts.samples`` passes: ``trace(offset, geometry)`` renders
+    the whole image with the rays moved by ``offset`` pixels (``geometry``
+    False: its depth, normal and t may be left out).  Every image but the
     colour comes from the pass through the pixel centres; with more than one
     sample the colour is the linear-light mean of the ``subpixel_offsets``
-    passes (which the centre pass then adds to: n + 1 passes)."""
-    image = trace((0.0, 0.0))
+    passes (which the centre pass then adds to: n + 1 passes), whose
+    geometry is never used."""
+    image = trace((0.0, 0.0), True)
     if opts.samples > 1:
-        image["color"] = average_colors([trace(off)["color"]
+        image["color"] = average_colors([trace(off, False)["color"]
                                          for off in subpixel_offsets(opts.samples)])
     return image

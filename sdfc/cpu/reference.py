@@ -359,7 +359,7 @@ def render(scene: Frame, opts: RenderSettings, curvature: bool = False,
     the mean and Gaussian curvature at the hits."""
     if offset is not None:
         return _trace(scene, opts, curvature, offset)
-    return supersample(lambda off: _trace(scene, opts, curvature, off), opts)
+    return supersample(lambda off, _: _trace(scene, opts, curvature, off), opts)
 
 
 def _trace(scene: Frame, opts: RenderSettings, curvature: bool,

@@ -431,7 +431,7 @@ def render_sources(scene: Frame, opts: RenderSettings, curvature: bool = False,
 def render(scene: Frame, opts: RenderSettings,
            progress: Callable[[int, int], None] | None = None, curvature: bool = False,
            offset: tuple[float, float] | None = None,
-           structure: str | None = None) -> dict[str, np.ndarray]:
+           structure: str | None = None, geometry: bool = True) -> dict[str, np.ndarray]:
     """Trace ``scene`` on the GPU; see ``Scene.render`` for the result.
 
     ``opts.samples`` passes of one program, each with its sub-pixel offset
@@ -439,16 +439,19 @@ def render(scene: Frame, opts: RenderSettings,
     with the rays moved by that many pixels; ``curvature`` adds the mean and
     Gaussian curvature at the hits.  ``progress(rows done, rows)`` counts the
     rows of every pass.  ``structure`` forces the tracer's structure
-    (``glsl.STRUCTURES``; default: chosen by the scene function's size)."""
+    (``glsl.STRUCTURES``; default: chosen by the scene function's size).
+    ``geometry`` False leaves ``depth``, ``normal`` and ``t`` out of the
+    result, unread: what a caller that writes the colour needs."""
     prog = program(*render_sources(scene, opts, curvature, structure))
     if offset is not None:
-        return _trace(prog, scene, opts, curvature, offset, progress, 0, opts.height)
+        return _trace(prog, scene, opts, curvature, offset, progress, 0, opts.height,
+                      geometry)
     passes = 1 + (len(subpixel_offsets(opts.samples)) if opts.samples > 1 else 0)
     done = [0]
 
-    def trace(off: tuple[float, float]) -> dict[str, np.ndarray]:
+    def trace(off: tuple[float, float], wanted: bool) -> dict[str, np.ndarray]:
         image = _trace(prog, scene, opts, curvature, off, progress, done[0] * opts.height,
-                       passes * opts.height)
+                       passes * opts.height, geometry and wanted)
         done[0] += 1
         return image
 
@@ -457,8 +460,9 @@ def render(scene: Frame, opts: RenderSettings,
 
 def _trace(prog: moderngl.Program, scene: Frame, opts: RenderSettings, curvature: bool,
            offset: tuple[float, float], progress: Callable[[int, int], None] | None,
-           rows_before: int, rows: int) -> dict[str, np.ndarray]:
-    """One pass of the tracer over the whole image."""
+           rows_before: int, rows: int, geometry: bool = True) -> dict[str, np.ndarray]:
+    """One pass of the tracer over the whole image (the geometry layer read
+    back only with ``geometry``)."""
     ctx = context()
     _set_uniforms(prog, frame_uniforms(scene, opts, curvature, offset))
     _bind_table(ctx, prog, scene.program)
@@ -481,7 +485,8 @@ def _trace(prog: moderngl.Program, scene: Frame, opts: RenderSettings, curvature
                 progress(rows_before + min(y0 + band, h), rows)
         ctx.scissor = None
         layers = [np.frombuffer(fbo.read(components=4, attachment=i, dtype="f4"),
-                                dtype=np.float32).reshape(h, w, 4)[::-1] for i in range(3)]
+                                dtype=np.float32).reshape(h, w, 4)[::-1]
+                  if geometry or i != 1 else None for i in range(3)]
     finally:
         vao.release()
         fbo.release()
