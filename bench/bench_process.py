@@ -34,10 +34,12 @@ process compile sdfc's source again.
 - the floor under any Python program that draws the showcase with moderngl:
   a fresh process that imports numpy and moderngl, makes the EGL context as
   sdfc's runner makes it (glcontext's EGL backend, the libraries by their
-  sonames) and links the render program ``sdfc render`` links (from Mesa's cache as the
-  command finds it), and nothing of sdfc; with the draw it is the least a
-  fresh Python process can take, and the targets table gives that as a ratio
-  to the draw beside ``sdfc render``'s.
+  sonames), links the render program ``sdfc render`` links and draws one
+  pixel with it into the render's three layers (the driver compiles the
+  program's code for that state at its first draw), and nothing of sdfc;
+  with Mesa's shader cache as a user has it and cold.  With the draw it is the
+  least a fresh Python process can take, and the targets table gives that as
+  a ratio to the draw beside ``sdfc render``'s.
 
 A second table holds the whole-process targets: ``sdfc mesh`` at least 4x
 faster than fogleman's script, ``sdfc render`` at most 1.5x its draw, ``import
@@ -70,6 +72,7 @@ EXAMPLES = benchdata.THIRD_PARTY / "fogleman-sdf-examples"
 SHOWCASE = ROOT / "scenes" / "showcase.json"
 COLD = {"MESA_SHADER_CACHE_DISABLE": "true"}
 FLOOR_CASE = "python: numpy, moderngl, EGL context, the render program (no sdfc)"
+FLOOR_COLD = FLOOR_CASE + ", cold"
 
 
 def _timed(cmd: list[str], cwd: Path, env: dict[str, str]) -> float:
@@ -118,7 +121,15 @@ egl = glcontext.egl.create_context(mode="standalone", glversion=330, libegl=sys.
                                    libgl=sys.argv[4])
 ctx = moderngl.create_standalone_context(require=330, context=egl)
 with open(sys.argv[1]) as vs, open(sys.argv[2]) as fs:
-    ctx.program(vertex_shader=vs.read(), fragment_shader=fs.read())
+    prog = ctx.program(vertex_shader=vs.read(), fragment_shader=fs.read())
+# One pixel drawn into the render's three float layers: the driver compiles
+# (or fetches from its cache) the program's code for that state at its first
+# draw.
+fbo = ctx.framebuffer(color_attachments=[ctx.texture((1, 1), 4, dtype="f4")
+                                         for _ in range(3)])
+fbo.use()
+ctx.vertex_array(prog, []).render(moderngl.TRIANGLES, vertices=3)
+ctx.finish()
 """
 
 
@@ -189,6 +200,7 @@ def figures(repeats: int) -> benchdata.Result:
             "sdfc render scenes/showcase.json": (render, env, "as a user has it"),
             "sdfc render scenes/showcase.json, cold": (render, dict(env, **COLD), "off"),
             FLOOR_CASE: (floor, dict(env, OPENBLAS_NUM_THREADS="1"), "as a user has it"),
+            FLOOR_COLD: (floor, dict(env, OPENBLAS_NUM_THREADS="1", **COLD), "off"),
         }
         if not why:
             work = folder / "fogleman"
@@ -232,16 +244,20 @@ def figures(repeats: int) -> benchdata.Result:
                        ("cache cold", "sdfc render scenes/showcase.json, cold")):
         ratio = med[key] / draw
         goals.add(f"`sdfc render` / its draw, {label} (x)", ratio, "<= 1.5", ratio <= 1.5)
-    least = (med[FLOOR_CASE] + draw) / draw
-    goals.add("the floor plus the draw / the draw: the least any fresh Python process "
-              "drawing it with moderngl can take (x)", least, "-", "-")
+    least = {}
+    for label, key in (("as a user has the cache", FLOOR_CASE), ("cache cold", FLOOR_COLD)):
+        least[key] = (med[key] + draw) / draw
+        goals.add(f"the floor plus the draw / the draw, {label}: the least any fresh Python "
+                  "process drawing it with moderngl can take (x)", least[key], "-", "-")
     above = med["sdfc render scenes/showcase.json"] - med[FLOOR_CASE] - draw
     goals.notes.append(
-        f"A fresh process that only imports numpy and moderngl, makes the EGL context and "
-        f"links the render program takes {med[FLOOR_CASE]:.3f} s: with the draw, "
-        f"{least:.2f}x the draw. `sdfc render` takes {above:.3f} s more than that floor and "
-        f"the draw together (its imports, the scene, the GLSL, the first draw's set-up, the "
-        f"PNG).")
+        f"A fresh process that only imports numpy and moderngl, makes the EGL context, "
+        f"links the render program and draws one pixel with it takes {med[FLOOR_CASE]:.3f} "
+        f"s: with the draw, {least[FLOOR_CASE]:.2f}x the draw; with Mesa's shader cache "
+        f"off, where the driver compiles the program at that first draw, "
+        f"{med[FLOOR_COLD]:.3f} s, {least[FLOOR_COLD]:.2f}x. `sdfc render` takes "
+        f"{above:.3f} s more than the floor and the draw together (its imports, the scene, "
+        f"the GLSL, the first draw's set-up, the PNG).")
     fog = "fogleman/sdf example.py (README example, 2^22 samples)"
     if fog in med:
         for label, key in (("as a user has the cache", "sdfc mesh (README example, 2^22 "
