@@ -84,3 +84,18 @@ def test_block_distance_makes_the_points_it_would_be_given(gl_ready, monkeypatch
         assert np.allclose(clipped, np.maximum(got, box), rtol=0, atol=1e-6)
         if n > 100:
             assert (box > got).mean() > 0.2  # the clip decides many of these
+
+
+def test_a_zero_keeps_its_sign(gl_ready):
+    # On the plane a difference cuts with, inside the sphere, the field is
+    # max(-1, -(+0)) = -0.0: the draws' blend (runner._draw_rows) keeps every
+    # bit of a fragment's value, its sign among them.
+    scene = sdfc.Scene(sdfc.difference(sdfc.sphere(1.0), sdfc.plane((0, 0, 1), 0.0)))
+    coords = [np.array([0.0, 0.25], np.float32), np.array([0.0, 0.5], np.float32),
+              np.array([0.0, 0.5], np.float32)]
+    pts = np.stack(np.meshgrid(*coords, indexing="ij"), -1).reshape(-1, 3)
+    want = gl.evaluate(scene.program, pts)[:, 0]
+    assert np.signbit(want[pts[:, 2] == 0]).all() and (want[pts[:, 2] == 0] == 0).all()
+    assert same_bits(gl.distance(scene.program, pts), want)
+    blocks = gl.block_distance(scene.program, np.zeros((1, 3), np.int32), coords, 1)
+    assert same_bits(blocks, want)

@@ -316,7 +316,20 @@ def _draw_rows(ctx: moderngl.Context, prog: moderngl.Program, source: moderngl.T
         fbo.use()
         ctx.viewport = (0, 0, TEX_WIDTH, rows)
         ctx.scissor = None
-        vao.render(moderngl.TRIANGLES, vertices=3)
+        # A blend that keeps each fragment's bits (its value plus the target's
+        # -0.0: x + -0.0 is x for every float x, -0.0 and NaN among them)
+        # makes the draw not "opaque" to llvmpipe, which then compiles
+        # one variant of the program's code instead of two (the second for
+        # whole blocks of pixels): with Mesa's shader cache off the blocks
+        # program of fogleman/sdf's README example compiled in 75-80 ms
+        # instead of 100-115.  Other drivers draw the same values.
+        fbo.clear(-0.0)
+        ctx.enable(moderngl.BLEND)
+        ctx.blend_func = moderngl.ONE, moderngl.ONE
+        try:
+            vao.render(moderngl.TRIANGLES, vertices=3)
+        finally:
+            ctx.disable(moderngl.BLEND)
         values = np.empty(rows * TEX_WIDTH, np.float32)
         fbo.read_into(values, components=1, dtype="f4")
         return values
