@@ -20,7 +20,8 @@ slowest run):
   a scratch folder: it writes out.stl);
 - ``sdfc render scenes/showcase.json`` (the scene's own size), shader cache as
   a user has it and cold, against its draw: warm renders of the same scene in
-  one process once its program is compiled (each round a fresh process times
+  one process once its program is compiled, by the call the command makes
+  (the colour and statistics layers read back; each round a fresh process times
   three, in its turn among the others, so that the draw sees the load the
   commands see; the table gives the median, fastest and slowest of the
   rounds' medians).
@@ -94,16 +95,19 @@ def fogleman_step() -> float | None:
 
 
 # Warm renders of a scene, timed in a process of their own: the median of three
-# after one that compiles the program (what `sdfc render` draws, without the rest).
+# after one that compiles the program; each the call `sdfc render` makes
+# (cli._render_one: the colour and statistics read back, not the geometry),
+# without the rest of the command.
 DRAW = """
 import statistics, sys, time
 import sdfc
+from sdfc.gl import runner
 scene = sdfc.load(sys.argv[1])
-scene.render()
+runner.render(scene, scene.settings, geometry=False)
 times = []
 for _ in range(3):
     t0 = time.perf_counter()
-    scene.render()
+    runner.render(scene, scene.settings, geometry=False)
     times.append(time.perf_counter() - t0)
 print(statistics.median(times))
 """
