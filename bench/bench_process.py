@@ -261,7 +261,9 @@ def figures(repeats: int) -> benchdata.Result:
         f"off, where the driver compiles the program at that first draw, "
         f"{med[FLOOR_COLD]:.3f} s, {least[FLOOR_COLD]:.2f}x. `sdfc render` takes "
         f"{above:.3f} s more than the floor and the draw together (its imports, the scene, "
-        f"the GLSL, the first draw's set-up, the PNG).")
+        f"the GLSL, the first draw's set-up, the PNG). The draw is the call the command "
+        f"makes, which reads back the colour and statistics layers; `Scene.render`, which "
+        f"reads back the geometry too and makes every AOV, takes 20-50 ms longer.")
     fog = "fogleman/sdf example.py (README example, 2^22 samples)"
     if fog in med:
         for label, key in (("as a user has the cache", "sdfc mesh (README example, 2^22 "
