@@ -302,8 +302,16 @@ def test_bad_edit_shows_the_located_error_over_the_last_picture(viewer):
     viewer.wait_version(version)
     assert viewer.data("sdcError").endswith("/scene/children/0/radius: a finite number > 0, "
                                             "got -1")
+    # When the page takes the good file, its status drops the error before the
+    # picture is drawn (so that nothing waiting on it takes the old error for
+    # the new file's).
+    viewer.page.evaluate("""() => { window.sdcSeen = [];
+        new MutationObserver(() => window.sdcSeen.push(document.body.dataset.sdcStatus))
+            .observe(document.body, {attributes: true, attributeFilter: ["data-sdc-version"]});
+    }""")
     version = viewer.write(SCENE)
     viewer.wait_version(version)
+    assert viewer.page.evaluate("window.sdcSeen") == ["drawing"]
     assert viewer.data("sdcStatus") == "drawn"
     assert viewer.page.locator("#sdc-error").is_hidden()
     assert viewer.data("sdcLinks") == "1"  # the shader never changed
