@@ -16,7 +16,7 @@ import numpy as np
 from msgspec import Struct, field
 from msgspec.structs import force_setattr
 
-from .compiler.interface import Frame, compile_program, frame_uniforms
+from .compiler.interface import GEOMETRY_IMAGES, Frame, compile_program, frame_uniforms
 from .core import assets, files, lazy
 from .core.errors import GLContextError, SceneError, UsageError
 from .core.ir import Program
@@ -175,7 +175,7 @@ class Scene(Struct, frozen=True, dict=True):
 
     def render(self, width: int | None = None, height: int | None = None,
                backend: str = "gl", curvature: bool = False,
-               offset: tuple[float, float] | None = None,
+               offset: tuple[float, float] | None = None, geometry: bool = True,
                **settings: Any) -> Render:
         """Trace the scene. Returns a dict of arrays, rows top to bottom:
         ``color`` (H, W, 3) float in [0, 1], ``depth`` (H, W) ray distance (inf
@@ -188,7 +188,9 @@ class Scene(Struct, frozen=True, dict=True):
         the scene's render settings: ``samples=N`` averages the colour of N
         sub-pixel passes in linear light (the other images come from the pass
         through the pixel centres); ``offset=(dx, dy)`` instead traces the one
-        pass with the rays moved by that many pixels (x right, y up)."""
+        pass with the rays moved by that many pixels (x right, y up).
+        ``geometry=False`` leaves ``depth``, ``normal`` and ``t`` out (the GPU
+        does not read them back): what a caller that writes the colour needs."""
         _check_backend(backend)
         opts = self.settings.replace(width=width, height=height, **settings)
         if offset is not None:
@@ -198,8 +200,11 @@ class Scene(Struct, frozen=True, dict=True):
             offset = (float(off[0]), float(off[1]))
         scene = self if opts.accel == self.settings.accel else self.replace(settings=opts)
         if backend == "gl":
-            return Render(gl.render(scene.frame, opts, curvature=curvature, offset=offset))
-        return Render(reference.render(scene.frame, opts, curvature=curvature, offset=offset))
+            return Render(gl.render(scene.frame, opts, curvature=curvature, offset=offset,
+                                    geometry=geometry))
+        image = reference.render(scene.frame, opts, curvature=curvature, offset=offset)
+        return Render(image if geometry else
+                      {k: v for k, v in image.items() if k not in GEOMETRY_IMAGES})
 
     def mesh(self, resolution: float | None = None, cells: int | None = None,
              bounds: Any = None, method: str = "marching-cubes", colors: bool = False,

@@ -8,6 +8,7 @@ from conftest import SCENES, scene_ids
 
 import sdfc
 from sdfc import compare
+from sdfc.core import outputs
 from sdfc.gl import runner as gl
 
 SIZE = (120, 90)
@@ -88,3 +89,24 @@ def test_a_render_without_geometry_reads_the_same_colour_and_counts(gl_ready, sa
     for name in lean:
         np.testing.assert_array_equal(lean[name], full[name], err_msg=name)
     assert full["hit"].any() and not full["hit"].all()
+
+
+@pytest.mark.parametrize("aov", outputs.AOVS)
+def test_each_aov_is_written_from_the_render_its_job_asks_for(gl_ready, aov):
+    # A batch job renders with the geometry layer only where its AOVs need it
+    # (outputs.needs_geometry): every AOV's file is the same from that render.
+    scene = sdfc.load(SCENES[0])
+    curvature = outputs.needs_curvature([aov])
+    full = scene.render(24, 18, curvature=curvature)
+    lean = scene.render(24, 18, curvature=curvature, geometry=outputs.needs_geometry([aov]))
+    assert outputs.encode(aov, lean) == outputs.encode(aov, full)
+
+
+def test_the_reference_leaves_the_same_images_out(gl_ready):
+    scene = sdfc.load(SCENES[0])
+    gpu = scene.render(24, 18, geometry=False)
+    ref = scene.render(24, 18, backend="numpy", geometry=False)
+    full = scene.render(24, 18, backend="numpy")
+    assert set(ref) == set(gpu) == set(full) - {"depth", "normal", "t"}
+    for name in ref:
+        np.testing.assert_array_equal(ref[name], full[name], err_msg=name)

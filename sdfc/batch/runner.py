@@ -103,7 +103,8 @@ def render_job(job: Job) -> tuple[dict, dict | None]:
         t1 = time.perf_counter()
         before = _programs() if job.backend == "gl" else 0
         image = scene.render(w, h, backend=job.backend,
-                             curvature=outputs.needs_curvature(job.aovs))
+                             curvature=outputs.needs_curvature(job.aovs),
+                             geometry=outputs.needs_geometry(job.aovs))
         result["compiled"] = _programs() - before if job.backend == "gl" else 0
         t2 = time.perf_counter()
         result["timings"] = {"load_s": round(t1 - t0, 6), "render_s": round(t2 - t1, 6)}

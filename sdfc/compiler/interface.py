@@ -157,6 +157,10 @@ def wants_curvature(opts: RenderSettings, curvature: bool = False) -> bool:
     return curvature or opts.shading == "curvature"
 
 
+# The images of a render made from its geometry layer (see ``images``).
+GEOMETRY_IMAGES = ("depth", "normal", "t")
+
+
 def images(color: np.ndarray, geom: np.ndarray | None, stats: np.ndarray,
            curvature: bool = False) -> dict[str, np.ndarray]:
     """The AOV dict from the three output layers (rows top to bottom): colour

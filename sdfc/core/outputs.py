@@ -48,6 +48,7 @@ EXTENSIONS = {aov: ".npy" if aov.endswith("_raw") else ".png" for aov in AOVS}
 AOV_GROUPS = {"depth": ("depth", "depth_raw"), "steps": ("steps_heat", "steps"),
               "curvature": ("curvature", "curvature_raw")}
 CURVATURE_AOVS = ("curvature", "curvature_raw")  # need the tracer's curvature
+GEOMETRY_AOVS = ("depth", "depth_raw", "normal")  # need the render's geometry layer
 
 # The encoders' libraries, imported on first use (a mesh or a compile writes no image).
 Image = lazy.module("PIL.Image")
@@ -76,6 +77,14 @@ def expand_aovs(names: Sequence[str]) -> tuple[str, ...]:
 def needs_curvature(aovs: Sequence[str]) -> bool:
     """Whether writing ``aovs`` needs the curvature computed by the tracer."""
     return any(aov in CURVATURE_AOVS for aov in aovs)
+
+
+def needs_geometry(aovs: Sequence[str]) -> bool:
+    """Whether writing ``aovs`` needs the render's depth or normals
+    (``Scene.render``'s ``geometry``)."""
+    return any(aov in GEOMETRY_AOVS for aov in aovs)
+
+
 VIDEO_FORMATS = (".gif", ".mp4")
 
 _PNG_END = b"\x00\x00\x00\x00IEND\xaeB`\x82"
