@@ -7,7 +7,8 @@ wall time of REPEATS runs, Mesa's shader cache off as on a fresh machine), then
 the same work stage by stage in one fresh process: Python start and import of
 sdfc, the EGL context, loading and compiling the scene to GLSL, the GL compile
 and link (with the first 1x1 draw, where Mesa compiles), the draw, the readback
-of the three output layers, and the PNG encode.  Prints a table of each stage.
+of the colour and statistics layers (the command reads no geometry), and the
+PNG encode.  Prints a table of each stage.
 ``--quick``: 320x240, one run each.
 """
 
@@ -63,9 +64,9 @@ ctx.viewport = (0, 0, w, h)
 vao.render(moderngl.TRIANGLES, vertices=3)
 ctx.finish()
 t.append(time.perf_counter())
-layers = [np.frombuffer(fbo.read(components=4, attachment=i, dtype="f4"),
-                        dtype=np.float32).reshape(h, w, 4)[::-1] for i in range(3)]
-image = images(*layers)
+color, stats = (np.frombuffer(fbo.read(components=4, attachment=i, dtype="f4"),
+                              dtype=np.float32).reshape(h, w, 4)[::-1] for i in (0, 2))
+image = images(color, None, stats)  # what the command reads back: no geometry
 t.append(time.perf_counter())
 data = outputs.png(image["color"])
 t.append(time.perf_counter())
