@@ -322,7 +322,9 @@ def _draw_rows(ctx: moderngl.Context, prog: moderngl.Program, source: moderngl.T
         # one variant of the program's code instead of two (the second for
         # whole blocks of pixels): with Mesa's shader cache off the blocks
         # program of fogleman/sdf's README example compiled in 75-80 ms
-        # instead of 100-115.  Other drivers draw the same values.
+        # instead of 100-115, for some 1.5 ns more a point in the draw (6 ms
+        # of 100 for 4M points of that scene).  Other drivers draw the same
+        # values.
         fbo.clear(-0.0)
         ctx.enable(moderngl.BLEND)
         ctx.blend_func = moderngl.ONE, moderngl.ONE
